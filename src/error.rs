@@ -1,0 +1,60 @@
+//! Library error type. Every user-facing failure names what is wrong and what to do.
+use thiserror::Error;
+
+#[derive(Debug, Error)]
+pub enum GritError {
+    /// A case file that cannot be read or parsed.
+    #[error("{path}: {message}")]
+    CaseFile { path: String, message: String },
+    /// A value that breaks a documented rule: `key = value: rule`.
+    #[error("{key} = {value}: {rule}")]
+    InvalidValue {
+        key: String,
+        value: String,
+        rule: String,
+    },
+    /// A stage hit its max-steps guard before its end criterion.
+    #[error("stage '{stage}' reached its max_steps guard ({steps} steps) before its end criterion: {detail}. Raise stages[{index}].max_steps or relax the criterion")]
+    StageGuard {
+        stage: String,
+        index: usize,
+        steps: u64,
+        detail: String,
+    },
+    /// A watchdog found the run unstable.
+    #[error("run unstable in stage '{stage}' at step {step}: {sign}. Likely cause: {cause}. Change: {fix}")]
+    Unstable {
+        stage: String,
+        step: u64,
+        sign: String,
+        cause: String,
+        fix: String,
+    },
+    /// An external solver failed or is missing.
+    #[error("{backend}: {message}")]
+    Backend { backend: String, message: String },
+    #[error("{context}: {source}")]
+    Io {
+        context: String,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+pub type Result<T> = std::result::Result<T, GritError>;
+
+impl GritError {
+    pub fn invalid(key: impl Into<String>, value: impl std::fmt::Display, rule: impl Into<String>) -> Self {
+        GritError::InvalidValue {
+            key: key.into(),
+            value: value.to_string(),
+            rule: rule.into(),
+        }
+    }
+    pub fn io(context: impl Into<String>, source: std::io::Error) -> Self {
+        GritError::Io {
+            context: context.into(),
+            source,
+        }
+    }
+}
