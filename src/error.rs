@@ -44,7 +44,11 @@ pub enum GritError {
 pub type Result<T> = std::result::Result<T, GritError>;
 
 impl GritError {
-    pub fn invalid(key: impl Into<String>, value: impl std::fmt::Display, rule: impl Into<String>) -> Self {
+    pub fn invalid(
+        key: impl Into<String>,
+        value: impl std::fmt::Display,
+        rule: impl Into<String>,
+    ) -> Self {
         GritError::InvalidValue {
             key: key.into(),
             value: value.to_string(),

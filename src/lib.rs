@@ -4,3 +4,4 @@ pub mod dem;
 pub mod error;
 pub mod post;
 pub mod run;
+pub mod validate;

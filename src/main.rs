@@ -1,1 +1,35 @@
-fn main() {}
+//! grit command line: thin dispatch onto the library.
+use clap::{Parser, Subcommand};
+
+mod cli;
+
+/// grit: CFD-DEM co-simulation of sand production in weak sandstone.
+#[derive(Parser)]
+#[command(version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a case (default: the embedded mini perforation case).
+    Run(cli::run::RunArgs),
+    /// List the shipped cases, one line each.
+    Cases,
+    /// Validation checks against analytic solutions and conservation laws.
+    Validate(cli::validate::ValidateArgs),
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(a) => cli::run::main(a),
+        Command::Cases => cli::cases::main(),
+        Command::Validate(a) => cli::validate::main(a),
+    };
+    if let Err(e) = result {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}

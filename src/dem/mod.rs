@@ -1,3 +1,13 @@
 //! Native DEM kernel and the DEM backend trait.
 pub mod backend;
+pub mod contact;
+pub mod generate;
+pub mod native;
+pub mod neighbor;
+pub mod params;
+pub mod particles;
+pub mod vec3;
+pub mod walls;
+
 pub use backend::{ContactCounts, DemBackend, Vec3};
+pub use native::NativeDem;

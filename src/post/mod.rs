@@ -1,1 +1,6 @@
-//! post
+//! Post-processing of the thesis (its appendix is a C# version): annular rings, bond and
+//! contact statistics per ring and per size class, porosity; CSV, JSON and VTK output.
+pub mod rings;
+pub mod vtk;
+
+pub use rings::{class_bonds, coordination_number, ring_stats, RingGeometry, RingRow};

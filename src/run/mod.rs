@@ -1,1 +1,8 @@
-//! run
+//! Running a case: the stage driver, its outputs and the progress bar.
+pub mod driver;
+pub mod output;
+pub mod progress;
+pub mod setup;
+
+pub use driver::{run, RunOptions};
+pub use output::{RunSummary, StageSummary};

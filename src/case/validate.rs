@@ -1,0 +1,341 @@
+//! Rules of the case file. Each error names the key, the value and the rule.
+use super::{Case, Container, Stage};
+use crate::error::{GritError, Result};
+
+fn positive(key: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(GritError::invalid(key, v, "must be a finite number > 0"))
+    }
+}
+
+fn in_range(key: &str, v: f64, lo: f64, hi: f64, rule: &str) -> Result<()> {
+    if v.is_finite() && v >= lo && v <= hi {
+        Ok(())
+    } else {
+        Err(GritError::invalid(key, v, rule))
+    }
+}
+
+pub fn validate(case: &Case) -> Result<()> {
+    let m = &case.material;
+    positive("material.youngs_modulus", m.youngs_modulus)?;
+    in_range(
+        "material.poisson_ratio",
+        m.poisson_ratio,
+        0.0,
+        0.4999,
+        "must be in [0, 0.5)",
+    )?;
+    positive("material.density", m.density)?;
+    if !(m.restitution > 0.0 && m.restitution <= 1.0) {
+        return Err(GritError::invalid(
+            "material.restitution",
+            m.restitution,
+            "must be in (0, 1]",
+        ));
+    }
+    in_range(
+        "material.friction",
+        m.friction,
+        0.0,
+        10.0,
+        "must be in [0, 10]",
+    )?;
+    in_range(
+        "material.surface_energy",
+        m.surface_energy,
+        0.0,
+        1e6,
+        "must be in [0, 1e6] J/m^2",
+    )?;
+
+    let p = &case.particles;
+    if p.classes.is_empty() && p.list.is_empty() {
+        return Err(GritError::invalid(
+            "particles",
+            "{}",
+            "give size classes (particles.classes) or an explicit list (particles.list)",
+        ));
+    }
+    if !p.classes.is_empty() && !p.list.is_empty() {
+        return Err(GritError::invalid(
+            "particles",
+            "classes and list",
+            "give either particles.classes or particles.list, not both",
+        ));
+    }
+    for (i, c) in p.classes.iter().enumerate() {
+        positive(&format!("particles.classes[{i}].diameter"), c.diameter)?;
+        match (c.count, c.mass_fraction) {
+            (Some(_), Some(_)) => {
+                return Err(GritError::invalid(
+                    format!("particles.classes[{i}]"),
+                    "count and mass_fraction",
+                    "give count or mass_fraction, not both",
+                ))
+            }
+            (None, None) => {
+                return Err(GritError::invalid(
+                    format!("particles.classes[{i}]"),
+                    "{}",
+                    "needs count or mass_fraction",
+                ))
+            }
+            (None, Some(f)) => {
+                in_range(
+                    &format!("particles.classes[{i}].mass_fraction"),
+                    f,
+                    0.0,
+                    1.0,
+                    "must be in [0, 1]",
+                )?;
+                match p.total_mass {
+                    Some(tm) => positive("particles.total_mass", tm)?,
+                    None => {
+                        return Err(GritError::invalid(
+                            format!("particles.classes[{i}].mass_fraction"),
+                            f,
+                            "needs particles.total_mass",
+                        ))
+                    }
+                }
+            }
+            (Some(_), None) => {}
+        }
+    }
+    for (i, s) in p.list.iter().enumerate() {
+        positive(&format!("particles.list[{i}].radius"), s.radius)?;
+        for v in s
+            .position
+            .iter()
+            .chain(&s.velocity)
+            .chain(&s.angular_velocity)
+        {
+            if !v.is_finite() {
+                return Err(GritError::invalid(
+                    format!("particles.list[{i}]"),
+                    v,
+                    "position and velocities must be finite",
+                ));
+            }
+        }
+    }
+    if case.class_counts().iter().sum::<u64>() + p.list.len() as u64 == 0 {
+        return Err(GritError::invalid(
+            "particles",
+            0,
+            "the case holds no particles",
+        ));
+    }
+
+    match &case.container {
+        Container::Cylinder { diameter, height } => {
+            positive("container.diameter", *diameter)?;
+            positive("container.height", *height)?;
+            if *diameter <= 2.0 * case.max_radius() {
+                return Err(GritError::invalid(
+                    "container.diameter",
+                    diameter,
+                    "must exceed the largest particle diameter",
+                ));
+            }
+        }
+        Container::Box { min, max } => {
+            for k in 0..3 {
+                if !(max[k] > min[k]) {
+                    return Err(GritError::invalid(
+                        format!("container.max[{k}]"),
+                        max[k],
+                        "must be > container.min",
+                    ));
+                }
+            }
+        }
+        Container::None => {}
+    }
+
+    let d = &case.dem;
+    if let Some(dt) = d.dt {
+        positive("dem.dt", dt)?;
+    }
+    in_range(
+        "dem.dt_fraction",
+        d.dt_fraction,
+        1e-6,
+        1.0,
+        "must be in (0, 1]",
+    )?;
+    in_range(
+        "dem.skin",
+        d.skin,
+        0.01,
+        10.0,
+        "must be in [0.01, 10] (fraction of the smallest radius)",
+    )?;
+    if d.gravity.iter().any(|g| !g.is_finite()) {
+        return Err(GritError::invalid(
+            "dem.gravity",
+            format!("{:?}", d.gravity),
+            "must be finite",
+        ));
+    }
+
+    if let Some(pen) = &case.penetrometer {
+        positive("penetrometer.inradius", pen.inradius)?;
+        positive("penetrometer.length", pen.length)?;
+        positive("penetrometer.tip_length", pen.tip_length)?;
+        positive("penetrometer.speed", pen.speed)?;
+        if !matches!(case.container, Container::Cylinder { .. }) {
+            return Err(GritError::invalid(
+                "penetrometer",
+                "",
+                "needs container.kind = \"cylinder\"",
+            ));
+        }
+    }
+
+    if case.stages.is_empty() {
+        return Err(GritError::invalid(
+            "stages",
+            "[]",
+            "give at least one [[stages]] table",
+        ));
+    }
+    let mut cemented = false;
+    for (i, s) in case.stages.iter().enumerate() {
+        let key = |k: &str| format!("stages[{i}].{k}");
+        match s {
+            Stage::Generate { fill_height, .. } => {
+                positive(&key("fill_height"), *fill_height)?;
+                if p.classes.is_empty() {
+                    return Err(GritError::invalid(
+                        key("kind"),
+                        "generate",
+                        "needs particles.classes",
+                    ));
+                }
+                if i != 0 {
+                    return Err(GritError::invalid(
+                        key("kind"),
+                        "generate",
+                        "must be the first stage",
+                    ));
+                }
+                if let Container::Cylinder { height, .. } = case.container {
+                    if *fill_height > height {
+                        return Err(GritError::invalid(
+                            key("fill_height"),
+                            fill_height,
+                            format!("must not exceed container.height = {height}"),
+                        ));
+                    }
+                }
+            }
+            Stage::Settle {
+                max_steps,
+                rest_speed,
+                ..
+            } => {
+                positive(&key("rest_speed"), *rest_speed)?;
+                nonzero(&key("max_steps"), *max_steps)?;
+            }
+            Stage::Consolidate {
+                target_stress,
+                tolerance,
+                max_wall_speed,
+                gain,
+                rest_speed,
+                max_steps,
+                ..
+            } => {
+                positive(&key("target_stress"), *target_stress)?;
+                in_range(
+                    &key("tolerance"),
+                    *tolerance,
+                    1e-6,
+                    0.5,
+                    "must be in (0, 0.5]",
+                )?;
+                positive(&key("max_wall_speed"), *max_wall_speed)?;
+                positive(&key("gain"), *gain)?;
+                positive(&key("rest_speed"), *rest_speed)?;
+                nonzero(&key("max_steps"), *max_steps)?;
+                if matches!(case.container, Container::None) {
+                    return Err(GritError::invalid(
+                        key("kind"),
+                        "consolidate",
+                        "needs a container with a top wall",
+                    ));
+                }
+            }
+            Stage::Cement { .. } => {
+                if cemented {
+                    return Err(GritError::invalid(
+                        key("kind"),
+                        "cement",
+                        "bonds form once (WCM): only one cement stage",
+                    ));
+                }
+                cemented = true;
+            }
+            Stage::Perforate {
+                depth, max_steps, ..
+            } => {
+                if case.penetrometer.is_none() {
+                    return Err(GritError::invalid(
+                        key("kind"),
+                        "perforate",
+                        "needs a [penetrometer] table",
+                    ));
+                }
+                if let Some(dp) = depth {
+                    positive(&key("depth"), *dp)?;
+                }
+                nonzero(&key("max_steps"), *max_steps)?;
+            }
+            Stage::Run { steps } => nonzero(&key("steps"), *steps)?,
+        }
+    }
+    if case.backend.dem != "native" && case.backend.dem != "liggghts" {
+        return Err(GritError::invalid(
+            "backend.dem",
+            &case.backend.dem,
+            "must be \"native\" or \"liggghts\"",
+        ));
+    }
+    let o = &case.output;
+    positive("output.ring_width_r", o.ring_width_r)?;
+    if let Some(w) = o.ring_width {
+        positive("output.ring_width", w)?;
+    }
+    let n = case.class_counts().iter().sum::<u64>() + p.list.len() as u64;
+    for (k, id) in o.history.particles.iter().enumerate() {
+        if *id >= n {
+            return Err(GritError::invalid(
+                format!("output.history.particles[{k}]"),
+                id,
+                format!("must be < the particle count {n}"),
+            ));
+        }
+    }
+    for (k, [a, b]) in o.history.contacts.iter().enumerate() {
+        if *a >= n || *b >= n || a == b {
+            return Err(GritError::invalid(
+                format!("output.history.contacts[{k}]"),
+                format!("[{a}, {b}]"),
+                format!("must name two different particles < {n}"),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn nonzero(key: &str, v: u64) -> Result<()> {
+    if v > 0 {
+        Ok(())
+    } else {
+        Err(GritError::invalid(key, v, "must be > 0"))
+    }
+}

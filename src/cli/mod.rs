@@ -1,0 +1,5 @@
+//! One subcommand per file.
+
+pub mod cases;
+pub mod run;
+pub mod validate;

@@ -1,0 +1,44 @@
+use anyhow::Result;
+use clap::Args;
+use grit::case::{Case, DEFAULT_CASE_NAME};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct RunArgs {
+    /// Case file (TOML); without it the embedded mini perforation case runs.
+    pub case: Option<PathBuf>,
+    /// Output directory (default: runs/<case name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads (default: the case's dem.threads, 0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+pub fn main(a: RunArgs) -> Result<()> {
+    let (case, origin) = match &a.case {
+        Some(p) => (Case::load(p)?, p.display().to_string()),
+        None => (Case::embedded_default(), DEFAULT_CASE_NAME.to_string()),
+    };
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("runs").join(&case.case.name));
+    let opts = grit::run::RunOptions {
+        out: out.clone(),
+        threads: a.threads,
+        progress: !a.quiet && std::io::stderr().is_terminal(),
+    };
+    let s = grit::run::run(&case, &origin, &opts)?;
+    eprintln!(
+        "grit: done in {:.1} s ({:.3e} s per particle-step); summary.json, rings.csv and vtk/ in {}",
+        s.stages.iter().map(|s| s.wall_clock_s).sum::<f64>(),
+        s.seconds_per_particle_step,
+        out.display()
+    );
+    Ok(())
+}

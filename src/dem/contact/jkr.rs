@@ -1,0 +1,104 @@
+//! JKR adhesive normal contact (Johnson, Kendall & Roberts 1971) in contact radius a.
+//! Thesis (3.10) is garbled; the standard form is used (DESIGN.md §2), with w = gamma the
+//! surface ("cohesion") energy of Table 5-2 so that the pull-off force is 1.5 pi w R*:
+//!   F(a)     = 4 Y* a^3 / (3 R*) - sqrt(8 pi w Y* a^3)
+//!   delta(a) = a^2 / R* - sqrt(2 pi w a / Y*)
+use std::f64::consts::PI;
+
+/// Overlap [m] at contact radius `a`.
+#[inline]
+pub fn overlap(a: f64, r_eff: f64, y_eff: f64, w: f64) -> f64 {
+    a * a / r_eff - (2.0 * PI * w * a / y_eff).sqrt()
+}
+
+/// Elastic normal force [N] at contact radius `a`, positive = repulsive.
+#[inline]
+pub fn force(a: f64, r_eff: f64, y_eff: f64, w: f64) -> f64 {
+    4.0 * y_eff * a * a * a / (3.0 * r_eff) - (8.0 * PI * w * y_eff * a * a * a).sqrt()
+}
+
+/// Point C (maximum tensile force, where a WCM bond breaks): contact radius [m].
+// a_C^3 = 9 pi w R*^2 / (8 Y*)
+pub fn a_c(r_eff: f64, y_eff: f64, w: f64) -> f64 {
+    (9.0 * PI * w * r_eff * r_eff / (8.0 * y_eff)).cbrt()
+}
+/// Point D (minimum overlap, where original JKR breaks): contact radius [m].
+// d delta / d a = 0: a_D^3 = pi w R*^2 / (8 Y*)
+pub fn a_d(r_eff: f64, y_eff: f64, w: f64) -> f64 {
+    (PI * w * r_eff * r_eff / (8.0 * y_eff)).cbrt()
+}
+/// Pull-off force magnitude |F_C| = 1.5 pi w R* [N].
+#[inline]
+pub fn pull_off(r_eff: f64, w: f64) -> f64 {
+    1.5 * PI * w * r_eff
+}
+
+/// Contact radius on the stable branch (a >= a_D) for overlap `delta` >= delta_D.
+/// `a_guess` (the last step's value, 0 if none) warm-starts the Newton iteration.
+///
+/// With s = sqrt(a) the overlap relation is the quartic f(s) = s^4 - R* c s - R* delta = 0,
+/// c = sqrt(2 pi w / Y*). f is convex, so Newton from any point right of the root decreases
+/// monotonically onto it. s0 = max((2 R* c)^(1/3), (2 R* delta)^(1/4)) is right of the root.
+#[inline]
+pub fn contact_radius(delta: f64, r_eff: f64, y_eff: f64, w: f64, a_guess: f64) -> f64 {
+    let c = (2.0 * PI * w / y_eff).sqrt();
+    let rc = r_eff * c;
+    let rd = r_eff * delta;
+    let f = |s: f64| s * s * s * s - rc * s - rd;
+    // A warm start right of s_D (f' > 0) also works from left of the root: by convexity the
+    // first Newton step lands right of it.
+    let mut s = a_guess.sqrt();
+    if !(s > 0.0 && 4.0 * s * s * s >= 1.5 * rc) {
+        s = (2.0 * rc).cbrt().max((2.0 * rd.max(0.0)).sqrt().sqrt());
+    } else if f(s) < 0.0 {
+        s -= f(s) / (4.0 * s * s * s - rc);
+    }
+    for _ in 0..60 {
+        let fs = f(s);
+        let ds = fs / (4.0 * s * s * s - rc);
+        let next = s - ds;
+        if !(next < s) || ds <= 1e-15 * s {
+            s = next.min(s);
+            break;
+        }
+        s = next;
+    }
+    s * s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    const R: f64 = 5.75e-5;
+    const Y: f64 = 3.846e10;
+    const W: f64 = 40.0;
+
+    #[test]
+    fn inversion_matches_parametric_curve() {
+        let ad = a_d(R, Y, W);
+        for k in 0..200 {
+            let a = ad * (1.0 + 0.05 * k as f64);
+            let d = overlap(a, R, Y, W);
+            for guess in [0.0, a * 1.3, a * 0.9] {
+                let got = contact_radius(d, R, Y, W, guess);
+                assert!(
+                    ((got - a) / a).abs() < 1e-9,
+                    "a={a} got={got} guess={guess}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn point_c_is_the_force_minimum_and_point_a_is_eight_ninths() {
+        let ac = a_c(R, Y, W);
+        let fc = force(ac, R, Y, W);
+        assert!(((fc + pull_off(R, W)) / fc).abs() < 1e-12);
+        // delta_C = -a_C^2 / (3 R*)
+        let dc = overlap(ac, R, Y, W);
+        assert!(((dc + ac * ac / (3.0 * R)) / dc).abs() < 1e-12);
+        let a0 = contact_radius(0.0, R, Y, W, 0.0);
+        let fa = force(a0, R, Y, W);
+        assert!(((fa + 8.0 / 9.0 * pull_off(R, W)) / fa).abs() < 1e-9);
+    }
+}

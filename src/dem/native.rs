@@ -1,0 +1,456 @@
+//! The native DEM kernel: velocity Verlet (thesis Eqs. 3.11-3.13), pair forces computed once
+//! per pair into a buffer and gathered per particle in a fixed order, so that the result is
+//! bit-identical for any thread count.
+use super::backend::{ContactCounts, DemBackend, Vec3};
+use super::contact::{ContactHistory, ContactLaw, ContactState, Kinematics, DELTA_C_OVER_DELTA_D};
+use super::neighbor::PairList;
+use super::particles::ParticleSet;
+use super::vec3::{cross, dot, scale};
+use super::walls::{Walls, N_SLOTS};
+use crate::error::Result;
+use rayon::prelude::*;
+use std::time::{Duration, Instant};
+
+/// Result of one pair for the gather: force on i, n x F_t, and half the overlap.
+#[derive(Clone, Copy, Debug, Default)]
+struct PairOut {
+    f: Vec3,
+    m: Vec3,
+    half_delta: f64,
+}
+
+/// Wall time spent in each part of the step.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Timers {
+    pub neighbor: Duration,
+    pub contacts: Duration,
+    pub integrate: Duration,
+}
+
+pub struct NativeDem {
+    pub particles: ParticleSet,
+    pub law: ContactLaw,
+    /// Law for particle-wall contacts (the same one, or without adhesion).
+    pub wall_law: ContactLaw,
+    pub walls: Walls,
+    pub gravity: Vec3,
+    pub dt: f64,
+    pub time: f64,
+    pub step: u64,
+    pub pairs: PairList,
+    /// Per particle, N_SLOTS wall contact histories.
+    wall_hist: Vec<ContactHistory>,
+    out: Vec<PairOut>,
+    /// Vertical force of the particles on the top wall [N] (positive = pushing it up).
+    pub top_force: f64,
+    /// Vertical force of the particles on the penetrometer [N].
+    pub penetrometer_force: f64,
+    /// Largest overlap over the smaller radius seen in the last force pass.
+    pub max_overlap_ratio: f64,
+    pub timers: Timers,
+    /// How far apart a wall still counts (adhesive tension) [m].
+    wall_reach: f64,
+}
+
+impl NativeDem {
+    pub fn new(
+        particles: ParticleSet,
+        law: ContactLaw,
+        wall_law: ContactLaw,
+        walls: Walls,
+        gravity: Vec3,
+        dt: f64,
+        skin: f64,
+    ) -> Self {
+        let n = particles.len();
+        NativeDem {
+            particles,
+            law,
+            wall_law,
+            walls,
+            gravity,
+            dt,
+            time: 0.0,
+            step: 0,
+            pairs: PairList::new(skin),
+            wall_hist: vec![ContactHistory::default(); n * N_SLOTS],
+            out: Vec::new(),
+            top_force: 0.0,
+            penetrometer_force: 0.0,
+            max_overlap_ratio: 0.0,
+            timers: Timers::default(),
+            wall_reach: skin,
+        }
+    }
+
+    fn rebuild(&mut self) {
+        let order = self.pairs.rebuild(&mut self.particles);
+        self.permute_wall_hist(&order);
+    }
+
+    fn permute_wall_hist(&mut self, order: &[usize]) {
+        let old = std::mem::take(&mut self.wall_hist);
+        self.wall_hist = order
+            .iter()
+            .flat_map(|&i| old[i * N_SLOTS..(i + 1) * N_SLOTS].iter().copied())
+            .collect();
+    }
+
+    /// Remove the particles not flagged in `keep` (produced sand, for instance).
+    pub fn retain(&mut self, keep: &[bool]) {
+        let old = self.pairs.harvest(&self.particles);
+        let order: Vec<usize> = (0..keep.len()).filter(|&i| keep[i]).collect();
+        self.particles.permute(&order);
+        self.permute_wall_hist(&order);
+        let order = self.pairs.rebuild_from(&mut self.particles, &old);
+        self.permute_wall_hist(&order);
+        self.compute_forces();
+    }
+
+    /// Forces and torques on every particle at the current positions and velocities.
+    pub fn compute_forces(&mut self) {
+        let t0 = Instant::now();
+        if self.pairs.needs_rebuild(&self.particles.x) {
+            self.rebuild();
+        }
+        let t1 = Instant::now();
+        let dt = self.dt;
+        let p = &self.particles;
+        let law = self.law;
+        let (pi, pj) = (&self.pairs.i, &self.pairs.j);
+        self.out.resize(pi.len(), PairOut::default());
+        let max_ratio = self
+            .pairs
+            .hist
+            .par_iter_mut()
+            .zip(self.out.par_iter_mut())
+            .enumerate()
+            .with_min_len(2048)
+            .map(|(k, (h, o))| {
+                let (i, j) = (pi[k] as usize, pj[k] as usize);
+                let d = [
+                    p.x[j][0] - p.x[i][0],
+                    p.x[j][1] - p.x[i][1],
+                    p.x[j][2] - p.x[i][2],
+                ];
+                let (ri, rj) = (p.r[i], p.r[j]);
+                let d2 = dot(d, d);
+                if h.state == ContactState::Open && d2 > (ri + rj) * (ri + rj) {
+                    *o = PairOut::default();
+                    return 0.0;
+                }
+                let dist = d2.sqrt();
+                // Thesis (3.6): delta = R_i + R_j - d
+                let delta = ri + rj - dist;
+                let n = scale(d, 1.0 / dist);
+                let half = 0.5 * delta;
+                let (li, lj) = (ri - half, rj - half);
+                let (wi, wj) = (p.omega[i], p.omega[j]);
+                let wn = [
+                    li * wi[0] + lj * wj[0],
+                    li * wi[1] + lj * wj[1],
+                    li * wi[2] + lj * wj[2],
+                ];
+                let rot = cross(wn, n);
+                let v_rel = [
+                    p.v[i][0] - p.v[j][0] + rot[0],
+                    p.v[i][1] - p.v[j][1] + rot[1],
+                    p.v[i][2] - p.v[j][2] + rot[2],
+                ];
+                let kin = Kinematics {
+                    n,
+                    delta,
+                    r_eff: ri * rj / (ri + rj),
+                    m_eff: p.m[i] * p.m[j] / (p.m[i] + p.m[j]),
+                    v_rel,
+                };
+                match law.force(&kin, h, dt) {
+                    Some(c) => {
+                        *o = PairOut {
+                            f: c.f,
+                            m: c.m,
+                            half_delta: half,
+                        };
+                        delta / ri.min(rj)
+                    }
+                    None => {
+                        *o = PairOut::default();
+                        0.0
+                    }
+                }
+            })
+            .reduce(|| 0.0, f64::max);
+        self.max_overlap_ratio = max_ratio;
+
+        // Gather per particle: gravity, external force, pairs in fixed order, walls.
+        let out = &self.out;
+        let pairs = &self.pairs;
+        let walls = &self.walls;
+        let wall_law = self.wall_law;
+        let g = self.gravity;
+        let reach = self.wall_reach;
+        let ParticleSet {
+            x,
+            v,
+            omega,
+            r,
+            m,
+            f_ext,
+            f,
+            torque,
+            ..
+        } = &mut self.particles;
+        let (x, v, omega, r, m, f_ext) = (&*x, &*v, &*omega, &*r, &*m, &*f_ext);
+        let wall_z: Vec<(f64, f64)> = f
+            .par_iter_mut()
+            .zip(torque.par_iter_mut())
+            .zip(self.wall_hist.par_chunks_mut(N_SLOTS))
+            .enumerate()
+            .with_min_len(1024)
+            .map(|(i, ((fi, ti), wh))| {
+                let mut acc = [
+                    m[i] * g[0] + f_ext[i][0],
+                    m[i] * g[1] + f_ext[i][1],
+                    m[i] * g[2] + f_ext[i][2],
+                ];
+                let mut tq = [0.0; 3];
+                for k in pairs.row_start[i] as usize..pairs.row_start[i + 1] as usize {
+                    let o = &out[k];
+                    let l = r[i] - o.half_delta;
+                    for c in 0..3 {
+                        acc[c] += o.f[c];
+                        tq[c] += l * o.m[c];
+                    }
+                }
+                for &k in
+                    &pairs.col_pairs[pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize]
+                {
+                    let o = &out[k as usize];
+                    let l = r[i] - o.half_delta;
+                    for c in 0..3 {
+                        acc[c] -= o.f[c];
+                        tq[c] += l * o.m[c];
+                    }
+                }
+                let mut fz = (0.0, 0.0);
+                for (slot, h) in wh.iter_mut().enumerate() {
+                    let Some(gap) = walls.gap(slot, x[i], r[i], reach) else {
+                        if h.state != ContactState::Open {
+                            *h = ContactHistory::default();
+                        }
+                        continue;
+                    };
+                    if h.state == ContactState::Open && gap.delta < 0.0 {
+                        continue;
+                    }
+                    let l = r[i] - 0.5 * gap.delta;
+                    let rot = cross(scale(omega[i], l), gap.n);
+                    let v_rel = [
+                        v[i][0] + rot[0] - gap.v_wall[0],
+                        v[i][1] + rot[1] - gap.v_wall[1],
+                        v[i][2] + rot[2] - gap.v_wall[2],
+                    ];
+                    let kin = Kinematics {
+                        n: gap.n,
+                        delta: gap.delta,
+                        r_eff: r[i],
+                        m_eff: m[i],
+                        v_rel,
+                    };
+                    if let Some(c) = wall_law.force(&kin, h, dt) {
+                        for k in 0..3 {
+                            acc[k] += c.f[k];
+                            tq[k] += l * c.m[k];
+                        }
+                        match slot {
+                            super::walls::TOP => fz.0 -= c.f[2],
+                            super::walls::PENETROMETER => fz.1 -= c.f[2],
+                            _ => {}
+                        }
+                    }
+                }
+                *fi = acc;
+                *ti = tq;
+                fz
+            })
+            .collect();
+        // Serial sums: deterministic whatever the thread count.
+        self.top_force = wall_z.iter().map(|w| w.0).sum();
+        self.penetrometer_force = wall_z.iter().map(|w| w.1).sum();
+        let t3 = Instant::now();
+        self.timers.neighbor += t1 - t0;
+        self.timers.contacts += t3 - t1;
+    }
+
+    /// Half kick (Eqs. 3.11, 3.13 halves) of velocities and angular velocities.
+    fn kick(&mut self) {
+        let h = 0.5 * self.dt;
+        let p = &mut self.particles;
+        let (f, t, m, r, fixed) = (&p.f, &p.torque, &p.m, &p.r, &p.fixed);
+        p.v.par_iter_mut()
+            .zip(p.omega.par_iter_mut())
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(|(i, (v, w))| {
+                if fixed[i] {
+                    return;
+                }
+                let a = h / m[i];
+                // Sphere: I = 2/5 m r^2.
+                let b = h / (0.4 * m[i] * r[i] * r[i]);
+                for k in 0..3 {
+                    v[k] += a * f[i][k];
+                    w[k] += b * t[i][k];
+                }
+            });
+    }
+
+    /// One velocity-Verlet step (thesis Eqs. 3.11-3.13).
+    pub fn advance_one(&mut self) {
+        let t0 = Instant::now();
+        self.kick();
+        let dt = self.dt;
+        let p = &mut self.particles;
+        p.x.par_iter_mut()
+            .zip(p.v.par_iter())
+            .with_min_len(4096)
+            .for_each(|(x, v)| {
+                for k in 0..3 {
+                    x[k] += dt * v[k];
+                }
+            });
+        if let Some(t) = &mut self.walls.top {
+            t.z += t.v * dt;
+        }
+        if let Some(pen) = &mut self.walls.penetrometer {
+            pen.apex_z += pen.v * dt;
+        }
+        let t1 = Instant::now();
+        self.compute_forces();
+        let t2 = Instant::now();
+        self.kick();
+        self.time += dt;
+        self.step += 1;
+        self.timers.integrate += (t1 - t0) + t2.elapsed();
+    }
+
+    /// Kinetic energy (translational + rotational) [J], summed in a fixed order.
+    pub fn kinetic_energy(&self) -> f64 {
+        let p = &self.particles;
+        (0..p.len())
+            .map(|i| {
+                let v = p.v[i];
+                let w = p.omega[i];
+                0.5 * p.m[i] * dot(v, v) + 0.2 * p.m[i] * p.r[i] * p.r[i] * dot(w, w)
+            })
+            .sum()
+    }
+
+    /// Root-mean-square particle speed [m/s].
+    pub fn rms_speed(&self) -> f64 {
+        let p = &self.particles;
+        if p.is_empty() {
+            return 0.0;
+        }
+        (p.v.iter().map(|v| dot(*v, *v)).sum::<f64>() / p.len() as f64).sqrt()
+    }
+
+    /// Contact state of the pair of particle ids (a, b), if they are in the pair list.
+    pub fn pair_state(&self, a: u64, b: u64) -> Option<(f64, ContactHistory)> {
+        let p = &self.particles;
+        (0..self.pairs.len()).find_map(|k| {
+            let (i, j) = (self.pairs.i[k] as usize, self.pairs.j[k] as usize);
+            let (ia, ib) = (p.id[i], p.id[j]);
+            if (ia, ib) == (a, b) || (ia, ib) == (b, a) {
+                let d = [
+                    p.x[j][0] - p.x[i][0],
+                    p.x[j][1] - p.x[i][1],
+                    p.x[j][2] - p.x[i][2],
+                ];
+                Some((p.r[i] + p.r[j] - dot(d, d).sqrt(), self.pairs.hist[k]))
+            } else {
+                None
+            }
+        })
+    }
+}
+
+impl DemBackend for NativeDem {
+    fn advance(&mut self, n_steps: u64) -> Result<()> {
+        if self.pairs.is_empty() && self.out.is_empty() {
+            self.compute_forces();
+        }
+        for _ in 0..n_steps {
+            self.advance_one();
+        }
+        Ok(())
+    }
+    fn time(&self) -> f64 {
+        self.time
+    }
+    fn ids(&self) -> &[u64] {
+        &self.particles.id
+    }
+    fn positions(&self) -> &[Vec3] {
+        &self.particles.x
+    }
+    fn velocities(&self) -> &[Vec3] {
+        &self.particles.v
+    }
+    fn radii(&self) -> &[f64] {
+        &self.particles.r
+    }
+    fn set_external_forces(&mut self, forces: &[Vec3]) -> Result<()> {
+        if forces.len() != self.particles.len() {
+            return Err(crate::error::GritError::Backend {
+                backend: "native".into(),
+                message: format!(
+                    "{} external forces for {} particles",
+                    forces.len(),
+                    self.particles.len()
+                ),
+            });
+        }
+        self.particles.f_ext.copy_from_slice(forces);
+        Ok(())
+    }
+    fn cement(&mut self) -> Result<()> {
+        if self.law.w > 0.0 {
+            let bond = |h: &mut ContactHistory| {
+                if h.state == ContactState::Jkr {
+                    h.state = ContactState::Bond;
+                    h.delta_break *= DELTA_C_OVER_DELTA_D;
+                }
+            };
+            self.pairs.hist.iter_mut().for_each(bond);
+            if self.wall_law.w > 0.0 {
+                self.wall_hist.iter_mut().for_each(bond);
+            }
+        }
+        self.law.cemented = true;
+        self.wall_law.cemented = true;
+        Ok(())
+    }
+    fn counts(&self) -> ContactCounts {
+        let n = self.particles.len();
+        let mut c = ContactCounts {
+            n_b: vec![0; n],
+            n_c: vec![0; n],
+        };
+        for k in 0..self.pairs.len() {
+            let (i, j) = (self.pairs.i[k] as usize, self.pairs.j[k] as usize);
+            match self.pairs.hist[k].state {
+                ContactState::Open => {}
+                ContactState::Bond => {
+                    c.n_b[i] += 1;
+                    c.n_b[j] += 1;
+                }
+                _ => {
+                    c.n_c[i] += 1;
+                    c.n_c[j] += 1;
+                }
+            }
+        }
+        c
+    }
+}

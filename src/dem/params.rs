@@ -1,0 +1,58 @@
+//! Derived DEM parameters: the Rayleigh time and the time step.
+use crate::case::Case;
+
+/// Rayleigh time [s], thesis Eq. (3.9): dt_r = pi r_min sqrt(rho/G) / (0.1631 nu + 0.8766).
+pub fn rayleigh_time(r_min: f64, density: f64, youngs_modulus: f64, poisson_ratio: f64) -> f64 {
+    let g = youngs_modulus / (2.0 * (1.0 + poisson_ratio));
+    std::f64::consts::PI * r_min * (density / g).sqrt() / (0.1631 * poisson_ratio + 0.8766)
+}
+
+/// The time step of a case and its ratio to the Rayleigh time; a warning when dt > 0.2 dt_r.
+pub struct TimeStep {
+    pub dt: f64,
+    pub rayleigh: f64,
+    pub warning: Option<String>,
+}
+
+/// Largest stable fraction of the Rayleigh time before the run is refused.
+pub const DT_REFUSE_FRACTION: f64 = 1.0;
+/// Fraction of the Rayleigh time above which a warning is drawn.
+pub const DT_WARN_FRACTION: f64 = 0.2;
+
+pub fn time_step(case: &Case) -> crate::error::Result<TimeStep> {
+    let m = &case.material;
+    let rayleigh = rayleigh_time(
+        case.min_radius(),
+        m.density,
+        m.youngs_modulus,
+        m.poisson_ratio,
+    );
+    let dt = case.dem.dt.unwrap_or(case.dem.dt_fraction * rayleigh);
+    let ratio = dt / rayleigh;
+    if ratio > DT_REFUSE_FRACTION {
+        return Err(crate::error::GritError::invalid(
+            "dem.dt",
+            dt,
+            format!("is {ratio:.2} x the Rayleigh time {rayleigh:.3e} s (Eq. 3.9): the explicit contact integration is unstable; use dem.dt <= {:.3e} s", DT_WARN_FRACTION * rayleigh),
+        ));
+    }
+    let warning = (ratio > DT_WARN_FRACTION).then(|| {
+        format!("dem.dt = {dt:.3e} s is {ratio:.2} x the Rayleigh time {rayleigh:.3e} s (Eq. 3.9), above the 0.2 usually taken as safe; contacts may be resolved poorly")
+    });
+    Ok(TimeStep {
+        dt,
+        rayleigh,
+        warning,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn rayleigh_time_of_table_5_2_is_7_76e_8() {
+        // DESIGN.md §2: with Table 5-2 and r_min = 75 um, Eq. 3.9 gives 7.76e-8 s.
+        let t = rayleigh_time(75e-6, 2500.0, 7e10, 0.3);
+        assert!((t - 7.76e-8).abs() < 0.005e-8, "{t}");
+    }
+}

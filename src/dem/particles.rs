@@ -1,0 +1,80 @@
+//! Structure-of-arrays particle storage with stable ids.
+use super::Vec3;
+
+#[derive(Clone, Debug, Default)]
+pub struct ParticleSet {
+    pub id: Vec<u64>,
+    /// Size class index (u16::MAX for explicit-list particles).
+    pub class: Vec<u16>,
+    pub x: Vec<Vec3>,
+    pub v: Vec<Vec3>,
+    pub omega: Vec<Vec3>,
+    pub f: Vec<Vec3>,
+    pub torque: Vec<Vec3>,
+    pub r: Vec<f64>,
+    pub m: Vec<f64>,
+    /// External (fluid) force, added every step.
+    pub f_ext: Vec<Vec3>,
+    /// Prescribed motion: moves with its velocity, ignores forces.
+    pub fixed: Vec<bool>,
+}
+
+impl ParticleSet {
+    pub fn len(&self) -> usize {
+        self.id.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.id.is_empty()
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub fn push(
+        &mut self,
+        id: u64,
+        class: u16,
+        x: Vec3,
+        v: Vec3,
+        omega: Vec3,
+        r: f64,
+        density: f64,
+        fixed: bool,
+    ) {
+        self.id.push(id);
+        self.class.push(class);
+        self.x.push(x);
+        self.v.push(v);
+        self.omega.push(omega);
+        self.f.push([0.0; 3]);
+        self.torque.push([0.0; 3]);
+        self.r.push(r);
+        self.m
+            .push(density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r);
+        self.f_ext.push([0.0; 3]);
+        self.fixed.push(fixed);
+    }
+
+    /// Reorder every array by `order` (new index k holds old index order[k]).
+    pub fn permute(&mut self, order: &[usize]) {
+        fn p<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
+            let old = std::mem::take(v);
+            *v = order.iter().map(|&i| old[i]).collect();
+        }
+        p(&mut self.id, order);
+        p(&mut self.class, order);
+        p(&mut self.x, order);
+        p(&mut self.v, order);
+        p(&mut self.omega, order);
+        p(&mut self.f, order);
+        p(&mut self.torque, order);
+        p(&mut self.r, order);
+        p(&mut self.m, order);
+        p(&mut self.f_ext, order);
+        p(&mut self.fixed, order);
+    }
+
+    /// Remove the particles whose index is flagged.
+    pub fn retain(&mut self, keep: &[bool]) {
+        let order: Vec<usize> = (0..self.len()).filter(|&i| keep[i]).collect();
+        self.permute(&order);
+    }
+}

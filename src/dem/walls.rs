@@ -1,0 +1,306 @@
+//! Walls: bottom plane, top plane (servo-controlled or fixed, with an optional central hole),
+//! side walls (cylinder or box) and the octagonal penetrometer with its pointed tip.
+//! Each wall gives, for a sphere, the overlap and the unit normal from the sphere to the wall.
+use super::vec3::{dot, norm, scale, sub};
+use super::Vec3;
+use std::f64::consts::PI;
+
+/// Wall slots in the per-particle wall history.
+pub const BOTTOM: usize = 0;
+pub const TOP: usize = 1;
+pub const SIDE0: usize = 2;
+pub const PENETROMETER: usize = 6;
+pub const N_SLOTS: usize = 7;
+
+#[derive(Clone, Debug)]
+pub enum Side {
+    None,
+    Cylinder { radius: f64 },
+    Box { min: [f64; 2], max: [f64; 2] },
+}
+
+#[derive(Clone, Debug)]
+pub struct TopWall {
+    pub z: f64,
+    /// Vertical speed [m/s] (negative = down).
+    pub v: f64,
+    /// Radius of the central hole the penetrometer passes through (0 = none).
+    pub hole_radius: f64,
+}
+
+/// Octagonal penetrometer on the z axis: prism of inradius r above z_b = apex + tip_length,
+/// octagonal pyramid from z_b down to the apex (Fig. 5.2b).
+#[derive(Clone, Debug)]
+pub struct Penetrometer {
+    pub inradius: f64,
+    pub tip_length: f64,
+    pub apex_z: f64,
+    /// Vertical speed [m/s] (negative = in).
+    pub v: f64,
+}
+
+impl Penetrometer {
+    /// Circumradius of the octagon [m].
+    pub fn circumradius(&self) -> f64 {
+        self.inradius / (PI / 8.0).cos()
+    }
+    /// Half side s/2 of the octagon [m] (s = 2 r tan 22.5 deg).
+    fn half_side(&self) -> f64 {
+        self.inradius * (PI / 8.0).tan()
+    }
+
+    /// Signed distance from `p` to the surface (negative inside) and the outward unit normal
+    /// at the closest point.
+    pub fn signed_distance(&self, p: Vec3) -> (f64, Vec3) {
+        // Fold the azimuth into [0, 22.5 deg] around face 0 (normal +x): by the 8-fold
+        // dihedral symmetry the closest feature is then on face 0 of the prism or the tip.
+        let rho = (p[0] * p[0] + p[1] * p[1]).sqrt();
+        let theta = p[1].atan2(p[0]);
+        let sector = (theta / (PI / 4.0)).round();
+        let mut t = theta - sector * PI / 4.0;
+        let flip = t < 0.0;
+        if flip {
+            t = -t;
+        }
+        let q = [rho * t.cos(), rho * t.sin(), p[2]];
+        let (r, hs, zb, za) = (
+            self.inradius,
+            self.half_side(),
+            self.apex_z + self.tip_length,
+            self.apex_z,
+        );
+        // Outward normal of pyramid face 0: perpendicular to the slope (r, 0, tip).
+        let l = (r * r + self.tip_length * self.tip_length).sqrt();
+        let n_tip = [self.tip_length / l, 0.0, -r / l];
+        let d_prism = q[0] - r;
+        let d_tip = dot(sub(q, [0.0, 0.0, za]), n_tip);
+        let (dist, nq) = if d_prism <= 0.0 && d_tip <= 0.0 {
+            // Inside a convex solid the nearest face is the one whose plane is nearest.
+            if d_prism >= d_tip {
+                (d_prism, [1.0, 0.0, 0.0])
+            } else {
+                (d_tip, n_tip)
+            }
+        } else {
+            let rect = [r, q[1].clamp(-hs, hs), q[2].max(zb)];
+            let tri = closest_on_triangle(q, [0.0, 0.0, za], [r, -hs, zb], [r, hs, zb]);
+            let (dr, dt) = (norm(sub(q, rect)), norm(sub(q, tri)));
+            let (c, d) = if dr <= dt { (rect, dr) } else { (tri, dt) };
+            let n = if d > 0.0 {
+                scale(sub(q, c), 1.0 / d)
+            } else {
+                [1.0, 0.0, 0.0]
+            };
+            (d, n)
+        };
+        // Unfold the normal.
+        let ny = if flip { -nq[1] } else { nq[1] };
+        let a = sector * PI / 4.0;
+        let (s, c) = a.sin_cos();
+        (dist, [c * nq[0] - s * ny, s * nq[0] + c * ny, nq[2]])
+    }
+}
+
+/// Closest point on triangle abc to p (Ericson, Real-Time Collision Detection, 5.1.5).
+fn closest_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
+    let ab = sub(b, a);
+    let ac = sub(c, a);
+    let ap = sub(p, a);
+    let d1 = dot(ab, ap);
+    let d2 = dot(ac, ap);
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = sub(p, b);
+    let d3 = dot(ab, bp);
+    let d4 = dot(ac, bp);
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        let v = d1 / (d1 - d3);
+        return [a[0] + v * ab[0], a[1] + v * ab[1], a[2] + v * ab[2]];
+    }
+    let cp = sub(p, c);
+    let d5 = dot(ab, cp);
+    let d6 = dot(ac, cp);
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        let w = d2 / (d2 - d6);
+        return [a[0] + w * ac[0], a[1] + w * ac[1], a[2] + w * ac[2]];
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return [
+            b[0] + w * (c[0] - b[0]),
+            b[1] + w * (c[1] - b[1]),
+            b[2] + w * (c[2] - b[2]),
+        ];
+    }
+    let denom = 1.0 / (va + vb + vc);
+    let v = vb * denom;
+    let w = vc * denom;
+    [
+        a[0] + ab[0] * v + ac[0] * w,
+        a[1] + ab[1] * v + ac[1] * w,
+        a[2] + ab[2] * v + ac[2] * w,
+    ]
+}
+
+/// All walls of a run.
+#[derive(Clone, Debug)]
+pub struct Walls {
+    pub bottom: Option<f64>,
+    pub top: Option<TopWall>,
+    pub side: Side,
+    pub penetrometer: Option<Penetrometer>,
+}
+
+/// One wall contact seen from the particle: overlap, unit normal towards the wall, wall
+/// velocity.
+#[derive(Clone, Copy, Debug)]
+pub struct WallGap {
+    pub delta: f64,
+    pub n: Vec3,
+    pub v_wall: Vec3,
+}
+
+impl Walls {
+    /// The wall gap of a sphere (centre x, radius r) for wall slot `slot`, if the wall exists
+    /// and is near enough to matter (`reach` = how far apart still counts, for adhesion).
+    #[inline]
+    pub fn gap(&self, slot: usize, x: Vec3, r: f64, reach: f64) -> Option<WallGap> {
+        let g = match slot {
+            BOTTOM => {
+                let z0 = self.bottom?;
+                WallGap {
+                    delta: r - (x[2] - z0),
+                    n: [0.0, 0.0, -1.0],
+                    v_wall: [0.0; 3],
+                }
+            }
+            TOP => {
+                let t = self.top.as_ref()?;
+                if t.hole_radius > 0.0 && x[0] * x[0] + x[1] * x[1] < t.hole_radius * t.hole_radius
+                {
+                    return None;
+                }
+                WallGap {
+                    delta: r - (t.z - x[2]),
+                    n: [0.0, 0.0, 1.0],
+                    v_wall: [0.0, 0.0, t.v],
+                }
+            }
+            PENETROMETER => {
+                let p = self.penetrometer.as_ref()?;
+                let rho2 = x[0] * x[0] + x[1] * x[1];
+                let far = p.circumradius() + r + reach;
+                if rho2 > far * far || x[2] + r + reach < p.apex_z {
+                    return None;
+                }
+                let (d, n_out) = p.signed_distance(x);
+                WallGap {
+                    delta: r - d,
+                    n: scale(n_out, -1.0),
+                    v_wall: [0.0, 0.0, p.v],
+                }
+            }
+            s => match &self.side {
+                Side::None => return None,
+                Side::Cylinder { radius } => {
+                    if s != SIDE0 {
+                        return None;
+                    }
+                    let rho = (x[0] * x[0] + x[1] * x[1]).sqrt();
+                    if rho == 0.0 {
+                        return None;
+                    }
+                    WallGap {
+                        delta: r - (radius - rho),
+                        n: [x[0] / rho, x[1] / rho, 0.0],
+                        v_wall: [0.0; 3],
+                    }
+                }
+                Side::Box { min, max } => {
+                    let k = s - SIDE0;
+                    let (axis, lower) = (k / 2, k % 2 == 0);
+                    let (dist, sign) = if lower {
+                        (x[axis] - min[axis], -1.0)
+                    } else {
+                        (max[axis] - x[axis], 1.0)
+                    };
+                    let mut n = [0.0; 3];
+                    n[axis] = sign;
+                    WallGap {
+                        delta: r - dist,
+                        n,
+                        v_wall: [0.0; 3],
+                    }
+                }
+            },
+        };
+        (g.delta >= -reach).then_some(g)
+    }
+
+    /// True when the sphere centre is outside the container (a particle crossed a wall).
+    pub fn outside(&self, x: Vec3) -> bool {
+        if let Some(z0) = self.bottom {
+            if x[2] < z0 {
+                return true;
+            }
+        }
+        if let Some(t) = &self.top {
+            let in_hole = x[0] * x[0] + x[1] * x[1] < t.hole_radius * t.hole_radius;
+            if x[2] > t.z && !in_hole {
+                return true;
+            }
+        }
+        match &self.side {
+            Side::None => false,
+            Side::Cylinder { radius } => x[0] * x[0] + x[1] * x[1] > radius * radius,
+            Side::Box { min, max } => {
+                x[0] < min[0] || x[0] > max[0] || x[1] < min[1] || x[1] > max[1]
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    fn pen() -> Penetrometer {
+        Penetrometer {
+            inradius: 0.7e-3,
+            tip_length: 1e-3,
+            apex_z: 0.0,
+            v: 0.0,
+        }
+    }
+    #[test]
+    fn octagon_faces_and_tip() {
+        let p = pen();
+        // On the +x face, 0.1 mm out, above the tip.
+        let (d, n) = p.signed_distance([0.8e-3, 0.0, 5e-3]);
+        assert!((d - 0.1e-3).abs() < 1e-12 && (n[0] - 1.0).abs() < 1e-12);
+        // Same on the face at 45 degrees (symmetry).
+        let c = (PI / 4.0).cos();
+        let (d, n) = p.signed_distance([0.8e-3 * c, 0.8e-3 * c, 5e-3]);
+        assert!((d - 0.1e-3).abs() < 1e-12 && (n[0] - c).abs() < 1e-12 && (n[1] - c).abs() < 1e-12);
+        // Below the apex on the axis: the apex is the closest point.
+        let (d, n) = p.signed_distance([0.0, 0.0, -0.2e-3]);
+        assert!((d - 0.2e-3).abs() < 1e-12 && (n[2] + 1.0).abs() < 1e-12);
+        // Inside the body: negative distance to the nearest face.
+        let (d, _) = p.signed_distance([0.5e-3, 0.0, 5e-3]);
+        assert!((d + 0.2e-3).abs() < 1e-12);
+        // Out past a vertical edge (22.5 deg): distance to the edge line.
+        let rc = p.circumradius();
+        let a = PI / 8.0;
+        let (d, _) = p.signed_distance([(rc + 1e-4) * a.cos(), (rc + 1e-4) * a.sin(), 5e-3]);
+        assert!((d - 1e-4).abs() < 1e-10, "{d}");
+    }
+}

@@ -1,0 +1,169 @@
+//! What a run writes to its output directory: summary.json (rewritten after every stage, so
+//! it survives a failure), rings.csv, VTK particle files and the time histories.
+use crate::error::{GritError, Result};
+use crate::post::RingRow;
+use serde::Serialize;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct StageSummary {
+    pub stage: String,
+    pub index: usize,
+    /// "done" or the reason the run stopped.
+    pub status: String,
+    pub end_time: f64,
+    pub steps: u64,
+    pub wall_clock_s: f64,
+    /// Vertical stress on the top wall [Pa].
+    pub stress: f64,
+    pub top_wall_z: f64,
+    /// Bulk porosity of the sample between the bottom and top walls.
+    pub porosity: f64,
+    pub particles: usize,
+    pub bonds: u64,
+    pub contacts: u64,
+    pub coordination_number: f64,
+    /// Mean N_b per size class (Table 5-3).
+    pub class_n_b: Vec<f64>,
+    pub rms_speed: f64,
+    pub max_overlap_ratio: f64,
+    /// Notes from the stage (criterion met, warnings).
+    pub notes: Vec<String>,
+}
+
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct RunSummary {
+    pub case: String,
+    pub backend: String,
+    pub threads: usize,
+    pub dt: f64,
+    pub rayleigh_time: f64,
+    pub dt_over_rayleigh: f64,
+    pub particles: usize,
+    pub stages: Vec<StageSummary>,
+    /// Seconds per particle-step over the whole run.
+    pub seconds_per_particle_step: f64,
+    pub warnings: Vec<String>,
+    /// Table 5-3: change of mean N_b per class over the perforation [%] (Eq. 5.4).
+    pub perforation_delta_n_b_percent: Vec<f64>,
+    pub status: String,
+}
+
+pub struct OutputDir {
+    pub dir: PathBuf,
+    rings: BufWriter<File>,
+    histories: Option<BufWriter<File>>,
+    contacts: Option<BufWriter<File>>,
+}
+
+fn create(path: &Path) -> Result<BufWriter<File>> {
+    File::create(path)
+        .map(BufWriter::new)
+        .map_err(|e| GritError::io(format!("When creating {}", path.display()), e))
+}
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> GritError + '_ {
+    move |e| GritError::io(format!("When writing {}", path.display()), e)
+}
+
+impl OutputDir {
+    pub fn create(dir: &Path, particle_history: bool, contact_history: bool) -> Result<OutputDir> {
+        std::fs::create_dir_all(dir.join("vtk"))
+            .map_err(|e| GritError::io(format!("When creating {}", dir.display()), e))?;
+        let mut rings = create(&dir.join("rings.csv"))?;
+        writeln!(
+            rings,
+            "time,stage,label,ring,r_inner,r_outer,count,porosity,n_b,n_c,n_t"
+        )
+        .map_err(io(dir))?;
+        let histories = if particle_history {
+            let mut w = create(&dir.join("particle_history.csv"))?;
+            writeln!(w, "time,id,x,y,z,vx,vy,vz,fx,fy,fz").map_err(io(dir))?;
+            Some(w)
+        } else {
+            None
+        };
+        let contacts = if contact_history {
+            let mut w = create(&dir.join("contact_history.csv"))?;
+            writeln!(w, "time,id_a,id_b,overlap,normal_force,state").map_err(io(dir))?;
+            Some(w)
+        } else {
+            None
+        };
+        Ok(OutputDir {
+            dir: dir.to_path_buf(),
+            rings,
+            histories,
+            contacts,
+        })
+    }
+
+    pub fn rings(&mut self, time: f64, stage: &str, label: &str, rows: &[RingRow]) -> Result<()> {
+        let path = self.dir.join("rings.csv");
+        for r in rows {
+            writeln!(
+                self.rings,
+                "{time:.9e},{stage},{label},{},{:.6e},{:.6e},{},{:.6},{:.4},{:.4},{:.4}",
+                r.ring, r.r_inner, r.r_outer, r.count, r.porosity, r.n_b, r.n_c, r.n_t
+            )
+            .map_err(io(&path))?;
+        }
+        self.rings.flush().map_err(io(&path))
+    }
+
+    pub fn particle_row(
+        &mut self,
+        time: f64,
+        id: u64,
+        x: [f64; 3],
+        v: [f64; 3],
+        f: [f64; 3],
+    ) -> Result<()> {
+        if let Some(w) = &mut self.histories {
+            writeln!(
+                w,
+                "{time:.9e},{id},{:.12e},{:.12e},{:.12e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
+                x[0], x[1], x[2], v[0], v[1], v[2], f[0], f[1], f[2]
+            )
+            .map_err(io(&self.dir))?;
+        }
+        Ok(())
+    }
+
+    pub fn contact_row(
+        &mut self,
+        time: f64,
+        a: u64,
+        b: u64,
+        overlap: f64,
+        force: f64,
+        state: &str,
+    ) -> Result<()> {
+        if let Some(w) = &mut self.contacts {
+            writeln!(w, "{time:.9e},{a},{b},{overlap:.12e},{force:.12e},{state}")
+                .map_err(io(&self.dir))?;
+        }
+        Ok(())
+    }
+
+    pub fn flush(&mut self) -> Result<()> {
+        let dir = self.dir.clone();
+        for w in [self.histories.as_mut(), self.contacts.as_mut()]
+            .into_iter()
+            .flatten()
+        {
+            w.flush().map_err(io(&dir))?;
+        }
+        Ok(())
+    }
+
+    pub fn summary(&self, s: &RunSummary) -> Result<()> {
+        let path = self.dir.join("summary.json");
+        let tmp = self.dir.join("summary.json.tmp");
+        let text = serde_json::to_string_pretty(s).expect("summary serialises");
+        std::fs::write(&tmp, text).map_err(io(&tmp))?;
+        std::fs::rename(&tmp, &path).map_err(io(&path))
+    }
+}

@@ -1,0 +1,124 @@
+//! Building the native DEM of a case: particles (generated or listed), walls, contact laws.
+use crate::case::{Case, Container, Stage};
+use crate::dem::contact::ContactLaw;
+use crate::dem::generate::generate;
+use crate::dem::params::{time_step, TimeStep};
+use crate::dem::particles::ParticleSet;
+use crate::dem::walls::{Side, TopWall, Walls};
+use crate::dem::NativeDem;
+use crate::error::Result;
+use std::f64::consts::PI;
+
+/// The sample geometry used by the post-processing.
+#[derive(Clone, Copy, Debug)]
+pub struct Sample {
+    /// Radius of the rings' outer edge [m] (cylinder radius; half the smaller box side).
+    pub radius: f64,
+    /// Cross-section area under the top wall [m^2].
+    pub area: f64,
+    pub z_bottom: f64,
+}
+
+pub fn native_from_case(case: &Case) -> Result<(NativeDem, TimeStep, Sample)> {
+    let ts = time_step(case)?;
+    let m = &case.material;
+    let mut particles = ParticleSet::default();
+    match case.stages.first() {
+        Some(Stage::Generate {
+            fill_height,
+            max_attempts,
+        }) => {
+            for (k, (class, x, r)) in generate(case, *fill_height, *max_attempts)?
+                .into_iter()
+                .enumerate()
+            {
+                particles.push(k as u64, class, x, [0.0; 3], [0.0; 3], r, m.density, false);
+            }
+        }
+        _ => {
+            for (k, s) in case.particles.list.iter().enumerate() {
+                particles.push(
+                    k as u64,
+                    u16::MAX,
+                    s.position,
+                    s.velocity,
+                    s.angular_velocity,
+                    s.radius,
+                    m.density,
+                    s.fixed,
+                );
+            }
+        }
+    }
+    let (walls, sample) = match &case.container {
+        Container::Cylinder { diameter, height } => {
+            let r = 0.5 * diameter;
+            (
+                Walls {
+                    bottom: Some(0.0),
+                    top: Some(TopWall {
+                        z: *height,
+                        v: 0.0,
+                        hole_radius: 0.0,
+                    }),
+                    side: Side::Cylinder { radius: r },
+                    penetrometer: None,
+                },
+                Sample {
+                    radius: r,
+                    area: PI * r * r,
+                    z_bottom: 0.0,
+                },
+            )
+        }
+        Container::Box { min, max } => (
+            Walls {
+                bottom: Some(min[2]),
+                top: Some(TopWall {
+                    z: max[2],
+                    v: 0.0,
+                    hole_radius: 0.0,
+                }),
+                side: Side::Box {
+                    min: [min[0], min[1]],
+                    max: [max[0], max[1]],
+                },
+                penetrometer: None,
+            },
+            Sample {
+                radius: 0.5 * (max[0] - min[0]).min(max[1] - min[1]),
+                area: (max[0] - min[0]) * (max[1] - min[1]),
+                z_bottom: min[2],
+            },
+        ),
+        Container::None => (
+            Walls {
+                bottom: None,
+                top: None,
+                side: Side::None,
+                penetrometer: None,
+            },
+            Sample {
+                radius: 0.0,
+                area: 0.0,
+                z_bottom: 0.0,
+            },
+        ),
+    };
+    let law = ContactLaw::new(m);
+    let mut wall_law = law;
+    if !case.dem.wall_adhesion {
+        wall_law.w = 0.0;
+    }
+    let skin = case.dem.skin * case.min_radius();
+    let dem = NativeDem::new(
+        particles,
+        law,
+        wall_law,
+        walls,
+        case.dem.gravity,
+        ts.dt,
+        skin,
+    );
+    Ok((dem, ts, sample))
+}
