@@ -211,11 +211,17 @@ pub enum Stage {
         target_stress: f64,
         #[serde(default = "default_tolerance")]
         tolerance: f64,
-        /// Top wall speed limit [m/s].
+        /// Top wall speed [m/s] while the stress is below `approach_fraction` of the target
+        /// (loose packing), and the speed limit of the servo.
         max_wall_speed: f64,
-        /// Servo gain: wall speed = gain * max_wall_speed * (target - stress) / target.
+        /// Servo gain [m/s]: wall speed = gain * (target - stress) / target once the stress has
+        /// reached `approach_fraction` of the target. Keep gain * sample height / (stiffness)
+        /// slower than the elastic wave transit: about 0.1 m/s for a mm-high sand sample at 1 MPa.
         #[serde(default = "default_gain")]
         gain: f64,
+        /// Fraction of the target stress below which the wall approaches at max_wall_speed.
+        #[serde(default = "default_approach")]
+        approach_fraction: f64,
         #[serde(default = "default_rest_speed")]
         rest_speed: f64,
         /// Steps the criterion must hold before the stage ends.
@@ -252,7 +258,10 @@ fn default_tolerance() -> f64 {
     0.02
 }
 fn default_gain() -> f64 {
-    1.0
+    0.1
+}
+fn default_approach() -> f64 {
+    0.05
 }
 fn default_hold() -> u64 {
     200

@@ -107,6 +107,14 @@ impl NativeDem {
         self.compute_forces();
     }
 
+    /// Take the penetrometer out of the run (and forget its contacts).
+    pub fn remove_penetrometer(&mut self) {
+        self.walls.penetrometer = None;
+        for h in self.wall_hist.chunks_mut(N_SLOTS) {
+            h[super::walls::PENETROMETER] = ContactHistory::default();
+        }
+    }
+
     /// Forces and torques on every particle at the current positions and velocities.
     pub fn compute_forces(&mut self) {
         let t0 = Instant::now();
@@ -189,6 +197,7 @@ impl NativeDem {
         let wall_law = self.wall_law;
         let g = self.gravity;
         let reach = self.wall_reach;
+        let slots = walls.active_slots();
         let ParticleSet {
             x,
             v,
@@ -233,7 +242,8 @@ impl NativeDem {
                     }
                 }
                 let mut fz = (0.0, 0.0);
-                for (slot, h) in wh.iter_mut().enumerate() {
+                for &slot in &slots {
+                    let h = &mut wh[slot];
                     let Some(gap) = walls.gap(slot, x[i], r[i], reach) else {
                         if h.state != ContactState::Open {
                             *h = ContactHistory::default();

@@ -247,6 +247,26 @@ impl Walls {
         (g.delta >= -reach).then_some(g)
     }
 
+    /// The wall slots that exist, in slot order.
+    pub fn active_slots(&self) -> Vec<usize> {
+        let mut v = Vec::with_capacity(N_SLOTS);
+        if self.bottom.is_some() {
+            v.push(BOTTOM);
+        }
+        if self.top.is_some() {
+            v.push(TOP);
+        }
+        match self.side {
+            Side::None => {}
+            Side::Cylinder { .. } => v.push(SIDE0),
+            Side::Box { .. } => v.extend(SIDE0..SIDE0 + 4),
+        }
+        if self.penetrometer.is_some() {
+            v.push(PENETROMETER);
+        }
+        v
+    }
+
     /// True when the sphere centre is outside the container (a particle crossed a wall).
     pub fn outside(&self, x: Vec3) -> bool {
         if let Some(z0) = self.bottom {

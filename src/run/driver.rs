@@ -452,10 +452,12 @@ impl<'a> Driver<'a> {
                 tolerance,
                 max_wall_speed,
                 gain,
+                approach_fraction,
                 rest_speed,
                 hold_steps,
                 max_steps,
             } => {
+                let approach = *approach_fraction;
                 let (st, tol, vmax, k, rest, hold) = (
                     *target_stress,
                     *tolerance,
@@ -469,7 +471,7 @@ impl<'a> Driver<'a> {
                     let sigma = d.stress();
                     let err = (st - sigma) / st;
                     if let Some(t) = &mut d.dem.walls.top {
-                        t.v = -(k * vmax * err).clamp(-vmax, vmax);
+                        t.v = if sigma < approach * st { -vmax } else { -(k * err).clamp(-vmax, vmax) };
                     }
                     if err.abs() < tol && d.dem.rms_speed() < rest {
                         held += 1;
@@ -601,7 +603,7 @@ impl<'a> Driver<'a> {
                 Phase::Out => {
                     let p = d.dem.walls.penetrometer.as_ref().expect("set above");
                     if p.apex_z >= start_z {
-                        d.dem.walls.penetrometer = None;
+                        d.dem.remove_penetrometer();
                         phase = Phase::Relax(step);
                     }
                 }

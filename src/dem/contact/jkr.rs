@@ -33,37 +33,38 @@ pub fn pull_off(r_eff: f64, w: f64) -> f64 {
     1.5 * PI * w * r_eff
 }
 
-/// Contact radius on the stable branch (a >= a_D) for overlap `delta` >= delta_D.
-/// `a_guess` (the last step's value, 0 if none) warm-starts the Newton iteration.
+/// c = sqrt(2 pi w / Y*), the constant of the overlap relation in s = sqrt(a).
+pub fn overlap_constant(y_eff: f64, w: f64) -> f64 {
+    (2.0 * PI * w / y_eff).sqrt()
+}
+
+/// sqrt of the contact radius on the stable branch (a >= a_D) for overlap `delta` >= delta_D.
+/// `s_guess` (the last step's value, 0 if none) warm-starts the Newton iteration.
 ///
-/// With s = sqrt(a) the overlap relation is the quartic f(s) = s^4 - R* c s - R* delta = 0,
-/// c = sqrt(2 pi w / Y*). f is convex, so Newton from any point right of the root decreases
-/// monotonically onto it. s0 = max((2 R* c)^(1/3), (2 R* delta)^(1/4)) is right of the root.
+/// With s = sqrt(a) the overlap relation is the quartic f(s) = s^4 - R* c s - R* delta = 0.
+/// f is convex, so Newton from any point right of the root decreases monotonically onto it,
+/// and one step from a point left of it (with f' > 0) lands right of it.
+/// s0 = max((2 R* c)^(1/3), (2 R* delta)^(1/4)) is right of the root. The iteration stops when
+/// Newton's estimate of the error left after the step, f''/(2 f') ds^2 = 6 s^2 ds^2 / f',
+/// is below 1e-13 s (this also holds near D, where f' -> 0).
 #[inline]
-pub fn contact_radius(delta: f64, r_eff: f64, y_eff: f64, w: f64, a_guess: f64) -> f64 {
-    let c = (2.0 * PI * w / y_eff).sqrt();
+pub fn solve_sqrt_a(delta: f64, r_eff: f64, c: f64, s_guess: f64) -> f64 {
     let rc = r_eff * c;
     let rd = r_eff * delta;
-    let f = |s: f64| s * s * s * s - rc * s - rd;
-    // A warm start right of s_D (f' > 0) also works from left of the root: by convexity the
-    // first Newton step lands right of it.
-    let mut s = a_guess.sqrt();
+    let mut s = s_guess;
     if !(s > 0.0 && 4.0 * s * s * s >= 1.5 * rc) {
         s = (2.0 * rc).cbrt().max((2.0 * rd.max(0.0)).sqrt().sqrt());
-    } else if f(s) < 0.0 {
-        s -= f(s) / (4.0 * s * s * s - rc);
     }
     for _ in 0..60 {
-        let fs = f(s);
-        let ds = fs / (4.0 * s * s * s - rc);
-        let next = s - ds;
-        if !(next < s) || ds <= 1e-15 * s {
-            s = next.min(s);
+        let s3 = s * s * s;
+        let fp = 4.0 * s3 - rc;
+        let ds = (s3 * s - rc * s - rd) / fp;
+        s -= ds;
+        if 6.0 * s * ds * ds <= 1e-13 * fp {
             break;
         }
-        s = next;
     }
-    s * s
+    s
 }
 
 #[cfg(test)]
@@ -80,7 +81,8 @@ mod tests {
             let a = ad * (1.0 + 0.05 * k as f64);
             let d = overlap(a, R, Y, W);
             for guess in [0.0, a * 1.3, a * 0.9] {
-                let got = contact_radius(d, R, Y, W, guess);
+                let s = solve_sqrt_a(d, R, overlap_constant(Y, W), guess.sqrt());
+                let got = s * s;
                 assert!(
                     ((got - a) / a).abs() < 1e-9,
                     "a={a} got={got} guess={guess}"
@@ -97,7 +99,8 @@ mod tests {
         // delta_C = -a_C^2 / (3 R*)
         let dc = overlap(ac, R, Y, W);
         assert!(((dc + ac * ac / (3.0 * R)) / dc).abs() < 1e-12);
-        let a0 = contact_radius(0.0, R, Y, W, 0.0);
+        let s0 = solve_sqrt_a(0.0, R, overlap_constant(Y, W), 0.0);
+        let a0 = s0 * s0;
         let fa = force(a0, R, Y, W);
         assert!(((fa + 8.0 / 9.0 * pull_off(R, W)) / fa).abs() < 1e-9);
     }

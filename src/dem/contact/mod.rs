@@ -32,8 +32,8 @@ pub enum ContactState {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ContactHistory {
     pub state: ContactState,
-    /// Contact radius of the last step [m] (warm start of the JKR inversion).
-    pub a: f64,
+    /// sqrt of the contact radius of the last step [m^0.5] (warm start of the JKR inversion).
+    pub sqrt_a: f64,
     /// Tangential spring [m].
     pub xi: Vec3,
     /// Overlap below which the contact breaks [m]: delta_D for original JKR, delta_C for a
@@ -60,6 +60,10 @@ pub struct ContactLaw {
     pub damp: f64,
     /// gamma_t / gamma_n = sqrt(k_t / S_n) = sqrt(4 G* / Y*).
     pub damp_t_ratio: f64,
+    /// JKR overlap constant c = sqrt(2 pi w / Y*).
+    jkr_c: f64,
+    /// JKR adhesion constant sqrt(8 pi w Y*): the adhesive force is this times a^(3/2).
+    jkr_k: f64,
     /// Contacts formed from now on are Hertz (after the cement stage).
     pub cemented: bool,
 }
@@ -78,6 +82,8 @@ impl ContactLaw {
             mu: m.friction,
             damp: -2.0 * (5.0f64 / 6.0).sqrt() * beta,
             damp_t_ratio: (4.0 * g_eff / y_eff).sqrt(),
+            jkr_c: jkr::overlap_constant(y_eff, m.surface_energy),
+            jkr_k: (8.0 * std::f64::consts::PI * m.surface_energy * y_eff).sqrt(),
             cemented: false,
         }
     }
@@ -127,13 +133,14 @@ impl ContactLaw {
         }
         if h.state == Hertz {
             let a = hertz::contact_radius(delta, r_eff);
-            h.a = a;
             let f = hertz::force(a, r_eff, self.y_eff);
             Some((f, f, a))
         } else {
-            let a = jkr::contact_radius(delta, r_eff, self.y_eff, self.w, h.a);
-            h.a = a;
-            let f = jkr::force(a, r_eff, self.y_eff, self.w);
+            let s = jkr::solve_sqrt_a(delta, r_eff, self.jkr_c, h.sqrt_a);
+            h.sqrt_a = s;
+            let a = s * s;
+            // jkr::force with sqrt(8 pi w Y* a^3) = jkr_k a s.
+            let f = 4.0 * self.y_eff * a * a * a / (3.0 * r_eff) - self.jkr_k * a * s;
             // JKR-consistent Coulomb limit (Thornton & Yin 1991): mu |F + 2 F_C|.
             Some((f, f + 2.0 * jkr::pull_off(r_eff, self.w), a))
         }

@@ -1,39 +1,27 @@
 //! Tangential spring with Coulomb limit (thesis Eq. 3.7), LIGGGHTS `tangential history`
 //! conventions: the spring xi is the integral of the tangential slip velocity, turned into
 //! the current tangent plane every step with its length kept; stiffness k_t = 8 G* a.
-use crate::dem::vec3::{dot, norm, scale, sub};
+use crate::dem::vec3::{dot, scale, sub};
 use crate::dem::Vec3;
 
 /// Advance the spring `xi` by one step and return the tangential force on particle i.
 /// `f_max` is the Coulomb limit mu * F_lim; above it the spring is cut back to the limit and
 /// the dashpot drops out (sliding).
 #[inline]
-pub fn force(
-    xi: &mut Vec3,
-    n: Vec3,
-    v_t: Vec3,
-    k_t: f64,
-    gamma_t: f64,
-    f_max: f64,
-    dt: f64,
-) -> Vec3 {
-    let len0 = norm(*xi);
-    if len0 > 0.0 {
+pub fn force(xi: &mut Vec3, n: Vec3, v_t: Vec3, k_t: f64, gamma_t: f64, f_max: f64, dt: f64) -> Vec3 {
+    let len0_sq = dot(*xi, *xi);
+    if len0_sq > 0.0 {
         let rotated = sub(*xi, scale(n, dot(*xi, n)));
-        let len1 = norm(rotated);
-        *xi = if len1 > 0.0 {
-            scale(rotated, len0 / len1)
-        } else {
-            [0.0; 3]
-        };
+        let len1_sq = dot(rotated, rotated);
+        *xi = if len1_sq > 0.0 { scale(rotated, (len0_sq / len1_sq).sqrt()) } else { [0.0; 3] };
     }
     for k in 0..3 {
         xi[k] += v_t[k] * dt;
     }
-    let spring = k_t * norm(*xi);
-    if spring > f_max {
-        let cut = if spring > 0.0 { f_max / spring } else { 0.0 };
-        *xi = scale(*xi, cut);
+    let xi_sq = dot(*xi, *xi);
+    if k_t * k_t * xi_sq > f_max * f_max {
+        let spring = k_t * xi_sq.sqrt();
+        *xi = scale(*xi, f_max / spring);
         scale(*xi, -k_t)
     } else {
         [
