@@ -4,3 +4,6 @@ pub mod dem;
 pub mod error;
 pub mod post;
 pub mod run;
+pub mod mesh;
+pub mod fluid;
+pub mod coupling;

@@ -1,0 +1,14 @@
+//! Finite-volume mesh in OpenFOAM polyMesh layout, its ASCII I/O, and the generators of the
+//! sample cylinder (O-grid) and of test boxes.
+pub mod cell_size;
+pub mod hex_builder;
+pub mod io;
+pub mod ogrid;
+pub mod poly_mesh;
+pub mod vec3;
+
+pub use cell_size::{CellSizeCheck, CellSizeVerdict};
+pub use hex_builder::{box_mesh, build_hex_mesh, graded_nodes};
+pub use io::{read_poly_mesh, write_poly_mesh};
+pub use ogrid::{AnnulusParams, OGridParams};
+pub use poly_mesh::{Patch, PatchKind, PolyMesh};
