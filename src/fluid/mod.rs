@@ -1,1 +1,11 @@
-//! fluid
+//! Native finite-volume fluid solver for CFD-DEM model A: incompressible PISO with void
+//! fraction and implicit drag on the polyMesh ([`piso`]), its LDU linear solvers
+//! ([`matrix`]), the backend trait ([`backend`]) and the fluid validation suite ([`validate`]).
+pub mod backend;
+pub mod matrix;
+pub mod piso;
+pub mod validate;
+
+pub use backend::{CouplingFields, FluidBackend, StepReport};
+pub use matrix::{SolveStats, SolverControls};
+pub use piso::{sample_bcs, Convection, FluidBc, FluidProps, NativeFluid, PisoControls};

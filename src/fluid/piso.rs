@@ -1,0 +1,894 @@
+//! Native incompressible PISO for CFD-DEM model A (thesis Eq. 3.14, Zhou et al. 2010), on the
+//! polyMesh, in the manner of CFDEM's `cfdemSolverPiso` (model "A"):
+//!
+//! ```text
+//! UEqn:  ρ [ddt(ε, U) + div(φ, U)] - laplacian(ε μ, U) + Sp(K_sl, U)
+//!            == -ε grad(p_rgh) + K_sl U_s + f_explicit
+//! rAU   = V / A(UEqn)                       (K_sl is in A, so rAU = rAU0 / (1 + rAU0 K_sl))
+//! HbyA  = H(UEqn) / A
+//! φHbyA = interpolate(ε) (interpolate(HbyA) · S) + ddtCorr
+//! pEqn:  laplacian(interpolate(ε² rAU), p_rgh) == div(φHbyA) + ddt(ε)
+//! φ     = φHbyA - pEqn.flux();   U = HbyA - rAU ε grad(p_rgh)
+//! ```
+//!
+//! φ is the superficial (ε-weighted) volumetric face flux, so continuity reads
+//! ∂ε/∂t + ∇·φ = 0 (Eq. 3.14a). Gravity enters through p_rgh = p - ρ g·x, exact for constant
+//! ρ: -ε∇p + ερg = -ε∇p_rgh. The accessors return the full pressure p and its gradient.
+//! The stress term is written ∇·(ε μ ∇U) (CFDEM's form of ε∇·τ, conservative); the
+//! viscous force on particles uses the fluid stress τ = μ(∇U + ∇Uᵀ), see [`NativeFluid::div_tau`].
+//!
+//! Time: implicit Euler; convection: Gauss linear (default) or upwind; Laplacian: Gauss linear
+//! corrected (explicit non-orthogonal correction with the over-relaxed vectors of
+//! [`PolyMesh`]); gradients: Gauss linear.
+use super::backend::{CouplingFields, FluidBackend, StepReport};
+use super::matrix::{bicgstab, pcg, LduAddr, LduMatrix, SolveStats, SolverControls};
+use crate::dem::Vec3;
+use crate::error::{GritError, Result};
+use crate::mesh::vec3::*;
+use crate::mesh::PolyMesh;
+
+/// Fluid properties. The thesis gives kinematic viscosity; μ = ρ ν.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FluidProps {
+    /// Density ρ [kg/m³].
+    pub rho: f64,
+    /// Kinematic viscosity ν [m²/s].
+    pub nu: f64,
+}
+
+impl FluidProps {
+    /// Water, thesis Ch. 5.3: ρ = 1000 kg/m³, ν = 1e-6 m²/s.
+    pub const WATER: FluidProps = FluidProps { rho: 1000.0, nu: 1e-6 };
+    /// Heavy oil, thesis Table 6-2 (Kenkiyak): ρ = 927.09 kg/m³, ν = 1.62e-4 m²/s.
+    pub const HEAVY_OIL: FluidProps = FluidProps { rho: 927.09, nu: 1.62e-4 };
+    /// Light oil, thesis Table 6-2 (Uzen): ρ = 849.16 kg/m³, ν = 4.12e-6 m²/s.
+    pub const LIGHT_OIL: FluidProps = FluidProps { rho: 849.16, nu: 4.12e-6 };
+    /// Dynamic viscosity μ = ρ ν [Pa s].
+    pub fn mu(&self) -> f64 {
+        self.rho * self.nu
+    }
+}
+
+/// Convection scheme of div(φ, U).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Convection {
+    /// Gauss linear (central): second order; fine at the cell Reynolds numbers of the sample.
+    #[default]
+    Linear,
+    /// Gauss upwind: first order, bounded.
+    Upwind,
+}
+
+/// PISO controls (OpenFOAM `PISO` dictionary and `fvSolution` solvers).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PisoControls {
+    /// CFD time step Δt [s] (thesis: 1e-6 s).
+    pub dt: f64,
+    /// Pressure correctors per step (OpenFOAM nCorrectors, default 2).
+    pub n_correctors: usize,
+    /// Non-orthogonal correctors per pressure corrector (0 on orthogonal meshes).
+    pub n_non_orth: usize,
+    /// Solve the momentum predictor (OpenFOAM momentumPredictor).
+    pub momentum_predictor: bool,
+    pub convection: Convection,
+    /// Rhie-Chow time-derivative consistency (OpenFOAM fvc::ddtCorr).
+    pub ddt_corr: bool,
+    /// Gravity g [m/s²].
+    pub gravity: Vec3,
+    pub p_solver: SolverControls,
+    pub u_solver: SolverControls,
+}
+
+impl Default for PisoControls {
+    fn default() -> Self {
+        PisoControls {
+            dt: 1e-6,
+            n_correctors: 2,
+            n_non_orth: 1,
+            momentum_predictor: true,
+            convection: Convection::Linear,
+            ddt_corr: true,
+            gravity: [0.0, 0.0, -9.81],
+            p_solver: SolverControls::new(1e-10, 0.0, 2000),
+            u_solver: SolverControls::new(1e-10, 0.0, 1000),
+        }
+    }
+}
+
+/// Boundary condition of one patch (U and p together).
+#[derive(Clone, Debug, PartialEq)]
+pub enum FluidBc {
+    /// Fixed velocity per patch face [m/s]; zero-gradient pressure.
+    Inlet(Vec<Vec3>),
+    /// No-slip wall: U = 0; zero-gradient pressure.
+    Wall,
+    /// Slip (symmetry) wall: zero normal velocity and zero shear; zero-gradient pressure.
+    Slip,
+    /// Fixed pressure p [Pa] (full pressure, gravity included); zero-gradient velocity.
+    Outlet(f64),
+}
+
+impl FluidBc {
+    /// Radially inward velocity of magnitude `u_in` at each face of `patch`, about the z axis
+    /// through the origin (thesis Ch. 4: injection from the side wall at constant velocity).
+    pub fn radial_inlet(mesh: &PolyMesh, patch: &str, u_in: f64) -> Result<FluidBc> {
+        let p = mesh.patch(patch).ok_or_else(|| GritError::invalid("fluid.inlet", patch, "no such patch in the mesh"))?;
+        Ok(FluidBc::Inlet(
+            p.faces()
+                .map(|f| {
+                    let c = mesh.face_centres[f];
+                    let r = (c[0] * c[0] + c[1] * c[1]).sqrt();
+                    [-u_in * c[0] / r, -u_in * c[1] / r, 0.0]
+                })
+                .collect(),
+        ))
+    }
+    /// Uniform fixed velocity on every face of `patch`.
+    pub fn uniform_inlet(mesh: &PolyMesh, patch: &str, u: Vec3) -> Result<FluidBc> {
+        let p = mesh.patch(patch).ok_or_else(|| GritError::invalid("fluid.inlet", patch, "no such patch in the mesh"))?;
+        Ok(FluidBc::Inlet(vec![u; p.size]))
+    }
+}
+
+/// Boundary conditions of the sand-production sample (thesis Table 4-1, Fig. 4.2 and 6.2):
+/// `inlet` radially inward at `u_in`, `outlet` at fixed pressure `p_out`, every other patch a
+/// no-slip wall.
+pub fn sample_bcs(mesh: &PolyMesh, u_in: f64, p_out: f64) -> Result<Vec<FluidBc>> {
+    mesh.patches
+        .iter()
+        .map(|p| match p.name.as_str() {
+            "inlet" => FluidBc::radial_inlet(mesh, "inlet", u_in),
+            "outlet" => Ok(FluidBc::Outlet(p_out)),
+            _ => Ok(FluidBc::Wall),
+        })
+        .collect()
+}
+
+/// Momentum matrix for the three velocity components (shared off-diagonals).
+struct MomentumEqn {
+    m: LduMatrix,
+    source: Vec<Vec3>,
+    /// Per boundary face: implicit coefficient per component (added to the diagonal).
+    int_coeffs: Vec<Vec3>,
+    /// Per boundary face: explicit coefficient per component (added to the source).
+    bnd_coeffs: Vec<Vec3>,
+}
+
+/// The native fluid solver.
+pub struct NativeFluid {
+    mesh: PolyMesh,
+    props: FluidProps,
+    ctl: PisoControls,
+    bcs: Vec<FluidBc>,
+    /// Patch index of each boundary face.
+    bpatch: Vec<usize>,
+    /// Index of each boundary face within its patch.
+    bidx: Vec<usize>,
+    time: f64,
+    step: u64,
+    u: Vec<Vec3>,
+    u_b: Vec<Vec3>,
+    p_rgh: Vec<f64>,
+    p_rgh_b: Vec<f64>,
+    phi: Vec<f64>,
+    eps: Vec<f64>,
+    eps_old: Vec<f64>,
+    u_old: Vec<Vec3>,
+    phi_old: Vec<f64>,
+    ksl: Vec<f64>,
+    f_explicit: Vec<Vec3>,
+    u_p_avg: Vec<Vec3>,
+    // Derived outputs.
+    p_full: Vec<f64>,
+    grad_p: Vec<Vec3>,
+    div_tau: Vec<Vec3>,
+    // Scratch between stages.
+    ueqn: Option<MomentumEqn>,
+    rau: Vec<f64>,
+    report: StepReport,
+    first_step: bool,
+}
+
+impl NativeFluid {
+    /// A fluid at rest (hydrostatic pressure referred to the outlet value), ε = 1.
+    /// `bcs[i]` is the condition of `mesh.patches[i]`.
+    pub fn new(mesh: PolyMesh, props: FluidProps, bcs: Vec<FluidBc>, ctl: PisoControls) -> Result<Self> {
+        if bcs.len() != mesh.patches.len() {
+            return Err(GritError::invalid("fluid.boundary", bcs.len(), format!("one condition per patch needed ({} patches)", mesh.patches.len())));
+        }
+        for (i, bc) in bcs.iter().enumerate() {
+            if let FluidBc::Inlet(v) = bc {
+                if v.len() != mesh.patches[i].size {
+                    return Err(GritError::invalid(format!("fluid.boundary.{}", mesh.patches[i].name), v.len(), "inlet needs one velocity per face"));
+                }
+            }
+        }
+        if !(props.rho > 0.0 && props.nu > 0.0) {
+            return Err(GritError::invalid("fluid.rho/nu", format!("{} / {}", props.rho, props.nu), "must be > 0"));
+        }
+        if !(ctl.dt > 0.0) {
+            return Err(GritError::invalid("fluid.dt", ctl.dt, "must be > 0"));
+        }
+        let nc = mesh.n_cells();
+        let nf = mesh.n_faces();
+        let nb = mesh.n_boundary_faces();
+        let nif = mesh.n_internal_faces();
+        let mut bpatch = vec![0; nb];
+        let mut bidx = vec![0; nb];
+        for (pi, p) in mesh.patches.iter().enumerate() {
+            for (k, f) in p.faces().enumerate() {
+                bpatch[f - nif] = pi;
+                bidx[f - nif] = k;
+            }
+        }
+        let mut s = NativeFluid {
+            mesh,
+            props,
+            ctl,
+            bcs,
+            bpatch,
+            bidx,
+            time: 0.0,
+            step: 0,
+            u: vec![ZERO; nc],
+            u_b: vec![ZERO; nb],
+            p_rgh: vec![0.0; nc],
+            p_rgh_b: vec![0.0; nb],
+            phi: vec![0.0; nf],
+            eps: vec![1.0; nc],
+            eps_old: vec![1.0; nc],
+            u_old: vec![ZERO; nc],
+            phi_old: vec![0.0; nf],
+            ksl: vec![0.0; nc],
+            f_explicit: vec![ZERO; nc],
+            u_p_avg: vec![ZERO; nc],
+            p_full: vec![0.0; nc],
+            grad_p: vec![ZERO; nc],
+            div_tau: vec![ZERO; nc],
+            ueqn: None,
+            rau: vec![0.0; nc],
+            report: StepReport::default(),
+            first_step: true,
+        };
+        // Initial p_rgh: the mean fixed outlet value (hydrostatic state).
+        let p0 = {
+            let fixed: Vec<f64> = s.bcs.iter().enumerate().filter_map(|(i, b)| if let FluidBc::Outlet(p) = b { Some(p - s.rho_gh_face_mean(i)) } else { None }).collect();
+            if fixed.is_empty() {
+                0.0
+            } else {
+                fixed.iter().sum::<f64>() / fixed.len() as f64
+            }
+        };
+        s.p_rgh.iter_mut().for_each(|v| *v = p0);
+        s.correct_u_boundary();
+        s.correct_p_boundary();
+        s.set_boundary_flux();
+        s.update_outputs();
+        Ok(s)
+    }
+
+    fn rho_gh(&self, x: Vec3) -> f64 {
+        self.props.rho * dot(self.ctl.gravity, x)
+    }
+    fn rho_gh_face_mean(&self, patch: usize) -> f64 {
+        let p = &self.mesh.patches[patch];
+        if p.size == 0 {
+            return 0.0;
+        }
+        p.faces().map(|f| self.rho_gh(self.mesh.face_centres[f])).sum::<f64>() / p.size as f64
+    }
+    pub fn controls(&self) -> &PisoControls {
+        &self.ctl
+    }
+    pub fn controls_mut(&mut self) -> &mut PisoControls {
+        &mut self.ctl
+    }
+    pub fn props(&self) -> FluidProps {
+        self.props
+    }
+    /// Superficial face flux φ [m³/s].
+    pub fn phi(&self) -> &[f64] {
+        &self.phi
+    }
+    /// Void fraction used in the last step.
+    pub fn eps(&self) -> &[f64] {
+        &self.eps
+    }
+    /// Set the velocity field (e.g. an initial condition); boundary values and fluxes follow.
+    pub fn set_u(&mut self, u: &[Vec3]) {
+        self.u.copy_from_slice(u);
+        self.correct_u_boundary();
+        self.set_flux_from_u();
+        self.update_outputs();
+    }
+    /// Net flux through a patch [m³/s], positive out of the domain.
+    pub fn patch_flux(&self, name: &str) -> f64 {
+        self.mesh.patch(name).map(|p| p.faces().map(|f| self.phi[f]).sum()).unwrap_or(0.0)
+    }
+    /// Boundary value of the full pressure on a face of a patch.
+    pub fn boundary_p(&self, f: usize) -> f64 {
+        let b = f - self.mesh.n_internal_faces();
+        self.p_rgh_b[b] + self.rho_gh(self.mesh.face_centres[f])
+    }
+
+    // ---------------------------------------------------------------- boundary values
+    fn correct_u_boundary(&mut self) {
+        let nif = self.mesh.n_internal_faces();
+        for b in 0..self.u_b.len() {
+            let f = nif + b;
+            let c = self.mesh.owner[f];
+            self.u_b[b] = match &self.bcs[self.bpatch[b]] {
+                FluidBc::Inlet(v) => v[self.bidx[b]],
+                FluidBc::Wall => ZERO,
+                FluidBc::Slip => {
+                    let n = scale(self.mesh.face_areas[f], 1.0 / self.mesh.mag_sf[f]);
+                    sub(self.u[c], scale(n, dot(self.u[c], n)))
+                }
+                FluidBc::Outlet(_) => self.u[c],
+            };
+        }
+    }
+    fn correct_p_boundary(&mut self) {
+        let nif = self.mesh.n_internal_faces();
+        for b in 0..self.p_rgh_b.len() {
+            let f = nif + b;
+            self.p_rgh_b[b] = match &self.bcs[self.bpatch[b]] {
+                FluidBc::Outlet(p) => p - self.rho_gh(self.mesh.face_centres[f]),
+                _ => self.p_rgh[self.mesh.owner[f]],
+            };
+        }
+    }
+    fn fixed_p(&self, b: usize) -> bool {
+        matches!(self.bcs[self.bpatch[b]], FluidBc::Outlet(_))
+    }
+    /// Boundary fluxes of fixed-velocity and wall patches: φ_b = ε_b U_b · S (ε zero-gradient).
+    fn set_boundary_flux(&mut self) {
+        let nif = self.mesh.n_internal_faces();
+        for b in 0..self.u_b.len() {
+            let f = nif + b;
+            let c = self.mesh.owner[f];
+            self.phi[f] = match &self.bcs[self.bpatch[b]] {
+                FluidBc::Inlet(_) => self.eps[c] * dot(self.u_b[b], self.mesh.face_areas[f]),
+                FluidBc::Wall | FluidBc::Slip => 0.0,
+                FluidBc::Outlet(_) => self.phi[f],
+            };
+        }
+    }
+    fn set_flux_from_u(&mut self) {
+        let m = &self.mesh;
+        for f in 0..m.n_internal_faces() {
+            let (o, n) = (m.owner[f], m.neighbour[f]);
+            let w = m.weights[f];
+            let ef = w * self.eps[o] + (1.0 - w) * self.eps[n];
+            let uf = add(scale(self.u[o], w), scale(self.u[n], 1.0 - w));
+            self.phi[f] = ef * dot(uf, m.face_areas[f]);
+        }
+        let nif = m.n_internal_faces();
+        for b in 0..self.u_b.len() {
+            let f = nif + b;
+            self.phi[f] = self.eps[m.owner[f]] * dot(self.u_b[b], m.face_areas[f]);
+        }
+        self.set_boundary_flux();
+    }
+
+    // ---------------------------------------------------------------- fvc operators
+    /// Gauss linear gradient of a scalar with boundary values `vb`.
+    fn grad_scalar(&self, v: &[f64], vb: &[f64]) -> Vec<Vec3> {
+        let m = &self.mesh;
+        let mut g = vec![ZERO; m.n_cells()];
+        for f in 0..m.n_internal_faces() {
+            let (o, n) = (m.owner[f], m.neighbour[f]);
+            let w = m.weights[f];
+            let vf = w * v[o] + (1.0 - w) * v[n];
+            axpy(&mut g[o], vf, m.face_areas[f]);
+            axpy(&mut g[n], -vf, m.face_areas[f]);
+        }
+        let nif = m.n_internal_faces();
+        for (b, &vbf) in vb.iter().enumerate() {
+            let f = nif + b;
+            axpy(&mut g[m.owner[f]], vbf, m.face_areas[f]);
+        }
+        for c in 0..m.n_cells() {
+            g[c] = scale(g[c], 1.0 / m.cell_volumes[c]);
+        }
+        g
+    }
+    /// Gauss linear gradient of U: g[c][i][j] = ∂U_j/∂x_i.
+    fn grad_u(&self) -> Vec<[Vec3; 3]> {
+        let m = &self.mesh;
+        let mut g = vec![[ZERO; 3]; m.n_cells()];
+        let add_outer = |g: &mut [Vec3; 3], s: Vec3, u: Vec3, sign: f64| {
+            for i in 0..3 {
+                axpy(&mut g[i], sign * s[i], u);
+            }
+        };
+        for f in 0..m.n_internal_faces() {
+            let (o, n) = (m.owner[f], m.neighbour[f]);
+            let w = m.weights[f];
+            let uf = add(scale(self.u[o], w), scale(self.u[n], 1.0 - w));
+            add_outer(&mut g[o], m.face_areas[f], uf, 1.0);
+            add_outer(&mut g[n], m.face_areas[f], uf, -1.0);
+        }
+        let nif = m.n_internal_faces();
+        for b in 0..self.u_b.len() {
+            let f = nif + b;
+            add_outer(&mut g[m.owner[f]], m.face_areas[f], self.u_b[b], 1.0);
+        }
+        for c in 0..m.n_cells() {
+            let iv = 1.0 / m.cell_volumes[c];
+            for i in 0..3 {
+                g[c][i] = scale(g[c][i], iv);
+            }
+        }
+        g
+    }
+    // ---------------------------------------------------------------- momentum
+    fn assemble_momentum(&self) -> MomentumEqn {
+        let m = &self.mesh;
+        let nc = m.n_cells();
+        let nif = m.n_internal_faces();
+        let nb = m.n_boundary_faces();
+        let rho = self.props.rho;
+        let mu = self.props.mu();
+        let dt = self.ctl.dt;
+        let mut eq = MomentumEqn { m: LduMatrix::new(nc, nif), source: vec![ZERO; nc], int_coeffs: vec![ZERO; nb], bnd_coeffs: vec![ZERO; nb] };
+        let grad_u = if self.ctl.n_non_orth > 0 { Some(self.grad_u()) } else { None };
+        for f in 0..nif {
+            let (o, n) = (m.owner[f], m.neighbour[f]);
+            let w = m.weights[f];
+            // Convection ρ div(φ, U).
+            let phi = rho * self.phi[f];
+            let wc = match self.ctl.convection {
+                Convection::Linear => w,
+                Convection::Upwind => {
+                    if phi >= 0.0 {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                }
+            };
+            eq.m.diag[o] += phi * wc;
+            eq.m.upper[f] += phi * (1.0 - wc);
+            eq.m.lower[f] -= phi * wc;
+            eq.m.diag[n] -= phi * (1.0 - wc);
+            // Diffusion -laplacian(ε μ, U).
+            let gamma = mu * (w * self.eps[o] + (1.0 - w) * self.eps[n]);
+            let c = gamma * m.mag_sf[f] * m.delta_coeffs[f];
+            eq.m.diag[o] += c;
+            eq.m.diag[n] += c;
+            eq.m.upper[f] -= c;
+            eq.m.lower[f] -= c;
+            if let Some(g) = &grad_u {
+                let k = m.non_orth_corr[f];
+                let mut corr = ZERO;
+                for i in 0..3 {
+                    let gf = add(scale(g[o][i], w), scale(g[n][i], 1.0 - w));
+                    axpy(&mut corr, k[i], gf);
+                }
+                let corr = scale(corr, gamma * m.mag_sf[f]);
+                eq.source[o] = add(eq.source[o], corr);
+                eq.source[n] = sub(eq.source[n], corr);
+            }
+        }
+        for b in 0..nb {
+            let f = nif + b;
+            let c = m.owner[f];
+            let gamma = mu * self.eps[c];
+            let cb = gamma * m.mag_sf[f] * m.delta_coeffs[f];
+            let phi = rho * self.phi[f];
+            match &self.bcs[self.bpatch[b]] {
+                FluidBc::Inlet(_) | FluidBc::Wall => {
+                    let ub = self.u_b[b];
+                    eq.int_coeffs[b] = [cb; 3];
+                    eq.bnd_coeffs[b] = sub(scale(ub, cb), scale(ub, phi));
+                }
+                FluidBc::Outlet(_) => {
+                    eq.int_coeffs[b] = [phi; 3];
+                }
+                FluidBc::Slip => {
+                    let nrm = scale(m.face_areas[f], 1.0 / m.mag_sf[f]);
+                    let uc = self.u[c];
+                    for i in 0..3 {
+                        eq.int_coeffs[b][i] = cb * nrm[i] * nrm[i];
+                        let off: f64 = (0..3).filter(|&j| j != i).map(|j| nrm[j] * uc[j]).sum();
+                        eq.bnd_coeffs[b][i] = -cb * nrm[i] * off;
+                    }
+                }
+            }
+        }
+        for c in 0..nc {
+            let v = m.cell_volumes[c];
+            // ddt(ε, U), implicit Euler.
+            let a = rho * self.eps[c] * v / dt;
+            eq.m.diag[c] += a;
+            axpy(&mut eq.source[c], rho * self.eps_old[c] * v / dt, self.u_old[c]);
+            // Implicit drag Sp(K_sl) and its explicit partner K_sl U_s + f_explicit.
+            eq.m.diag[c] += self.ksl[c] * v;
+            axpy(&mut eq.source[c], self.ksl[c] * v, self.u_p_avg[c]);
+            axpy(&mut eq.source[c], v, self.f_explicit[c]);
+        }
+        eq
+    }
+
+    /// Per-component diagonal including the boundary implicit coefficients.
+    fn component_diag(&self, eq: &MomentumEqn, i: usize) -> Vec<f64> {
+        let nif = self.mesh.n_internal_faces();
+        let mut d = eq.m.diag.clone();
+        for b in 0..eq.int_coeffs.len() {
+            d[self.mesh.owner[nif + b]] += eq.int_coeffs[b][i];
+        }
+        d
+    }
+
+    /// A (component average, OpenFOAM cmptAv) and H of the momentum matrix at the current U.
+    fn a_and_h(&self, eq: &MomentumEqn) -> (Vec<f64>, Vec<Vec3>) {
+        let m = &self.mesh;
+        let nc = m.n_cells();
+        let nif = m.n_internal_faces();
+        let diags: Vec<Vec<f64>> = (0..3).map(|i| self.component_diag(eq, i)).collect();
+        let a: Vec<f64> = (0..nc).map(|c| (diags[0][c] + diags[1][c] + diags[2][c]) / 3.0).collect();
+        let mut h = eq.source.clone();
+        for b in 0..eq.bnd_coeffs.len() {
+            let c = m.owner[nif + b];
+            h[c] = add(h[c], eq.bnd_coeffs[b]);
+        }
+        for f in 0..nif {
+            let (o, n) = (m.owner[f], m.neighbour[f]);
+            axpy(&mut h[o], -eq.m.upper[f], self.u[n]);
+            axpy(&mut h[n], -eq.m.lower[f], self.u[o]);
+        }
+        for c in 0..nc {
+            for i in 0..3 {
+                h[c][i] -= (diags[i][c] - a[c]) * self.u[c][i];
+            }
+        }
+        (a, h)
+    }
+
+    fn check_finite(&self, what: &str) -> Result<()> {
+        let bad_u = self.u.iter().position(|u| !(u[0].is_finite() && u[1].is_finite() && u[2].is_finite()));
+        let bad_p = self.p_rgh.iter().position(|p| !p.is_finite());
+        if let Some(c) = bad_u.or(bad_p) {
+            return Err(GritError::Unstable {
+                stage: "fluid".into(),
+                step: self.step,
+                sign: format!("non-finite {} in cell {c} after {what}", if bad_u.is_some() { "velocity" } else { "pressure" }),
+                cause: "CFD time step too large for the drag coupling, or inconsistent coupling fields".into(),
+                fix: "reduce fluid dt or check eps/ksl from the coupling".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Cell velocity U = HbyA - rAU ε ∇p_rgh and the derived outputs.
+    fn update_outputs(&mut self) {
+        let m = &self.mesh;
+        let gp = self.grad_scalar(&self.p_rgh, &self.p_rgh_b);
+        let rhog = scale(self.ctl.gravity, self.props.rho);
+        self.grad_p = gp.iter().map(|&g| add(g, rhog)).collect();
+        self.p_full = (0..m.n_cells()).map(|c| self.p_rgh[c] + self.rho_gh(m.cell_centres[c])).collect();
+        self.div_tau = self.compute_div_tau();
+    }
+
+    /// ∇·τ with τ = μ(∇U + ∇Uᵀ): laplacian(μ, U) + div(μ (∇U)ᵀ), Gauss linear corrected.
+    fn compute_div_tau(&self) -> Vec<Vec3> {
+        let m = &self.mesh;
+        let mu = self.props.mu();
+        let nif = m.n_internal_faces();
+        let g = self.grad_u();
+        let mut d = vec![ZERO; m.n_cells()];
+        for f in 0..nif {
+            let (o, n) = (m.owner[f], m.neighbour[f]);
+            let w = m.weights[f];
+            let s = m.face_areas[f];
+            let mut gf = [ZERO; 3];
+            for i in 0..3 {
+                gf[i] = add(scale(g[o][i], w), scale(g[n][i], 1.0 - w));
+            }
+            // snGrad(U) |S| with non-orthogonal correction.
+            let mut flux = scale(sub(self.u[n], self.u[o]), m.delta_coeffs[f] * m.mag_sf[f]);
+            let k = m.non_orth_corr[f];
+            for i in 0..3 {
+                axpy(&mut flux, k[i] * m.mag_sf[f], gf[i]);
+            }
+            // S · (∇U)ᵀ : component j = Σ_i S_i ∂U_i/∂x_j = Σ_i S_i gf[j][i].
+            let tr = [dot(s, gf[0]), dot(s, gf[1]), dot(s, gf[2])];
+            let total = scale(add(flux, tr), mu);
+            d[o] = add(d[o], total);
+            d[n] = sub(d[n], total);
+        }
+        for b in 0..m.n_boundary_faces() {
+            let f = nif + b;
+            let c = m.owner[f];
+            let s = m.face_areas[f];
+            let flux = match &self.bcs[self.bpatch[b]] {
+                FluidBc::Outlet(_) => ZERO,
+                _ => scale(sub(self.u_b[b], self.u[c]), m.delta_coeffs[f] * m.mag_sf[f]),
+            };
+            let gc = g[c];
+            let tr = [dot(s, gc[0]), dot(s, gc[1]), dot(s, gc[2])];
+            d[c] = add(d[c], scale(add(flux, tr), mu));
+        }
+        for c in 0..m.n_cells() {
+            d[c] = scale(d[c], 1.0 / m.cell_volumes[c]);
+        }
+        d
+    }
+
+    fn courant(&mut self) {
+        let m = &self.mesh;
+        let dt = self.ctl.dt;
+        let nc = m.n_cells();
+        let mut sum_phi = vec![0.0; nc];
+        for f in 0..m.n_faces() {
+            sum_phi[m.owner[f]] += self.phi[f].abs();
+            if f < m.n_internal_faces() {
+                sum_phi[m.neighbour[f]] += self.phi[f].abs();
+            }
+        }
+        let (mut cmax, mut csum, mut fmax) = (0.0f64, 0.0, 0.0f64);
+        for c in 0..nc {
+            // Thesis Eq. 6.3: C = u_f Δt / Δx_cfd, Δx_cfd = V^(1/3).
+            let co = norm(self.u[c]) * dt / m.cell_length(c);
+            cmax = cmax.max(co);
+            csum += co;
+            fmax = fmax.max(0.5 * sum_phi[c] / m.cell_volumes[c] * dt);
+        }
+        self.report.courant_mean = csum / nc as f64;
+        self.report.courant_max = cmax;
+        self.report.courant_flux_max = fmax;
+    }
+
+    fn continuity_error(&self) -> f64 {
+        let m = &self.mesh;
+        let mut div = vec![0.0; m.n_cells()];
+        for f in 0..m.n_faces() {
+            div[m.owner[f]] += self.phi[f];
+            if f < m.n_internal_faces() {
+                div[m.neighbour[f]] -= self.phi[f];
+            }
+        }
+        let mut e: f64 = 0.0;
+        for c in 0..m.n_cells() {
+            let v = m.cell_volumes[c];
+            e = e.max(((div[c] + v * (self.eps[c] - self.eps_old[c]) / self.ctl.dt) * self.ctl.dt / v).abs());
+        }
+        e
+    }
+}
+
+impl FluidBackend for NativeFluid {
+    fn mesh(&self) -> &PolyMesh {
+        &self.mesh
+    }
+    fn time(&self) -> f64 {
+        self.time
+    }
+    fn dt(&self) -> f64 {
+        self.ctl.dt
+    }
+    fn set_dt(&mut self, dt: f64) {
+        self.ctl.dt = dt;
+    }
+    fn rho(&self) -> f64 {
+        self.props.rho
+    }
+    fn mu(&self) -> f64 {
+        self.props.mu()
+    }
+
+    fn pre_solve(&mut self, c: &CouplingFields) -> Result<()> {
+        let nc = self.mesh.n_cells();
+        c.check(nc)?;
+        if self.first_step {
+            // Start from the first void fraction: no spurious ddt(ε) on step one.
+            self.eps.copy_from_slice(&c.eps);
+            self.first_step = false;
+        }
+        self.eps_old.copy_from_slice(&self.eps);
+        self.eps.copy_from_slice(&c.eps);
+        self.ksl.copy_from_slice(&c.ksl);
+        self.f_explicit.copy_from_slice(&c.f_explicit);
+        self.u_p_avg.copy_from_slice(&c.u_p_avg);
+        self.u_old.copy_from_slice(&self.u);
+        self.phi_old.copy_from_slice(&self.phi);
+        self.time += self.ctl.dt;
+        self.step += 1;
+        self.report = StepReport { time: self.time, step: self.step, dt: self.ctl.dt, ..Default::default() };
+        // Boundary fluxes follow the new boundary void fraction.
+        self.correct_u_boundary();
+        self.set_boundary_flux();
+        Ok(())
+    }
+
+    fn momentum_predictor(&mut self) -> Result<()> {
+        let eq = self.assemble_momentum();
+        if self.ctl.momentum_predictor {
+            let m = &self.mesh;
+            let gp = self.grad_scalar(&self.p_rgh, &self.p_rgh_b);
+            let addr = LduAddr { l: &m.owner[..m.n_internal_faces()], u: &m.neighbour };
+            let nif = m.n_internal_faces();
+            let mut worst = SolveStats::default();
+            let mut unew = self.u.clone();
+            for i in 0..3 {
+                let mut mat = eq.m.clone();
+                mat.diag = self.component_diag(&eq, i);
+                let mut b: Vec<f64> = (0..m.n_cells()).map(|c| eq.source[c][i] - self.eps[c] * gp[c][i] * m.cell_volumes[c]).collect();
+                for bf in 0..eq.bnd_coeffs.len() {
+                    b[m.owner[nif + bf]] += eq.bnd_coeffs[bf][i];
+                }
+                let mut x: Vec<f64> = self.u.iter().map(|u| u[i]).collect();
+                let s = bicgstab(&mat, addr, &b, &mut x, &self.ctl.u_solver);
+                if s.initial_residual > worst.initial_residual {
+                    worst.initial_residual = s.initial_residual;
+                }
+                worst.final_residual = worst.final_residual.max(s.final_residual);
+                worst.iterations = worst.iterations.max(s.iterations);
+                for c in 0..m.n_cells() {
+                    unew[c][i] = x[c];
+                }
+            }
+            self.u = unew;
+            self.correct_u_boundary();
+            self.report.u_solve = worst;
+            self.check_finite("the momentum predictor")?;
+        }
+        self.ueqn = Some(eq);
+        Ok(())
+    }
+
+    fn pressure_corrector(&mut self) -> Result<()> {
+        let eq = match self.ueqn.take() {
+            Some(e) => e,
+            None => {
+                return Err(GritError::Backend { backend: "native fluid".into(), message: "pressure_corrector called before momentum_predictor".into() });
+            }
+        };
+        let nc = self.mesh.n_cells();
+        let nif = self.mesh.n_internal_faces();
+        let nb = self.mesh.n_boundary_faces();
+        let rho = self.props.rho;
+        let dt = self.ctl.dt;
+        for corr in 0..self.ctl.n_correctors {
+            // Re-apply slip boundary coefficients at the current U.
+            let (a, h) = self.a_and_h(&eq);
+            let m = &self.mesh;
+            let rau: Vec<f64> = (0..nc).map(|c| m.cell_volumes[c] / a[c]).collect();
+            let hbya: Vec<Vec3> = (0..nc).map(|c| scale(h[c], 1.0 / a[c])).collect();
+            // φHbyA.
+            let mut phi_hbya = vec![0.0; m.n_faces()];
+            for f in 0..nif {
+                let (o, n) = (m.owner[f], m.neighbour[f]);
+                let w = m.weights[f];
+                let ef = w * self.eps[o] + (1.0 - w) * self.eps[n];
+                let hf = add(scale(hbya[o], w), scale(hbya[n], 1.0 - w));
+                let mut ph = ef * dot(hf, m.face_areas[f]);
+                if self.ctl.ddt_corr {
+                    let uof = add(scale(self.u_old[o], w * self.eps_old[o]), scale(self.u_old[n], (1.0 - w) * self.eps_old[n]));
+                    let dphi = self.phi_old[f] - dot(uof, m.face_areas[f]);
+                    let coeff = 1.0 - (dphi.abs() / (self.phi_old[f].abs() + 1e-300)).min(1.0);
+                    let rauf = w * rau[o] + (1.0 - w) * rau[n];
+                    ph += coeff * ef * rauf * rho / dt * dphi;
+                }
+                phi_hbya[f] = ph;
+            }
+            for b in 0..nb {
+                let f = nif + b;
+                let c = m.owner[f];
+                phi_hbya[f] = match &self.bcs[self.bpatch[b]] {
+                    FluidBc::Outlet(_) => self.eps[c] * dot(hbya[c], m.face_areas[f]),
+                    _ => self.phi[f],
+                };
+            }
+            // Laplacian coefficient interpolate(ε² rAU).
+            let gam_c: Vec<f64> = (0..nc).map(|c| self.eps[c] * self.eps[c] * rau[c]).collect();
+            let gam_f: Vec<f64> = (0..m.n_faces())
+                .map(|f| if f < nif { m.weights[f] * gam_c[m.owner[f]] + (1.0 - m.weights[f]) * gam_c[m.neighbour[f]] } else { gam_c[m.owner[f]] })
+                .collect();
+            let mut pm = LduMatrix::new(nc, nif);
+            for f in 0..nif {
+                let c = gam_f[f] * m.mag_sf[f] * m.delta_coeffs[f];
+                pm.diag[m.owner[f]] += c;
+                pm.diag[m.neighbour[f]] += c;
+                pm.upper[f] = -c;
+                pm.lower[f] = -c;
+            }
+            let mut src0 = vec![0.0; nc];
+            for c in 0..nc {
+                src0[c] = -m.cell_volumes[c] * (self.eps[c] - self.eps_old[c]) / dt;
+            }
+            for f in 0..m.n_faces() {
+                src0[m.owner[f]] -= phi_hbya[f];
+                if f < nif {
+                    src0[m.neighbour[f]] += phi_hbya[f];
+                }
+            }
+            for b in 0..nb {
+                let f = nif + b;
+                if self.fixed_p(b) {
+                    let c = m.owner[f];
+                    let cb = gam_f[f] * m.mag_sf[f] * m.delta_coeffs[f];
+                    pm.diag[c] += cb;
+                    src0[c] += cb * self.p_rgh_b[b];
+                }
+            }
+            let addr = LduAddr { l: &m.owner[..nif], u: &m.neighbour };
+            let n_no = if self.ctl.n_non_orth > 0 { self.ctl.n_non_orth + 1 } else { 1 };
+            let mut p = self.p_rgh.clone();
+            let mut corr_flux = vec![0.0; nif];
+            for k in 0..n_no {
+                let mut src = src0.clone();
+                corr_flux.iter_mut().for_each(|v| *v = 0.0);
+                if self.ctl.n_non_orth > 0 {
+                    let g = self.grad_scalar(&p, &self.p_rgh_b);
+                    for f in 0..nif {
+                        let (o, n) = (m.owner[f], m.neighbour[f]);
+                        let w = m.weights[f];
+                        let gf = add(scale(g[o], w), scale(g[n], 1.0 - w));
+                        let cf = gam_f[f] * m.mag_sf[f] * dot(m.non_orth_corr[f], gf);
+                        corr_flux[f] = cf;
+                        src[o] += cf;
+                        src[n] -= cf;
+                    }
+                }
+                let s = pcg(&pm, addr, &src, &mut p, &self.ctl.p_solver, m.upper_triangular);
+                if corr == 0 && k == 0 {
+                    self.report.p_solve_first = s;
+                }
+                self.report.p_solve_last = s;
+                self.report.p_iterations += s.iterations;
+            }
+            // Flux correction φ = φHbyA - pEqn.flux().
+            for f in 0..nif {
+                let (o, n) = (m.owner[f], m.neighbour[f]);
+                let c = gam_f[f] * m.mag_sf[f] * m.delta_coeffs[f];
+                self.phi[f] = phi_hbya[f] - (c * (p[n] - p[o]) + corr_flux[f]);
+            }
+            for b in 0..nb {
+                let f = nif + b;
+                if self.fixed_p(b) {
+                    let c = m.owner[f];
+                    let cb = gam_f[f] * m.mag_sf[f] * m.delta_coeffs[f];
+                    self.phi[f] = phi_hbya[f] - cb * (self.p_rgh_b[b] - p[c]);
+                } else {
+                    self.phi[f] = phi_hbya[f];
+                }
+            }
+            self.p_rgh = p;
+            self.correct_p_boundary();
+            let gp = self.grad_scalar(&self.p_rgh, &self.p_rgh_b);
+            for c in 0..nc {
+                self.u[c] = sub(hbya[c], scale(gp[c], rau[c] * self.eps[c]));
+            }
+            self.correct_u_boundary();
+            self.rau = rau;
+            self.check_finite("the pressure corrector")?;
+        }
+        self.ueqn = None;
+        Ok(())
+    }
+
+    fn post_solve(&mut self) -> Result<StepReport> {
+        self.update_outputs();
+        self.courant();
+        self.report.continuity_error = self.continuity_error();
+        Ok(self.report)
+    }
+
+    fn u(&self) -> &[Vec3] {
+        &self.u
+    }
+    fn p(&self) -> &[f64] {
+        &self.p_full
+    }
+    fn grad_p(&self) -> &[Vec3] {
+        &self.grad_p
+    }
+    fn div_tau(&self) -> &[Vec3] {
+        &self.div_tau
+    }
+    fn last_report(&self) -> StepReport {
+        self.report
+    }
+}
