@@ -170,6 +170,10 @@ pub struct NativeFluid {
     u_b: Vec<Vec3>,
     p_rgh: Vec<f64>,
     p_rgh_b: Vec<f64>,
+    /// Normal gradient of p_rgh on flux-specified boundary faces (inlet, walls), set so that the
+    /// pressure flux closes the boundary flux: snGrad p = (ε HbyA_c·S - φ_b) / (ε² rAU |S|).
+    /// The pressure equation sees the boundary flux only; this value is used for gradients.
+    p_sngrad_b: Vec<f64>,
     phi: Vec<f64>,
     eps: Vec<f64>,
     eps_old: Vec<f64>,
@@ -234,6 +238,7 @@ impl NativeFluid {
             u_b: vec![ZERO; nb],
             p_rgh: vec![0.0; nc],
             p_rgh_b: vec![0.0; nb],
+            p_sngrad_b: vec![0.0; nb],
             phi: vec![0.0; nf],
             eps: vec![1.0; nc],
             eps_old: vec![1.0; nc],
@@ -305,6 +310,10 @@ impl NativeFluid {
     pub fn patch_flux(&self, name: &str) -> f64 {
         self.mesh.patch(name).map(|p| p.faces().map(|f| self.phi[f]).sum()).unwrap_or(0.0)
     }
+    /// Boundary value of U on boundary face `f`.
+    pub fn boundary_u(&self, f: usize) -> Vec3 {
+        self.u_b[f - self.mesh.n_internal_faces()]
+    }
     /// Boundary value of the full pressure on a face of a patch.
     pub fn boundary_p(&self, f: usize) -> f64 {
         let b = f - self.mesh.n_internal_faces();
@@ -334,7 +343,7 @@ impl NativeFluid {
             let f = nif + b;
             self.p_rgh_b[b] = match &self.bcs[self.bpatch[b]] {
                 FluidBc::Outlet(p) => p - self.rho_gh(self.mesh.face_centres[f]),
-                _ => self.p_rgh[self.mesh.owner[f]],
+                _ => self.p_rgh[self.mesh.owner[f]] + self.p_sngrad_b[b] / self.mesh.delta_coeffs[f],
             };
         }
     }
@@ -853,6 +862,14 @@ impl FluidBackend for NativeFluid {
                     self.phi[f] = phi_hbya[f] - cb * (self.p_rgh_b[b] - p[c]);
                 } else {
                     self.phi[f] = phi_hbya[f];
+                }
+            }
+            for b in 0..nb {
+                let f = nif + b;
+                if !self.fixed_p(b) {
+                    let c = m.owner[f];
+                    let g = gam_f[f] * m.mag_sf[f];
+                    self.p_sngrad_b[b] = if g > 0.0 { (self.eps[c] * dot(hbya[c], m.face_areas[f]) - self.phi[f]) / g } else { 0.0 };
                 }
             }
             self.p_rgh = p;
