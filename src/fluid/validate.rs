@@ -285,7 +285,7 @@ pub struct RadialDarcySetup {
 
 impl Default for RadialDarcySetup {
     fn default() -> Self {
-        RadialDarcySetup { diameter: 15.12e-3, height: 6.008e-3, r_inner: 0.7e-3, n_theta: 48, n_radial: 30, n_z: 2, eps: 0.4, u_in: 1e-5, fluid: FluidProps::WATER }
+        RadialDarcySetup { diameter: 15.12e-3, height: 6.008e-3, r_inner: 0.7e-3, n_theta: 48, n_radial: 30, n_z: 2, eps: 0.4, u_in: 5e-5, fluid: FluidProps::HEAVY_OIL }
     }
 }
 
@@ -300,8 +300,11 @@ pub struct RadialDarcyResult {
 
 /// (b) Radial Darcy flow. The ring's radial nodes are placed so that every cell volume is an
 /// integer multiple m_k of one base volume, and each cell holds m_k equal particles at random
-/// points inside it: ε and K_sl are then uniform, and with Re_p ~ 1e-5 Di Felice is linear in
-/// velocity, K = 17.28 μ (1-ε) ε^(1-3.7) / d² (its Re → 0 limit). Steady model A then gives
+/// points inside it: ε and K_sl are then uniform. Di Felice is linear in velocity only as
+/// Re_p → 0, K = 17.28 μ (1-ε) ε^(1-3.7) / d² (its limit; the next term is 0.26 sqrt(Re_p)),
+/// so the default runs Set II's heavy oil at 5e-5 m/s (Re_p <= 4e-4). With water at Set I's
+/// 1e-5 m/s and d = 0.27 mm, Re_p ~ 1e-2 near the tunnel and K_sl is 1.6 % above K: the
+/// profile then departs from the logarithm by ~1.7 % (measured), which is Di Felice, not Darcy. Steady model A then gives
 /// ε ∂p/∂r = K U_in R / r, so p - p_out = (K U_in R / ε) ln(r / r_i).
 /// Compared against: analytic solution, max |p - p_an| / (p_an(R) - p_out) within 1 %.
 pub fn radial_darcy(s: &RadialDarcySetup) -> Result<RadialDarcyResult> {
@@ -387,6 +390,7 @@ pub fn radial_darcy(s: &RadialDarcySetup) -> Result<RadialDarcyResult> {
             0.01,
             format!("max |p-p_an|/Δp_total over {} cells; Δp_total = {:.4e} Pa, {} particles d = {:.3e} m, eps {:.4} (spread {:.1e})", mesh.n_cells(), scale_p, x.len(), d_p, eps_mean, eps_spread),
         ),
+        Check::info("(b) radial Darcy mean K_sl / low-Re Di Felice K", "analytic", ex.fields.ksl.iter().sum::<f64>() / mesh.n_cells() as f64, k, "K = 17.28 mu (1-eps) eps^(1-3.7) / d^2"),
         Check::info("(b) radial Darcy inlet flux / (eps U_in A_inlet)", "conservation", -fluid.patch_flux("inlet"), s.eps * s.u_in * mesh.patch_area("inlet"), "boundary flux uses the zero-gradient void fraction"),
     ];
     Ok(RadialDarcyResult { checks, profile, max_rel_error: worst, d_p, n_particles: x.len() })
