@@ -168,8 +168,11 @@ pub struct NativeFluid {
     step: u64,
     u: Vec<Vec3>,
     u_b: Vec<Vec3>,
+    /// p_rgh relative to `p_ref` (the mean outlet value), so that the solver works on the
+    /// dynamic part only and never on 1e6 Pa ± 1 Pa.
     p_rgh: Vec<f64>,
     p_rgh_b: Vec<f64>,
+    p_ref: f64,
     /// Normal gradient of p_rgh on flux-specified boundary faces (inlet, walls), set so that the
     /// pressure flux closes the boundary flux: snGrad p = (ε HbyA_c·S - φ_b) / (ε² rAU |S|).
     /// The pressure equation sees the boundary flux only; this value is used for gradients.
@@ -238,6 +241,7 @@ impl NativeFluid {
             u_b: vec![ZERO; nb],
             p_rgh: vec![0.0; nc],
             p_rgh_b: vec![0.0; nb],
+            p_ref: 0.0,
             p_sngrad_b: vec![0.0; nb],
             phi: vec![0.0; nf],
             eps: vec![1.0; nc],
@@ -264,7 +268,7 @@ impl NativeFluid {
                 fixed.iter().sum::<f64>() / fixed.len() as f64
             }
         };
-        s.p_rgh.iter_mut().for_each(|v| *v = p0);
+        s.p_ref = p0;
         s.correct_u_boundary();
         s.correct_p_boundary();
         s.set_boundary_flux();
@@ -317,7 +321,7 @@ impl NativeFluid {
     /// Boundary value of the full pressure on a face of a patch.
     pub fn boundary_p(&self, f: usize) -> f64 {
         let b = f - self.mesh.n_internal_faces();
-        self.p_rgh_b[b] + self.rho_gh(self.mesh.face_centres[f])
+        self.p_rgh_b[b] + self.rho_gh(self.mesh.face_centres[f]) + self.p_ref
     }
 
     // ---------------------------------------------------------------- boundary values
@@ -342,7 +346,7 @@ impl NativeFluid {
         for b in 0..self.p_rgh_b.len() {
             let f = nif + b;
             self.p_rgh_b[b] = match &self.bcs[self.bpatch[b]] {
-                FluidBc::Outlet(p) => p - self.rho_gh(self.mesh.face_centres[f]),
+                FluidBc::Outlet(p) => p - self.rho_gh(self.mesh.face_centres[f]) - self.p_ref,
                 _ => self.p_rgh[self.mesh.owner[f]] + self.p_sngrad_b[b] / self.mesh.delta_coeffs[f],
             };
         }
@@ -576,7 +580,7 @@ impl NativeFluid {
         let gp = self.grad_scalar(&self.p_rgh, &self.p_rgh_b);
         let rhog = scale(self.ctl.gravity, self.props.rho);
         self.grad_p = gp.iter().map(|&g| add(g, rhog)).collect();
-        self.p_full = (0..m.n_cells()).map(|c| self.p_rgh[c] + self.rho_gh(m.cell_centres[c])).collect();
+        self.p_full = (0..m.n_cells()).map(|c| self.p_rgh[c] + self.rho_gh(m.cell_centres[c]) + self.p_ref).collect();
         self.div_tau = self.compute_div_tau();
     }
 

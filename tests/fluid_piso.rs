@@ -1,0 +1,72 @@
+//! PISO basics. References: the exact plug-flow solution of a slip-walled duct (continuity
+//! fixes U = U_in everywhere after one step), Darcy's law in a uniform porous duct, and the
+//! definition of the Courant number (Eq. 6.3).
+use grit::fluid::*;
+use grit::mesh::*;
+
+fn duct(u_in: f64, eps: f64, ksl: f64) -> (NativeFluid, CouplingFields) {
+    let mesh = box_mesh([0.0; 3], [6e-3, 1e-3, 1e-3], [12, 2, 2]).unwrap();
+    let bcs = mesh.patches.iter().map(|p| match p.name.as_str() {
+        "xmin" => FluidBc::Inlet(vec![[u_in, 0.0, 0.0]; p.size]),
+        "xmax" => FluidBc::Outlet(0.0),
+        _ => FluidBc::Slip,
+    }).collect();
+    let nc = mesh.n_cells();
+    let f = NativeFluid::new(mesh, FluidProps::WATER, bcs, PisoControls { dt: 1e-4, n_non_orth: 0, gravity: [0.0; 3], ..Default::default() }).unwrap();
+    (f, CouplingFields::uniform(nc, eps, ksl))
+}
+
+#[test]
+fn plug_flow_after_one_step_and_courant_eq_6_3() {
+    let (mut f, cf) = duct(1e-3, 1.0, 0.0);
+    let rep = f.step(&cf).unwrap();
+    // Continuity gives the exact flux after one step; cell velocities follow within steps.
+    let m = f.mesh().clone();
+    for fc in 0..m.n_internal_faces() {
+        let sx = m.face_areas[fc][0];
+        assert!((f.phi()[fc] - 1e-3 * sx).abs() < 1e-9 * 1e-3 * m.mag_sf[fc], "face {fc}");
+    }
+    for _ in 0..20 {
+        f.step(&cf).unwrap();
+    }
+    for u in f.u() {
+        assert!((u[0] - 1e-3).abs() < 1e-9 && u[1].abs() < 1e-9 && u[2].abs() < 1e-9, "{u:?}");
+    }
+    // C = |U| dt / V^(1/3), cells 0.5 mm: 1e-3 * 1e-4 / 5e-4 = 2e-4.
+    assert!((rep.courant_max - 2e-4).abs() < 1e-9, "{}", rep.courant_max);
+    assert!((rep.courant_mean - 2e-4).abs() < 1e-9);
+    assert!(rep.continuity_error < 1e-9);
+}
+
+/// Uniform porous duct: model A gives ε dp/dx = -K_sl U, U = U_in (interstitial, ε uniform).
+#[test]
+fn uniform_porous_duct_follows_darcy() {
+    let (eps, ksl, u_in) = (0.4, 2e6, 1e-4);
+    let (mut f, cf) = duct(u_in, eps, ksl);
+    for _ in 0..30 {
+        f.step(&cf).unwrap();
+    }
+    let gp = f.grad_p();
+    let mesh = f.mesh();
+    for c in 0..mesh.n_cells() {
+        let expect = -ksl * u_in / eps;
+        assert!((gp[c][0] - expect).abs() < 1e-6 * expect.abs(), "cell {c}: {} vs {expect}", gp[c][0]);
+        assert!((f.u()[c][0] - u_in).abs() < 1e-9 * u_in);
+    }
+}
+
+/// A fluid at rest under gravity stays at rest with the hydrostatic gradient ρ g.
+#[test]
+fn hydrostatic_rest_state() {
+    let mesh = OGridParams { n_core: 4, n_transition: 2, n_outer: 3, n_z: 4, ..Default::default() }.build().unwrap();
+    let bcs = sample_bcs(&mesh, 0.0, 1e6).unwrap();
+    let nc = mesh.n_cells();
+    let mut f = NativeFluid::new(mesh, FluidProps::WATER, bcs, PisoControls::default()).unwrap();
+    for _ in 0..3 {
+        f.step(&CouplingFields::clear(nc)).unwrap();
+    }
+    for c in 0..nc {
+        assert!(grit::mesh::vec3::norm(f.u()[c]) < 1e-12, "cell {c}: {:?}", f.u()[c]);
+        assert!((f.grad_p()[c][2] + 9810.0).abs() < 1e-6, "{:?}", f.grad_p()[c]);
+    }
+}
