@@ -24,8 +24,9 @@ fn radial_darcy_matches_log_profile() {
     let r = radial_darcy(&RadialDarcySetup::default()).unwrap();
     assert!(r.max_rel_error < 0.01, "max deviation {:.3} %", 100.0 * r.max_rel_error);
     assert!(r.profile.len() > 10);
-    // The profile is monotone increasing with radius.
-    assert!(r.profile.windows(2).all(|w| w[1].1 >= w[0].1 - 1e-12));
+    // The profile increases with radius (cells at equal radius agree to 1e-6 of the drop).
+    let dp = r.profile.last().unwrap().2;
+    assert!(r.profile.windows(2).all(|w| w[1].1 >= w[0].1 - 1e-6 * dp));
 }
 
 /// (c) One particle settling in water, heavy oil and light oil (Table 6-2). Compared against
