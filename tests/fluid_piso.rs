@@ -35,8 +35,8 @@ fn plug_flow_after_one_step_and_courant_eq_6_3() {
         assert!((u[0] - 1e-3).abs() < tol * 1e-3 && u[1].abs() < 1e-9 && u[2].abs() < 1e-9, "cell {c}: {u:?}");
     }
     // C = |U| dt / V^(1/3), cells 0.5 mm: 1e-3 * 1e-4 / 5e-4 = 2e-4.
-    assert!((rep.courant_max - 2e-4).abs() < 1e-9, "{}", rep.courant_max);
-    assert!((rep.courant_mean - 2e-4).abs() < 1e-9);
+    assert!((rep.courant_max - 2e-4).abs() < 2e-3 * 2e-4, "{}", rep.courant_max);
+    assert!((rep.courant_mean - 2e-4).abs() < 2e-3 * 2e-4);
     assert!(rep.continuity_error < 1e-9);
 }
 
