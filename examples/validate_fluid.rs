@@ -8,7 +8,13 @@ fn main() -> grit::error::Result<()> {
     match which.as_str() {
         "a" => {
             r.extend(fixed_bed(&FixedBedSetup::default())?.checks);
-            r.extend(fixed_bed(&FixedBedSetup { void_fraction: grit::coupling::VoidFractionModel::Divided, ..Default::default() })?.checks);
+            r.extend(
+                fixed_bed(&FixedBedSetup {
+                    void_fraction: grit::coupling::VoidFractionModel::Divided,
+                    ..Default::default()
+                })?
+                .checks,
+            );
         }
         "b" => r.extend(radial_darcy(&RadialDarcySetup::default())?.checks),
         "c" => r.extend(settling_all()?),

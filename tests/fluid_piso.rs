@@ -6,13 +6,28 @@ use grit::mesh::*;
 
 fn duct(u_in: f64, eps: f64, ksl: f64) -> (NativeFluid, CouplingFields) {
     let mesh = box_mesh([0.0; 3], [6e-3, 1e-3, 1e-3], [12, 2, 2]).unwrap();
-    let bcs = mesh.patches.iter().map(|p| match p.name.as_str() {
-        "xmin" => FluidBc::Inlet(vec![[u_in, 0.0, 0.0]; p.size]),
-        "xmax" => FluidBc::Outlet(0.0),
-        _ => FluidBc::Slip,
-    }).collect();
+    let bcs = mesh
+        .patches
+        .iter()
+        .map(|p| match p.name.as_str() {
+            "xmin" => FluidBc::Inlet(vec![[u_in, 0.0, 0.0]; p.size]),
+            "xmax" => FluidBc::Outlet(0.0),
+            _ => FluidBc::Slip,
+        })
+        .collect();
     let nc = mesh.n_cells();
-    let f = NativeFluid::new(mesh, FluidProps::WATER, bcs, PisoControls { dt: 1e-4, n_non_orth: 0, gravity: [0.0; 3], ..Default::default() }).unwrap();
+    let f = NativeFluid::new(
+        mesh,
+        FluidProps::WATER,
+        bcs,
+        PisoControls {
+            dt: 1e-4,
+            n_non_orth: 0,
+            gravity: [0.0; 3],
+            ..Default::default()
+        },
+    )
+    .unwrap();
     (f, CouplingFields::uniform(nc, eps, ksl))
 }
 
@@ -24,7 +39,10 @@ fn plug_flow_after_one_step_and_courant_eq_6_3() {
     let m = f.mesh().clone();
     for fc in 0..m.n_internal_faces() {
         let sx = m.face_areas[fc][0];
-        assert!((f.phi()[fc] - 1e-3 * sx).abs() < 1e-9 * 1e-3 * m.mag_sf[fc], "face {fc}");
+        assert!(
+            (f.phi()[fc] - 1e-3 * sx).abs() < 1e-9 * 1e-3 * m.mag_sf[fc],
+            "face {fc}"
+        );
     }
     // Cell velocities (reconstructed U = HbyA - rAU ε ∇p) start within 0.2 % of U_in: the
     // inlet-adjacent cells are off by ~1e-3 after the impulsive start (measured 1.2e-3 in a
@@ -32,10 +50,17 @@ fn plug_flow_after_one_step_and_courant_eq_6_3() {
     for c in 0..m.n_cells() {
         let u = f.u()[c];
         let tol = 2e-3;
-        assert!((u[0] - 1e-3).abs() < tol * 1e-3 && u[1].abs() < 1e-9 && u[2].abs() < 1e-9, "cell {c}: {u:?}");
+        assert!(
+            (u[0] - 1e-3).abs() < tol * 1e-3 && u[1].abs() < 1e-9 && u[2].abs() < 1e-9,
+            "cell {c}: {u:?}"
+        );
     }
     // C = |U| dt / V^(1/3), cells 0.5 mm: 1e-3 * 1e-4 / 5e-4 = 2e-4.
-    assert!((rep.courant_max - 2e-4).abs() < 2e-3 * 2e-4, "{}", rep.courant_max);
+    assert!(
+        (rep.courant_max - 2e-4).abs() < 2e-3 * 2e-4,
+        "{}",
+        rep.courant_max
+    );
     assert!((rep.courant_mean - 2e-4).abs() < 2e-3 * 2e-4);
     assert!(rep.continuity_error < 1e-9);
 }
@@ -52,7 +77,11 @@ fn uniform_porous_duct_follows_darcy() {
     let mesh = f.mesh();
     for c in 0..mesh.n_cells() {
         let expect = -ksl * u_in / eps;
-        assert!((gp[c][0] - expect).abs() < 1e-6 * expect.abs(), "cell {c}: {} vs {expect}", gp[c][0]);
+        assert!(
+            (gp[c][0] - expect).abs() < 1e-6 * expect.abs(),
+            "cell {c}: {} vs {expect}",
+            gp[c][0]
+        );
         assert!((f.u()[c][0] - u_in).abs() < 1e-9 * u_in);
     }
 }
@@ -60,7 +89,15 @@ fn uniform_porous_duct_follows_darcy() {
 /// A fluid at rest under gravity stays at rest with the hydrostatic gradient ρ g.
 #[test]
 fn hydrostatic_rest_state() {
-    let mesh = OGridParams { n_core: 4, n_transition: 2, n_outer: 3, n_z: 4, ..Default::default() }.build().unwrap();
+    let mesh = OGridParams {
+        n_core: 4,
+        n_transition: 2,
+        n_outer: 3,
+        n_z: 4,
+        ..Default::default()
+    }
+    .build()
+    .unwrap();
     let bcs = sample_bcs(&mesh, 0.0, 1e6).unwrap();
     let nc = mesh.n_cells();
     let mut f = NativeFluid::new(mesh, FluidProps::WATER, bcs, PisoControls::default()).unwrap();
@@ -68,7 +105,15 @@ fn hydrostatic_rest_state() {
         f.step(&CouplingFields::clear(nc)).unwrap();
     }
     for c in 0..nc {
-        assert!(grit::mesh::vec3::norm(f.u()[c]) < 1e-12, "cell {c}: {:?}", f.u()[c]);
-        assert!((f.grad_p()[c][2] + 9810.0).abs() < 1e-6, "{:?}", f.grad_p()[c]);
+        assert!(
+            grit::mesh::vec3::norm(f.u()[c]) < 1e-12,
+            "cell {c}: {:?}",
+            f.u()[c]
+        );
+        assert!(
+            (f.grad_p()[c][2] + 9810.0).abs() < 1e-6,
+            "{:?}",
+            f.grad_p()[c]
+        );
     }
 }

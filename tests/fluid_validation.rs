@@ -11,8 +11,15 @@ fn fixed_bed_momentum_balance_and_ergun() {
     let r = fixed_bed(&FixedBedSetup::default()).unwrap();
     let rel = (r.particle_force - (r.dp_area + r.boundary_momentum)).abs() / r.dp_area;
     assert!(rel < 1e-8, "momentum balance off by {rel:e}");
-    assert!(r.boundary_momentum.abs() < 1e-5 * r.dp_area, "boundary momentum flux should be a small correction");
-    assert!((0.85..=1.05).contains(&r.ergun_ratio), "Ergun ratio {}", r.ergun_ratio);
+    assert!(
+        r.boundary_momentum.abs() < 1e-5 * r.dp_area,
+        "boundary momentum flux should be a small correction"
+    );
+    assert!(
+        (0.85..=1.05).contains(&r.ergun_ratio),
+        "Ergun ratio {}",
+        r.ergun_ratio
+    );
     assert!((r.eps_bed - 0.4).abs() < 0.01);
 }
 
@@ -22,7 +29,11 @@ fn fixed_bed_momentum_balance_and_ergun() {
 #[test]
 fn radial_darcy_matches_log_profile() {
     let r = radial_darcy(&RadialDarcySetup::default()).unwrap();
-    assert!(r.max_rel_error < 0.01, "max deviation {:.3} %", 100.0 * r.max_rel_error);
+    assert!(
+        r.max_rel_error < 0.01,
+        "max deviation {:.3} %",
+        100.0 * r.max_rel_error
+    );
     assert!(r.profile.len() > 10);
     // The profile increases with radius (cells at equal radius agree to 1e-6 of the drop).
     let dp = r.profile.last().unwrap().2;
@@ -38,9 +49,19 @@ fn settling_terminal_velocity_in_thesis_fluids() {
     let checks = settling_all().unwrap();
     assert_eq!(checks.iter().filter(|c| c.pass.is_some()).count(), 9 + 3);
     for c in &checks {
-        assert!(c.pass != Some(false), "{} failed: measured {} reference {}", c.name, c.measured, c.reference);
+        assert!(
+            c.pass != Some(false),
+            "{} failed: measured {} reference {}",
+            c.name,
+            c.measured,
+            c.reference
+        );
     }
     let s = settling(grit::fluid::FluidProps::HEAVY_OIL, 0.227e-3, 2500.0).unwrap();
     assert!(s.re < 1e-3);
-    assert!((s.v_ode / s.v_stokes - 24.0 / 23.04).abs() < 0.01, "ratio {}", s.v_ode / s.v_stokes);
+    assert!(
+        (s.v_ode / s.v_stokes - 24.0 / 23.04).abs() < 0.01,
+        "ratio {}",
+        s.v_ode / s.v_stokes
+    );
 }

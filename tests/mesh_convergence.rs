@@ -9,10 +9,20 @@ use grit::fluid::validate::*;
 fn mesh_convergence_table_6_3() {
     let r = mesh_convergence(&MeshConvergenceSetup::default()).unwrap();
     for c in &r.checks {
-        assert!(c.pass != Some(false), "{}: measured {} reference {} ({})", c.name, c.measured, c.reference, c.note);
+        assert!(
+            c.pass != Some(false),
+            "{}: measured {} reference {} ({})",
+            c.name,
+            c.measured,
+            c.reference,
+            c.note
+        );
     }
     assert_eq!(r.runs.len(), 3);
     assert!(r.runs[0].n_cells > r.runs[1].n_cells && r.runs[1].n_cells > r.runs[2].n_cells);
     // Eq. 6.3 Courant numbers are reported and far below 1 at these velocities.
-    assert!(r.runs.iter().all(|m| m.courant_max > 0.0 && m.courant_max < 1e-3));
+    assert!(r
+        .runs
+        .iter()
+        .all(|m| m.courant_max > 0.0 && m.courant_max < 1e-3));
 }

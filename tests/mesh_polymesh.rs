@@ -33,19 +33,32 @@ fn ogrid_3920_cells_volume_and_patches() {
     let ntheta = (4 * p.n_core) as f64;
     let poly = 0.5 * ntheta * r * r * (2.0 * PI / ntheta).sin() * p.height;
     let vol = m.total_volume();
-    assert!(vol <= exact && vol >= poly * (1.0 - 1e-12), "vol {vol} exact {exact} polygon {poly}");
-    assert!((vol - poly).abs() / poly < 1e-12, "volume {vol} vs inscribed polygon {poly}");
+    assert!(
+        vol <= exact && vol >= poly * (1.0 - 1e-12),
+        "vol {vol} exact {exact} polygon {poly}"
+    );
+    assert!(
+        (vol - poly).abs() / poly < 1e-12,
+        "volume {vol} vs inscribed polygon {poly}"
+    );
     assert!(m.max_open_cell() < 1e-12);
     assert!(m.upper_triangular);
     for name in ["inlet", "outlet", "top", "bottom"] {
-        assert!(m.patch(name).map(|p| p.size > 0).unwrap_or(false), "patch {name}");
+        assert!(
+            m.patch(name).map(|p| p.size > 0).unwrap_or(false),
+            "patch {name}"
+        );
     }
     let side = ntheta * 2.0 * r * (PI / ntheta).sin() * p.height;
     assert!((m.patch_area("inlet") - side).abs() / side < 1e-12);
     let top = m.patch_area("outlet") + m.patch_area("top");
     assert!((top - poly / p.height).abs() / top < 1e-12);
     assert!(m.cell_volumes.iter().all(|&v| v > 0.0));
-    assert!(m.max_non_orthogonality() < 45.0, "non-orthogonality {}", m.max_non_orthogonality());
+    assert!(
+        m.max_non_orthogonality() < 45.0,
+        "non-orthogonality {}",
+        m.max_non_orthogonality()
+    );
 }
 
 #[test]
@@ -74,7 +87,15 @@ fn annulus_volume_and_radii() {
 /// Write, read back: identical lists and geometry.
 #[test]
 fn poly_mesh_ascii_round_trip() {
-    let m = OGridParams { n_core: 4, n_transition: 2, n_outer: 3, n_z: 2, ..Default::default() }.build().unwrap();
+    let m = OGridParams {
+        n_core: 4,
+        n_transition: 2,
+        n_outer: 3,
+        n_z: 2,
+        ..Default::default()
+    }
+    .build()
+    .unwrap();
     let dir = tempfile::tempdir().unwrap();
     let pm = dir.path().join("constant/polyMesh");
     write_poly_mesh(&m, &pm).unwrap();
@@ -100,7 +121,10 @@ fn eq_3_22_check_reports_numbers() {
     let c = CellSizeCheck::from_lengths(3.98e-4, 3.98e-4, 0.227e-3);
     assert_eq!(c.verdict, CellSizeVerdict::Violated);
     let msg = c.to_string();
-    assert!(msg.contains("3.980e-4") && msg.contains("2.270e-4") && msg.contains("1.75"), "{msg}");
+    assert!(
+        msg.contains("3.980e-4") && msg.contains("2.270e-4") && msg.contains("1.75"),
+        "{msg}"
+    );
     assert!(c.clone().into_result().is_err());
     let ok = CellSizeCheck::from_lengths(1e-3, 1e-3, 0.2e-3);
     assert!(ok.ok());

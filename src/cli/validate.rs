@@ -5,6 +5,8 @@ use clap::{Args, ValueEnum};
 pub enum Suite {
     /// Native DEM contact laws, restitution, energy, servo, determinism.
     Dem,
+    /// Native fluid and model-A coupling: fixed bed, radial Darcy, settling, mesh convergence.
+    Fluid,
 }
 
 #[derive(Args)]
@@ -13,11 +15,19 @@ pub struct ValidateArgs {
 }
 
 pub fn main(a: ValidateArgs) -> Result<()> {
-    let report = match a.suite {
-        Suite::Dem => grit::validate::dem::run_all(),
+    let passed = match a.suite {
+        Suite::Dem => {
+            let report = grit::validate::dem::run_all();
+            println!("{report}");
+            report.passed()
+        }
+        Suite::Fluid => {
+            let report = grit::fluid::validate::run_all()?;
+            println!("{report}");
+            report.passed()
+        }
     };
-    println!("{report}");
-    if !report.passed() {
+    if !passed {
         bail!("validation failed");
     }
     Ok(())

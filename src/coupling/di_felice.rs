@@ -56,9 +56,22 @@ mod tests {
         for &eps in &[0.35, 0.45, 0.9, 1.0] {
             for &ur in &[1e-7, 1e-4, 1e-2, 0.3, 3.0] {
                 let re = reynolds(rho, mu, d, eps, ur);
-                let lit = 0.125 * cd0(re) * rho * std::f64::consts::PI * d * d * eps * eps * ur * ur * eps.powf(-chi(re));
+                let lit = 0.125
+                    * cd0(re)
+                    * rho
+                    * std::f64::consts::PI
+                    * d
+                    * d
+                    * eps
+                    * eps
+                    * ur
+                    * ur
+                    * eps.powf(-chi(re));
                 let f = force(rho, mu, d, eps, [ur, 0.0, 0.0], [0.0; 3])[0];
-                assert!((f - lit).abs() <= 1e-12 * lit, "eps {eps} ur {ur}: {f} vs {lit}");
+                assert!(
+                    (f - lit).abs() <= 1e-12 * lit,
+                    "eps {eps} ur {ur}: {f} vs {lit}"
+                );
             }
         }
         // Zero slip: finite β, zero force.

@@ -68,7 +68,14 @@ pub struct CouplingParams {
 
 impl Default for CouplingParams {
     fn default() -> Self {
-        CouplingParams { void_fraction: VoidFractionModel::Centre, drag: true, drag_treatment: DragTreatment::Implicit, pressure_force: true, viscous_force: true, eps_min: 0.1 }
+        CouplingParams {
+            void_fraction: VoidFractionModel::Centre,
+            drag: true,
+            drag_treatment: DragTreatment::Implicit,
+            pressure_force: true,
+            viscous_force: true,
+            eps_min: 0.1,
+        }
     }
 }
 
@@ -95,7 +102,13 @@ pub struct FluidState<'a> {
 
 impl<'a> FluidState<'a> {
     pub fn of(f: &'a dyn FluidBackend) -> Self {
-        FluidState { u: f.u(), grad_p: f.grad_p(), div_tau: f.div_tau(), rho: f.rho(), mu: f.mu() }
+        FluidState {
+            u: f.u(),
+            grad_p: f.grad_p(),
+            div_tau: f.div_tau(),
+            rho: f.rho(),
+            mu: f.mu(),
+        }
     }
 }
 
@@ -128,7 +141,9 @@ pub struct Exchange {
 impl Exchange {
     /// Total fluid force on each particle [N].
     pub fn total(&self) -> Vec<Vec3> {
-        (0..self.drag.len()).map(|i| add(add(self.drag[i], self.pressure[i]), self.viscous[i])).collect()
+        (0..self.drag.len())
+            .map(|i| add(add(self.drag[i], self.pressure[i]), self.viscous[i]))
+            .collect()
     }
 }
 
@@ -141,7 +156,11 @@ fn divided_offsets() -> Vec<Vec3> {
             let zeta = PI / 4.0 + iz as f64 * PI / 2.0;
             for it in 0..2 {
                 let theta = PI / 4.0 + it as f64 * PI / 2.0;
-                v.push([rr * theta.sin() * zeta.cos(), rr * theta.sin() * zeta.sin(), rr * theta.cos()]);
+                v.push([
+                    rr * theta.sin() * zeta.cos(),
+                    rr * theta.sin() * zeta.sin(),
+                    rr * theta.cos(),
+                ]);
             }
         }
         for j in [-1.0, 1.0] {
@@ -163,7 +182,12 @@ pub struct Coupler {
 
 impl Coupler {
     pub fn new(mesh: &PolyMesh, params: CouplingParams) -> Self {
-        Coupler { locator: CellLocator::new(mesh), cells: Vec::new(), params, offsets: divided_offsets() }
+        Coupler {
+            locator: CellLocator::new(mesh),
+            cells: Vec::new(),
+            params,
+            offsets: divided_offsets(),
+        }
     }
     pub fn locator(&self) -> &CellLocator {
         &self.locator
@@ -195,20 +219,42 @@ impl Coupler {
     /// The model-A exchange: coupling fields for the fluid and fluid forces on the particles.
     pub fn exchange(&mut self, mesh: &PolyMesh, p: Particles, fluid: FluidState) -> Exchange {
         let np = p.x.len();
-        assert!(p.v.len() == np && p.r.len() == np, "particle arrays must have equal lengths");
+        assert!(
+            p.v.len() == np && p.r.len() == np,
+            "particle arrays must have equal lengths"
+        );
         let nc = mesh.n_cells();
-        assert!(fluid.u.len() == nc, "fluid fields must have one value per cell");
+        assert!(
+            fluid.u.len() == nc,
+            "fluid fields must have one value per cell"
+        );
         if self.cells.len() != np {
             self.cells = vec![None; np];
         }
         let mut cells = std::mem::take(&mut self.cells);
         self.locator.locate_all(mesh, p.x, &mut cells);
         let weights: Vec<Vec<(usize, f64)>> = if np >= 2048 {
-            (0..np).into_par_iter().map(|i| cells[i].map(|c| self.weights(mesh, p.x[i], p.r[i], c)).unwrap_or_default()).collect()
+            (0..np)
+                .into_par_iter()
+                .map(|i| {
+                    cells[i]
+                        .map(|c| self.weights(mesh, p.x[i], p.r[i], c))
+                        .unwrap_or_default()
+                })
+                .collect()
         } else {
-            (0..np).map(|i| cells[i].map(|c| self.weights(mesh, p.x[i], p.r[i], c)).unwrap_or_default()).collect()
+            (0..np)
+                .map(|i| {
+                    cells[i]
+                        .map(|c| self.weights(mesh, p.x[i], p.r[i], c))
+                        .unwrap_or_default()
+                })
+                .collect()
         };
-        let mut stats = ExchangeStats { n_particles: np, ..Default::default() };
+        let mut stats = ExchangeStats {
+            n_particles: np,
+            ..Default::default()
+        };
         let vol = |i: usize| 4.0 / 3.0 * std::f64::consts::PI * p.r[i].powi(3);
         // Void fraction and U_s.
         let mut solid = vec![0.0; nc];
@@ -272,16 +318,30 @@ impl Coupler {
             let iv = 1.0 / mesh.cell_volumes[c];
             f.ksl[c] = ksl[c] * iv;
             match self.params.drag_treatment {
-                DragTreatment::Implicit => f.f_explicit[c] = sub(scale(impl_src[c], iv), scale(f.u_p_avg[c], f.ksl[c])),
+                DragTreatment::Implicit => {
+                    f.f_explicit[c] = sub(scale(impl_src[c], iv), scale(f.u_p_avg[c], f.ksl[c]))
+                }
                 DragTreatment::Explicit => f.f_explicit[c] = scale(f.f_explicit[c], iv),
             }
         }
         self.cells = cells.clone();
-        Exchange { fields: f, drag, pressure, viscous, cell: cells, stats }
+        Exchange {
+            fields: f,
+            drag,
+            pressure,
+            viscous,
+            cell: cells,
+            stats,
+        }
     }
 }
 
 /// One-shot exchange (builds a locator each call; keep a [`Coupler`] in a time loop).
-pub fn exchange(mesh: &PolyMesh, particles: Particles, fluid: FluidState, params: CouplingParams) -> Exchange {
+pub fn exchange(
+    mesh: &PolyMesh,
+    particles: Particles,
+    fluid: FluidState,
+    params: CouplingParams,
+) -> Exchange {
     Coupler::new(mesh, params).exchange(mesh, particles, fluid)
 }

@@ -29,12 +29,18 @@ impl CellLocator {
             lo[k] -= 1e-9 * l;
             hi[k] += 1e-9 * l;
         }
-        let h = (mesh.total_volume() / mesh.n_cells().max(1) as f64).cbrt().max(1e-12 * l);
+        let h = (mesh.total_volume() / mesh.n_cells().max(1) as f64)
+            .cbrt()
+            .max(1e-12 * l);
         let mut n = [1usize; 3];
         for k in 0..3 {
             n[k] = (((hi[k] - lo[k]) / h).ceil() as usize).clamp(1, 1024);
         }
-        let inv_h = [n[0] as f64 / (hi[0] - lo[0]), n[1] as f64 / (hi[1] - lo[1]), n[2] as f64 / (hi[2] - lo[2])];
+        let inv_h = [
+            n[0] as f64 / (hi[0] - lo[0]),
+            n[1] as f64 / (hi[1] - lo[1]),
+            n[2] as f64 / (hi[2] - lo[2]),
+        ];
         let nbins = n[0] * n[1] * n[2];
         let range = |c: usize, k: usize, inv: &Vec3| -> (usize, usize) {
             let (a, b) = mesh.cell_bbox[c];
@@ -75,7 +81,13 @@ impl CellLocator {
                 }
             }
         }
-        CellLocator { lo, inv_h, n, start, cells }
+        CellLocator {
+            lo,
+            inv_h,
+            n,
+            start,
+            cells,
+        }
     }
 
     fn bin(&self, x: Vec3) -> Option<usize> {
@@ -122,7 +134,8 @@ impl CellLocator {
                 best = Some((v, c));
             }
         }
-        best.filter(|&(v, c)| v < 1e-9 * mesh.cell_length(c)).map(|(_, c)| c)
+        best.filter(|&(v, c)| v < 1e-9 * mesh.cell_length(c))
+            .map(|(_, c)| c)
     }
 
     /// Locate many points in parallel, updating `cells` (used as hints, then overwritten).
@@ -133,7 +146,9 @@ impl CellLocator {
                 *ci = self.locate(mesh, *xi, *ci);
             }
         } else {
-            x.par_iter().zip(cells.par_iter_mut()).for_each(|(xi, ci)| *ci = self.locate(mesh, *xi, *ci));
+            x.par_iter()
+                .zip(cells.par_iter_mut())
+                .for_each(|(xi, ci)| *ci = self.locate(mesh, *xi, *ci));
         }
     }
 }

@@ -7,5 +7,8 @@ pub mod di_felice;
 pub mod exchange;
 pub mod locate;
 
-pub use exchange::{exchange, Coupler, CouplingParams, DragTreatment, Exchange, ExchangeStats, FluidState, Particles, VoidFractionModel};
+pub use exchange::{
+    exchange, Coupler, CouplingParams, DragTreatment, Exchange, ExchangeStats, FluidState,
+    Particles, VoidFractionModel,
+};
 pub use locate::CellLocator;

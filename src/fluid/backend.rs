@@ -22,23 +22,53 @@ pub struct CouplingFields {
 impl CouplingFields {
     /// Clear fluid: ε = 1, no drag.
     pub fn clear(n_cells: usize) -> Self {
-        CouplingFields { eps: vec![1.0; n_cells], ksl: vec![0.0; n_cells], f_explicit: vec![[0.0; 3]; n_cells], u_p_avg: vec![[0.0; 3]; n_cells] }
+        CouplingFields {
+            eps: vec![1.0; n_cells],
+            ksl: vec![0.0; n_cells],
+            f_explicit: vec![[0.0; 3]; n_cells],
+            u_p_avg: vec![[0.0; 3]; n_cells],
+        }
     }
     /// A uniform porous medium: constant ε and K_sl, particles at rest.
     pub fn uniform(n_cells: usize, eps: f64, ksl: f64) -> Self {
-        CouplingFields { eps: vec![eps; n_cells], ksl: vec![ksl; n_cells], ..Self::clear(n_cells) }
+        CouplingFields {
+            eps: vec![eps; n_cells],
+            ksl: vec![ksl; n_cells],
+            ..Self::clear(n_cells)
+        }
     }
     pub fn check(&self, n_cells: usize) -> Result<()> {
-        for (k, n) in [("eps", self.eps.len()), ("ksl", self.ksl.len()), ("f_explicit", self.f_explicit.len()), ("u_p_avg", self.u_p_avg.len())] {
+        for (k, n) in [
+            ("eps", self.eps.len()),
+            ("ksl", self.ksl.len()),
+            ("f_explicit", self.f_explicit.len()),
+            ("u_p_avg", self.u_p_avg.len()),
+        ] {
             if n != n_cells {
-                return Err(GritError::invalid(format!("coupling.{k}"), n, format!("one value per cell needed ({n_cells})")));
+                return Err(GritError::invalid(
+                    format!("coupling.{k}"),
+                    n,
+                    format!("one value per cell needed ({n_cells})"),
+                ));
             }
         }
-        if let Some(c) = self.eps.iter().position(|&e| !(e > 0.0 && e <= 1.0 + 1e-12)) {
-            return Err(GritError::invalid(format!("coupling.eps[{c}]"), self.eps[c], "void fraction must lie in (0, 1]"));
+        if let Some(c) = self
+            .eps
+            .iter()
+            .position(|&e| !(e > 0.0 && e <= 1.0 + 1e-12))
+        {
+            return Err(GritError::invalid(
+                format!("coupling.eps[{c}]"),
+                self.eps[c],
+                "void fraction must lie in (0, 1]",
+            ));
         }
         if let Some(c) = self.ksl.iter().position(|&k| !(k >= 0.0 && k.is_finite())) {
-            return Err(GritError::invalid(format!("coupling.ksl[{c}]"), self.ksl[c], "K_sl must be finite and >= 0"));
+            return Err(GritError::invalid(
+                format!("coupling.ksl[{c}]"),
+                self.ksl[c],
+                "K_sl must be finite and >= 0",
+            ));
         }
         Ok(())
     }

@@ -22,7 +22,11 @@ pub struct LduAddr<'a> {
 
 impl LduMatrix {
     pub fn new(n_cells: usize, n_internal_faces: usize) -> Self {
-        LduMatrix { diag: vec![0.0; n_cells], upper: vec![0.0; n_internal_faces], lower: vec![0.0; n_internal_faces] }
+        LduMatrix {
+            diag: vec![0.0; n_cells],
+            upper: vec![0.0; n_internal_faces],
+            lower: vec![0.0; n_internal_faces],
+        }
     }
     /// y = A x
     pub fn amul(&self, a: LduAddr, x: &[f64], y: &mut [f64]) {
@@ -66,7 +70,11 @@ pub struct SolverControls {
 
 impl SolverControls {
     pub const fn new(tolerance: f64, rel_tol: f64, max_iter: usize) -> Self {
-        SolverControls { tolerance, rel_tol, max_iter }
+        SolverControls {
+            tolerance,
+            rel_tol,
+            max_iter,
+        }
     }
 }
 
@@ -89,15 +97,33 @@ fn converged(res: f64, res0: f64, c: &SolverControls) -> bool {
 /// Preconditioned conjugate gradients for a symmetric positive definite LDU matrix
 /// (`upper == lower`). Uses DIC (OpenFOAM's diagonal incomplete Cholesky) when the faces are
 /// in upper-triangular order, otherwise the diagonal.
-pub fn pcg(m: &LduMatrix, a: LduAddr, b: &[f64], x: &mut [f64], ctl: &SolverControls, dic: bool) -> SolveStats {
+pub fn pcg(
+    m: &LduMatrix,
+    a: LduAddr,
+    b: &[f64],
+    x: &mut [f64],
+    ctl: &SolverControls,
+    dic: bool,
+) -> SolveStats {
     let n = x.len();
     let mut w = vec![0.0; n];
     m.amul(a, x, &mut w);
     let mut r: Vec<f64> = b.iter().zip(&w).map(|(b, w)| b - w).collect();
     let nf = m.norm_factor(a, x, &w, b);
     let res0 = r.iter().map(|v| v.abs()).sum::<f64>() / nf;
-    let mut stats = SolveStats { initial_residual: res0, final_residual: res0, iterations: 0 };
-    if converged(res0, res0, &SolverControls { rel_tol: 0.0, ..*ctl }) {
+    let mut stats = SolveStats {
+        initial_residual: res0,
+        final_residual: res0,
+        iterations: 0,
+    };
+    if converged(
+        res0,
+        res0,
+        &SolverControls {
+            rel_tol: 0.0,
+            ..*ctl
+        },
+    ) {
         return stats;
     }
     // DIC reciprocal diagonal.
@@ -160,15 +186,32 @@ pub fn pcg(m: &LduMatrix, a: LduAddr, b: &[f64], x: &mut [f64], ctl: &SolverCont
 }
 
 /// Diagonally preconditioned BiCGStab for a general LDU matrix.
-pub fn bicgstab(m: &LduMatrix, a: LduAddr, b: &[f64], x: &mut [f64], ctl: &SolverControls) -> SolveStats {
+pub fn bicgstab(
+    m: &LduMatrix,
+    a: LduAddr,
+    b: &[f64],
+    x: &mut [f64],
+    ctl: &SolverControls,
+) -> SolveStats {
     let n = x.len();
     let mut t = vec![0.0; n];
     m.amul(a, x, &mut t);
     let mut r: Vec<f64> = b.iter().zip(&t).map(|(b, w)| b - w).collect();
     let nf = m.norm_factor(a, x, &t, b);
     let res0 = r.iter().map(|v| v.abs()).sum::<f64>() / nf;
-    let mut stats = SolveStats { initial_residual: res0, final_residual: res0, iterations: 0 };
-    if converged(res0, res0, &SolverControls { rel_tol: 0.0, ..*ctl }) {
+    let mut stats = SolveStats {
+        initial_residual: res0,
+        final_residual: res0,
+        iterations: 0,
+    };
+    if converged(
+        res0,
+        res0,
+        &SolverControls {
+            rel_tol: 0.0,
+            ..*ctl
+        },
+    ) {
         return stats;
     }
     let rd: Vec<f64> = m.diag.iter().map(|d| 1.0 / d).collect();
@@ -249,7 +292,9 @@ mod tests {
         let mut b = vec![0.0; n];
         b[0] = 2.0 * 1.0; // x(0-) = 1
         b[n - 1] = 2.0 * 3.0; // x(L+) = 3
-        let exact: Vec<f64> = (0..n).map(|i| 1.0 + 2.0 * (i as f64 + 0.5) / n as f64).collect();
+        let exact: Vec<f64> = (0..n)
+            .map(|i| 1.0 + 2.0 * (i as f64 + 0.5) / n as f64)
+            .collect();
         let a = LduAddr { l: &l, u: &u };
         let ctl = SolverControls::new(1e-14, 0.0, 1000);
         for dic in [true, false] {
@@ -257,7 +302,12 @@ mod tests {
             let s = pcg(&m, a, &b, &mut x, &ctl, dic);
             assert!(s.final_residual < 1e-14);
             for i in 0..n {
-                assert!((x[i] - exact[i]).abs() < 1e-10, "dic {dic} i {i} {} {}", x[i], exact[i]);
+                assert!(
+                    (x[i] - exact[i]).abs() < 1e-10,
+                    "dic {dic} i {i} {} {}",
+                    x[i],
+                    exact[i]
+                );
             }
         }
         let mut x = vec![0.0; n];

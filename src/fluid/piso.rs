@@ -38,11 +38,20 @@ pub struct FluidProps {
 
 impl FluidProps {
     /// Water, thesis Ch. 5.3: ρ = 1000 kg/m³, ν = 1e-6 m²/s.
-    pub const WATER: FluidProps = FluidProps { rho: 1000.0, nu: 1e-6 };
+    pub const WATER: FluidProps = FluidProps {
+        rho: 1000.0,
+        nu: 1e-6,
+    };
     /// Heavy oil, thesis Table 6-2 (Kenkiyak): ρ = 927.09 kg/m³, ν = 1.62e-4 m²/s.
-    pub const HEAVY_OIL: FluidProps = FluidProps { rho: 927.09, nu: 1.62e-4 };
+    pub const HEAVY_OIL: FluidProps = FluidProps {
+        rho: 927.09,
+        nu: 1.62e-4,
+    };
     /// Light oil, thesis Table 6-2 (Uzen): ρ = 849.16 kg/m³, ν = 4.12e-6 m²/s.
-    pub const LIGHT_OIL: FluidProps = FluidProps { rho: 849.16, nu: 4.12e-6 };
+    pub const LIGHT_OIL: FluidProps = FluidProps {
+        rho: 849.16,
+        nu: 4.12e-6,
+    };
     /// Dynamic viscosity μ = ρ ν [Pa s].
     pub fn mu(&self) -> f64 {
         self.rho * self.nu
@@ -112,7 +121,9 @@ impl FluidBc {
     /// Radially inward velocity of magnitude `u_in` at each face of `patch`, about the z axis
     /// through the origin (thesis Ch. 4: injection from the side wall at constant velocity).
     pub fn radial_inlet(mesh: &PolyMesh, patch: &str, u_in: f64) -> Result<FluidBc> {
-        let p = mesh.patch(patch).ok_or_else(|| GritError::invalid("fluid.inlet", patch, "no such patch in the mesh"))?;
+        let p = mesh
+            .patch(patch)
+            .ok_or_else(|| GritError::invalid("fluid.inlet", patch, "no such patch in the mesh"))?;
         Ok(FluidBc::Inlet(
             p.faces()
                 .map(|f| {
@@ -125,7 +136,9 @@ impl FluidBc {
     }
     /// Uniform fixed velocity on every face of `patch`.
     pub fn uniform_inlet(mesh: &PolyMesh, patch: &str, u: Vec3) -> Result<FluidBc> {
-        let p = mesh.patch(patch).ok_or_else(|| GritError::invalid("fluid.inlet", patch, "no such patch in the mesh"))?;
+        let p = mesh
+            .patch(patch)
+            .ok_or_else(|| GritError::invalid("fluid.inlet", patch, "no such patch in the mesh"))?;
         Ok(FluidBc::Inlet(vec![u; p.size]))
     }
 }
@@ -199,19 +212,39 @@ pub struct NativeFluid {
 impl NativeFluid {
     /// A fluid at rest (hydrostatic pressure referred to the outlet value), ε = 1.
     /// `bcs[i]` is the condition of `mesh.patches[i]`.
-    pub fn new(mesh: PolyMesh, props: FluidProps, bcs: Vec<FluidBc>, ctl: PisoControls) -> Result<Self> {
+    pub fn new(
+        mesh: PolyMesh,
+        props: FluidProps,
+        bcs: Vec<FluidBc>,
+        ctl: PisoControls,
+    ) -> Result<Self> {
         if bcs.len() != mesh.patches.len() {
-            return Err(GritError::invalid("fluid.boundary", bcs.len(), format!("one condition per patch needed ({} patches)", mesh.patches.len())));
+            return Err(GritError::invalid(
+                "fluid.boundary",
+                bcs.len(),
+                format!(
+                    "one condition per patch needed ({} patches)",
+                    mesh.patches.len()
+                ),
+            ));
         }
         for (i, bc) in bcs.iter().enumerate() {
             if let FluidBc::Inlet(v) = bc {
                 if v.len() != mesh.patches[i].size {
-                    return Err(GritError::invalid(format!("fluid.boundary.{}", mesh.patches[i].name), v.len(), "inlet needs one velocity per face"));
+                    return Err(GritError::invalid(
+                        format!("fluid.boundary.{}", mesh.patches[i].name),
+                        v.len(),
+                        "inlet needs one velocity per face",
+                    ));
                 }
             }
         }
         if !(props.rho > 0.0 && props.nu > 0.0) {
-            return Err(GritError::invalid("fluid.rho/nu", format!("{} / {}", props.rho, props.nu), "must be > 0"));
+            return Err(GritError::invalid(
+                "fluid.rho/nu",
+                format!("{} / {}", props.rho, props.nu),
+                "must be > 0",
+            ));
         }
         if !(ctl.dt > 0.0) {
             return Err(GritError::invalid("fluid.dt", ctl.dt, "must be > 0"));
@@ -261,7 +294,18 @@ impl NativeFluid {
         };
         // Initial p_rgh: the mean fixed outlet value (hydrostatic state).
         let p0 = {
-            let fixed: Vec<f64> = s.bcs.iter().enumerate().filter_map(|(i, b)| if let FluidBc::Outlet(p) = b { Some(p - s.rho_gh_face_mean(i)) } else { None }).collect();
+            let fixed: Vec<f64> = s
+                .bcs
+                .iter()
+                .enumerate()
+                .filter_map(|(i, b)| {
+                    if let FluidBc::Outlet(p) = b {
+                        Some(p - s.rho_gh_face_mean(i))
+                    } else {
+                        None
+                    }
+                })
+                .collect();
             if fixed.is_empty() {
                 0.0
             } else {
@@ -284,7 +328,10 @@ impl NativeFluid {
         if p.size == 0 {
             return 0.0;
         }
-        p.faces().map(|f| self.rho_gh(self.mesh.face_centres[f])).sum::<f64>() / p.size as f64
+        p.faces()
+            .map(|f| self.rho_gh(self.mesh.face_centres[f]))
+            .sum::<f64>()
+            / p.size as f64
     }
     pub fn controls(&self) -> &PisoControls {
         &self.ctl
@@ -312,7 +359,10 @@ impl NativeFluid {
     }
     /// Net flux through a patch [m³/s], positive out of the domain.
     pub fn patch_flux(&self, name: &str) -> f64 {
-        self.mesh.patch(name).map(|p| p.faces().map(|f| self.phi[f]).sum()).unwrap_or(0.0)
+        self.mesh
+            .patch(name)
+            .map(|p| p.faces().map(|f| self.phi[f]).sum())
+            .unwrap_or(0.0)
     }
     /// Boundary value of U on boundary face `f`.
     pub fn boundary_u(&self, f: usize) -> Vec3 {
@@ -347,7 +397,9 @@ impl NativeFluid {
             let f = nif + b;
             self.p_rgh_b[b] = match &self.bcs[self.bpatch[b]] {
                 FluidBc::Outlet(p) => p - self.rho_gh(self.mesh.face_centres[f]) - self.p_ref,
-                _ => self.p_rgh[self.mesh.owner[f]] + self.p_sngrad_b[b] / self.mesh.delta_coeffs[f],
+                _ => {
+                    self.p_rgh[self.mesh.owner[f]] + self.p_sngrad_b[b] / self.mesh.delta_coeffs[f]
+                }
             };
         }
     }
@@ -444,8 +496,17 @@ impl NativeFluid {
         let rho = self.props.rho;
         let mu = self.props.mu();
         let dt = self.ctl.dt;
-        let mut eq = MomentumEqn { m: LduMatrix::new(nc, nif), source: vec![ZERO; nc], int_coeffs: vec![ZERO; nb], bnd_coeffs: vec![ZERO; nb] };
-        let grad_u = if self.ctl.n_non_orth > 0 { Some(self.grad_u()) } else { None };
+        let mut eq = MomentumEqn {
+            m: LduMatrix::new(nc, nif),
+            source: vec![ZERO; nc],
+            int_coeffs: vec![ZERO; nb],
+            bnd_coeffs: vec![ZERO; nb],
+        };
+        let grad_u = if self.ctl.n_non_orth > 0 {
+            Some(self.grad_u())
+        } else {
+            None
+        };
         for f in 0..nif {
             let (o, n) = (m.owner[f], m.neighbour[f]);
             let w = m.weights[f];
@@ -515,7 +576,11 @@ impl NativeFluid {
             // ddt(ε, U), implicit Euler.
             let a = rho * self.eps[c] * v / dt;
             eq.m.diag[c] += a;
-            axpy(&mut eq.source[c], rho * self.eps_old[c] * v / dt, self.u_old[c]);
+            axpy(
+                &mut eq.source[c],
+                rho * self.eps_old[c] * v / dt,
+                self.u_old[c],
+            );
             // Implicit drag Sp(K_sl) and its explicit partner K_sl U_s + f_explicit.
             eq.m.diag[c] += self.ksl[c] * v;
             axpy(&mut eq.source[c], self.ksl[c] * v, self.u_p_avg[c]);
@@ -540,7 +605,9 @@ impl NativeFluid {
         let nc = m.n_cells();
         let nif = m.n_internal_faces();
         let diags: Vec<Vec<f64>> = (0..3).map(|i| self.component_diag(eq, i)).collect();
-        let a: Vec<f64> = (0..nc).map(|c| (diags[0][c] + diags[1][c] + diags[2][c]) / 3.0).collect();
+        let a: Vec<f64> = (0..nc)
+            .map(|c| (diags[0][c] + diags[1][c] + diags[2][c]) / 3.0)
+            .collect();
         let mut h = eq.source.clone();
         for b in 0..eq.bnd_coeffs.len() {
             let c = m.owner[nif + b];
@@ -560,14 +627,26 @@ impl NativeFluid {
     }
 
     fn check_finite(&self, what: &str) -> Result<()> {
-        let bad_u = self.u.iter().position(|u| !(u[0].is_finite() && u[1].is_finite() && u[2].is_finite()));
+        let bad_u = self
+            .u
+            .iter()
+            .position(|u| !(u[0].is_finite() && u[1].is_finite() && u[2].is_finite()));
         let bad_p = self.p_rgh.iter().position(|p| !p.is_finite());
         if let Some(c) = bad_u.or(bad_p) {
             return Err(GritError::Unstable {
                 stage: "fluid".into(),
                 step: self.step,
-                sign: format!("non-finite {} in cell {c} after {what}", if bad_u.is_some() { "velocity" } else { "pressure" }),
-                cause: "CFD time step too large for the drag coupling, or inconsistent coupling fields".into(),
+                sign: format!(
+                    "non-finite {} in cell {c} after {what}",
+                    if bad_u.is_some() {
+                        "velocity"
+                    } else {
+                        "pressure"
+                    }
+                ),
+                cause:
+                    "CFD time step too large for the drag coupling, or inconsistent coupling fields"
+                        .into(),
                 fix: "reduce fluid dt or check eps/ksl from the coupling".into(),
             });
         }
@@ -580,7 +659,9 @@ impl NativeFluid {
         let gp = self.grad_scalar(&self.p_rgh, &self.p_rgh_b);
         let rhog = scale(self.ctl.gravity, self.props.rho);
         self.grad_p = gp.iter().map(|&g| add(g, rhog)).collect();
-        self.p_full = (0..m.n_cells()).map(|c| self.p_rgh[c] + self.rho_gh(m.cell_centres[c]) + self.p_ref).collect();
+        self.p_full = (0..m.n_cells())
+            .map(|c| self.p_rgh[c] + self.rho_gh(m.cell_centres[c]) + self.p_ref)
+            .collect();
         self.div_tau = self.compute_div_tau();
     }
 
@@ -665,7 +746,10 @@ impl NativeFluid {
         let mut e: f64 = 0.0;
         for c in 0..m.n_cells() {
             let v = m.cell_volumes[c];
-            e = e.max(((div[c] + v * (self.eps[c] - self.eps_old[c]) / self.ctl.dt) * self.ctl.dt / v).abs());
+            e = e.max(
+                ((div[c] + v * (self.eps[c] - self.eps_old[c]) / self.ctl.dt) * self.ctl.dt / v)
+                    .abs(),
+            );
         }
         e
     }
@@ -708,7 +792,12 @@ impl FluidBackend for NativeFluid {
         self.phi_old.copy_from_slice(&self.phi);
         self.time += self.ctl.dt;
         self.step += 1;
-        self.report = StepReport { time: self.time, step: self.step, dt: self.ctl.dt, ..Default::default() };
+        self.report = StepReport {
+            time: self.time,
+            step: self.step,
+            dt: self.ctl.dt,
+            ..Default::default()
+        };
         // Boundary fluxes follow the new boundary void fraction.
         self.correct_u_boundary();
         self.set_boundary_flux();
@@ -720,14 +809,19 @@ impl FluidBackend for NativeFluid {
         if self.ctl.momentum_predictor {
             let m = &self.mesh;
             let gp = self.grad_scalar(&self.p_rgh, &self.p_rgh_b);
-            let addr = LduAddr { l: &m.owner[..m.n_internal_faces()], u: &m.neighbour };
+            let addr = LduAddr {
+                l: &m.owner[..m.n_internal_faces()],
+                u: &m.neighbour,
+            };
             let nif = m.n_internal_faces();
             let mut worst = SolveStats::default();
             let mut unew = self.u.clone();
             for i in 0..3 {
                 let mut mat = eq.m.clone();
                 mat.diag = self.component_diag(&eq, i);
-                let mut b: Vec<f64> = (0..m.n_cells()).map(|c| eq.source[c][i] - self.eps[c] * gp[c][i] * m.cell_volumes[c]).collect();
+                let mut b: Vec<f64> = (0..m.n_cells())
+                    .map(|c| eq.source[c][i] - self.eps[c] * gp[c][i] * m.cell_volumes[c])
+                    .collect();
                 for bf in 0..eq.bnd_coeffs.len() {
                     b[m.owner[nif + bf]] += eq.bnd_coeffs[bf][i];
                 }
@@ -755,7 +849,10 @@ impl FluidBackend for NativeFluid {
         let eq = match self.ueqn.take() {
             Some(e) => e,
             None => {
-                return Err(GritError::Backend { backend: "native fluid".into(), message: "pressure_corrector called before momentum_predictor".into() });
+                return Err(GritError::Backend {
+                    backend: "native fluid".into(),
+                    message: "pressure_corrector called before momentum_predictor".into(),
+                });
             }
         };
         let nc = self.mesh.n_cells();
@@ -778,7 +875,10 @@ impl FluidBackend for NativeFluid {
                 let hf = add(scale(hbya[o], w), scale(hbya[n], 1.0 - w));
                 let mut ph = ef * dot(hf, m.face_areas[f]);
                 if self.ctl.ddt_corr {
-                    let uof = add(scale(self.u_old[o], w * self.eps_old[o]), scale(self.u_old[n], (1.0 - w) * self.eps_old[n]));
+                    let uof = add(
+                        scale(self.u_old[o], w * self.eps_old[o]),
+                        scale(self.u_old[n], (1.0 - w) * self.eps_old[n]),
+                    );
                     let dphi = self.phi_old[f] - dot(uof, m.face_areas[f]);
                     let coeff = 1.0 - (dphi.abs() / (self.phi_old[f].abs() + 1e-300)).min(1.0);
                     let rauf = w * rau[o] + (1.0 - w) * rau[n];
@@ -795,9 +895,18 @@ impl FluidBackend for NativeFluid {
                 };
             }
             // Laplacian coefficient interpolate(ε² rAU).
-            let gam_c: Vec<f64> = (0..nc).map(|c| self.eps[c] * self.eps[c] * rau[c]).collect();
+            let gam_c: Vec<f64> = (0..nc)
+                .map(|c| self.eps[c] * self.eps[c] * rau[c])
+                .collect();
             let gam_f: Vec<f64> = (0..m.n_faces())
-                .map(|f| if f < nif { m.weights[f] * gam_c[m.owner[f]] + (1.0 - m.weights[f]) * gam_c[m.neighbour[f]] } else { gam_c[m.owner[f]] })
+                .map(|f| {
+                    if f < nif {
+                        m.weights[f] * gam_c[m.owner[f]]
+                            + (1.0 - m.weights[f]) * gam_c[m.neighbour[f]]
+                    } else {
+                        gam_c[m.owner[f]]
+                    }
+                })
                 .collect();
             let mut pm = LduMatrix::new(nc, nif);
             for f in 0..nif {
@@ -826,8 +935,15 @@ impl FluidBackend for NativeFluid {
                     src0[c] += cb * self.p_rgh_b[b];
                 }
             }
-            let addr = LduAddr { l: &m.owner[..nif], u: &m.neighbour };
-            let n_no = if self.ctl.n_non_orth > 0 { self.ctl.n_non_orth + 1 } else { 1 };
+            let addr = LduAddr {
+                l: &m.owner[..nif],
+                u: &m.neighbour,
+            };
+            let n_no = if self.ctl.n_non_orth > 0 {
+                self.ctl.n_non_orth + 1
+            } else {
+                1
+            };
             let mut p = self.p_rgh.clone();
             let mut corr_flux = vec![0.0; nif];
             for k in 0..n_no {
@@ -845,7 +961,14 @@ impl FluidBackend for NativeFluid {
                         src[n] -= cf;
                     }
                 }
-                let s = pcg(&pm, addr, &src, &mut p, &self.ctl.p_solver, m.upper_triangular);
+                let s = pcg(
+                    &pm,
+                    addr,
+                    &src,
+                    &mut p,
+                    &self.ctl.p_solver,
+                    m.upper_triangular,
+                );
                 if corr == 0 && k == 0 {
                     self.report.p_solve_first = s;
                 }
@@ -873,7 +996,11 @@ impl FluidBackend for NativeFluid {
                 if !self.fixed_p(b) {
                     let c = m.owner[f];
                     let g = gam_f[f] * m.mag_sf[f];
-                    self.p_sngrad_b[b] = if g > 0.0 { (self.eps[c] * dot(hbya[c], m.face_areas[f]) - self.phi[f]) / g } else { 0.0 };
+                    self.p_sngrad_b[b] = if g > 0.0 {
+                        (self.eps[c] * dot(hbya[c], m.face_areas[f]) - self.phi[f]) / g
+                    } else {
+                        0.0
+                    };
                 }
             }
             self.p_rgh = p;

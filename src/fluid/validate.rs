@@ -32,12 +32,48 @@ pub struct Check {
 }
 
 impl Check {
-    fn judged(name: impl Into<String>, kind: &'static str, measured: f64, reference: f64, error: f64, tolerance: f64, note: impl Into<String>) -> Self {
-        Check { name: name.into(), reference_kind: kind, measured, reference, error, tolerance, pass: Some(error.is_finite() && error <= tolerance), note: note.into() }
+    fn judged(
+        name: impl Into<String>,
+        kind: &'static str,
+        measured: f64,
+        reference: f64,
+        error: f64,
+        tolerance: f64,
+        note: impl Into<String>,
+    ) -> Self {
+        Check {
+            name: name.into(),
+            reference_kind: kind,
+            measured,
+            reference,
+            error,
+            tolerance,
+            pass: Some(error.is_finite() && error <= tolerance),
+            note: note.into(),
+        }
     }
-    fn info(name: impl Into<String>, kind: &'static str, measured: f64, reference: f64, note: impl Into<String>) -> Self {
-        let error = if reference != 0.0 { (measured - reference).abs() / reference.abs() } else { f64::NAN };
-        Check { name: name.into(), reference_kind: kind, measured, reference, error, tolerance: f64::NAN, pass: None, note: note.into() }
+    fn info(
+        name: impl Into<String>,
+        kind: &'static str,
+        measured: f64,
+        reference: f64,
+        note: impl Into<String>,
+    ) -> Self {
+        let error = if reference != 0.0 {
+            (measured - reference).abs() / reference.abs()
+        } else {
+            f64::NAN
+        };
+        Check {
+            name: name.into(),
+            reference_kind: kind,
+            measured,
+            reference,
+            error,
+            tolerance: f64::NAN,
+            pass: None,
+            note: note.into(),
+        }
     }
 }
 
@@ -58,17 +94,37 @@ impl Report {
 
 impl fmt::Display for Report {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "{:<46} {:<14} {:>13} {:>13} {:>10} {:>9}  {:<5} note", "check", "against", "measured", "reference", "error", "tol", "pass")?;
+        writeln!(
+            f,
+            "{:<46} {:<14} {:>13} {:>13} {:>10} {:>9}  {:<5} note",
+            "check", "against", "measured", "reference", "error", "tol", "pass"
+        )?;
         for c in &self.checks {
             let pass = match c.pass {
                 Some(true) => "PASS",
                 Some(false) => "FAIL",
                 None => "info",
             };
-            let tol = if c.tolerance.is_nan() { "-".to_string() } else { format!("{:.1e}", c.tolerance) };
-            writeln!(f, "{:<46} {:<14} {:>13.6e} {:>13.6e} {:>10.2e} {:>9}  {:<5} {}", c.name, c.reference_kind, c.measured, c.reference, c.error, tol, pass, c.note)?;
+            let tol = if c.tolerance.is_nan() {
+                "-".to_string()
+            } else {
+                format!("{:.1e}", c.tolerance)
+            };
+            writeln!(
+                f,
+                "{:<46} {:<14} {:>13.6e} {:>13.6e} {:>10.2e} {:>9}  {:<5} {}",
+                c.name, c.reference_kind, c.measured, c.reference, c.error, tol, pass, c.note
+            )?;
         }
-        write!(f, "{}", if self.passed() { "fluid validation: all judged checks pass" } else { "fluid validation: FAILED" })
+        write!(
+            f,
+            "{}",
+            if self.passed() {
+                "fluid validation: all judged checks pass"
+            } else {
+                "fluid validation: FAILED"
+            }
+        )
     }
 }
 
@@ -76,7 +132,13 @@ impl fmt::Display for Report {
 pub fn run_all() -> Result<Report> {
     let mut r = Report::default();
     r.extend(fixed_bed(&FixedBedSetup::default())?.checks);
-    r.extend(fixed_bed(&FixedBedSetup { void_fraction: VoidFractionModel::Divided, ..Default::default() })?.checks);
+    r.extend(
+        fixed_bed(&FixedBedSetup {
+            void_fraction: VoidFractionModel::Divided,
+            ..Default::default()
+        })?
+        .checks,
+    );
     r.extend(radial_darcy(&RadialDarcySetup::default())?.checks);
     r.extend(settling_all()?);
     r.extend(mesh_convergence(&MeshConvergenceSetup::default())?.checks);
@@ -86,13 +148,26 @@ pub fn run_all() -> Result<Report> {
 
 /// Run the fluid to steady state with frozen particles, exchanging every step.
 /// Returns the number of steps and the last relative velocity change.
-fn run_to_steady(fluid: &mut NativeFluid, coupler: &mut Coupler, p: Particles, u_ref: f64, tol: f64, max_steps: usize) -> Result<(usize, f64)> {
+fn run_to_steady(
+    fluid: &mut NativeFluid,
+    coupler: &mut Coupler,
+    p: Particles,
+    u_ref: f64,
+    tol: f64,
+    max_steps: usize,
+) -> Result<(usize, f64)> {
     let mut change = f64::INFINITY;
     for s in 0..max_steps {
         let ex = coupler.exchange(fluid.mesh(), p, FluidState::of(fluid));
         let u0 = fluid.u().to_vec();
         fluid.step(&ex.fields)?;
-        change = fluid.u().iter().zip(&u0).map(|(a, b)| norm(sub(*a, *b))).fold(0.0, f64::max) / u_ref;
+        change = fluid
+            .u()
+            .iter()
+            .zip(&u0)
+            .map(|(a, b)| norm(sub(*a, *b)))
+            .fold(0.0, f64::max)
+            / u_ref;
         if std::env::var("GRIT_DEBUG").is_ok() && s % 100 == 0 {
             eprintln!("step {s} change {change:.3e} {}", fluid.last_report());
         }
@@ -105,10 +180,17 @@ fn run_to_steady(fluid: &mut NativeFluid, coupler: &mut Coupler, p: Particles, u
 
 /// Random point inside convex cell `c` (convex combination of its vertices).
 fn random_point_in_cell(mesh: &PolyMesh, c: usize, rng: &mut ChaCha8Rng) -> Vec3 {
-    let mut verts: Vec<usize> = mesh.cell_faces_of(c).iter().flat_map(|&f| mesh.faces[f].iter().copied()).collect();
+    let mut verts: Vec<usize> = mesh
+        .cell_faces_of(c)
+        .iter()
+        .flat_map(|&f| mesh.faces[f].iter().copied())
+        .collect();
     verts.sort_unstable();
     verts.dedup();
-    let w: Vec<f64> = verts.iter().map(|_| rng.gen::<f64>().powi(2) + 1e-3).collect();
+    let w: Vec<f64> = verts
+        .iter()
+        .map(|_| rng.gen::<f64>().powi(2) + 1e-3)
+        .collect();
     let ws: f64 = w.iter().sum();
     let mut x = ZERO;
     for (v, wi) in verts.iter().zip(&w) {
@@ -192,7 +274,11 @@ pub fn fixed_bed(s: &FixedBedSetup) -> Result<FixedBedResult> {
     let eps_bed = 1.0 - bed_solid / bed_vol;
     let v = vec![ZERO; x.len()];
     let r = vec![0.5 * s.d_p; x.len()];
-    let parts = Particles { x: &x, v: &v, r: &r };
+    let parts = Particles {
+        x: &x,
+        v: &v,
+        r: &r,
+    };
     let bcs: Vec<FluidBc> = mesh
         .patches
         .iter()
@@ -212,11 +298,17 @@ pub fn fixed_bed(s: &FixedBedSetup) -> Result<FixedBedResult> {
         ..Default::default()
     };
     let mut fluid = NativeFluid::new(mesh.clone(), s.fluid, bcs, ctl)?;
-    let params = CouplingParams { void_fraction: s.void_fraction, viscous_force: false, ..Default::default() };
+    let params = CouplingParams {
+        void_fraction: s.void_fraction,
+        viscous_force: false,
+        ..Default::default()
+    };
     let mut coupler = Coupler::new(&mesh, params);
     let (steps, _) = run_to_steady(&mut fluid, &mut coupler, parts, s.u_in, 2e-9, 3000)?;
     let ex = coupler.exchange(&mesh, parts, FluidState::of(&fluid));
-    let particle_force: f64 = (0..x.len()).map(|i| ex.drag[i][0] + ex.pressure[i][0]).sum();
+    let particle_force: f64 = (0..x.len())
+        .map(|i| ex.drag[i][0] + ex.pressure[i][0])
+        .sum();
     // -Σ_b p_b S_b,x over the boundary (full pressure, gravity is along z).
     let mut dp_area = 0.0;
     for f in mesh.n_internal_faces()..mesh.n_faces() {
@@ -230,7 +322,11 @@ pub fn fixed_bed(s: &FixedBedSetup) -> Result<FixedBedResult> {
         let ub = fluid.boundary_u(f);
         m_b -= s.fluid.rho * fluid.phi()[f] * ub[0];
         if mesh.patches[mesh.patch_of_face(f).unwrap_or(0)].name == "xmin" {
-            m_b += s.fluid.mu() * ex.fields.eps[c] * mesh.mag_sf[f] * mesh.delta_coeffs[f] * (ub[0] - fluid.u()[c][0]);
+            m_b += s.fluid.mu()
+                * ex.fields.eps[c]
+                * mesh.mag_sf[f]
+                * mesh.delta_coeffs[f]
+                * (ub[0] - fluid.u()[c][0]);
         }
     }
     let area = s.width * s.width;
@@ -238,7 +334,9 @@ pub fn fixed_bed(s: &FixedBedSetup) -> Result<FixedBedResult> {
     let mu = s.fluid.mu();
     let us = s.u_in;
     let e = eps_bed;
-    let ergun = l_bed * (150.0 * mu * (1.0 - e).powi(2) * us / (e.powi(3) * s.d_p * s.d_p) + 1.75 * s.fluid.rho * (1.0 - e) * us * us / (e.powi(3) * s.d_p));
+    let ergun = l_bed
+        * (150.0 * mu * (1.0 - e).powi(2) * us / (e.powi(3) * s.d_p * s.d_p)
+            + 1.75 * s.fluid.rho * (1.0 - e) * us * us / (e.powi(3) * s.d_p));
     let ergun_ratio = particle_force / area / ergun;
     let re_p = s.fluid.rho * s.d_p * us / mu;
     let tag = match s.void_fraction {
@@ -255,15 +353,34 @@ pub fn fixed_bed(s: &FixedBedSetup) -> Result<FixedBedResult> {
             "Ergun",
             ergun_ratio,
             1.0,
-            if (0.85..=1.05).contains(&ergun_ratio) { 0.0 } else { (ergun_ratio - 0.95).abs() },
+            if (0.85..=1.05).contains(&ergun_ratio) {
+                0.0
+            } else {
+                (ergun_ratio - 0.95).abs()
+            },
             0.0,
             format!("Re_p = {re_p:.3}, eps = {eps_bed:.4}, d = {:.2e} m", s.d_p),
         ));
     } else {
         checks.push(Check::info(name, "conservation", particle_force, dp_area + m_b, "divided spreads volume over cells while ∇p is taken at the centre cell: not exact by construction"));
-        checks.push(Check::info(format!("(a) fixed bed Δp / Ergun [{tag}]"), "Ergun", ergun_ratio, 1.0, format!("Re_p = {re_p:.3}")));
+        checks.push(Check::info(
+            format!("(a) fixed bed Δp / Ergun [{tag}]"),
+            "Ergun",
+            ergun_ratio,
+            1.0,
+            format!("Re_p = {re_p:.3}"),
+        ));
     }
-    Ok(FixedBedResult { checks, dp_area, boundary_momentum: m_b, particle_force, ergun_ratio, eps_bed, re_p, steps })
+    Ok(FixedBedResult {
+        checks,
+        dp_area,
+        boundary_momentum: m_b,
+        particle_force,
+        ergun_ratio,
+        eps_bed,
+        re_p,
+        steps,
+    })
 }
 
 // ------------------------------------------------------------------------------------- (b)
@@ -285,7 +402,17 @@ pub struct RadialDarcySetup {
 
 impl Default for RadialDarcySetup {
     fn default() -> Self {
-        RadialDarcySetup { diameter: 15.12e-3, height: 6.008e-3, r_inner: 0.7e-3, n_theta: 48, n_radial: 30, n_z: 2, eps: 0.4, u_in: 5e-5, fluid: FluidProps::HEAVY_OIL }
+        RadialDarcySetup {
+            diameter: 15.12e-3,
+            height: 6.008e-3,
+            r_inner: 0.7e-3,
+            n_theta: 48,
+            n_radial: 30,
+            n_z: 2,
+            eps: 0.4,
+            u_in: 5e-5,
+            fluid: FluidProps::HEAVY_OIL,
+        }
     }
 }
 
@@ -312,7 +439,13 @@ pub fn radial_darcy(s: &RadialDarcySetup) -> Result<RadialDarcyResult> {
     // Geometric target radii, then areas quantised to integer multiples of the first ring.
     let q = (r_out / s.r_inner).powf(1.0 / s.n_radial as f64);
     let a0 = s.r_inner * s.r_inner * (q * q - 1.0);
-    let m: Vec<usize> = (0..s.n_radial).map(|k| ((s.r_inner * q.powi(k as i32)).powi(2) * (q * q - 1.0) / a0).round().max(1.0) as usize).collect();
+    let m: Vec<usize> = (0..s.n_radial)
+        .map(|k| {
+            ((s.r_inner * q.powi(k as i32)).powi(2) * (q * q - 1.0) / a0)
+                .round()
+                .max(1.0) as usize
+        })
+        .collect();
     let msum: usize = m.iter().sum();
     let da = (r_out * r_out - s.r_inner * s.r_inner) / msum as f64;
     let mut radii = vec![s.r_inner];
@@ -322,7 +455,16 @@ pub fn radial_darcy(s: &RadialDarcySetup) -> Result<RadialDarcyResult> {
         radii.push(r2.sqrt());
     }
     *radii.last_mut().unwrap() = r_out;
-    let ap = AnnulusParams { diameter: s.diameter, height: s.height, r_inner: s.r_inner, n_theta: s.n_theta, n_radial: s.n_radial, n_z: s.n_z, radial_grading: 1.0, radial_nodes: Some(radii.clone()) };
+    let ap = AnnulusParams {
+        diameter: s.diameter,
+        height: s.height,
+        r_inner: s.r_inner,
+        n_theta: s.n_theta,
+        n_radial: s.n_radial,
+        n_z: s.n_z,
+        radial_grading: 1.0,
+        radial_nodes: Some(radii.clone()),
+    };
     let mesh = ap.build()?;
     let dth = 2.0 * std::f64::consts::PI / s.n_theta as f64;
     let v0 = 0.5 * dth.sin() * da * s.height / s.n_z as f64;
@@ -338,7 +480,11 @@ pub fn radial_darcy(s: &RadialDarcySetup) -> Result<RadialDarcyResult> {
     }
     let v = vec![ZERO; x.len()];
     let r = vec![0.5 * d_p; x.len()];
-    let parts = Particles { x: &x, v: &v, r: &r };
+    let parts = Particles {
+        x: &x,
+        v: &v,
+        r: &r,
+    };
     let bcs: Vec<FluidBc> = mesh
         .patches
         .iter()
@@ -348,9 +494,20 @@ pub fn radial_darcy(s: &RadialDarcySetup) -> Result<RadialDarcyResult> {
             _ => Ok(FluidBc::Wall),
         })
         .collect::<Result<_>>()?;
-    let ctl = PisoControls { dt: 1e-2, gravity: ZERO, n_non_orth: 0, ..Default::default() };
+    let ctl = PisoControls {
+        dt: 1e-2,
+        gravity: ZERO,
+        n_non_orth: 0,
+        ..Default::default()
+    };
     let mut fluid = NativeFluid::new(mesh.clone(), s.fluid, bcs, ctl)?;
-    let mut coupler = Coupler::new(&mesh, CouplingParams { viscous_force: false, ..Default::default() });
+    let mut coupler = Coupler::new(
+        &mesh,
+        CouplingParams {
+            viscous_force: false,
+            ..Default::default()
+        },
+    );
     run_to_steady(&mut fluid, &mut coupler, parts, s.u_in, 1e-10, 400)?;
     let ex = coupler.exchange(&mesh, parts, FluidState::of(&fluid));
     let eps_mean = ex.fields.eps.iter().sum::<f64>() / mesh.n_cells() as f64;
@@ -373,13 +530,20 @@ pub fn radial_darcy(s: &RadialDarcySetup) -> Result<RadialDarcyResult> {
     }
     profile.sort_by(|a, b| a.0.total_cmp(&b.0));
     // Report the cell next to the side wall (largest radius).
-    let c_in = (0..mesh.n_cells()).max_by(|&a, &b| {
-        let ra = mesh.cell_centres[a][0].hypot(mesh.cell_centres[a][1]);
-        let rb = mesh.cell_centres[b][0].hypot(mesh.cell_centres[b][1]);
-        ra.total_cmp(&rb)
-    }).unwrap_or(0);
+    let c_in = (0..mesh.n_cells())
+        .max_by(|&a, &b| {
+            let ra = mesh.cell_centres[a][0].hypot(mesh.cell_centres[a][1]);
+            let rb = mesh.cell_centres[b][0].hypot(mesh.cell_centres[b][1]);
+            ra.total_cmp(&rb)
+        })
+        .unwrap_or(0);
     let r_in = mesh.cell_centres[c_in][0].hypot(mesh.cell_centres[c_in][1]);
-    let eps_spread = ex.fields.eps.iter().map(|e| (e - s.eps).abs()).fold(0.0, f64::max);
+    let eps_spread = ex
+        .fields
+        .eps
+        .iter()
+        .map(|e| (e - s.eps).abs())
+        .fold(0.0, f64::max);
     let checks = vec![
         Check::judged(
             "(b) radial Darcy p(r) vs log profile",
@@ -393,7 +557,13 @@ pub fn radial_darcy(s: &RadialDarcySetup) -> Result<RadialDarcyResult> {
         Check::info("(b) radial Darcy mean K_sl / low-Re Di Felice K", "analytic", ex.fields.ksl.iter().sum::<f64>() / mesh.n_cells() as f64, k, "K = 17.28 mu (1-eps) eps^(1-3.7) / d^2"),
         Check::info("(b) radial Darcy inlet flux / (eps U_in A_inlet)", "conservation", -fluid.patch_flux("inlet"), s.eps * s.u_in * mesh.patch_area("inlet"), "boundary flux uses the zero-gradient void fraction"),
     ];
-    Ok(RadialDarcyResult { checks, profile, max_rel_error: worst, d_p, n_particles: x.len() })
+    Ok(RadialDarcyResult {
+        checks,
+        profile,
+        max_rel_error: worst,
+        d_p,
+        n_particles: x.len(),
+    })
 }
 
 // ------------------------------------------------------------------------------------- (c)
@@ -422,7 +592,10 @@ pub fn settling(fluid: FluidProps, d: f64, rho_p: f64) -> Result<SettlingResult>
     let m = rho_p * vol;
     // Independent terminal velocity: bisection on the force balance.
     let cd = |re: f64| (0.63 + 4.8 / re.sqrt()).powi(2);
-    let bal = |v: f64| (rho_p - fluid.rho) * vol * g - 0.125 * cd(fluid.rho * d * v / mu) * fluid.rho * std::f64::consts::PI * d * d * v * v;
+    let bal = |v: f64| {
+        (rho_p - fluid.rho) * vol * g
+            - 0.125 * cd(fluid.rho * d * v / mu) * fluid.rho * std::f64::consts::PI * d * d * v * v
+    };
     let (mut lo, mut hi) = (1e-12, 10.0);
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
@@ -437,16 +610,36 @@ pub fn settling(fluid: FluidProps, d: f64, rho_p: f64) -> Result<SettlingResult>
     // ODE with the exchange: one big cell, fluid at rest, hydrostatic ∇p = ρ_f g.
     let l = 100.0 * d;
     let mesh = box_mesh([-l, -l, -l], [l, l, l], [1, 1, 1])?;
-    let mut coupler = Coupler::new(&mesh, CouplingParams { viscous_force: false, ..Default::default() });
+    let mut coupler = Coupler::new(
+        &mesh,
+        CouplingParams {
+            viscous_force: false,
+            ..Default::default()
+        },
+    );
     let u = vec![ZERO; 1];
     let gp = vec![[0.0, 0.0, -fluid.rho * g]; 1];
     let dt_ = vec![ZERO; 1];
-    let fs = FluidState { u: &u, grad_p: &gp, div_tau: &dt_, rho: fluid.rho, mu };
+    let fs = FluidState {
+        u: &u,
+        grad_p: &gp,
+        div_tau: &dt_,
+        rho: fluid.rho,
+        mu,
+    };
     let x = [ZERO];
     let r = [0.5 * d];
     let mut accel = |vz: f64| -> f64 {
         let v = [[0.0, 0.0, vz]];
-        let ex = coupler.exchange(&mesh, Particles { x: &x, v: &v, r: &r }, fs);
+        let ex = coupler.exchange(
+            &mesh,
+            Particles {
+                x: &x,
+                v: &v,
+                r: &r,
+            },
+            fs,
+        );
         (ex.drag[0][2] + ex.pressure[0][2]) / m - g
     };
     // Relaxation time scale from the Stokes-like drag.
@@ -461,23 +654,57 @@ pub fn settling(fluid: FluidProps, d: f64, rho_p: f64) -> Result<SettlingResult>
         vz += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
     }
     let v_ode = -vz;
-    Ok(SettlingResult { v_ode, v_root, v_stokes, re: fluid.rho * d * v_ode / mu })
+    Ok(SettlingResult {
+        v_ode,
+        v_root,
+        v_stokes,
+        re: fluid.rho * d * v_ode / mu,
+    })
 }
 
 /// (c) for the thesis fluids (water, heavy oil, light oil: Ch. 5.3, Table 6-2) and the
 /// smallest, median and largest sand sizes (Table 6-1), ρ_p = 2500 kg/m³ (Table 5-2).
 pub fn settling_all() -> Result<Vec<Check>> {
     let mut out = Vec::new();
-    for (name, fl) in [("water", FluidProps::WATER), ("heavy oil", FluidProps::HEAVY_OIL), ("light oil", FluidProps::LIGHT_OIL)] {
+    for (name, fl) in [
+        ("water", FluidProps::WATER),
+        ("heavy oil", FluidProps::HEAVY_OIL),
+        ("light oil", FluidProps::LIGHT_OIL),
+    ] {
         for d in [0.15e-3, 0.227e-3, 0.355e-3] {
             let s = settling(fl, d, 2500.0)?;
             let rel = (s.v_ode - s.v_root).abs() / s.v_root;
-            out.push(Check::judged(format!("(c) settling {name} d={:.3}mm: ODE vs force balance", d * 1e3), "independent", s.v_ode, s.v_root, rel, 0.01, format!("Re = {:.3e}", s.re)));
+            out.push(Check::judged(
+                format!(
+                    "(c) settling {name} d={:.3}mm: ODE vs force balance",
+                    d * 1e3
+                ),
+                "independent",
+                s.v_ode,
+                s.v_root,
+                rel,
+                0.01,
+                format!("Re = {:.3e}", s.re),
+            ));
             let ratio = s.v_ode / s.v_stokes;
             if s.re < 0.01 {
-                out.push(Check::judged(format!("(c) settling {name} d={:.3}mm: vs Stokes Eq 6.4", d * 1e3), "analytic", s.v_ode, s.v_stokes, (ratio - 1.0).abs(), 0.05, "low Re: Di Felice -> 24/23.04 x Stokes"));
+                out.push(Check::judged(
+                    format!("(c) settling {name} d={:.3}mm: vs Stokes Eq 6.4", d * 1e3),
+                    "analytic",
+                    s.v_ode,
+                    s.v_stokes,
+                    (ratio - 1.0).abs(),
+                    0.05,
+                    "low Re: Di Felice -> 24/23.04 x Stokes",
+                ));
             } else {
-                out.push(Check::info(format!("(c) settling {name} d={:.3}mm: vs Stokes Eq 6.4", d * 1e3), "analytic", s.v_ode, s.v_stokes, format!("Re = {:.2}: Stokes not expected to hold", s.re)));
+                out.push(Check::info(
+                    format!("(c) settling {name} d={:.3}mm: vs Stokes Eq 6.4", d * 1e3),
+                    "analytic",
+                    s.v_ode,
+                    s.v_stokes,
+                    format!("Re = {:.2}: Stokes not expected to hold", s.re),
+                ));
             }
         }
     }
@@ -542,11 +769,15 @@ pub struct MeshConvergenceResult {
 pub fn mesh_run(s: &MeshConvergenceSetup, dx: f64) -> Result<MeshRun> {
     let mesh = OGridParams::with_spacing(s.diameter, s.height, s.outlet_radius, dx).build()?;
     let bcs = super::sample_bcs(&mesh, s.u_in, 1e6)?;
-    let ctl = PisoControls { dt: s.dt, ..Default::default() };
+    let ctl = PisoControls {
+        dt: s.dt,
+        ..Default::default()
+    };
     let nc = mesh.n_cells();
     // Uniform bed (Di Felice K_sl at zero slip for D50) with the open perforation tunnel r < r_out.
     let vp = std::f64::consts::PI * s.d50.powi(3) / 6.0;
-    let ksl = (1.0 - s.eps) / vp * crate::coupling::di_felice::beta(s.fluid.rho, s.fluid.mu(), s.d50, s.eps, 0.0);
+    let ksl = (1.0 - s.eps) / vp
+        * crate::coupling::di_felice::beta(s.fluid.rho, s.fluid.mu(), s.d50, s.eps, 0.0);
     let mut cf = CouplingFields::uniform(nc, s.eps, ksl);
     for c in 0..nc {
         let x = mesh.cell_centres[c];
@@ -575,7 +806,15 @@ pub fn mesh_run(s: &MeshConvergenceSetup, dx: f64) -> Result<MeshRun> {
             umax = umax.max(un);
         }
     }
-    Ok(MeshRun { dx, n_cells: nc, u_mean: us / vs, u_max: umax, courant_mean: rep.courant_mean, courant_max: rep.courant_max, seconds_per_step })
+    Ok(MeshRun {
+        dx,
+        n_cells: nc,
+        u_mean: us / vs,
+        u_max: umax,
+        courant_mean: rep.courant_mean,
+        courant_max: rep.courant_max,
+        seconds_per_step,
+    })
 }
 
 /// (d) Mesh convergence in the manner of Table 6-3: Eqs. 6.1-6.2 with the medium mesh as the
@@ -583,7 +822,10 @@ pub fn mesh_run(s: &MeshConvergenceSetup, dx: f64) -> Result<MeshRun> {
 /// (convergence under refinement) and the fine-medium mean-velocity difference is below 5 %.
 /// Compared against: the medium mesh (self-convergence).
 pub fn mesh_convergence(s: &MeshConvergenceSetup) -> Result<MeshConvergenceResult> {
-    let runs: Vec<MeshRun> = s.dx.iter().map(|&dx| mesh_run(s, dx)).collect::<Result<_>>()?;
+    let runs: Vec<MeshRun> =
+        s.dx.iter()
+            .map(|&dx| mesh_run(s, dx))
+            .collect::<Result<_>>()?;
     let (fine, med, coarse) = (&runs[0], &runs[1], &runs[2]);
     let d = |a: f64, b: f64| (a - b).abs() / b;
     let (df_mean, dc_mean) = (d(fine.u_mean, med.u_mean), d(coarse.u_mean, med.u_mean));
@@ -591,14 +833,50 @@ pub fn mesh_convergence(s: &MeshConvergenceSetup) -> Result<MeshConvergenceResul
     let mut checks = Vec::new();
     for r in &runs {
         checks.push(Check::info(
-            format!("(d) mesh dx={:.2e} ({} cells): C mean / max", r.dx, r.n_cells),
+            format!(
+                "(d) mesh dx={:.2e} ({} cells): C mean / max",
+                r.dx, r.n_cells
+            ),
             "Table 6-3",
             r.courant_mean,
             r.courant_max,
-            format!("u_mean {:.4e} u_max {:.4e} m/s, {:.2} ms/step", r.u_mean, r.u_max, 1e3 * r.seconds_per_step),
+            format!(
+                "u_mean {:.4e} u_max {:.4e} m/s, {:.2} ms/step",
+                r.u_mean,
+                r.u_max,
+                1e3 * r.seconds_per_step
+            ),
         ));
     }
-    checks.push(Check::judged("(d) Δu_mean fine (Eq 6.1) < 5% and < coarse", "medium mesh", df_mean, dc_mean, if df_mean < dc_mean { df_mean } else { f64::INFINITY }, 0.05, format!("fine {:.2}% coarse {:.2}% (thesis 2.29 / 15.33)", 100.0 * df_mean, 100.0 * dc_mean)));
-    checks.push(Check::judged("(d) Δu_max fine (Eq 6.2) < coarse", "medium mesh", df_max, dc_max, if df_max < dc_max { 0.0 } else { f64::INFINITY }, 0.0, format!("fine {:.2}% coarse {:.2}% (thesis 4.72 / 81.1)", 100.0 * df_max, 100.0 * dc_max)));
+    checks.push(Check::judged(
+        "(d) Δu_mean fine (Eq 6.1) < 5% and < coarse",
+        "medium mesh",
+        df_mean,
+        dc_mean,
+        if df_mean < dc_mean {
+            df_mean
+        } else {
+            f64::INFINITY
+        },
+        0.05,
+        format!(
+            "fine {:.2}% coarse {:.2}% (thesis 2.29 / 15.33)",
+            100.0 * df_mean,
+            100.0 * dc_mean
+        ),
+    ));
+    checks.push(Check::judged(
+        "(d) Δu_max fine (Eq 6.2) < coarse",
+        "medium mesh",
+        df_max,
+        dc_max,
+        if df_max < dc_max { 0.0 } else { f64::INFINITY },
+        0.0,
+        format!(
+            "fine {:.2}% coarse {:.2}% (thesis 4.72 / 81.1)",
+            100.0 * df_max,
+            100.0 * dc_max
+        ),
+    ));
     Ok(MeshConvergenceResult { runs, checks })
 }

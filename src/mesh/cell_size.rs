@@ -34,7 +34,9 @@ impl CellSizeCheck {
     }
     /// Evaluate Eq. 3.22 on a mesh, cell length = V_c^(1/3).
     pub fn evaluate(mesh: &PolyMesh, d_p: f64) -> Self {
-        let dx_min = (0..mesh.n_cells()).map(|c| mesh.cell_length(c)).fold(f64::INFINITY, f64::min);
+        let dx_min = (0..mesh.n_cells())
+            .map(|c| mesh.cell_length(c))
+            .fold(f64::INFINITY, f64::min);
         let dx_mean = (mesh.total_volume() / mesh.n_cells() as f64).cbrt();
         Self::from_lengths(dx_min, dx_mean, d_p)
     }
@@ -46,8 +48,18 @@ impl CellSizeCheck {
         } else {
             CellSizeVerdict::Violated
         };
-        let dx = if verdict == CellSizeVerdict::Violated { dx_mean } else { dx_min };
-        CellSizeCheck { dx, dx_min, dx_mean, d_p, verdict }
+        let dx = if verdict == CellSizeVerdict::Violated {
+            dx_mean
+        } else {
+            dx_min
+        };
+        CellSizeCheck {
+            dx,
+            dx_min,
+            dx_mean,
+            d_p,
+            verdict,
+        }
     }
     pub fn ok(&self) -> bool {
         self.verdict == CellSizeVerdict::Satisfied
@@ -55,7 +67,11 @@ impl CellSizeCheck {
     /// Turn a violation into an error value (for callers that require the rule).
     pub fn into_result(self) -> crate::error::Result<Self> {
         if self.verdict == CellSizeVerdict::Violated {
-            Err(crate::error::GritError::invalid("mesh cell size (thesis Eq. 3.22)", format!("{:.3e} m", self.dx_mean), self.to_string()))
+            Err(crate::error::GritError::invalid(
+                "mesh cell size (thesis Eq. 3.22)",
+                format!("{:.3e} m", self.dx_mean),
+                self.to_string(),
+            ))
         } else {
             Ok(self)
         }

@@ -75,7 +75,12 @@ pub fn build_hex_mesh(
             faces.push(v.to_vec());
             owner.push(o);
         }
-        plist.push(Patch { name: name.to_string(), kind: kind.clone(), start, size: boundary[i].len() });
+        plist.push(Patch {
+            name: name.to_string(),
+            kind: kind.clone(),
+            start,
+            size: boundary[i].len(),
+        });
     }
     PolyMesh::new(points, faces, owner, neighbour, plist)
 }
@@ -141,7 +146,9 @@ pub fn box_mesh(lo: Vec3, hi: Vec3, n: [usize; 3]) -> Result<PolyMesh> {
         ("zmax", PatchKind::Wall),
     ];
     build_hex_mesh(pts, &cells, &names, |_, nrm| {
-        let k = (0..3).max_by(|&a, &b| nrm[a].abs().total_cmp(&nrm[b].abs())).unwrap();
+        let k = (0..3)
+            .max_by(|&a, &b| nrm[a].abs().total_cmp(&nrm[b].abs()))
+            .unwrap();
         2 * k + usize::from(nrm[k] > 0.0)
     })
 }

@@ -10,9 +10,13 @@ use std::path::Path;
 
 fn header(class: &str, object: &str, note: Option<&str>) -> String {
     let mut s = String::new();
-    s.push_str("/*--------------------------------*- C++ -*----------------------------------*\\\n");
+    s.push_str(
+        "/*--------------------------------*- C++ -*----------------------------------*\\\n",
+    );
     s.push_str("  Written by grit (OpenFOAM polyMesh, ASCII)\n");
-    s.push_str("\\*---------------------------------------------------------------------------*/\n");
+    s.push_str(
+        "\\*---------------------------------------------------------------------------*/\n",
+    );
     s.push_str("FoamFile\n{\n    version     2.0;\n    format      ascii;\n");
     let _ = writeln!(s, "    class       {class};");
     if let Some(n) = note {
@@ -20,13 +24,16 @@ fn header(class: &str, object: &str, note: Option<&str>) -> String {
     }
     s.push_str("    location    \"constant/polyMesh\";\n");
     let _ = writeln!(s, "    object      {object};");
-    s.push_str("}\n// * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //\n\n");
+    s.push_str(
+        "}\n// * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //\n\n",
+    );
     s
 }
 
 /// Write the mesh into `dir` (normally `<case>/constant/polyMesh`), creating it.
 pub fn write_poly_mesh(mesh: &PolyMesh, dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|e| GritError::io(format!("When creating {}", dir.display()), e))?;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| GritError::io(format!("When creating {}", dir.display()), e))?;
     let note = format!(
         "nPoints:{}  nCells:{}  nFaces:{}  nInternalFaces:{}",
         mesh.points.len(),
@@ -144,7 +151,13 @@ pub fn read_poly_mesh(dir: &Path) -> Result<PolyMesh> {
                     _ => {}
                 }
             }
-            let miss = |k: &str| GritError::invalid(format!("{}/boundary/{name}/{k}", dir.display()), "missing", "every patch needs type, nFaces and startFace");
+            let miss = |k: &str| {
+                GritError::invalid(
+                    format!("{}/boundary/{name}/{k}", dir.display()),
+                    "missing",
+                    "every patch needs type, nFaces and startFace",
+                )
+            };
             v.push(Patch {
                 kind: kind.ok_or_else(|| miss("type"))?,
                 size: size.ok_or_else(|| miss("nFaces"))?,
@@ -161,12 +174,17 @@ pub fn read_poly_mesh(dir: &Path) -> Result<PolyMesh> {
 fn tokens(dir: &Path, name: &str) -> Result<Vec<String>> {
     let mut path = dir.join(name);
     if !path.exists() && dir.join(format!("{name}.gz")).exists() {
-        return Err(GritError::invalid(path.display().to_string(), "gzip", "compressed polyMesh files are not read: gunzip them first"));
+        return Err(GritError::invalid(
+            path.display().to_string(),
+            "gzip",
+            "compressed polyMesh files are not read: gunzip them first",
+        ));
     }
     if !path.exists() {
         path = dir.join(name);
     }
-    let text = std::fs::read_to_string(&path).map_err(|e| GritError::io(format!("When reading {}", path.display()), e))?;
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| GritError::io(format!("When reading {}", path.display()), e))?;
     let mut out = Vec::new();
     let b = text.as_bytes();
     let mut i = 0;
@@ -255,13 +273,24 @@ struct Cursor<'a> {
 
 impl<'a> Cursor<'a> {
     fn new(t: &'a [String], dir: &Path, name: &str) -> Self {
-        Cursor { t, i: 0, what: dir.join(name).display().to_string() }
+        Cursor {
+            t,
+            i: 0,
+            what: dir.join(name).display().to_string(),
+        }
     }
     fn err(&self, msg: &str) -> GritError {
-        GritError::invalid(self.what.clone(), format!("token {}", self.i), msg.to_string())
+        GritError::invalid(
+            self.what.clone(),
+            format!("token {}", self.i),
+            msg.to_string(),
+        )
     }
     fn word(&mut self) -> Result<&'a str> {
-        let w = self.t.get(self.i).ok_or_else(|| self.err("unexpected end of file"))?;
+        let w = self
+            .t
+            .get(self.i)
+            .ok_or_else(|| self.err("unexpected end of file"))?;
         self.i += 1;
         Ok(w.as_str())
     }
@@ -275,11 +304,13 @@ impl<'a> Cursor<'a> {
     }
     fn num(&mut self) -> Result<f64> {
         let w = self.word()?.trim_end_matches(';');
-        w.parse::<f64>().map_err(|_| self.err(&format!("expected a number, found '{w}'")))
+        w.parse::<f64>()
+            .map_err(|_| self.err(&format!("expected a number, found '{w}'")))
     }
     fn count(&mut self) -> Result<usize> {
         let w = self.word()?;
-        w.parse::<usize>().map_err(|_| self.err(&format!("expected a list size, found '{w}'")))
+        w.parse::<usize>()
+            .map_err(|_| self.err(&format!("expected a list size, found '{w}'")))
     }
     /// `N ( a b c )`, where "N(" may be glued (`4(0 1 2 3)`), or the uniform form `N{v}`.
     fn label_list(&mut self) -> Result<Vec<usize>> {

@@ -84,7 +84,12 @@ impl OGridParams {
     }
     /// Choose counts so that the in-plane and axial nominal cell length is about `dx`.
     pub fn with_spacing(diameter: f64, height: f64, outlet_radius: f64, dx: f64) -> Self {
-        let base = OGridParams { diameter, height, outlet_radius, ..Default::default() };
+        let base = OGridParams {
+            diameter,
+            height,
+            outlet_radius,
+            ..Default::default()
+        };
         let r = 0.5 * diameter;
         let a = base.core_fraction * r;
         let rt = base.transition_fraction * r;
@@ -92,21 +97,45 @@ impl OGridParams {
         let n_transition = (((rt - a) / dx).round() as usize).max(1);
         let n_outer = (((r - rt) / dx).round() as usize).max(1);
         let n_z = ((height / dx).round() as usize).max(1);
-        OGridParams { n_core, n_transition, n_outer, n_z, ..base }
+        OGridParams {
+            n_core,
+            n_transition,
+            n_outer,
+            n_z,
+            ..base
+        }
     }
     /// Choose counts whose total is as close as possible to `target` cells, keeping the
     /// core, radial and axial cell lengths within a factor ~3 of each other.
-    pub fn with_target_cells(diameter: f64, height: f64, outlet_radius: f64, target: usize) -> Self {
-        let base = OGridParams { diameter, height, outlet_radius, ..Default::default() };
+    pub fn with_target_cells(
+        diameter: f64,
+        height: f64,
+        outlet_radius: f64,
+        target: usize,
+    ) -> Self {
+        let base = OGridParams {
+            diameter,
+            height,
+            outlet_radius,
+            ..Default::default()
+        };
         let mut best: Option<(usize, f64, OGridParams)> = None;
         for n_core in 2..60 {
             for n_rad in 2..60 {
                 for n_z in 1..60 {
                     let n_transition = ((n_rad as f64 * 0.3).round() as usize).max(1);
                     let n_outer = n_rad - n_transition.min(n_rad - 1);
-                    let p = OGridParams { n_core, n_transition, n_outer, n_z, ..base.clone() };
+                    let p = OGridParams {
+                        n_core,
+                        n_transition,
+                        n_outer,
+                        n_z,
+                        ..base.clone()
+                    };
                     let s = p.nominal_spacing();
-                    let (lo, hi) = s.iter().fold((f64::MAX, 0.0f64), |(l, h), &x| (l.min(x), h.max(x)));
+                    let (lo, hi) = s
+                        .iter()
+                        .fold((f64::MAX, 0.0f64), |(l, h), &x| (l.min(x), h.max(x)));
                     let aspect = hi / lo;
                     if aspect > 3.0 {
                         continue;
@@ -125,23 +154,44 @@ impl OGridParams {
         best.map(|b| b.2).unwrap_or(base)
     }
     pub fn validate(&self) -> Result<()> {
-        let pos = |k: &str, v: f64| if v > 0.0 && v.is_finite() { Ok(()) } else { Err(GritError::invalid(k, v, "must be > 0")) };
+        let pos = |k: &str, v: f64| {
+            if v > 0.0 && v.is_finite() {
+                Ok(())
+            } else {
+                Err(GritError::invalid(k, v, "must be > 0"))
+            }
+        };
         pos("mesh.diameter", self.diameter)?;
         pos("mesh.height", self.height)?;
         pos("mesh.outlet_radius", self.outlet_radius)?;
         if self.outlet_radius >= 0.5 * self.diameter {
-            return Err(GritError::invalid("mesh.outlet_radius", self.outlet_radius, "must be < diameter / 2"));
+            return Err(GritError::invalid(
+                "mesh.outlet_radius",
+                self.outlet_radius,
+                "must be < diameter / 2",
+            ));
         }
-        for (k, v) in [("mesh.n_core", self.n_core), ("mesh.n_transition", self.n_transition), ("mesh.n_outer", self.n_outer), ("mesh.n_z", self.n_z)] {
+        for (k, v) in [
+            ("mesh.n_core", self.n_core),
+            ("mesh.n_transition", self.n_transition),
+            ("mesh.n_outer", self.n_outer),
+            ("mesh.n_z", self.n_z),
+        ] {
             if v == 0 {
                 return Err(GritError::invalid(k, v, "must be >= 1"));
             }
         }
-        if !(self.core_fraction > 0.0 && self.core_fraction * 2f64.sqrt() < self.transition_fraction && self.transition_fraction < 1.0) {
+        if !(self.core_fraction > 0.0
+            && self.core_fraction * 2f64.sqrt() < self.transition_fraction
+            && self.transition_fraction < 1.0)
+        {
             return Err(GritError::invalid(
                 "mesh.transition_fraction",
                 self.transition_fraction,
-                format!("must lie in (sqrt(2) * core_fraction, 1) = ({:.3}, 1)", self.core_fraction * 2f64.sqrt()),
+                format!(
+                    "must lie in (sqrt(2) * core_fraction, 1) = ({:.3}, 1)",
+                    self.core_fraction * 2f64.sqrt()
+                ),
             ));
         }
         pos("mesh.radial_grading", self.radial_grading)
@@ -166,7 +216,12 @@ impl OGridParams {
         }
         for i in 0..n {
             for j in 0..n {
-                quads.push([core[i][j], core[i + 1][j], core[i + 1][j + 1], core[i][j + 1]]);
+                quads.push([
+                    core[i][j],
+                    core[i + 1][j],
+                    core[i + 1][j + 1],
+                    core[i][j + 1],
+                ]);
             }
         }
         // Outer blocks.
@@ -183,7 +238,10 @@ impl OGridParams {
                 for (j, id) in col.iter_mut().enumerate() {
                     let p = if j <= self.n_transition {
                         let s = j as f64 / self.n_transition as f64;
-                        [(1.0 - s) * sq[0] + s * rt * th.cos(), (1.0 - s) * sq[1] + s * rt * th.sin()]
+                        [
+                            (1.0 - s) * sq[0] + s * rt * th.cos(),
+                            (1.0 - s) * sq[1] + s * rt * th.sin(),
+                        ]
                     } else {
                         let rr = rt + (r - rt) * outer[j - self.n_transition];
                         [rr * th.cos(), rr * th.sin()]
@@ -257,18 +315,33 @@ impl AnnulusParams {
             Some(v) => v.clone(),
             None => {
                 let r = 0.5 * self.diameter;
-                graded_nodes(self.n_radial, self.radial_grading).iter().map(|s| self.r_inner + (r - self.r_inner) * s).collect()
+                graded_nodes(self.n_radial, self.radial_grading)
+                    .iter()
+                    .map(|s| self.r_inner + (r - self.r_inner) * s)
+                    .collect()
             }
         }
     }
     pub fn build(&self) -> Result<PolyMesh> {
         let r = 0.5 * self.diameter;
         let radii = self.radii();
-        if radii.len() < 2 || (radii[0] - self.r_inner).abs() > 1e-12 * r || (radii[radii.len() - 1] - r).abs() > 1e-12 * r || radii.windows(2).any(|w| w[1] <= w[0]) {
-            return Err(GritError::invalid("mesh.radial_nodes", format!("{radii:?}"), "must increase strictly from r_inner to diameter / 2"));
+        if radii.len() < 2
+            || (radii[0] - self.r_inner).abs() > 1e-12 * r
+            || (radii[radii.len() - 1] - r).abs() > 1e-12 * r
+            || radii.windows(2).any(|w| w[1] <= w[0])
+        {
+            return Err(GritError::invalid(
+                "mesh.radial_nodes",
+                format!("{radii:?}"),
+                "must increase strictly from r_inner to diameter / 2",
+            ));
         }
         if self.n_theta < 3 || self.n_z == 0 {
-            return Err(GritError::invalid("mesh.n_theta", self.n_theta, "must be >= 3 (and n_z >= 1)"));
+            return Err(GritError::invalid(
+                "mesh.n_theta",
+                self.n_theta,
+                "must be >= 3 (and n_z >= 1)",
+            ));
         }
         let mut nodes = NodeSet::new(r);
         let nt = self.n_theta;
@@ -310,10 +383,17 @@ struct NodeSet {
 
 impl NodeSet {
     fn new(r: f64) -> Self {
-        NodeSet { xy: Vec::new(), map: FxHashMap::default(), q: 1e-9 * r }
+        NodeSet {
+            xy: Vec::new(),
+            map: FxHashMap::default(),
+            q: 1e-9 * r,
+        }
     }
     fn get(&mut self, p: [f64; 2]) -> usize {
-        let key = ((p[0] / self.q).round() as i64, (p[1] / self.q).round() as i64);
+        let key = (
+            (p[0] / self.q).round() as i64,
+            (p[1] / self.q).round() as i64,
+        );
         // Look in the neighbouring bins too, so that round-off never splits a shared node.
         for dx in -1..=1 {
             for dy in -1..=1 {
@@ -330,7 +410,14 @@ impl NodeSet {
 
 /// Extrude 2-D quads over [0, height] in `n_z` layers and assemble the mesh with patches
 /// inlet, outlet, top, bottom; `classify(face_centre, n_z)` picks the patch index.
-fn extrude(xy: &[[f64; 2]], quads: &[[usize; 4]], height: f64, n_z: usize, _r: f64, classify: impl Fn(Vec3, f64) -> usize) -> Result<PolyMesh> {
+fn extrude(
+    xy: &[[f64; 2]],
+    quads: &[[usize; 4]],
+    height: f64,
+    n_z: usize,
+    _r: f64,
+    classify: impl Fn(Vec3, f64) -> usize,
+) -> Result<PolyMesh> {
     let np = xy.len();
     let mut points = Vec::with_capacity(np * (n_z + 1));
     for k in 0..=n_z {
@@ -343,15 +430,30 @@ fn extrude(xy: &[[f64; 2]], quads: &[[usize; 4]], height: f64, n_z: usize, _r: f
     for k in 0..n_z {
         for q in quads {
             // Counter-clockwise seen from +z, so that the hex has positive volume.
-            let area2: f64 = (0..4).map(|i| {
-                let a = xy[q[i]];
-                let b = xy[q[(i + 1) % 4]];
-                a[0] * b[1] - a[1] * b[0]
-            }).sum();
-            let q = if area2 > 0.0 { *q } else { [q[0], q[3], q[2], q[1]] };
+            let area2: f64 = (0..4)
+                .map(|i| {
+                    let a = xy[q[i]];
+                    let b = xy[q[(i + 1) % 4]];
+                    a[0] * b[1] - a[1] * b[0]
+                })
+                .sum();
+            let q = if area2 > 0.0 {
+                *q
+            } else {
+                [q[0], q[3], q[2], q[1]]
+            };
             let lo = k * np;
             let hi = (k + 1) * np;
-            cells.push([q[0] + lo, q[1] + lo, q[2] + lo, q[3] + lo, q[0] + hi, q[1] + hi, q[2] + hi, q[3] + hi]);
+            cells.push([
+                q[0] + lo,
+                q[1] + lo,
+                q[2] + lo,
+                q[3] + lo,
+                q[0] + hi,
+                q[1] + hi,
+                q[2] + hi,
+                q[3] + hi,
+            ]);
         }
     }
     let patches = [
@@ -367,7 +469,10 @@ fn extrude(xy: &[[f64; 2]], quads: &[[usize; 4]], height: f64, n_z: usize, _r: f
 pub struct OGridMesh;
 impl OGridMesh {
     pub fn outlet_area(mesh: &PolyMesh, outlet_radius: f64) -> (f64, f64) {
-        (mesh.patch_area("outlet"), PI * outlet_radius * outlet_radius)
+        (
+            mesh.patch_area("outlet"),
+            PI * outlet_radius * outlet_radius,
+        )
     }
 }
 

@@ -107,7 +107,11 @@ impl PolyMesh {
         let nf = faces.len();
         let nif = neighbour.len();
         if owner.len() != nf {
-            return Err(GritError::invalid("polyMesh/owner", owner.len(), format!("must have one entry per face ({nf})")));
+            return Err(GritError::invalid(
+                "polyMesh/owner",
+                owner.len(),
+                format!("must have one entry per face ({nf})"),
+            ));
         }
         let mut next = nif;
         for p in &patches {
@@ -115,21 +119,41 @@ impl PolyMesh {
                 return Err(GritError::invalid(
                     format!("polyMesh/boundary/{}/startFace", p.name),
                     p.start,
-                    format!("patches must follow the internal faces contiguously (expected {next})"),
+                    format!(
+                        "patches must follow the internal faces contiguously (expected {next})"
+                    ),
                 ));
             }
             next += p.size;
         }
         if next != nf {
-            return Err(GritError::invalid("polyMesh/boundary", next, format!("patches must cover all {nf} faces")));
+            return Err(GritError::invalid(
+                "polyMesh/boundary",
+                next,
+                format!("patches must cover all {nf} faces"),
+            ));
         }
-        let n_cells = owner.iter().chain(neighbour.iter()).copied().max().map(|m| m + 1).unwrap_or(0);
+        let n_cells = owner
+            .iter()
+            .chain(neighbour.iter())
+            .copied()
+            .max()
+            .map(|m| m + 1)
+            .unwrap_or(0);
         for (f, face) in faces.iter().enumerate() {
             if face.len() < 3 {
-                return Err(GritError::invalid(format!("polyMesh/faces[{f}]"), face.len(), "a face needs at least 3 points"));
+                return Err(GritError::invalid(
+                    format!("polyMesh/faces[{f}]"),
+                    face.len(),
+                    "a face needs at least 3 points",
+                ));
             }
             if let Some(&bad) = face.iter().find(|&&i| i >= points.len()) {
-                return Err(GritError::invalid(format!("polyMesh/faces[{f}]"), bad, "point index out of range"));
+                return Err(GritError::invalid(
+                    format!("polyMesh/faces[{f}]"),
+                    bad,
+                    "point index out of range",
+                ));
             }
         }
         let mut m = PolyMesh {
@@ -154,7 +178,11 @@ impl PolyMesh {
         };
         m.compute_geometry();
         if let Some(c) = m.cell_volumes.iter().position(|&v| !(v > 0.0)) {
-            return Err(GritError::invalid(format!("polyMesh cell {c}"), m.cell_volumes[c], "cell volume must be > 0 (check face orientation)"));
+            return Err(GritError::invalid(
+                format!("polyMesh cell {c}"),
+                m.cell_volumes[c],
+                "cell volume must be > 0 (check face orientation)",
+            ));
         }
         Ok(m)
     }
@@ -186,7 +214,9 @@ impl PolyMesh {
     }
     /// Sum of |S_f| over a patch [m^2].
     pub fn patch_area(&self, name: &str) -> f64 {
-        self.patch(name).map(|p| p.faces().map(|f| self.mag_sf[f]).sum()).unwrap_or(0.0)
+        self.patch(name)
+            .map(|p| p.faces().map(|f| self.mag_sf[f]).sum())
+            .unwrap_or(0.0)
     }
     /// Total volume [m^3].
     pub fn total_volume(&self) -> f64 {
@@ -312,7 +342,11 @@ impl PolyMesh {
             let cf_ = self.face_centres[f];
             let d_own = dot(sf, sub(cf_, self.cell_centres[o]));
             let d_nei = dot(sf, sub(self.cell_centres[n], cf_));
-            self.weights[f] = if (d_own + d_nei).abs() > 0.0 { d_nei / (d_own + d_nei) } else { 0.5 };
+            self.weights[f] = if (d_own + d_nei).abs() > 0.0 {
+                d_nei / (d_own + d_nei)
+            } else {
+                0.5
+            };
             let d = sub(self.cell_centres[n], self.cell_centres[o]);
             let nhat = scale(sf, 1.0 / self.mag_sf[f]);
             let delta = 1.0 / dot(nhat, d).max(0.05 * norm(d));
@@ -328,7 +362,11 @@ impl PolyMesh {
         // Bounding boxes.
         self.cell_bbox = vec![([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]); nc];
         for f in 0..nf {
-            let cells: &[usize] = if f < nif { &[self.owner[f], self.neighbour[f]] } else { std::slice::from_ref(&self.owner[f]) };
+            let cells: &[usize] = if f < nif {
+                &[self.owner[f], self.neighbour[f]]
+            } else {
+                std::slice::from_ref(&self.owner[f])
+            };
             for &c in cells {
                 let bb = &mut self.cell_bbox[c];
                 for &p in &self.faces[f] {
@@ -341,14 +379,19 @@ impl PolyMesh {
             }
         }
         self.upper_triangular = (0..nif).all(|f| self.owner[f] < self.neighbour[f])
-            && (1..nif).all(|f| (self.owner[f - 1], self.neighbour[f - 1]) < (self.owner[f], self.neighbour[f]));
+            && (1..nif).all(|f| {
+                (self.owner[f - 1], self.neighbour[f - 1]) < (self.owner[f], self.neighbour[f])
+            });
     }
 
     /// Maximum non-orthogonality angle [deg] over internal faces (OpenFOAM checkMesh's measure).
     pub fn max_non_orthogonality(&self) -> f64 {
         let mut worst: f64 = 0.0;
         for f in 0..self.n_internal_faces() {
-            let d = sub(self.cell_centres[self.neighbour[f]], self.cell_centres[self.owner[f]]);
+            let d = sub(
+                self.cell_centres[self.neighbour[f]],
+                self.cell_centres[self.owner[f]],
+            );
             let c = dot(d, self.face_areas[f]) / (norm(d) * self.mag_sf[f]);
             worst = worst.max(c.clamp(-1.0, 1.0).acos().to_degrees());
         }
@@ -370,7 +413,9 @@ impl PolyMesh {
                 a[n] += self.mag_sf[f];
             }
         }
-        (0..self.n_cells).map(|c| norm(s[c]) / a[c]).fold(0.0, f64::max)
+        (0..self.n_cells)
+            .map(|c| norm(s[c]) / a[c])
+            .fold(0.0, f64::max)
     }
 
     /// Is point `x` inside cell `c`? Face-plane test: (x - C_f)·S_f,out <= tol for every face

@@ -8,12 +8,24 @@ use crate::dem::Vec3;
 /// `f_max` is the Coulomb limit mu * F_lim; above it the spring is cut back to the limit and
 /// the dashpot drops out (sliding).
 #[inline]
-pub fn force(xi: &mut Vec3, n: Vec3, v_t: Vec3, k_t: f64, gamma_t: f64, f_max: f64, dt: f64) -> Vec3 {
+pub fn force(
+    xi: &mut Vec3,
+    n: Vec3,
+    v_t: Vec3,
+    k_t: f64,
+    gamma_t: f64,
+    f_max: f64,
+    dt: f64,
+) -> Vec3 {
     let len0_sq = dot(*xi, *xi);
     if len0_sq > 0.0 {
         let rotated = sub(*xi, scale(n, dot(*xi, n)));
         let len1_sq = dot(rotated, rotated);
-        *xi = if len1_sq > 0.0 { scale(rotated, (len0_sq / len1_sq).sqrt()) } else { [0.0; 3] };
+        *xi = if len1_sq > 0.0 {
+            scale(rotated, (len0_sq / len1_sq).sqrt())
+        } else {
+            [0.0; 3]
+        };
     }
     for k in 0..3 {
         xi[k] += v_t[k] * dt;
