@@ -19,6 +19,8 @@ enum Command {
     Cases,
     /// Validation checks against analytic solutions and conservation laws.
     Validate(cli::validate::ValidateArgs),
+    /// Benchmarks: seconds per particle-step, time shares.
+    Bench(cli::bench::BenchArgs),
 }
 
 fn main() {
@@ -27,6 +29,7 @@ fn main() {
         Command::Run(a) => cli::run::main(a),
         Command::Cases => cli::cases::main(),
         Command::Validate(a) => cli::validate::main(a),
+        Command::Bench(a) => cli::bench::main(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -234,7 +234,8 @@ pub enum Stage {
         #[serde(default)]
         relax_steps: u64,
     },
-    /// Penetrometer in to `depth` below the top wall (default: down to the bottom wall) and out.
+    /// Penetrometer in, until its apex is `depth` below the top wall (default and maximum: one
+    /// largest particle diameter above the bottom wall), and out.
     Perforate {
         depth: Option<f64>,
         /// Steps after the penetrometer has left the sample.

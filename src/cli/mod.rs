@@ -1,5 +1,6 @@
 //! One subcommand per file.
 
+pub mod bench;
 pub mod cases;
 pub mod run;
 pub mod validate;

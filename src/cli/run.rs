@@ -14,7 +14,7 @@ pub struct RunArgs {
     /// Worker threads (default: the case's dem.threads, 0 = all cores).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
-    /// No progress bar.
+    /// No progress bar or progress lines.
     #[arg(long)]
     pub quiet: bool,
 }
@@ -31,7 +31,8 @@ pub fn main(a: RunArgs) -> Result<()> {
     let opts = grit::run::RunOptions {
         out: out.clone(),
         threads: a.threads,
-        progress: !a.quiet && std::io::stderr().is_terminal(),
+        progress: std::io::stderr().is_terminal(),
+        quiet: a.quiet,
     };
     let s = grit::run::run(&case, &origin, &opts)?;
     eprintln!(

@@ -27,6 +27,7 @@ pub struct Timers {
     pub integrate: Duration,
 }
 
+#[derive(Clone)]
 pub struct NativeDem {
     pub particles: ParticleSet,
     pub law: ContactLaw,
@@ -105,6 +106,91 @@ impl NativeDem {
         let order = self.pairs.rebuild_from(&mut self.particles, &old);
         self.permute_wall_hist(&order);
         self.compute_forces();
+    }
+
+    /// A copy of this sample repeated `nx` x `ny` times in x and y with `pitch` between the
+    /// copies, with every contact (bonds included) copied too, inside a box side wall around
+    /// them (benchmark samples of 1e5 particles from one prepared mini sample).
+    pub fn tiled(&self, nx: usize, ny: usize, pitch: f64) -> NativeDem {
+        let src = &self.particles;
+        let id_max = src.id.iter().copied().max().unwrap_or(0) + 1;
+        let mut p = ParticleSet::default();
+        let mut wall_hist = Vec::new();
+        for ty in 0..ny {
+            for tx in 0..nx {
+                let t = (ty * nx + tx) as u64;
+                let off = [tx as f64 * pitch, ty as f64 * pitch, 0.0];
+                for i in 0..src.len() {
+                    let x = src.x[i];
+                    p.id.push(t * id_max + src.id[i]);
+                    p.class.push(src.class[i]);
+                    p.x.push([x[0] + off[0], x[1] + off[1], x[2]]);
+                    p.v.push(src.v[i]);
+                    p.omega.push(src.omega[i]);
+                    p.f.push([0.0; 3]);
+                    p.torque.push([0.0; 3]);
+                    p.r.push(src.r[i]);
+                    p.m.push(src.m[i]);
+                    p.f_ext.push([0.0; 3]);
+                    p.fixed.push(src.fixed[i]);
+                }
+                wall_hist.extend_from_slice(&self.wall_hist);
+            }
+        }
+        let old = self.pairs.harvest(src);
+        let mut contacts = rustc_hash::FxHashMap::default();
+        for t in 0..(nx * ny) as u64 {
+            for (&(a, b), h) in &old {
+                contacts.insert((t * id_max + a, t * id_max + b), *h);
+            }
+        }
+        let r_max = src.r.iter().cloned().fold(0.0, f64::max);
+        let half = 0.5 * pitch;
+        let mut walls = self.walls.clone();
+        walls.side = super::walls::Side::Box {
+            min: [-half - r_max, -half - r_max],
+            max: [
+                (nx as f64 - 0.5) * pitch + r_max,
+                (ny as f64 - 0.5) * pitch + r_max,
+            ],
+        };
+        walls.penetrometer = None;
+        // The side wall changes shape: its contacts start afresh.
+        for h in wall_hist.chunks_mut(N_SLOTS) {
+            h[super::walls::SIDE0..super::walls::PENETROMETER].fill(ContactHistory::default());
+        }
+        let mut dem = NativeDem::new(
+            p,
+            self.law,
+            self.wall_law,
+            walls,
+            self.gravity,
+            self.dt,
+            self.pairs.skin,
+        );
+        dem.wall_hist = wall_hist;
+        let order = dem.pairs.rebuild_from(&mut dem.particles, &contacts);
+        dem.permute_wall_hist(&order);
+        dem.compute_forces();
+        dem
+    }
+
+    /// Bytes held by the particle arrays, contact lists and histories.
+    pub fn memory_bytes(&self) -> usize {
+        use std::mem::size_of;
+        let n = self.particles.len();
+        let per_particle = 7 * size_of::<Vec3>()
+            + 3 * size_of::<f64>()
+            + size_of::<u16>()
+            + size_of::<bool>()
+            + N_SLOTS * size_of::<ContactHistory>()
+            + 2 * size_of::<u32>()
+            + size_of::<Vec3>();
+        let per_pair = 2 * size_of::<u32>()
+            + size_of::<ContactHistory>()
+            + size_of::<PairOut>()
+            + size_of::<u32>();
+        n * per_particle + self.pairs.len() * per_pair
     }
 
     /// Take the penetrometer out of the run (and forget its contacts).

@@ -19,7 +19,10 @@ pub struct RunOptions {
     pub out: PathBuf,
     /// Worker threads (0: the case's dem.threads, or all cores).
     pub threads: usize,
+    /// Draw a progress bar (on a terminal).
     pub progress: bool,
+    /// No progress lines at all.
+    pub quiet: bool,
 }
 
 /// Steps between two watchdog checks.
@@ -53,7 +56,22 @@ pub fn run(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary> {
             backend: "native".into(),
             message: format!("cannot start {threads} threads: {e}"),
         })?;
-    pool.install(|| Driver::new(case, origin, opts, pool.current_num_threads())?.run_all())
+    pool.install(|| {
+        Driver::new(case, origin, opts, pool.current_num_threads())?
+            .run_all(case.stages.len())
+            .map(|(s, _)| s)
+    })
+}
+
+/// Run the first `stages` stages of a case (outputs to `opts.out`) and hand back the native
+/// DEM in its final state (benchmarks start from a prepared sample this way).
+pub fn prepare(
+    case: &Case,
+    origin: &str,
+    opts: &RunOptions,
+    stages: usize,
+) -> Result<(RunSummary, NativeDem)> {
+    Driver::new(case, origin, opts, rayon::current_num_threads())?.run_all(stages)
 }
 
 struct Driver<'a> {
@@ -67,6 +85,7 @@ struct Driver<'a> {
     ring_width: f64,
     n_classes: usize,
     progress: bool,
+    quiet: bool,
     start: Instant,
     particle_steps: f64,
 }
@@ -127,15 +146,16 @@ impl<'a> Driver<'a> {
             ring_width,
             n_classes: case.particles.classes.len(),
             progress: opts.progress,
+            quiet: opts.quiet,
             start: Instant::now(),
             particle_steps: 0.0,
         })
     }
 
-    fn run_all(mut self) -> Result<RunSummary> {
+    fn run_all(mut self, stages: usize) -> Result<(RunSummary, NativeDem)> {
         self.dem.advance(0)?;
         let result = (|| {
-            for (index, stage) in self.case.stages.iter().enumerate() {
+            for (index, stage) in self.case.stages.iter().enumerate().take(stages) {
                 self.run_stage(index, stage)?;
             }
             Ok(())
@@ -147,7 +167,7 @@ impl<'a> Driver<'a> {
                 self.summary.status = "done".into();
                 self.out.summary(&self.summary)?;
                 self.out.flush()?;
-                Ok(self.summary)
+                Ok((self.summary, self.dem))
             }
             Err(e) => {
                 // Keep what was computed: final state in VTK, the summary with the reason.
@@ -361,7 +381,7 @@ impl<'a> Driver<'a> {
         expected: u64,
         mut control: impl FnMut(&mut Driver, u64) -> Control,
     ) -> Result<(u64, String)> {
-        let bar = Progress::new(self.progress, name, expected.max(1));
+        let bar = Progress::new(self.progress, self.quiet, name, expected.max(1));
         let o = &self.case.output;
         let (rings_every, vtk_every, hist_every) = (o.rings_every, o.vtk_every, o.history.every);
         let n = self.dem.particles.len() as f64;
@@ -561,8 +581,12 @@ impl<'a> Driver<'a> {
             .map(|t| t.z)
             .unwrap_or(self.z_bottom);
         let height = top - self.z_bottom;
-        let depth = depth.unwrap_or(height).min(height);
         let r_max = self.dem.particles.r.iter().cloned().fold(0.0, f64::max);
+        // Default: the tip stops one largest diameter above the bottom wall (a grain caught
+        // between the tip and the rigid bottom would be crushed).
+        let depth = depth
+            .unwrap_or(height - 2.0 * r_max)
+            .min(height - 2.0 * r_max);
         let start_z = top + r_max;
         let end_z = top - depth;
         let geometry = Penetrometer {

@@ -4,5 +4,5 @@ pub mod output;
 pub mod progress;
 pub mod setup;
 
-pub use driver::{run, RunOptions};
+pub use driver::{prepare, run, RunOptions};
 pub use output::{RunSummary, StageSummary};

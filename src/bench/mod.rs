@@ -1,0 +1,3 @@
+//! Benchmarks: ratios measured side by side in one run (the machine is shared and noisy, so
+//! absolute times are only indicative).
+pub mod dem;
