@@ -1,4 +1,6 @@
 //! grit: CFD-DEM co-simulation of sand production in weak sandstone.
+#![allow(clippy::needless_range_loop)] // index loops mirror the equations (cells, components)
+#![allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x > 0.0)` is meant: it also rejects NaN
 pub mod bench;
 pub mod case;
 pub mod coupling;

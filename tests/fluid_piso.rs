@@ -1,6 +1,7 @@
 //! PISO basics. References: the exact plug-flow solution of a slip-walled duct (continuity
 //! fixes U = U_in everywhere after one step), Darcy's law in a uniform porous duct, and the
 //! definition of the Courant number (Eq. 6.3).
+#![allow(clippy::needless_range_loop)] // written to mirror the mesh/equation layout
 use grit::fluid::*;
 use grit::mesh::*;
 

@@ -1,6 +1,7 @@
 //! polyMesh geometry, the O-grid generator, ASCII round trip and the Eq. 3.22 check.
 //! References: exact volumes of boxes, the cylinder volume pi R^2 H (polygonal approximation
 //! error bounded analytically), conservation (closed cells), and the written/read mesh itself.
+#![allow(clippy::identity_op)] // written to mirror the mesh/equation layout
 use grit::mesh::*;
 use std::f64::consts::PI;
 

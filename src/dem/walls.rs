@@ -228,7 +228,7 @@ impl Walls {
                 }
                 Side::Box { min, max } => {
                     let k = s - SIDE0;
-                    let (axis, lower) = (k / 2, k % 2 == 0);
+                    let (axis, lower) = (k / 2, k.is_multiple_of(2));
                     let (dist, sign) = if lower {
                         (x[axis] - min[axis], -1.0)
                     } else {

@@ -408,20 +408,20 @@ impl<'a> Driver<'a> {
             self.dem.advance_one();
             step += 1;
             self.particle_steps += n;
-            if step % WATCH_EVERY == 0 {
+            if step.is_multiple_of(WATCH_EVERY) {
                 self.watch(name)?;
             }
             let s = self.dem.step;
-            if rings_every > 0 && s % rings_every == 0 {
+            if rings_every > 0 && s.is_multiple_of(rings_every) {
                 self.write_rings(name, "periodic")?;
             }
-            if vtk_every > 0 && s % vtk_every == 0 {
+            if vtk_every > 0 && s.is_multiple_of(vtk_every) {
                 self.write_vtk(name)?;
             }
-            if hist_every > 0 && s % hist_every == 0 {
+            if hist_every > 0 && s.is_multiple_of(hist_every) {
                 self.write_histories()?;
             }
-            if step % 200 == 0 {
+            if step.is_multiple_of(200) {
                 bar.update(
                     step,
                     &format!(
