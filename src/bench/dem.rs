@@ -99,6 +99,22 @@ pub fn run(particles: usize, steps: u64, json: bool) -> anyhow::Result<()> {
         .max(1);
     let big = mini.tiled(k, k, diameter);
     let mut rows = Vec::new();
+    let r_min = mini
+        .particles
+        .r
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min);
+    for skin in [0.05, 0.1, 0.2] {
+        let mut d = mini.clone();
+        d.set_skin(skin * r_min);
+        rows.push(measure(
+            &format!("cemented mini, skin {skin} r_min"),
+            &d,
+            1,
+            steps * 5,
+        ));
+    }
     for threads in [1, 2] {
         rows.push(measure("cemented mini sample", &mini, threads, steps * 5));
         rows.push(measure(

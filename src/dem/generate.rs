@@ -14,7 +14,10 @@ pub fn generate(case: &Case, fill_height: f64, max_attempts: u64) -> Result<Vec<
     let counts = case.class_counts();
     let mut todo: Vec<(u16, f64)> = Vec::new();
     for (c, (class, &n)) in case.particles.classes.iter().zip(&counts).enumerate() {
-        todo.extend(std::iter::repeat_n((c as u16, 0.5 * class.diameter), n as usize));
+        todo.extend(std::iter::repeat_n(
+            (c as u16, 0.5 * class.diameter),
+            n as usize,
+        ));
     }
     // Largest first; stable so that the order within a class is fixed.
     todo.sort_by(|a, b| b.1.partial_cmp(&a.1).unwrap());

@@ -2,7 +2,9 @@
 //! per pair into a buffer and gathered per particle in a fixed order, so that the result is
 //! bit-identical for any thread count.
 use super::backend::{ContactCounts, DemBackend, Vec3};
-use super::contact::{ContactHistory, ContactLaw, ContactState, Kinematics, DELTA_C_OVER_DELTA_D};
+use super::contact::{
+    ContactHistory, ContactLaw, ContactState, Kinematics, PairConstants, DELTA_C_OVER_DELTA_D,
+};
 use super::neighbor::PairList;
 use super::particles::ParticleSet;
 use super::vec3::{cross, dot, scale};
@@ -42,6 +44,8 @@ pub struct NativeDem {
     /// Per particle, N_SLOTS wall contact histories.
     wall_hist: Vec<ContactHistory>,
     out: Vec<PairOut>,
+    /// R*, 1/R* and the dashpot constant of each pair, set at every rebuild.
+    pair_consts: Vec<PairConstants>,
     /// Vertical force of the particles on the top wall [N] (positive = pushing it up).
     pub top_force: f64,
     /// Vertical force of the particles on the penetrometer [N].
@@ -76,6 +80,7 @@ impl NativeDem {
             pairs: PairList::new(skin),
             wall_hist: vec![ContactHistory::default(); n * N_SLOTS],
             out: Vec::new(),
+            pair_consts: Vec::new(),
             top_force: 0.0,
             penetrometer_force: 0.0,
             max_overlap_ratio: 0.0,
@@ -86,7 +91,24 @@ impl NativeDem {
 
     fn rebuild(&mut self) {
         let order = self.pairs.rebuild(&mut self.particles);
-        self.permute_wall_hist(&order);
+        self.after_rebuild(&order);
+    }
+
+    /// Follow a pair-list rebuild that re-sorted the particles by `order`.
+    fn after_rebuild(&mut self, order: &[usize]) {
+        self.permute_wall_hist(order);
+        let p = &self.particles;
+        let law = &self.law;
+        self.pair_consts = self
+            .pairs
+            .i
+            .iter()
+            .zip(&self.pairs.j)
+            .map(|(&i, &j)| {
+                let (i, j) = (i as usize, j as usize);
+                law.pair_constants(p.r[i], p.r[j], p.m[i], p.m[j])
+            })
+            .collect();
     }
 
     fn permute_wall_hist(&mut self, order: &[usize]) {
@@ -104,7 +126,7 @@ impl NativeDem {
         self.particles.permute(&order);
         self.permute_wall_hist(&order);
         let order = self.pairs.rebuild_from(&mut self.particles, &old);
-        self.permute_wall_hist(&order);
+        self.after_rebuild(&order);
         self.compute_forces();
     }
 
@@ -170,9 +192,17 @@ impl NativeDem {
         );
         dem.wall_hist = wall_hist;
         let order = dem.pairs.rebuild_from(&mut dem.particles, &contacts);
-        dem.permute_wall_hist(&order);
+        dem.after_rebuild(&order);
         dem.compute_forces();
         dem
+    }
+
+    /// Change the Verlet skin [m] and rebuild the pair list (contacts are kept).
+    pub fn set_skin(&mut self, skin: f64) {
+        self.pairs.skin = skin;
+        self.wall_reach = skin;
+        self.rebuild();
+        self.compute_forces();
     }
 
     /// Bytes held by the particle arrays, contact lists and histories.
@@ -212,6 +242,7 @@ impl NativeDem {
         let p = &self.particles;
         let law = self.law;
         let (pi, pj) = (&self.pairs.i, &self.pairs.j);
+        let consts = &self.pair_consts;
         self.out.resize(pi.len(), PairOut::default());
         let max_ratio = self
             .pairs
@@ -251,11 +282,13 @@ impl NativeDem {
                     p.v[i][1] - p.v[j][1] + rot[1],
                     p.v[i][2] - p.v[j][2] + rot[2],
                 ];
+                let pc = &consts[k];
                 let kin = Kinematics {
                     n,
                     delta,
-                    r_eff: ri * rj / (ri + rj),
-                    m_eff: p.m[i] * p.m[j] / (p.m[i] + p.m[j]),
+                    r_eff: pc.r_eff,
+                    inv_r_eff: pc.inv_r_eff,
+                    damp_n: pc.damp_n,
                     v_rel,
                 };
                 match law.force(&kin, h, dt) {
@@ -346,11 +379,13 @@ impl NativeDem {
                         v[i][1] + rot[1] - gap.v_wall[1],
                         v[i][2] + rot[2] - gap.v_wall[2],
                     ];
+                    let pc = wall_law.pair_constants(r[i], f64::INFINITY, m[i], f64::INFINITY);
                     let kin = Kinematics {
                         n: gap.n,
                         delta: gap.delta,
-                        r_eff: r[i],
-                        m_eff: m[i],
+                        r_eff: pc.r_eff,
+                        inv_r_eff: pc.inv_r_eff,
+                        damp_n: pc.damp_n,
                         v_rel,
                     };
                     if let Some(c) = wall_law.force(&kin, h, dt) {

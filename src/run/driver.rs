@@ -278,7 +278,7 @@ impl<'a> Driver<'a> {
                     } else {
                         self.dem
                             .law
-                            .normal(&mut copy, delta, r_eff)
+                            .normal(&mut copy, delta, r_eff, 1.0 / r_eff)
                             .map(|n| n.0)
                             .unwrap_or(0.0)
                     };

@@ -89,14 +89,16 @@ impl ContactLaw {
     }
 
     /// Elastic normal force F_el [N] (positive = repulsive), the Coulomb reference load
-    /// F_lim, and the contact radius a; `None` when the contact is open. Advances the state.
+    /// F_lim, the contact radius a and sqrt(a); `None` when the contact is open. Advances the
+    /// state.
     #[inline]
     pub fn normal(
         &self,
         h: &mut ContactHistory,
         delta: f64,
         r_eff: f64,
-    ) -> Option<(f64, f64, f64)> {
+        inv_r_eff: f64,
+    ) -> Option<(f64, f64, f64, f64)> {
         use ContactState::*;
         let adhesive = self.w > 0.0;
         match h.state {
@@ -133,26 +135,42 @@ impl ContactLaw {
         }
         if h.state == Hertz {
             let a = hertz::contact_radius(delta, r_eff);
-            let f = hertz::force(a, r_eff, self.y_eff);
-            Some((f, f, a))
+            // hertz::force with 1/R* precomputed.
+            let f = 4.0 / 3.0 * self.y_eff * a * a * a * inv_r_eff;
+            Some((f, f, a, a.sqrt()))
         } else {
             let s = jkr::solve_sqrt_a(delta, r_eff, self.jkr_c, h.sqrt_a);
             h.sqrt_a = s;
             let a = s * s;
-            // jkr::force with sqrt(8 pi w Y* a^3) = jkr_k a s.
-            let f = 4.0 * self.y_eff * a * a * a / (3.0 * r_eff) - self.jkr_k * a * s;
+            // jkr::force with sqrt(8 pi w Y* a^3) = jkr_k a s and 1/R* precomputed.
+            let f = 4.0 / 3.0 * self.y_eff * a * a * a * inv_r_eff - self.jkr_k * a * s;
             // JKR-consistent Coulomb limit (Thornton & Yin 1991): mu |F + 2 F_C|.
-            Some((f, f + 2.0 * jkr::pull_off(r_eff, self.w), a))
+            Some((f, f + 2.0 * jkr::pull_off(r_eff, self.w), a, s))
+        }
+    }
+
+    /// The pair constants of two bodies (a wall: `r_j`, `m_j` infinite).
+    #[inline]
+    pub fn pair_constants(&self, r_i: f64, r_j: f64, m_i: f64, m_j: f64) -> PairConstants {
+        let (r_eff, m_eff) = if r_j.is_finite() {
+            (r_i * r_j / (r_i + r_j), m_i * m_j / (m_i + m_j))
+        } else {
+            (r_i, m_i)
+        };
+        PairConstants {
+            r_eff,
+            inv_r_eff: 1.0 / r_eff,
+            damp_n: self.damp * (2.0 * self.y_eff * m_eff).sqrt(),
         }
     }
 
     /// Full contact force on body i from body j (or a wall).
     #[inline]
     pub fn force(&self, k: &Kinematics, h: &mut ContactHistory, dt: f64) -> Option<ContactForce> {
-        let (f_el, f_lim, a) = self.normal(h, k.delta, k.r_eff)?;
+        let (f_el, f_lim, a, sqrt_a) = self.normal(h, k.delta, k.r_eff, k.inv_r_eff)?;
         let v_n = dot(k.v_rel, k.n);
         // LIGGGHTS hertz damping: S_n = 2 Y* a, gamma_n = -2 sqrt(5/6) beta sqrt(S_n m*).
-        let gamma_n = self.damp * (2.0 * self.y_eff * a * k.m_eff).sqrt();
+        let gamma_n = k.damp_n * sqrt_a;
         let f_n = scale(k.n, -(f_el + gamma_n * v_n));
         let k_t = 8.0 * self.g_eff * a;
         let gamma_t = self.damp_t_ratio * gamma_n;
@@ -166,6 +184,14 @@ impl ContactLaw {
     }
 }
 
+/// Constants of a pair that do not change while it is in the pair list.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PairConstants {
+    pub r_eff: f64,
+    pub inv_r_eff: f64,
+    pub damp_n: f64,
+}
+
 /// Kinematics of one contact, seen from body i.
 #[derive(Clone, Copy, Debug)]
 pub struct Kinematics {
@@ -175,8 +201,10 @@ pub struct Kinematics {
     pub delta: f64,
     /// R* [m].
     pub r_eff: f64,
-    /// m* [kg].
-    pub m_eff: f64,
+    /// 1 / R* [1/m].
+    pub inv_r_eff: f64,
+    /// -2 sqrt(5/6) beta sqrt(2 Y* m*): the normal dashpot is this times sqrt(a).
+    pub damp_n: f64,
     /// Velocity of i's contact point relative to j's [m/s].
     pub v_rel: Vec3,
 }
