@@ -86,9 +86,25 @@ pub fn cemented_mini() -> anyhow::Result<(Case, NativeDem)> {
     Ok((case, dem))
 }
 
-pub fn run(particles: usize, steps: u64, json: bool) -> anyhow::Result<()> {
-    eprintln!("bench dem: preparing the cemented mini sample (the embedded case through its cement stage)...");
-    let (case, mini) = cemented_mini()?;
+/// `sample`: a snapshot file of the cemented mini sample, read if it exists, else written.
+pub fn run(
+    particles: usize,
+    steps: u64,
+    json: bool,
+    sample: Option<&std::path::Path>,
+) -> anyhow::Result<()> {
+    let case = Case::from_toml(DEFAULT_CASE, DEFAULT_CASE_NAME)?;
+    let mini = match sample {
+        Some(p) if p.exists() => crate::dem::snapshot::load(p)?,
+        _ => {
+            eprintln!("bench dem: preparing the cemented mini sample (the embedded case through its cement stage)...");
+            let (_, dem) = cemented_mini()?;
+            if let Some(p) = sample {
+                crate::dem::snapshot::save(&dem, p)?;
+            }
+            dem
+        }
+    };
     let diameter = match case.container {
         Container::Cylinder { diameter, .. } => diameter,
         _ => anyhow::bail!("the mini case has a cylinder container"),

@@ -19,10 +19,13 @@ pub struct BenchArgs {
     /// Steps per measurement.
     #[arg(long, default_value_t = 200)]
     pub steps: u64,
+    /// Snapshot of the prepared sample: read if it exists, written otherwise.
+    #[arg(long)]
+    pub sample: Option<std::path::PathBuf>,
 }
 
 pub fn main(a: BenchArgs) -> Result<()> {
     match a.target {
-        Target::Dem => grit::bench::dem::run(a.particles, a.steps, a.json),
+        Target::Dem => grit::bench::dem::run(a.particles, a.steps, a.json, a.sample.as_deref()),
     }
 }

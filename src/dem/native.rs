@@ -14,7 +14,7 @@ use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
 /// Result of one pair for the gather: force on i, n x F_t, and half the overlap.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 struct PairOut {
     f: Vec3,
     m: Vec3,
@@ -22,14 +22,14 @@ struct PairOut {
 }
 
 /// Wall time spent in each part of the step.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Timers {
     pub neighbor: Duration,
     pub contacts: Duration,
     pub integrate: Duration,
 }
 
-#[derive(Clone)]
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
 pub struct NativeDem {
     pub particles: ParticleSet,
     pub law: ContactLaw,

@@ -8,7 +8,7 @@ use rustc_hash::FxHashMap;
 
 /// Half pair list (i < j in the current particle order) with the contact history of each pair,
 /// and both incidence lists for the force gather.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct PairList {
     pub i: Vec<u32>,
     pub j: Vec<u32>,

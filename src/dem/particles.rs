@@ -1,7 +1,7 @@
 //! Structure-of-arrays particle storage with stable ids.
 use super::Vec3;
 
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct ParticleSet {
     pub id: Vec<u64>,
     /// Size class index (u16::MAX for explicit-list particles).

@@ -12,14 +12,14 @@ pub const SIDE0: usize = 2;
 pub const PENETROMETER: usize = 6;
 pub const N_SLOTS: usize = 7;
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub enum Side {
     None,
     Cylinder { radius: f64 },
     Box { min: [f64; 2], max: [f64; 2] },
 }
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct TopWall {
     pub z: f64,
     /// Vertical speed [m/s] (negative = down).
@@ -30,7 +30,7 @@ pub struct TopWall {
 
 /// Octagonal penetrometer on the z axis: prism of inradius r above z_b = apex + tip_length,
 /// octagonal pyramid from z_b down to the apex (Fig. 5.2b).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Penetrometer {
     pub inradius: f64,
     pub tip_length: f64,
@@ -153,7 +153,7 @@ fn closest_on_triangle(p: Vec3, a: Vec3, b: Vec3, c: Vec3) -> Vec3 {
 }
 
 /// All walls of a run.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Walls {
     pub bottom: Option<f64>,
     pub top: Option<TopWall>,

@@ -14,7 +14,7 @@ use crate::dem::vec3::{add, cross, dot, scale, sub};
 use crate::dem::Vec3;
 
 /// State of one contact (particle pair or particle-wall).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[repr(u8)]
 pub enum ContactState {
     /// Not in contact.
@@ -29,7 +29,7 @@ pub enum ContactState {
 }
 
 /// Per-contact history.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ContactHistory {
     pub state: ContactState,
     /// sqrt of the contact radius of the last step [m^0.5] (warm start of the JKR inversion).
@@ -46,7 +46,7 @@ pub struct ContactHistory {
 pub const DELTA_C_OVER_DELTA_D: f64 = 0.480_749_856_769_136_2;
 
 /// Material constants of the contact law (one material; walls use it too).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub struct ContactLaw {
     /// Y* [Pa], thesis (3.8).
     pub y_eff: f64,
@@ -185,7 +185,7 @@ impl ContactLaw {
 }
 
 /// Constants of a pair that do not change while it is in the pair list.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct PairConstants {
     pub r_eff: f64,
     pub inv_r_eff: f64,

@@ -1,0 +1,65 @@
+//! Snapshots of the native DEM state (particles, contact histories with their bonds, walls,
+//! time): written atomically (write, then rename), read back bit for bit.
+use super::NativeDem;
+use crate::error::{GritError, Result};
+use std::io::{BufReader, BufWriter, Write};
+use std::path::Path;
+
+/// Format tag: bump when the layout of the DEM state changes.
+const MAGIC: &str = "grit-native-dem-v1";
+
+pub fn save(dem: &NativeDem, path: &Path) -> Result<()> {
+    let tmp = path.with_extension("tmp");
+    let err =
+        |e: std::io::Error| GritError::io(format!("When writing snapshot {}", path.display()), e);
+    {
+        let mut w = BufWriter::new(std::fs::File::create(&tmp).map_err(err)?);
+        bincode::serialize_into(&mut w, &(MAGIC, dem))
+            .map_err(|e| err(std::io::Error::other(e.to_string())))?;
+        w.flush().map_err(err)?;
+        w.get_ref().sync_all().map_err(err)?;
+    }
+    std::fs::rename(&tmp, path).map_err(err)
+}
+
+pub fn load(path: &Path) -> Result<NativeDem> {
+    let err = |m: String| GritError::CaseFile {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let f = std::fs::File::open(path)
+        .map_err(|e| GritError::io(format!("When reading snapshot {}", path.display()), e))?;
+    let (magic, dem): (String, NativeDem) = bincode::deserialize_from(BufReader::new(f))
+        .map_err(|e| err(format!("not a grit DEM snapshot ({e})")))?;
+    if magic != MAGIC {
+        return Err(err(format!(
+            "snapshot format {magic}, this grit reads {MAGIC}"
+        )));
+    }
+    Ok(dem)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::DemBackend;
+
+    #[test]
+    fn snapshot_round_trip_continues_bit_identically() {
+        let case =
+            crate::validate::dem::two_body_case(1e-4, Some(1.2e-4), 40.0, 0.5, 0.3, 0.1, false);
+        let (mut a, _, _) = crate::run::setup::native_from_case(&case).unwrap();
+        a.advance(200).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.bin");
+        save(&a, &path).unwrap();
+        let mut b = load(&path).unwrap();
+        a.advance(500).unwrap();
+        b.advance(500).unwrap();
+        assert_eq!(
+            format!("{:?}", a.particles.x),
+            format!("{:?}", b.particles.x)
+        );
+        assert_eq!(a.time.to_bits(), b.time.to_bits());
+    }
+}
