@@ -21,6 +21,15 @@ struct PairOut {
     half_delta: f64,
 }
 
+/// What the pair loop reads of one particle.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
+struct Packed {
+    x: Vec3,
+    r: f64,
+    v: Vec3,
+    w: Vec3,
+}
+
 /// Wall time spent in each part of the step.
 #[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Timers {
@@ -44,6 +53,8 @@ pub struct NativeDem {
     /// Per particle, N_SLOTS wall contact histories.
     wall_hist: Vec<ContactHistory>,
     out: Vec<PairOut>,
+    #[serde(skip)]
+    packed: Vec<Packed>,
     /// R*, 1/R* and the dashpot constant of each pair, set at every rebuild.
     pair_consts: Vec<PairConstants>,
     /// Vertical force of the particles on the top wall [N] (positive = pushing it up).
@@ -80,6 +91,7 @@ impl NativeDem {
             pairs: PairList::new(skin),
             wall_hist: vec![ContactHistory::default(); n * N_SLOTS],
             out: Vec::new(),
+            packed: Vec::new(),
             pair_consts: Vec::new(),
             top_force: 0.0,
             penetrometer_force: 0.0,
@@ -241,24 +253,35 @@ impl NativeDem {
         let dt = self.dt;
         let p = &self.particles;
         let law = self.law;
-        let (pi, pj) = (&self.pairs.i, &self.pairs.j);
-        let consts = &self.pair_consts;
-        self.out.resize(pi.len(), PairOut::default());
+        // Pack what the pair loop reads of each particle into one record (one bounds check
+        // and one cache line pair per neighbour instead of four arrays).
+        self.packed.resize(p.len(), Packed::default());
+        self.packed
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(|(i, q)| {
+                *q = Packed {
+                    x: p.x[i],
+                    r: p.r[i],
+                    v: p.v[i],
+                    w: p.omega[i],
+                };
+            });
+        let packed = &self.packed;
+        self.out.resize(self.pairs.i.len(), PairOut::default());
         let max_ratio = self
             .pairs
             .hist
             .par_iter_mut()
             .zip(self.out.par_iter_mut())
-            .enumerate()
+            .zip(self.pair_consts.par_iter())
+            .zip(self.pairs.i.par_iter().zip(self.pairs.j.par_iter()))
             .with_min_len(2048)
-            .map(|(k, (h, o))| {
-                let (i, j) = (pi[k] as usize, pj[k] as usize);
-                let d = [
-                    p.x[j][0] - p.x[i][0],
-                    p.x[j][1] - p.x[i][1],
-                    p.x[j][2] - p.x[i][2],
-                ];
-                let (ri, rj) = (p.r[i], p.r[j]);
+            .map(|(((h, o), pc), (&i, &j))| {
+                let (a, b) = (&packed[i as usize], &packed[j as usize]);
+                let d = [b.x[0] - a.x[0], b.x[1] - a.x[1], b.x[2] - a.x[2]];
+                let (ri, rj) = (a.r, b.r);
                 let d2 = dot(d, d);
                 if h.state == ContactState::Open && d2 > (ri + rj) * (ri + rj) {
                     *o = PairOut::default();
@@ -270,19 +293,17 @@ impl NativeDem {
                 let n = scale(d, 1.0 / dist);
                 let half = 0.5 * delta;
                 let (li, lj) = (ri - half, rj - half);
-                let (wi, wj) = (p.omega[i], p.omega[j]);
                 let wn = [
-                    li * wi[0] + lj * wj[0],
-                    li * wi[1] + lj * wj[1],
-                    li * wi[2] + lj * wj[2],
+                    li * a.w[0] + lj * b.w[0],
+                    li * a.w[1] + lj * b.w[1],
+                    li * a.w[2] + lj * b.w[2],
                 ];
                 let rot = cross(wn, n);
                 let v_rel = [
-                    p.v[i][0] - p.v[j][0] + rot[0],
-                    p.v[i][1] - p.v[j][1] + rot[1],
-                    p.v[i][2] - p.v[j][2] + rot[2],
+                    a.v[0] - b.v[0] + rot[0],
+                    a.v[1] - b.v[1] + rot[1],
+                    a.v[2] - b.v[2] + rot[2],
                 ];
-                let pc = &consts[k];
                 let kin = Kinematics {
                     n,
                     delta,
@@ -342,8 +363,7 @@ impl NativeDem {
                     m[i] * g[2] + f_ext[i][2],
                 ];
                 let mut tq = [0.0; 3];
-                for k in pairs.row_start[i] as usize..pairs.row_start[i + 1] as usize {
-                    let o = &out[k];
+                for o in &out[pairs.row_start[i] as usize..pairs.row_start[i + 1] as usize] {
                     let l = r[i] - o.half_delta;
                     for c in 0..3 {
                         acc[c] += o.f[c];

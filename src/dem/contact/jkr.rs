@@ -77,7 +77,11 @@ mod tests {
     #[test]
     fn inversion_matches_parametric_curve() {
         let ad = a_d(R, Y, W);
-        for k in 0..200 {
+        // At D itself d(delta)/da = 0: a rounding error e in delta moves a by about
+        // sqrt(2 e R*), i.e. ~1e-8 relative; one step away the inversion is well conditioned.
+        let s = solve_sqrt_a(overlap(ad, R, Y, W), R, overlap_constant(Y, W), 0.0);
+        assert!(((s * s - ad) / ad).abs() < 1e-7);
+        for k in 1..200 {
             let a = ad * (1.0 + 0.05 * k as f64);
             let d = overlap(a, R, Y, W);
             for guess in [0.0, a * 1.3, a * 0.9] {
