@@ -1,0 +1,42 @@
+/* grit liggghts-ext: C entry points of the extension (loaded next to libliggghts).
+ * `lmp` is the handle lammps_open / lammps_open_no_mpi returned.
+ * Functions returning int return 0 on success and a negative code on failure;
+ * grit_wcm_last_error() then says why. */
+#ifndef GRIT_WCM_H
+#define GRIT_WCM_H
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Version of this C interface (bumped when a signature changes). */
+int grit_wcm_abi_version(void);
+/* Register the `wcm` keywords and model combinations in the factories (idempotent;
+ * also done by a static initializer when the library is loaded). */
+void grit_wcm_register(void);
+/* Cementation: every existing contact becomes a bond (particle-wall ones too when
+ * include_walls != 0); every later contact is Hertz. */
+int grit_wcm_cement(void *lmp, int include_walls);
+int grit_wcm_is_cemented_c(void *lmp);
+/* External per-atom forces by atom tag (3 per entry, n entries), added every step by
+ * `fix ID group external pf/callback 1 1` (fix_id) until replaced. */
+int grit_wcm_set_external_forces(void *lmp, const char *fix_id, int n, const int *tags,
+                                 const double *forces);
+/* Per-atom bond and contact counts from the pair contact history, indexed by tag:
+ * n_b[tag] bonds, n_c[tag] unbonded (JKR or Hertz) contacts, for tags < len.
+ * Also returns the totals of pair bonds and contacts in *n_bonds, *n_contacts. */
+int grit_wcm_counts(void *lmp, int len, int *n_b, int *n_c, long *n_bonds, long *n_contacts);
+/* Normal state (grit_wcm State: 0 none, 1 JKR, 2 bond, 3 Hertz) and contact radius of the
+ * pair history entry between tags ti and tj; -1 when there is none. */
+int grit_wcm_pair_state(void *lmp, int ti, int tj, double *a);
+/* State, contact radius and tangential spring of the primitive wall fix `fix_id` with atom tag. */
+int grit_wcm_wall_state(void *lmp, const char *fix_id, int tag, double *a, double *xi3);
+/* Drop the per-instance state (call before lammps_close). */
+void grit_wcm_forget(void *lmp);
+const char *grit_wcm_last_error(void);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

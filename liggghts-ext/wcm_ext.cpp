@@ -1,0 +1,266 @@
+// grit liggghts-ext: registers the weak cement model into Debian's unmodified
+// libliggghts 3.8 at load time and exports the C entry points of grit_wcm.h.
+//
+// Built by grit's build.rs (cargo feature `liggghts`) against /usr/include/liggghts,
+// with the generated style_*.h headers libliggghts-dev lacks. No LIGGGHTS source here.
+
+// pair_gran_base.h includes the stub fix_insert_stream_predefined.h: the real class first
+#include "fix_insert_stream.h"
+#include "pair.h"
+#include "comm.h"
+#include "memory.h"
+#include "granular_pair_style.h"
+#include "granular_wall.h"
+#include "contact_models.h"
+#include "pair_gran_base.h"
+#include "fix_wall_gran_base.h"
+
+#include "atom.h"
+#include "error.h"
+#include "fix_external.h"
+#include "fix_property_atom.h"
+#include "fix_wall_gran.h"
+#include "force.h"
+#include "global_properties.h"
+#include "lammps.h"
+#include "modify.h"
+#include "neigh_list.h"
+#include "neighbor.h"
+#include "pair_gran.h"
+#include "update.h"
+
+#include <cstring>
+#include <map>
+#include <string>
+
+#include "grit_wcm.h"
+#include "wcm_models.h"
+
+#define GRIT_WCM_API extern "C" __attribute__((visibility("default")))
+
+using namespace LAMMPS_NS;
+using namespace LIGGGHTS;
+using namespace LIGGGHTS::ContactModels;
+
+namespace grit_wcm {
+
+static std::map<LAMMPS *, Instance> &instances() {
+    static std::map<LAMMPS *, Instance> m;
+    return m;
+}
+
+Instance *instance(LAMMPS *lmp) { return &instances()[lmp]; }
+
+static std::string &last_error() {
+    static std::string e;
+    return e;
+}
+
+static int fail(int code, const std::string &msg) {
+    last_error() = msg;
+    return code;
+}
+
+template<typename CM>
+static PairStyles::IGranularPairStyle *create_pair(LAMMPS *lmp, PairGran *parent, const int64_t hash) {
+    return new PairStyles::Granular<CM>(lmp, parent, hash);
+}
+
+template<typename CM>
+static Walls::IGranularWall *create_wall(LAMMPS *lmp, FixWallGran *parent, const int64_t hash) {
+    return new Walls::Granular<CM>(lmp, parent, hash);
+}
+
+// Every normal x tangential x cohesion x rolling x surface combination must be
+// registered explicitly: the generic fallback only knows the stock ids.
+template<int M, int T, int C, int R, int S>
+static void register_combination() {
+    typedef GranStyle<M, T, C, R, S> Style;
+    typedef ContactModel<Style> CM;
+    PairStyles::Factory::instance().addStyle("gran", Style::HASHCODE, &create_pair<CM>);
+    Walls::Factory::instance().addStyle("gran", Style::HASHCODE, &create_wall<CM>);
+}
+
+static bool registered = false;
+
+static void register_all() {
+    if (registered) return;
+    registered = true;
+    ContactModels::Factory &f = ContactModels::Factory::instance();
+    f.addNormalModel("wcm", WCM);
+    f.addTangentialModel("wcm", WCM_TANGENTIAL);
+    register_combination<WCM, WCM_TANGENTIAL, COHESION_OFF, ROLLING_OFF, SURFACE_DEFAULT>();
+    register_combination<WCM, TANGENTIAL_OFF, COHESION_OFF, ROLLING_OFF, SURFACE_DEFAULT>();
+}
+
+// Registration at dlopen.
+struct AutoRegister {
+    AutoRegister() { register_all(); }
+};
+static AutoRegister auto_register;
+
+// fix external pf/callback: fill fext for local atoms from the per-tag table.
+static void external_callback(void *ptr, bigint, int nlocal, int *tag, double **, double **fext) {
+    Instance *inst = static_cast<Instance *>(ptr);
+    const std::vector<double> &f = inst->fext;
+    const size_t ntag = f.size() / 3;
+    for (int i = 0; i < nlocal; ++i) {
+        const size_t t = (size_t)tag[i];
+        if (t < ntag) {
+            fext[i][0] = f[3 * t];
+            fext[i][1] = f[3 * t + 1];
+            fext[i][2] = f[3 * t + 2];
+        } else {
+            fext[i][0] = fext[i][1] = fext[i][2] = 0.0;
+        }
+    }
+}
+
+static PairGran *pair_gran(LAMMPS *lmp) {
+    if (!lmp->force->pair || !lmp->force->pair_style) return NULL;
+    if (std::strncmp(lmp->force->pair_style, "gran", 4) != 0) return NULL;
+    return static_cast<PairGran *>(lmp->force->pair);
+}
+
+}  // namespace grit_wcm
+
+using namespace grit_wcm;
+
+GRIT_WCM_API int grit_wcm_abi_version(void) { return 1; }
+
+GRIT_WCM_API void grit_wcm_register(void) { register_all(); }
+
+GRIT_WCM_API int grit_wcm_cement(void *ptr, int include_walls) {
+    LAMMPS *lmp = static_cast<LAMMPS *>(ptr);
+    Instance *inst = instance(lmp);
+    inst->cemented = true;
+    inst->cement_walls = include_walls != 0;
+    // Eagerly turn the JKR pair contacts into bonds (the models also do it lazily, which
+    // covers walls and contacts on other ranks).
+    PairGran *pg = pair_gran(lmp);
+    if (!pg || inst->pair_state_offset < 0 || !pg->list || !pg->listgranhistory) return 0;
+    NeighList *list = pg->list;
+    const int dnum = pg->dnum();
+    for (int ii = 0; ii < list->inum; ++ii) {
+        const int i = list->ilist[ii];
+        double *hist = pg->listgranhistory->firstdouble[i];
+        for (int jj = 0; jj < list->numneigh[i]; ++jj) {
+            double &s = hist[dnum * jj + inst->pair_state_offset];
+            if ((int)s == JKR) s = BOND;
+        }
+    }
+    return 0;
+}
+
+GRIT_WCM_API int grit_wcm_is_cemented_c(void *ptr) {
+    return instance(static_cast<LAMMPS *>(ptr))->cemented ? 1 : 0;
+}
+
+GRIT_WCM_API int grit_wcm_set_external_forces(void *ptr, const char *fix_id, int n, const int *tags,
+                                              const double *forces) {
+    LAMMPS *lmp = static_cast<LAMMPS *>(ptr);
+    Instance *inst = instance(lmp);
+    const int ifix = lmp->modify->find_fix(fix_id);
+    if (ifix < 0) return fail(-1, std::string("no fix with id ") + fix_id);
+    Fix *fix = lmp->modify->fix[ifix];
+    if (std::strcmp(fix->style, "external") != 0)
+        return fail(-2, std::string("fix ") + fix_id + " is not of style external");
+    int maxtag = 0;
+    for (int k = 0; k < n; ++k)
+        if (tags[k] > maxtag) maxtag = tags[k];
+    inst->fext.assign(3 * (size_t)(maxtag + 1), 0.0);
+    for (int k = 0; k < n; ++k) {
+        if (tags[k] < 0) return fail(-3, "negative atom tag");
+        for (int d = 0; d < 3; ++d) inst->fext[3 * (size_t)tags[k] + d] = forces[3 * k + d];
+    }
+    static_cast<FixExternal *>(fix)->set_callback(&external_callback, inst);
+    return 0;
+}
+
+GRIT_WCM_API int grit_wcm_counts(void *ptr, int len, int *n_b, int *n_c, long *n_bonds, long *n_contacts) {
+    LAMMPS *lmp = static_cast<LAMMPS *>(ptr);
+    Instance *inst = instance(lmp);
+    for (int t = 0; t < len; ++t) n_b[t] = n_c[t] = 0;
+    *n_bonds = *n_contacts = 0;
+    PairGran *pg = pair_gran(lmp);
+    if (!pg) return fail(-1, "pair style is not gran");
+    if (inst->pair_state_offset < 0) return fail(-2, "pair style gran does not use model wcm");
+    if (!pg->list || !pg->listgranhistory) return 0;  // before the first run
+    if (lmp->force->newton_pair) return fail(-3, "counts need newton_pair off");
+    NeighList *list = pg->list;
+    const int dnum = pg->dnum();
+    const int nlocal = lmp->atom->nlocal;
+    const int *tag = lmp->atom->tag;
+    for (int ii = 0; ii < list->inum; ++ii) {
+        const int i = list->ilist[ii];
+        const double *hist = pg->listgranhistory->firstdouble[i];
+        const int *jlist = list->firstneigh[i];
+        for (int jj = 0; jj < list->numneigh[i]; ++jj) {
+            int s = (int)hist[dnum * jj + inst->pair_state_offset];
+            if (s == NONE) continue;
+            if (s == JKR && inst->cemented) s = BOND;
+            const int j = jlist[jj] & NEIGHMASK;
+            int *cnt = (s == BOND) ? n_b : n_c;
+            // newton off: a pair with a ghost is also in the other owner's list
+            if (tag[i] < len) cnt[tag[i]]++;
+            if (j < nlocal) {
+                if (tag[j] < len) cnt[tag[j]]++;
+                if (s == BOND) (*n_bonds)++; else (*n_contacts)++;
+            } else if (tag[i] < tag[j]) {
+                if (s == BOND) (*n_bonds)++; else (*n_contacts)++;
+            }
+        }
+    }
+    return 0;
+}
+
+GRIT_WCM_API int grit_wcm_pair_state(void *ptr, int ti, int tj, double *a) {
+    LAMMPS *lmp = static_cast<LAMMPS *>(ptr);
+    Instance *inst = instance(lmp);
+    PairGran *pg = pair_gran(lmp);
+    if (!pg || inst->pair_state_offset < 0 || !pg->list || !pg->listgranhistory) return -1;
+    NeighList *list = pg->list;
+    const int dnum = pg->dnum();
+    const int *tag = lmp->atom->tag;
+    for (int ii = 0; ii < list->inum; ++ii) {
+        const int i = list->ilist[ii];
+        const int *jlist = list->firstneigh[i];
+        for (int jj = 0; jj < list->numneigh[i]; ++jj) {
+            const int j = jlist[jj] & NEIGHMASK;
+            if ((tag[i] == ti && tag[j] == tj) || (tag[i] == tj && tag[j] == ti)) {
+                const double *h = &pg->listgranhistory->firstdouble[i][dnum * jj];
+                if (a) *a = h[inst->pair_state_offset + 1];
+                return (int)h[inst->pair_state_offset];
+            }
+        }
+    }
+    return -1;
+}
+
+GRIT_WCM_API int grit_wcm_wall_state(void *ptr, const char *fix_id, int t, double *a, double *xi3) {
+    LAMMPS *lmp = static_cast<LAMMPS *>(ptr);
+    const int ifix = lmp->modify->find_fix(fix_id);
+    if (ifix < 0) return fail(-2, std::string("no fix with id ") + fix_id);
+    Fix *fix = lmp->modify->fix[ifix];
+    if (std::strncmp(fix->style, "wall/gran", 9) != 0) return fail(-3, "not a wall/gran fix");
+    FixWallGran *wall = static_cast<FixWallGran *>(fix);
+    const int off = wall->get_history_offset("wcm_state");
+    const int offx = wall->get_history_offset("wcm_shearx");
+    const std::string hist_id = std::string("history_") + fix_id;
+    const int ih = lmp->modify->find_fix(hist_id.c_str());
+    if (off < 0 || ih < 0) return fail(-4, "wall has no wcm history");
+    FixPropertyAtom *hist = static_cast<FixPropertyAtom *>(lmp->modify->fix[ih]);
+    for (int i = 0; i < lmp->atom->nlocal; ++i) {
+        if (lmp->atom->tag[i] != t) continue;
+        const double *h = hist->array_atom[i];
+        if (a) *a = h[off + 1];
+        if (xi3 && offx >= 0)
+            for (int d = 0; d < 3; ++d) xi3[d] = h[offx + d];
+        return (int)h[off];
+    }
+    return -1;
+}
+
+GRIT_WCM_API void grit_wcm_forget(void *ptr) { instances().erase(static_cast<LAMMPS *>(ptr)); }
+
+GRIT_WCM_API const char *grit_wcm_last_error(void) { return last_error().c_str(); }
