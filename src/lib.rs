@@ -2,5 +2,7 @@
 pub mod case;
 pub mod dem;
 pub mod error;
+#[cfg(feature = "liggghts")]
+pub mod liggghts;
 pub mod post;
 pub mod run;

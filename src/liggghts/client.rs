@@ -1,0 +1,269 @@
+//! grit's side of the worker: spawns `grit-liggghts-worker`, sends requests, and turns the
+//! worker's death (a LIGGGHTS error calls exit(1) or MPI_Abort) into a [`GritError`] that
+//! carries LIGGGHTS's message, the stage, the command and the log tail.
+use super::protocol::{op, Reader, Writer, ERR, OK};
+use crate::error::{GritError, Result};
+use std::collections::VecDeque;
+use std::io::{BufRead, BufReader, BufWriter};
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+
+const BACKEND: &str = "liggghts";
+const TAIL_LINES: usize = 40;
+
+fn backend_err(message: impl Into<String>) -> GritError {
+    GritError::Backend { backend: BACKEND.into(), message: message.into() }
+}
+
+/// The worker binary: `GRIT_LIGGGHTS_WORKER`, else next to the running executable (or one
+/// folder up, for test binaries in target/<profile>/deps), else where cargo built it.
+pub fn worker_path() -> Result<PathBuf> {
+    const NAME: &str = "grit-liggghts-worker";
+    if let Some(p) = std::env::var_os("GRIT_LIGGGHTS_WORKER") {
+        return Ok(PathBuf::from(p));
+    }
+    let mut candidates = Vec::new();
+    if let Ok(exe) = std::env::current_exe() {
+        if let Some(d) = exe.parent() {
+            candidates.push(d.join(NAME));
+            if let Some(up) = d.parent() {
+                candidates.push(up.join(NAME));
+            }
+        }
+    }
+    candidates.push(Path::new(env!("GRIT_PROFILE_DIR")).join(NAME));
+    candidates.into_iter().find(|p| p.exists()).ok_or_else(|| {
+        backend_err(format!(
+            "{NAME} not found next to grit or in {}: build it with `cargo build --features liggghts` \
+             or set GRIT_LIGGGHTS_WORKER",
+            env!("GRIT_PROFILE_DIR")
+        ))
+    })
+}
+
+/// A running worker with one LIGGGHTS instance.
+pub struct Worker {
+    child: Child,
+    to: BufWriter<ChildStdin>,
+    from: BufReader<ChildStdout>,
+    stderr_tail: Arc<Mutex<VecDeque<String>>>,
+    stderr_thread: Option<JoinHandle<()>>,
+    log_path: PathBuf,
+    /// Stage name reported with errors (set by the driver).
+    pub stage: String,
+    last_request: String,
+    dead: Option<String>,
+}
+
+impl Worker {
+    /// Starts the worker and opens LIGGGHTS with its log in `log_path`
+    /// (`-log log_path -echo log`; screen output goes to the worker's stderr, kept as a tail
+    /// and copied to `log_path` + ".stderr").
+    pub fn spawn(log_path: &Path) -> Result<Worker> {
+        let exe = worker_path()?;
+        let mut child = Command::new(&exe)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .map_err(|e| backend_err(format!("cannot start {}: {e}", exe.display())))?;
+        let stderr = child.stderr.take().unwrap();
+        let tail = Arc::new(Mutex::new(VecDeque::new()));
+        let tail2 = tail.clone();
+        let copy_path = PathBuf::from(format!("{}.stderr", log_path.display()));
+        let stderr_thread = std::thread::spawn(move || {
+            use std::io::Write;
+            let mut copy = std::fs::File::create(copy_path).ok();
+            for line in BufReader::new(stderr).lines() {
+                let Ok(line) = line else { break };
+                if let Some(f) = copy.as_mut() {
+                    let _ = writeln!(f, "{line}");
+                }
+                let mut t = tail2.lock().unwrap();
+                if t.len() == TAIL_LINES {
+                    t.pop_front();
+                }
+                t.push_back(line);
+            }
+        });
+        let mut w = Worker {
+            to: BufWriter::new(child.stdin.take().unwrap()),
+            from: BufReader::new(child.stdout.take().unwrap()),
+            child,
+            stderr_tail: tail,
+            stderr_thread: Some(stderr_thread),
+            log_path: log_path.to_path_buf(),
+            stage: "start".into(),
+            last_request: String::new(),
+            dead: None,
+        };
+        let args: Vec<String> = ["liggghts", "-log", &log_path.display().to_string(), "-echo", "log"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        w.request(Writer::new(op::OPEN).strs(&args), "open LIGGGHTS")?;
+        Ok(w)
+    }
+
+    pub fn log_path(&self) -> &Path {
+        &self.log_path
+    }
+
+    /// Sends one request; a worker that dies on it gives the error with LIGGGHTS's message.
+    pub fn request(&mut self, w: Writer, what: &str) -> Result<Reader> {
+        if let Some(d) = &self.dead {
+            return Err(backend_err(format!("the LIGGGHTS worker is gone: {d}")));
+        }
+        self.last_request = what.to_string();
+        let reply = w.send(&mut self.to).and_then(|_| Reader::recv(&mut self.from));
+        match reply {
+            Ok(Some(mut r)) => match r.u8() {
+                Ok(OK) => Ok(r),
+                Ok(ERR) => Err(backend_err(format!(
+                    "in stage '{}', {}: {}",
+                    self.stage,
+                    what,
+                    r.str().unwrap_or_default()
+                ))),
+                _ => Err(self.died()),
+            },
+            _ => Err(self.died()),
+        }
+    }
+
+    /// The worker is gone: collect its status, LIGGGHTS's error line and the log tail.
+    fn died(&mut self) -> GritError {
+        let status = self.child.wait().map(|s| s.to_string()).unwrap_or_else(|e| format!("unknown status ({e})"));
+        if let Some(t) = self.stderr_thread.take() {
+            let _ = t.join();
+        }
+        let stderr: Vec<String> = self.stderr_tail.lock().unwrap().iter().cloned().collect();
+        let log = std::fs::read_to_string(&self.log_path).unwrap_or_default();
+        let log_tail: Vec<&str> = {
+            let lines: Vec<&str> = log.lines().collect();
+            lines[lines.len().saturating_sub(TAIL_LINES)..].to_vec()
+        };
+        let error_line = stderr
+            .iter()
+            .map(|s| s.as_str())
+            .chain(log_tail.iter().copied())
+            .find(|l| l.contains("ERROR"))
+            .unwrap_or("(no ERROR line; see the log tail)")
+            .to_string();
+        let msg = format!(
+            "LIGGGHTS stopped ({status}) in stage '{}' during {}: {}\n--- last lines of {} ---\n{}\n--- worker stderr ---\n{}",
+            self.stage,
+            self.last_request,
+            error_line.trim(),
+            self.log_path.display(),
+            log_tail.join("\n"),
+            stderr.join("\n")
+        );
+        self.dead = Some(error_line);
+        backend_err(msg)
+    }
+
+    /// LIGGGHTS input commands, in order.
+    pub fn commands(&mut self, cmds: &[String]) -> Result<()> {
+        let what = match cmds {
+            [one] => format!("`{one}`"),
+            _ => format!("{} commands ending with `{}`", cmds.len(), cmds.last().map(|s| s.as_str()).unwrap_or("")),
+        };
+        self.request(Writer::new(op::COMMANDS).strs(cmds), &what).map(|_| ())
+    }
+
+    pub fn command(&mut self, cmd: &str) -> Result<()> {
+        self.commands(&[cmd.to_string()])
+    }
+
+    pub fn global(&mut self, name: &str) -> Result<f64> {
+        let mut r = self.request(Writer::new(op::GLOBAL).str(name), &format!("reading global {name}"))?;
+        r.f64().map_err(|e| backend_err(e.to_string()))
+    }
+
+    pub fn gather(&mut self) -> Result<Gathered> {
+        let mut r = self.request(Writer::new(op::GATHER), "gathering atoms")?;
+        let e = |e: std::io::Error| backend_err(e.to_string());
+        Ok(Gathered {
+            tag: r.i32s().map_err(e)?,
+            x: r.f64s().map_err(e)?,
+            v: r.f64s().map_err(e)?,
+            f: r.f64s().map_err(e)?,
+            omega: r.f64s().map_err(e)?,
+            radius: r.f64s().map_err(e)?,
+            rmass: r.f64s().map_err(e)?,
+        })
+    }
+
+    pub fn set_external_forces(&mut self, fix_id: &str, tags: &[i32], forces: &[f64]) -> Result<()> {
+        let w = Writer::new(op::EXTERNAL_FORCES).str(fix_id).i32s(tags).f64s(forces);
+        self.request(w, "setting external forces").map(|_| ())
+    }
+
+    pub fn cement(&mut self, walls: bool) -> Result<()> {
+        self.request(Writer::new(op::CEMENT).u8(walls as u8), "cementation").map(|_| ())
+    }
+
+    /// (n_b, n_c) indexed by tag (len = max tag + 1), and the pair totals (bonds, contacts).
+    pub fn counts(&mut self, len: usize) -> Result<(Vec<i32>, Vec<i32>, i64, i64)> {
+        let mut r = self.request(Writer::new(op::COUNTS).i64(len as i64), "counting bonds and contacts")?;
+        let e = |e: std::io::Error| backend_err(e.to_string());
+        Ok((r.i32s().map_err(e)?, r.i32s().map_err(e)?, r.i64().map_err(e)?, r.i64().map_err(e)?))
+    }
+
+    /// State (0 none, 1 JKR, 2 bond, 3 Hertz; -1 no entry) and contact radius of a pair.
+    pub fn pair_state(&mut self, ti: i32, tj: i32) -> Result<(i64, f64)> {
+        let mut r = self.request(Writer::new(op::PAIR_STATE).i64(ti as i64).i64(tj as i64), "reading a pair state")?;
+        let e = |e: std::io::Error| backend_err(e.to_string());
+        Ok((r.i64().map_err(e)?, r.f64().map_err(e)?))
+    }
+
+    /// Prescribed-motion trace (see the worker): per step forces and positions of `record`
+    /// (3 values each) and the contact state.
+    pub fn trace(
+        &mut self,
+        move_tag: i32,
+        xs: &[f64],
+        vs: &[f64],
+        record: &[i32],
+        wall_fix: &str,
+    ) -> Result<(Vec<f64>, Vec<f64>, Vec<i32>)> {
+        let w = Writer::new(op::TRACE).i64(move_tag as i64).f64s(xs).f64s(vs).i32s(record).str(wall_fix);
+        let mut r = self.request(w, "a prescribed-motion trace")?;
+        let e = |e: std::io::Error| backend_err(e.to_string());
+        Ok((r.f64s().map_err(e)?, r.f64s().map_err(e)?, r.i32s().map_err(e)?))
+    }
+
+    /// Closes LIGGGHTS and waits for the worker.
+    pub fn close(mut self) -> Result<()> {
+        if self.dead.is_none() {
+            self.request(Writer::new(op::CLOSE), "closing LIGGGHTS")?;
+        }
+        let _ = self.child.wait();
+        Ok(())
+    }
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        // closing stdin ends the worker's loop; reap it if it is already gone
+        if let Ok(None) = self.child.try_wait() {
+            let _ = self.child.kill();
+        }
+        let _ = self.child.wait();
+    }
+}
+
+/// Local atoms sorted by tag, flat arrays (3 per atom for vectors).
+#[derive(Clone, Debug, Default)]
+pub struct Gathered {
+    pub tag: Vec<i32>,
+    pub x: Vec<f64>,
+    pub v: Vec<f64>,
+    pub f: Vec<f64>,
+    pub omega: Vec<f64>,
+    pub radius: Vec<f64>,
+    pub rmass: Vec<f64>,
+}

@@ -1,0 +1,145 @@
+//! [`DemBackend`] on Debian's LIGGGHTS, run in a worker process.
+use super::client::{Gathered, Worker};
+use crate::dem::{ContactCounts, DemBackend, Vec3};
+use crate::error::Result;
+use std::path::Path;
+
+/// Fix id of the `fix external pf/callback 1 1` that carries the host's per-atom forces.
+pub const EXTERNAL_FIX: &str = "grit_ext";
+
+pub struct LiggghtsDem {
+    worker: Worker,
+    /// Setup (`run ... pre yes`) is needed after commands changed fixes or atoms.
+    setup_needed: bool,
+    time: f64,
+    ids: Vec<u64>,
+    x: Vec<Vec3>,
+    v: Vec<Vec3>,
+    r: Vec<f64>,
+    counts: ContactCounts,
+}
+
+fn to_vec3(a: &[f64]) -> Vec<Vec3> {
+    a.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
+}
+
+impl LiggghtsDem {
+    /// Starts a worker, runs the input commands (a whole deck: box, atoms, materials, pair
+    /// style, fixes) and pulls the atoms.
+    pub fn start(log_path: &Path, commands: &[String]) -> Result<LiggghtsDem> {
+        let mut worker = Worker::spawn(log_path)?;
+        worker.stage = "setup".into();
+        worker.commands(commands)?;
+        let mut d = LiggghtsDem {
+            worker,
+            setup_needed: true,
+            time: 0.0,
+            ids: vec![],
+            x: vec![],
+            v: vec![],
+            r: vec![],
+            counts: ContactCounts::default(),
+        };
+        d.refresh()?;
+        Ok(d)
+    }
+
+    /// The stage name reported when LIGGGHTS fails.
+    pub fn set_stage(&mut self, stage: &str) {
+        self.worker.stage = stage.to_string();
+    }
+
+    /// More input commands (stage set-up: fixes, walls, insertion, deletion).
+    pub fn commands(&mut self, cmds: &[String]) -> Result<()> {
+        self.worker.commands(cmds)?;
+        self.setup_needed = true;
+        self.refresh()
+    }
+
+    pub fn worker(&mut self) -> &mut Worker {
+        &mut self.worker
+    }
+
+    /// Per-atom forces of the last step, in the order of `ids()`.
+    pub fn gather(&mut self) -> Result<Gathered> {
+        self.worker.gather()
+    }
+
+    pub fn close(self) -> Result<()> {
+        self.worker.close()
+    }
+
+    fn refresh(&mut self) -> Result<()> {
+        let g = self.worker.gather()?;
+        self.ids = g.tag.iter().map(|&t| t as u64).collect();
+        self.x = to_vec3(&g.x);
+        self.v = to_vec3(&g.v);
+        self.r = g.radius;
+        self.refresh_counts()
+    }
+
+    fn refresh_counts(&mut self) -> Result<()> {
+        let len = self.ids.iter().copied().max().map(|m| m as usize + 1).unwrap_or(0);
+        match self.worker.counts(len) {
+            Ok((nb, nc, _, _)) => {
+                self.counts = ContactCounts {
+                    n_b: self.ids.iter().map(|&t| nb[t as usize] as u32).collect(),
+                    n_c: self.ids.iter().map(|&t| nc[t as usize] as u32).collect(),
+                };
+            }
+            // pair style not (yet) gran wcm: no counts
+            Err(_) if self.worker_alive() => self.counts = ContactCounts::default(),
+            Err(e) => return Err(e),
+        }
+        Ok(())
+    }
+
+    fn worker_alive(&mut self) -> bool {
+        self.worker.global("dt").is_ok()
+    }
+}
+
+impl DemBackend for LiggghtsDem {
+    fn advance(&mut self, n_steps: u64) -> Result<()> {
+        if n_steps == 0 {
+            return Ok(());
+        }
+        let dt = self.worker.global("dt")?;
+        let cmd = if self.setup_needed {
+            format!("run {n_steps}")
+        } else {
+            format!("run {n_steps} pre no post no")
+        };
+        self.worker.command(&cmd)?;
+        self.setup_needed = false;
+        self.time += n_steps as f64 * dt;
+        self.refresh()
+    }
+    fn time(&self) -> f64 {
+        self.time
+    }
+    fn ids(&self) -> &[u64] {
+        &self.ids
+    }
+    fn positions(&self) -> &[Vec3] {
+        &self.x
+    }
+    fn velocities(&self) -> &[Vec3] {
+        &self.v
+    }
+    fn radii(&self) -> &[f64] {
+        &self.r
+    }
+    fn set_external_forces(&mut self, forces: &[Vec3]) -> Result<()> {
+        let tags: Vec<i32> = self.ids.iter().map(|&t| t as i32).collect();
+        let flat: Vec<f64> = forces.iter().flatten().copied().collect();
+        self.worker.set_external_forces(EXTERNAL_FIX, &tags, &flat)
+    }
+    fn cement(&mut self) -> Result<()> {
+        self.worker.cement(true)?;
+        self.refresh_counts()
+    }
+    fn counts(&self) -> ContactCounts {
+        self.counts.clone()
+    }
+}

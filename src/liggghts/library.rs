@@ -1,0 +1,209 @@
+//! LIGGGHTS in this process: libm, libliggghts and liggghts-ext loaded with libloading
+//! (RTLD_GLOBAL, libm first: a VTK dependency of libliggghts uses libm's IFUNC `sincos`
+//! without declaring it). Only the worker process uses this: any LIGGGHTS error calls
+//! exit(1) or MPI_Abort, which must not take grit down.
+use super::ffi;
+use std::ffi::{c_char, c_void, CString};
+use std::path::{Path, PathBuf};
+
+/// Where libliggghts is: `GRIT_LIGGGHTS_LIB`, else the one build.rs found.
+pub fn liggghts_path() -> PathBuf {
+    std::env::var_os("GRIT_LIGGGHTS_LIB")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("GRIT_LIGGGHTS_LIB")))
+}
+
+/// Where liggghts-ext is: `GRIT_WCM_LIB`, else next to the running executable, else the one
+/// build.rs compiled.
+pub fn extension_path() -> PathBuf {
+    if let Some(p) = std::env::var_os("GRIT_WCM_LIB") {
+        return PathBuf::from(p);
+    }
+    if let Ok(exe) = std::env::current_exe() {
+        if let Some(p) = exe.parent().map(|d| d.join("libgrit_wcm.so")).filter(|p| p.exists()) {
+            return p;
+        }
+    }
+    PathBuf::from(env!("GRIT_WCM_LIB"))
+}
+
+pub struct Library {
+    pub lmp: ffi::lammps::LiggghtsLib,
+    pub wcm: ffi::wcm::GritWcmLib,
+    _libm: libloading::os::unix::Library,
+}
+
+fn open_global(path: &Path) -> Result<libloading::os::unix::Library, String> {
+    use libloading::os::unix::{Library, RTLD_GLOBAL, RTLD_NOW};
+    unsafe { Library::open(Some(path), RTLD_NOW | RTLD_GLOBAL) }.map_err(|e| format!("cannot load {}: {e}", path.display()))
+}
+
+impl Library {
+    pub fn load(liggghts: &Path, extension: &Path) -> Result<Library, String> {
+        let libm = open_global(Path::new("libm.so.6"))?;
+        let lig = open_global(liggghts)?;
+        let ext = open_global(extension)?;
+        let lmp = unsafe { ffi::lammps::LiggghtsLib::from_library(lig) }
+            .map_err(|e| format!("{}: missing LIGGGHTS C API symbol: {e}", liggghts.display()))?;
+        let wcm = unsafe { ffi::wcm::GritWcmLib::from_library(ext) }
+            .map_err(|e| format!("{}: missing grit_wcm symbol: {e}", extension.display()))?;
+        unsafe { wcm.grit_wcm_register() };
+        Ok(Library { lmp, wcm, _libm: libm })
+    }
+}
+
+/// One LIGGGHTS instance (`lammps_open_no_mpi`).
+pub struct Instance {
+    pub lib: Library,
+    pub handle: *mut c_void,
+}
+
+/// Per-atom state of the local atoms, sorted by tag.
+#[derive(Clone, Debug, Default)]
+pub struct Atoms {
+    pub tag: Vec<i32>,
+    pub x: Vec<f64>,
+    pub v: Vec<f64>,
+    pub f: Vec<f64>,
+    pub omega: Vec<f64>,
+    pub radius: Vec<f64>,
+    pub rmass: Vec<f64>,
+}
+
+impl Instance {
+    pub fn open(lib: Library, args: &[String]) -> Instance {
+        let cargs: Vec<CString> = args.iter().map(|a| CString::new(a.as_str()).unwrap()).collect();
+        let mut argv: Vec<*mut c_char> = cargs.iter().map(|c| c.as_ptr() as *mut c_char).collect();
+        let mut handle: *mut c_void = std::ptr::null_mut();
+        unsafe { lib.lmp.lammps_open_no_mpi(argv.len() as i32, argv.as_mut_ptr(), &mut handle) };
+        Instance { lib, handle }
+    }
+
+    pub fn command(&self, cmd: &str) {
+        let c = CString::new(cmd).unwrap();
+        unsafe { self.lib.lmp.lammps_command(self.handle, c.as_ptr() as *mut c_char) };
+    }
+
+    fn global_ptr(&self, name: &str) -> *mut c_void {
+        let c = CString::new(name).unwrap();
+        unsafe { self.lib.lmp.lammps_extract_global(self.handle, c.as_ptr() as *mut c_char) }
+    }
+
+    /// A global: dt and atime are doubles, ntimestep and natoms bigints (LAMMPS_SMALLBIG),
+    /// nlocal an int.
+    pub fn global(&self, name: &str) -> Option<f64> {
+        let p = self.global_ptr(name);
+        if p.is_null() {
+            return None;
+        }
+        Some(unsafe {
+            match name {
+                "dt" | "atime" | "boxxlo" | "boxxhi" | "boxylo" | "boxyhi" | "boxzlo" | "boxzhi" => *(p as *const f64),
+                "ntimestep" | "natoms" | "firststep" => *(p as *const i64) as f64,
+                _ => *(p as *const i32) as f64,
+            }
+        })
+    }
+
+    pub fn nlocal(&self) -> usize {
+        self.global("nlocal").unwrap_or(0.0) as usize
+    }
+
+    fn atom_ptr(&self, name: &str) -> *mut c_void {
+        let c = CString::new(name).unwrap();
+        unsafe { self.lib.lmp.lammps_extract_atom(self.handle, c.as_ptr() as *mut c_char) }
+    }
+
+    /// Rows of a per-atom double** array (x, v, f, omega).
+    unsafe fn rows3(&self, name: &str, n: usize) -> Vec<[f64; 3]> {
+        let p = self.atom_ptr(name) as *const *const f64;
+        if p.is_null() || n == 0 {
+            return vec![[0.0; 3]; n];
+        }
+        (0..n).map(|i| {
+            let r = *p.add(i);
+            [*r, *r.add(1), *r.add(2)]
+        })
+        .collect()
+    }
+
+    unsafe fn col<T: Copy + Default>(&self, name: &str, n: usize) -> Vec<T> {
+        let p = self.atom_ptr(name) as *const T;
+        if p.is_null() || n == 0 {
+            return vec![T::default(); n];
+        }
+        std::slice::from_raw_parts(p, n).to_vec()
+    }
+
+    pub fn gather(&self) -> Atoms {
+        let n = self.nlocal();
+        let (tag, x, v, f, om, r, m) = unsafe {
+            (
+                self.col::<i32>("id", n),
+                self.rows3("x", n),
+                self.rows3("v", n),
+                self.rows3("f", n),
+                self.rows3("omega", n),
+                self.col::<f64>("radius", n),
+                self.col::<f64>("rmass", n),
+            )
+        };
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by_key(|&i| tag[i]);
+        let flat = |a: &[[f64; 3]]| order.iter().flat_map(|&i| a[i]).collect::<Vec<f64>>();
+        Atoms {
+            tag: order.iter().map(|&i| tag[i]).collect(),
+            x: flat(&x),
+            v: flat(&v),
+            f: flat(&f),
+            omega: flat(&om),
+            radius: order.iter().map(|&i| r[i]).collect(),
+            rmass: order.iter().map(|&i| m[i]).collect(),
+        }
+    }
+
+    /// Local index of the atom with this tag.
+    pub fn local_index(&self, tag: i32) -> Option<usize> {
+        let n = self.nlocal();
+        let t: Vec<i32> = unsafe { self.col::<i32>("id", n) };
+        t.iter().position(|&x| x == tag)
+    }
+
+    /// Overwrite position and velocity of one local atom in LIGGGHTS's arrays.
+    pub fn put_xv(&self, i: usize, x: [f64; 3], v: [f64; 3]) {
+        unsafe {
+            let px = self.atom_ptr("x") as *const *mut f64;
+            let pv = self.atom_ptr("v") as *const *mut f64;
+            for d in 0..3 {
+                *(*px.add(i)).add(d) = x[d];
+                *(*pv.add(i)).add(d) = v[d];
+            }
+        }
+    }
+
+    pub fn force(&self, i: usize) -> [f64; 3] {
+        unsafe {
+            let pf = self.atom_ptr("f") as *const *const f64;
+            let r = *pf.add(i);
+            [*r, *r.add(1), *r.add(2)]
+        }
+    }
+
+    pub fn last_ext_error(&self) -> String {
+        unsafe {
+            let p = self.lib.wcm.grit_wcm_last_error();
+            if p.is_null() {
+                String::new()
+            } else {
+                std::ffi::CStr::from_ptr(p).to_string_lossy().into_owned()
+            }
+        }
+    }
+
+    pub fn close(self) {
+        unsafe {
+            self.lib.wcm.grit_wcm_forget(self.handle);
+            self.lib.lmp.lammps_close(self.handle);
+        }
+    }
+}

@@ -1,0 +1,20 @@
+//! Debian's LIGGGHTS 3.8 as a DEM backend (cargo feature `liggghts`).
+//!
+//! - `liggghts-ext/` (C++, built by build.rs) adds the weak cement model to the unmodified
+//!   libliggghts: `pair_style gran model wcm tangential wcm`, the same for `fix wall/gran`.
+//! - [`library`]: libliggghts + liggghts-ext loaded with libloading, bindgen bindings in [`ffi`].
+//! - LIGGGHTS runs in a worker process ([`worker`], binary `grit-liggghts-worker`); grit talks
+//!   to it through [`client::Worker`], so a LIGGGHTS error (exit(1), MPI_Abort) is reported
+//!   with its message, the stage and the log tail instead of killing grit.
+//! - [`dem::LiggghtsDem`] implements [`crate::dem::DemBackend`].
+//! - [`two_particle`]: loading, unloading and pull-off histories for `grit validate liggghts`.
+pub mod client;
+pub mod dem;
+pub mod ffi;
+pub mod library;
+pub mod protocol;
+pub mod two_particle;
+pub mod worker;
+
+pub use client::Worker;
+pub use dem::LiggghtsDem;

@@ -1,0 +1,532 @@
+//! Two-particle validation (issue 3, item 5a): the same loading, unloading and pull-off
+//! history, prescribed step by step, run through LIGGGHTS + liggghts-ext and through an
+//! independent Rust evaluation of the contact law, for Hertz, original JKR and WCM, particle-
+//! particle and particle-wall.
+//!
+//! The motion is prescribed (positions and velocities set every step, nothing integrated),
+//! so both sides see identical kinematics and the force histories must agree to round-off.
+//! The native kernel's comparison (`grit validate liggghts`) feeds [`TwoParticleCase::motion`]
+//! to the native contact code and compares its (overlap, normal force) with [`Trace`].
+use super::client::Worker;
+use crate::error::{GritError, Result};
+use std::f64::consts::PI;
+use std::path::Path;
+
+/// Which contact law the history exercises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Law {
+    /// Surface energy 0.
+    Hertz,
+    /// Original JKR (no cementation): snap-in at A, break at D; re-contact is JKR again.
+    Jkr,
+    /// Weak cement model: JKR contact, cementation at maximum load, bond breaks at C,
+    /// re-contact is Hertz.
+    Wcm,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Geometry {
+    /// Particle i fixed at the origin, particle j moved along +x (and slid along y).
+    ParticleParticle,
+    /// One particle above the plane z = 0, moved along z (and slid along x).
+    ParticleWall,
+}
+
+/// Material and contact-law parameters (one material for both bodies, walls included).
+#[derive(Clone, Copy, Debug)]
+pub struct Material {
+    /// Young's modulus Y [Pa].
+    pub youngs_modulus: f64,
+    /// Poisson's ratio nu [-].
+    pub poisson_ratio: f64,
+    /// Coefficient of restitution e [-] (LIGGGHTS hertz damping).
+    pub restitution: f64,
+    /// Coulomb friction coefficient mu [-].
+    pub friction: f64,
+    /// Surface energy w [J/m^2] (thesis Table 5-2: 40).
+    pub surface_energy: f64,
+    /// Density [kg/m^3].
+    pub density: f64,
+}
+
+impl Default for Material {
+    /// Thesis Table 5-2 (Y = 7e10 Pa, nu = 0.3, rho = 2500, mu = 0.3, gamma = 40 J/m^2),
+    /// restitution 0.5.
+    fn default() -> Self {
+        Material {
+            youngs_modulus: 7e10,
+            poisson_ratio: 0.3,
+            restitution: 0.5,
+            friction: 0.3,
+            surface_energy: 40.0,
+            density: 2500.0,
+        }
+    }
+}
+
+/// One two-body history.
+#[derive(Clone, Debug)]
+pub struct TwoParticleCase {
+    pub name: String,
+    pub law: Law,
+    pub geometry: Geometry,
+    /// Radius of the fixed particle i (particle-particle) [m].
+    pub r_i: f64,
+    /// Radius of the moving particle (j; or the particle at the wall) [m].
+    pub r_j: f64,
+    pub material: Material,
+    /// Time step [s].
+    pub dt: f64,
+    /// Normal approach / retreat speed [m/s].
+    pub speed: f64,
+    /// Tangential sliding speed [m/s] (exercises the tangential spring and its limit).
+    pub slide: f64,
+    /// Maximum overlap of the first loading [m].
+    pub delta_max: f64,
+}
+
+/// Per-step result of one side.
+#[derive(Clone, Debug, Default)]
+pub struct Trace {
+    /// Overlap delta [m] (positive = overlap).
+    pub delta: Vec<f64>,
+    /// Normal force [N] on the fixed body from the moving one, positive repulsive.
+    pub f_normal: Vec<f64>,
+    /// Tangential force [N] on the moving body.
+    pub f_tangential: Vec<[f64; 3]>,
+    /// Contact state after the step (0 none, 1 JKR, 2 bond, 3 Hertz).
+    pub state: Vec<i32>,
+}
+
+/// Prescribed kinematics of one step: the moving body's position and velocity, and
+/// whether cementation happens just before this step.
+#[derive(Clone, Copy, Debug)]
+pub struct Step {
+    pub x: [f64; 3],
+    pub v: [f64; 3],
+    pub cement_before: bool,
+}
+
+fn y_eff(m: &Material) -> f64 {
+    // Y* = Y_i Y_j / (Y_j (1 - nu_i^2) + Y_i (1 - nu_j^2)) with one material
+    let (y, nu) = (m.youngs_modulus, m.poisson_ratio);
+    y * y / (y * (1.0 - nu * nu) + y * (1.0 - nu * nu))
+}
+
+fn g_eff(m: &Material) -> f64 {
+    // G* = 1 / (2 (2 - nu_i)(1 + nu_i) / Y_i + 2 (2 - nu_j)(1 + nu_j) / Y_j)
+    let (y, nu) = (m.youngs_modulus, m.poisson_ratio);
+    1.0 / (4.0 * (2.0 - nu) * (1.0 + nu) / y)
+}
+
+impl TwoParticleCase {
+    /// The six standard histories: Hertz, JKR, WCM x particle-particle (unequal radii),
+    /// particle-wall.
+    pub fn standard_set() -> Vec<TwoParticleCase> {
+        let mut v = Vec::new();
+        for geometry in [Geometry::ParticleParticle, Geometry::ParticleWall] {
+            for law in [Law::Hertz, Law::Jkr, Law::Wcm] {
+                let g = match geometry {
+                    Geometry::ParticleParticle => "pp",
+                    Geometry::ParticleWall => "pw",
+                };
+                let l = match law {
+                    Law::Hertz => "hertz",
+                    Law::Jkr => "jkr",
+                    Law::Wcm => "wcm",
+                };
+                v.push(TwoParticleCase {
+                    name: format!("{l}-{g}"),
+                    law,
+                    geometry,
+                    r_i: 1.0e-4,
+                    r_j: 0.75e-4,
+                    material: Material {
+                        surface_energy: if law == Law::Hertz { 0.0 } else { 40.0 },
+                        ..Material::default()
+                    },
+                    dt: 1e-9,
+                    speed: 0.1,
+                    slide: 0.02,
+                    delta_max: 2e-7,
+                });
+            }
+        }
+        v
+    }
+
+    /// Effective radius R* (R_i for a wall).
+    pub fn r_eff(&self) -> f64 {
+        match self.geometry {
+            Geometry::ParticleParticle => self.r_i * self.r_j / (self.r_i + self.r_j),
+            Geometry::ParticleWall => self.r_j,
+        }
+    }
+
+    fn mass(&self, r: f64) -> f64 {
+        self.material.density * 4.0 / 3.0 * PI * r * r * r
+    }
+
+    /// JKR overlaps at the break points (0 for Hertz).
+    pub fn delta_d_c(&self) -> (f64, f64) {
+        let (r, y, w) = (self.r_eff(), y_eff(&self.material), self.material.surface_energy);
+        let a_d = (PI * w * r * r / (8.0 * y)).cbrt();
+        let a_c = (9.0 * PI * w * r * r / (8.0 * y)).cbrt();
+        (-3.0 * a_d * a_d / r, -a_c * a_c / (3.0 * r))
+    }
+
+    /// The overlap history, as phases of constant normal speed: load from a small gap to
+    /// delta_max, pull until well past the break point, reload to delta_max / 2, pull apart.
+    /// WCM cements at the end of the first loading.
+    pub fn motion(&self) -> Vec<Step> {
+        let (dd, _) = self.delta_d_c();
+        let step_len = self.speed * self.dt;
+        // off the step grid, so no step lands on delta = 0 where "touching" is a round-off call
+        let gap = 2e-8 + 0.37 * step_len;
+        let past_break = 1.5 * dd.min(-gap);
+        let phases: [(f64, f64); 4] = [
+            (-gap, self.delta_max),
+            (self.delta_max, past_break),
+            (past_break, 0.5 * self.delta_max),
+            (0.5 * self.delta_max, past_break),
+        ];
+        let mut out = Vec::new();
+        let mut t = 0.0;
+        for (k, &(from, to)) in phases.iter().enumerate() {
+            let n = ((to - from).abs() / step_len).round() as usize;
+            let sign = if to > from { 1.0 } else { -1.0 };
+            for s in 0..n {
+                let delta = from + sign * step_len * (s as f64 + 1.0);
+                t += self.dt;
+                let tangential = self.slide * t;
+                // d(delta)/dt = sign * speed; the moving body retreats as delta grows
+                let (x, v) = match self.geometry {
+                    Geometry::ParticleParticle => (
+                        [self.r_i + self.r_j - delta, tangential, 0.0],
+                        [-sign * self.speed, self.slide, 0.0],
+                    ),
+                    Geometry::ParticleWall => ([tangential, 0.0, self.r_j - delta], [self.slide, 0.0, -sign * self.speed]),
+                };
+                out.push(Step {
+                    x,
+                    v,
+                    cement_before: self.law == Law::Wcm && k == 1 && s == 0,
+                });
+            }
+        }
+        out
+    }
+
+    /// The LIGGGHTS input deck of this case (everything but the motion).
+    pub fn commands(&self) -> Vec<String> {
+        let m = &self.material;
+        let mut c: Vec<String> = [
+            "atom_style granular",
+            "atom_modify map array",
+            "boundary f f f",
+            "newton off",
+            "communicate single vel yes",
+            "units si",
+            "hard_particles yes",
+            "region domain block -0.001 0.001 -0.001 0.001 -0.001 0.001 units box",
+            "create_box 1 domain",
+            "neighbor 2e-5 bin",
+            "neigh_modify delay 0",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        c.push(format!("fix m1 all property/global youngsModulus peratomtype {:e}", m.youngs_modulus));
+        c.push(format!("fix m2 all property/global poissonsRatio peratomtype {}", m.poisson_ratio));
+        c.push(format!("fix m3 all property/global coefficientRestitution peratomtypepair 1 {}", m.restitution));
+        c.push(format!("fix m4 all property/global coefficientFriction peratomtypepair 1 {}", m.friction));
+        c.push(format!("fix m5 all property/global surfaceEnergy peratomtypepair 1 {}", m.surface_energy));
+        c.push("pair_style gran model wcm tangential wcm".into());
+        c.push("pair_coeff * *".into());
+        c.push(format!("timestep {:e}", self.dt));
+        let first = self.motion()[0];
+        match self.geometry {
+            Geometry::ParticleParticle => {
+                c.push("create_atoms 1 single 0 0 0 units box".into());
+                c.push(format!("create_atoms 1 single {:.17e} {:.17e} {:.17e} units box", first.x[0], first.x[1], first.x[2]));
+                c.push(format!("set atom 1 diameter {:.17e} density {}", 2.0 * self.r_i, m.density));
+                c.push(format!("set atom 2 diameter {:.17e} density {}", 2.0 * self.r_j, m.density));
+            }
+            Geometry::ParticleWall => {
+                c.push(format!("create_atoms 1 single {:.17e} {:.17e} {:.17e} units box", first.x[0], first.x[1], first.x[2]));
+                c.push(format!("set atom 1 diameter {:.17e} density {}", 2.0 * self.r_j, m.density));
+                c.push("fix wall all wall/gran model wcm tangential wcm primitive type 1 zplane 0.0".into());
+            }
+        }
+        c.push("run 0".into());
+        c
+    }
+
+    /// Runs the history in LIGGGHTS through the worker; its log goes to `dir/<name>.log`.
+    pub fn run_liggghts(&self, dir: &Path) -> Result<Trace> {
+        std::fs::create_dir_all(dir).map_err(|e| GritError::io(format!("When creating {}", dir.display()), e))?;
+        let mut w = Worker::spawn(&dir.join(format!("{}.log", self.name)))?;
+        w.stage = format!("two-particle {}", self.name);
+        w.commands(&self.commands())?;
+        let motion = self.motion();
+        let (move_tag, record, wall_fix) = match self.geometry {
+            Geometry::ParticleParticle => (2, vec![2, 1], ""),
+            Geometry::ParticleWall => (1, vec![1], "wall"),
+        };
+        let mut trace = Trace::default();
+        // one trace request per stretch between cementations
+        let mut start = 0;
+        while start < motion.len() {
+            let end = motion[start + 1..]
+                .iter()
+                .position(|s| s.cement_before)
+                .map(|p| p + start + 1)
+                .unwrap_or(motion.len());
+            if motion[start].cement_before {
+                w.cement(true)?;
+            }
+            let xs: Vec<f64> = motion[start..end].iter().flat_map(|s| s.x).collect();
+            let vs: Vec<f64> = motion[start..end].iter().flat_map(|s| s.v).collect();
+            let (f, x, st) = w.trace(move_tag, &xs, &vs, &record, wall_fix)?;
+            let nrec = record.len();
+            for k in 0..(end - start) {
+                let fm = [f[3 * nrec * k], f[3 * nrec * k + 1], f[3 * nrec * k + 2]];
+                let xm = [x[3 * nrec * k], x[3 * nrec * k + 1], x[3 * nrec * k + 2]];
+                // en from the moving body towards the fixed one
+                let (delta, en) = match self.geometry {
+                    Geometry::ParticleParticle => {
+                        let xi = [x[3 * nrec * k + 3], x[3 * nrec * k + 4], x[3 * nrec * k + 5]];
+                        let d = [xi[0] - xm[0], xi[1] - xm[1], xi[2] - xm[2]];
+                        let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                        (self.r_i + self.r_j - r, [d[0] / r, d[1] / r, d[2] / r])
+                    }
+                    Geometry::ParticleWall => (self.r_j - xm[2], [0.0, 0.0, -1.0]),
+                };
+                // force on the moving body is -Fn en_(fixed->moving)... = +Fn along -en here
+                let fn_m = fm[0] * en[0] + fm[1] * en[1] + fm[2] * en[2];
+                trace.delta.push(delta);
+                trace.f_normal.push(-fn_m);
+                trace.f_tangential.push([fm[0] - fn_m * en[0], fm[1] - fn_m * en[1], fm[2] - fn_m * en[2]]);
+                trace.state.push(st[k]);
+            }
+            start = end;
+        }
+        w.close()?;
+        Ok(trace)
+    }
+
+    /// The same history evaluated by an independent Rust implementation of the contact law
+    /// (DESIGN.md section 2 and the issue's state machine), from the prescribed kinematics.
+    pub fn reference(&self) -> Trace {
+        let m = &self.material;
+        let (y, g, w) = (y_eff(m), g_eff(m), m.surface_energy);
+        let r = self.r_eff();
+        let mass = match self.geometry {
+            Geometry::ParticleParticle => {
+                let (mi, mj) = (self.mass(self.r_i), self.mass(self.r_j));
+                mi * mj / (mi + mj)
+            }
+            Geometry::ParticleWall => self.mass(self.r_j),
+        };
+        let le = m.restitution.ln();
+        let beta = le / (le * le + PI * PI).sqrt();
+        let sq56 = (5.0f64 / 6.0).sqrt();
+        let (delta_d, delta_c) = self.delta_d_c();
+        let mut state = 0i32;
+        let mut a_prev = 0.0;
+        let mut xi = [0.0f64; 3];
+        let mut cemented = false;
+        let mut out = Trace::default();
+        for s in self.motion() {
+            if s.cement_before {
+                cemented = true;
+            }
+            // geometry, normal n from the moving body to the fixed one
+            let (delta, n, vrel) = match self.geometry {
+                Geometry::ParticleParticle => {
+                    let d = [-s.x[0], -s.x[1], -s.x[2]];
+                    let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                    (self.r_i + self.r_j - dist, [d[0] / dist, d[1] / dist, d[2] / dist], s.v)
+                }
+                Geometry::ParticleWall => (self.r_j - s.x[2], [0.0, 0.0, -1.0], s.v),
+            };
+            // relative velocity of the moving body w.r.t. the fixed one; approach: vn > 0
+            let vn = vrel[0] * n[0] + vrel[1] * n[1] + vrel[2] * n[2];
+            let vt = [vrel[0] - vn * n[0], vrel[1] - vn * n[1], vrel[2] - vn * n[2]];
+            if state == 1 && cemented {
+                state = 2;
+            }
+            if state == 0 && delta >= 0.0 {
+                state = if cemented || w <= 0.0 { 3 } else { 1 };
+            }
+            let mut active = state != 0;
+            let (mut a, mut f_el, mut f_lim) = (0.0, 0.0, 0.0);
+            if active {
+                if state == 3 || w <= 0.0 {
+                    if delta < 0.0 {
+                        active = false;
+                    } else {
+                        a = (r * delta).sqrt();
+                        f_el = 4.0 / 3.0 * y * a * a * a / r;
+                        f_lim = f_el.abs();
+                    }
+                } else {
+                    let brk = if state == 2 { delta_c } else { delta_d };
+                    if delta < brk {
+                        active = false;
+                    } else {
+                        a = jkr_contact_radius(delta, r, y, w, a_prev);
+                        f_el = 4.0 * y * a * a * a / (3.0 * r) - (8.0 * PI * w * y * a * a * a).sqrt();
+                        f_lim = (f_el + 3.0 * PI * w * r).abs();
+                    }
+                }
+            }
+            if !active {
+                state = 0;
+                a_prev = 0.0;
+                xi = [0.0; 3];
+                out.delta.push(delta);
+                out.f_normal.push(0.0);
+                out.f_tangential.push([0.0; 3]);
+                out.state.push(0);
+                continue;
+            }
+            a_prev = a;
+            // damping: the approach speed of the moving body is vn; F_damp = gamma_n * vn
+            let gamma_n = -2.0 * sq56 * beta * (2.0 * y * a * mass).sqrt();
+            let f_n = f_el + gamma_n * vn;
+            // tangential spring: keep magnitude on the tangent plane, integrate, Coulomb limit
+            let kt = 8.0 * g * a;
+            let gamma_t = -2.0 * sq56 * beta * (kt * mass).sqrt();
+            let mag = norm(xi);
+            let xn = dot(xi, n);
+            let mut p = [xi[0] - xn * n[0], xi[1] - xn * n[1], xi[2] - xn * n[2]];
+            let mp = norm(p);
+            if mp > 0.0 {
+                p = [p[0] * mag / mp, p[1] * mag / mp, p[2] * mag / mp];
+            }
+            // v_t of the moving body relative to the fixed one
+            xi = [p[0] + vt[0] * self.dt, p[1] + vt[1] * self.dt, p[2] + vt[2] * self.dt];
+            let fs = [-kt * xi[0], -kt * xi[1], -kt * xi[2]];
+            let fs_mag = norm(fs);
+            let ft = if fs_mag > m.friction * f_lim {
+                let ratio = if fs_mag > 0.0 { m.friction * f_lim / fs_mag } else { 0.0 };
+                let ft = [fs[0] * ratio, fs[1] * ratio, fs[2] * ratio];
+                if kt > 0.0 {
+                    xi = [-ft[0] / kt, -ft[1] / kt, -ft[2] / kt];
+                }
+                ft
+            } else {
+                [fs[0] - gamma_t * vt[0], fs[1] - gamma_t * vt[1], fs[2] - gamma_t * vt[2]]
+            };
+            out.delta.push(delta);
+            out.f_normal.push(f_n);
+            out.f_tangential.push(ft);
+            out.state.push(state);
+        }
+        out
+    }
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// Contact radius on the stable JKR branch (a >= a_D) for delta >= delta_D: Newton on
+/// f(s) = s^4/R - c s - delta with s = sqrt(a), c = sqrt(2 pi w / Y), from the right.
+pub fn jkr_contact_radius(delta: f64, r: f64, y: f64, w: f64, a_guess: f64) -> f64 {
+    let c = (2.0 * PI * w / y).sqrt();
+    let s_d = (PI * w * r * r / (8.0 * y)).cbrt().sqrt();
+    let f = |s: f64| s.powi(4) / r - c * s - delta;
+    let sg = a_guess.max(0.0).sqrt();
+    let mut s = if sg >= s_d && f(sg) >= 0.0 {
+        sg
+    } else {
+        ((r * delta.max(0.0)).sqrt().sqrt() + (r * c).cbrt()).max(s_d)
+    };
+    for _ in 0..100 {
+        let df = 4.0 * s * s * s / r - c;
+        if df <= 0.0 {
+            break;
+        }
+        let step = f(s) / df;
+        let s_new = s - step;
+        if s_new >= s || s_new < s_d {
+            if s_new < s_d {
+                s = s_d;
+            }
+            break;
+        }
+        s = s_new;
+        if step <= 1e-16 * s {
+            break;
+        }
+    }
+    s * s
+}
+
+/// How far two traces are apart.
+#[derive(Clone, Debug)]
+pub struct Comparison {
+    pub name: String,
+    pub steps: usize,
+    /// max |F_n,a - F_n,b| / max |F_n,b|
+    pub normal_rel: f64,
+    /// max |F_t,a - F_t,b| / max |F_t,b|
+    pub tangential_rel: f64,
+    /// steps whose contact state differs
+    pub state_mismatches: usize,
+    /// max |delta_a - delta_b| [m]
+    pub delta_abs: f64,
+}
+
+impl Comparison {
+    pub fn passes(&self, tol: f64) -> bool {
+        self.normal_rel <= tol && self.tangential_rel <= tol && self.state_mismatches == 0
+    }
+}
+
+/// Compares `a` (e.g. LIGGGHTS) with `b` (the reference or the native kernel).
+pub fn compare(name: &str, a: &Trace, b: &Trace) -> Comparison {
+    let n = a.delta.len().min(b.delta.len());
+    let fmax = b.f_normal.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let tmax = b.f_tangential.iter().fold(0.0f64, |m, x| m.max(norm(*x)));
+    let mut c = Comparison {
+        name: name.to_string(),
+        steps: n,
+        normal_rel: 0.0,
+        tangential_rel: 0.0,
+        state_mismatches: a.delta.len().abs_diff(b.delta.len()),
+        delta_abs: 0.0,
+    };
+    for k in 0..n {
+        c.normal_rel = c.normal_rel.max((a.f_normal[k] - b.f_normal[k]).abs() / fmax.max(f64::MIN_POSITIVE));
+        let dt = [
+            a.f_tangential[k][0] - b.f_tangential[k][0],
+            a.f_tangential[k][1] - b.f_tangential[k][1],
+            a.f_tangential[k][2] - b.f_tangential[k][2],
+        ];
+        c.tangential_rel = c.tangential_rel.max(norm(dt) / tmax.max(f64::MIN_POSITIVE));
+        c.delta_abs = c.delta_abs.max((a.delta[k] - b.delta[k]).abs());
+        if a.state[k] != b.state[k] {
+            c.state_mismatches += 1;
+        }
+    }
+    c
+}
+
+/// Runs the standard set in LIGGGHTS and against the Rust reference; logs in `dir`.
+pub fn validate(dir: &Path) -> Result<Vec<(TwoParticleCase, Trace, Comparison)>> {
+    TwoParticleCase::standard_set()
+        .into_iter()
+        .map(|case| {
+            let lig = case.run_liggghts(dir)?;
+            let reference = case.reference();
+            let cmp = compare(&case.name, &lig, &reference);
+            Ok((case, lig, cmp))
+        })
+        .collect()
+}

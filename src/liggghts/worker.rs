@@ -1,0 +1,198 @@
+//! The LIGGGHTS worker process (`grit-liggghts-worker`): loads libliggghts and liggghts-ext,
+//! then serves [`protocol`](super::protocol) requests from stdin. LIGGGHTS's own output
+//! (screen) goes to stderr: the protocol has fd 1 to itself, duplicated before anything is
+//! loaded. When LIGGGHTS calls exit(1) or MPI_Abort only this process dies; grit reports it.
+use super::library::{extension_path, liggghts_path, Instance, Library};
+use super::protocol::{op, Reader, Writer, ERR, OK};
+use std::fs::File;
+use std::io::{self, Write};
+use std::os::fd::FromRawFd;
+
+/// Entry point of the worker binary. Returns the process exit code.
+pub fn main() -> i32 {
+    // protocol channel = the original stdout; LIGGGHTS's printf/screen output -> stderr
+    let proto_fd = unsafe { libc::dup(1) };
+    if proto_fd < 0 || unsafe { libc::dup2(2, 1) } < 0 {
+        eprintln!("grit-liggghts-worker: cannot set up its pipes");
+        return 2;
+    }
+    let mut out = io::BufWriter::new(unsafe { File::from_raw_fd(proto_fd) });
+    let stdin = io::stdin();
+    let mut inp = stdin.lock();
+    let mut inst: Option<Instance> = None;
+    loop {
+        let mut req = match Reader::recv(&mut inp) {
+            Ok(Some(r)) => r,
+            Ok(None) => break,
+            Err(e) => {
+                eprintln!("grit-liggghts-worker: bad request stream: {e}");
+                return 3;
+            }
+        };
+        let reply = match handle(&mut req, &mut inst) {
+            Ok(Some(w)) => w,
+            Ok(None) => {
+                let _ = Writer::new(OK).send(&mut out);
+                break;
+            }
+            Err(msg) => Writer::new(ERR).str(&msg),
+        };
+        if reply.send(&mut out).is_err() {
+            break;
+        }
+    }
+    if let Some(i) = inst.take() {
+        i.close();
+    }
+    let _ = out.flush();
+    0
+}
+
+fn io_err(e: io::Error) -> String {
+    format!("malformed request: {e}")
+}
+
+fn need(inst: &Option<Instance>) -> Result<&Instance, String> {
+    inst.as_ref().ok_or_else(|| "LIGGGHTS is not open yet".to_string())
+}
+
+fn handle(req: &mut Reader, inst: &mut Option<Instance>) -> Result<Option<Writer>, String> {
+    let tag = req.u8().map_err(io_err)?;
+    match tag {
+        op::OPEN => {
+            let args = req.strs().map_err(io_err)?;
+            if inst.is_some() {
+                return Err("LIGGGHTS is already open".into());
+            }
+            let lib = Library::load(&liggghts_path(), &extension_path())?;
+            *inst = Some(Instance::open(lib, &args));
+            Ok(Some(Writer::new(OK)))
+        }
+        op::COMMANDS => {
+            let cmds = req.strs().map_err(io_err)?;
+            let i = need(inst)?;
+            for c in &cmds {
+                i.command(c);
+            }
+            Ok(Some(Writer::new(OK)))
+        }
+        op::GATHER => {
+            let a = need(inst)?.gather();
+            Ok(Some(
+                Writer::new(OK).i32s(&a.tag).f64s(&a.x).f64s(&a.v).f64s(&a.f).f64s(&a.omega).f64s(&a.radius).f64s(&a.rmass),
+            ))
+        }
+        op::EXTERNAL_FORCES => {
+            let fix = req.str().map_err(io_err)?;
+            let tags = req.i32s().map_err(io_err)?;
+            let f = req.f64s().map_err(io_err)?;
+            let i = need(inst)?;
+            if f.len() != 3 * tags.len() {
+                return Err("external forces: 3 values per tag".into());
+            }
+            let cfix = std::ffi::CString::new(fix).unwrap();
+            let rc = unsafe {
+                i.lib.wcm.grit_wcm_set_external_forces(i.handle, cfix.as_ptr(), tags.len() as i32, tags.as_ptr(), f.as_ptr())
+            };
+            if rc != 0 {
+                return Err(i.last_ext_error());
+            }
+            Ok(Some(Writer::new(OK)))
+        }
+        op::CEMENT => {
+            let walls = req.u8().map_err(io_err)?;
+            let i = need(inst)?;
+            unsafe { i.lib.wcm.grit_wcm_cement(i.handle, walls as i32) };
+            Ok(Some(Writer::new(OK)))
+        }
+        op::COUNTS => {
+            let len = req.i64().map_err(io_err)? as usize;
+            let i = need(inst)?;
+            let mut nb = vec![0i32; len];
+            let mut nc = vec![0i32; len];
+            let (mut tb, mut tc) = (0 as std::ffi::c_long, 0 as std::ffi::c_long);
+            let rc = unsafe {
+                i.lib.wcm.grit_wcm_counts(i.handle, len as i32, nb.as_mut_ptr(), nc.as_mut_ptr(), &mut tb, &mut tc)
+            };
+            if rc != 0 {
+                return Err(i.last_ext_error());
+            }
+            Ok(Some(Writer::new(OK).i32s(&nb).i32s(&nc).i64(tb as i64).i64(tc as i64)))
+        }
+        op::PAIR_STATE => {
+            let ti = req.i64().map_err(io_err)? as i32;
+            let tj = req.i64().map_err(io_err)? as i32;
+            let i = need(inst)?;
+            let mut a = 0.0;
+            let s = unsafe { i.lib.wcm.grit_wcm_pair_state(i.handle, ti, tj, &mut a) };
+            Ok(Some(Writer::new(OK).i64(s as i64).f64(a)))
+        }
+        op::WALL_STATE => {
+            let fix = req.str().map_err(io_err)?;
+            let t = req.i64().map_err(io_err)? as i32;
+            let i = need(inst)?;
+            let mut a = 0.0;
+            let mut xi = [0.0f64; 3];
+            let cfix = std::ffi::CString::new(fix).unwrap();
+            let s = unsafe { i.lib.wcm.grit_wcm_wall_state(i.handle, cfix.as_ptr(), t, &mut a, xi.as_mut_ptr()) };
+            Ok(Some(Writer::new(OK).i64(s as i64).f64(a).f64s(&xi)))
+        }
+        op::GLOBAL => {
+            let name = req.str().map_err(io_err)?;
+            let i = need(inst)?;
+            let v = i.global(&name).ok_or_else(|| format!("no LIGGGHTS global named {name}"))?;
+            Ok(Some(Writer::new(OK).f64(v)))
+        }
+        op::TRACE => {
+            let move_tag = req.i64().map_err(io_err)? as i32;
+            let xs = req.f64s().map_err(io_err)?;
+            let vs = req.f64s().map_err(io_err)?;
+            let record = req.i32s().map_err(io_err)?;
+            let wall_fix = req.str().map_err(io_err)?;
+            trace(need(inst)?, move_tag, &xs, &vs, &record, &wall_fix).map(Some)
+        }
+        op::CLOSE => {
+            if let Some(i) = inst.take() {
+                i.close();
+            }
+            Ok(None)
+        }
+        other => Err(format!("unknown request {other}")),
+    }
+}
+
+/// Prescribed motion of one atom, one LIGGGHTS step per entry: set x and v of `move_tag`,
+/// `run 1 pre no post no`, record x and f of the `record` atoms and the contact state (pair
+/// state between record[0] and record[1], or the state in wall fix `wall_fix`).
+fn trace(i: &Instance, move_tag: i32, xs: &[f64], vs: &[f64], record: &[i32], wall_fix: &str) -> Result<Writer, String> {
+    if xs.len() != vs.len() || xs.len() % 3 != 0 {
+        return Err("trace: xs and vs need 3 values per step".into());
+    }
+    let steps = xs.len() / 3;
+    let mut fo = Vec::with_capacity(steps * 3 * record.len());
+    let mut xo = Vec::with_capacity(steps * 3 * record.len());
+    let mut st = Vec::with_capacity(steps);
+    let cfix = std::ffi::CString::new(wall_fix).unwrap();
+    for k in 0..steps {
+        let m = i.local_index(move_tag).ok_or_else(|| format!("trace: no atom with tag {move_tag}"))?;
+        i.put_xv(m, [xs[3 * k], xs[3 * k + 1], xs[3 * k + 2]], [vs[3 * k], vs[3 * k + 1], vs[3 * k + 2]]);
+        i.command("run 1 pre no post no");
+        let a = i.gather();
+        for &t in record {
+            let j = a.tag.iter().position(|&x| x == t).ok_or_else(|| format!("trace: no atom with tag {t}"))?;
+            fo.extend_from_slice(&a.f[3 * j..3 * j + 3]);
+            xo.extend_from_slice(&a.x[3 * j..3 * j + 3]);
+        }
+        let s = unsafe {
+            if !wall_fix.is_empty() {
+                i.lib.wcm.grit_wcm_wall_state(i.handle, cfix.as_ptr(), record[0], std::ptr::null_mut(), std::ptr::null_mut())
+            } else if record.len() >= 2 {
+                i.lib.wcm.grit_wcm_pair_state(i.handle, record[0], record[1], std::ptr::null_mut())
+            } else {
+                -1
+            }
+        };
+        st.push(s);
+    }
+    Ok(Writer::new(OK).f64s(&fo).f64s(&xo).i32s(&st))
+}
