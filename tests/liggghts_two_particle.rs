@@ -1,0 +1,47 @@
+//! Issue 3, item 5a: two-body loading, unloading and pull-off histories run in Debian's
+//! LIGGGHTS through liggghts-ext must match an independent evaluation of the contact law
+//! (Hertz, original JKR with snap-in at A and break at D, WCM with cementation at maximum
+//! load, bond break at C and Hertz re-contact), particle-particle and particle-wall, to
+//! 1e-9 of the peak force, with the same contact state at every step.
+#![cfg(feature = "liggghts")]
+use grit::liggghts::two_particle::{compare, Law, TwoParticleCase};
+
+fn dir() -> tempfile::TempDir {
+    tempfile::tempdir().unwrap()
+}
+
+#[test]
+fn two_particle_histories_match_the_contact_law() {
+    let d = dir();
+    let mut failures = Vec::new();
+    for case in TwoParticleCase::standard_set() {
+        let lig = case.run_liggghts(d.path()).unwrap_or_else(|e| panic!("{}: {e}", case.name));
+        let reference = case.reference();
+        let c = compare(&case.name, &lig, &reference);
+        println!(
+            "{:10} steps {:5}  normal {:.2e}  tangential {:.2e}  state mismatches {}",
+            c.name, c.steps, c.normal_rel, c.tangential_rel, c.state_mismatches
+        );
+        // the history really goes through the states it is meant to
+        let has = |s: i32| lig.state.contains(&s);
+        match case.law {
+            Law::Hertz => assert!(has(3) && !has(1) && !has(2), "{}: states {:?}", case.name, states(&lig.state)),
+            Law::Jkr => assert!(has(1) && !has(2) && !has(3), "{}: states {:?}", case.name, states(&lig.state)),
+            Law::Wcm => assert!(has(1) && has(2) && has(3), "{}: states {:?}", case.name, states(&lig.state)),
+        }
+        if !c.passes(1e-9) {
+            failures.push(format!("{c:?}"));
+        }
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+fn states(s: &[i32]) -> Vec<i32> {
+    let mut v: Vec<i32> = Vec::new();
+    for &x in s {
+        if v.last() != Some(&x) {
+            v.push(x);
+        }
+    }
+    v
+}
