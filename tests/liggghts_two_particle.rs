@@ -29,6 +29,30 @@ fn two_particle_histories_match_the_contact_law() {
             Law::Jkr => assert!(has(1) && !has(2) && !has(3), "{}: states {:?}", case.name, states(&lig.state)),
             Law::Wcm => assert!(has(1) && has(2) && has(3), "{}: states {:?}", case.name, states(&lig.state)),
         }
+        // JKR breaks at D, a bond at C: the first open step after contact lies just past it
+        let (delta_d, delta_c) = case.delta_d_c();
+        let step = case.speed * case.dt;
+        for k in 1..lig.state.len() {
+            let (before, after) = (lig.state[k - 1], lig.state[k]);
+            if after == 0 && (before == 1 || before == 2) {
+                let brk = if before == 1 { delta_d } else { delta_c };
+                assert!(
+                    lig.delta[k] < brk && lig.delta[k - 1] >= brk && brk - lig.delta[k] <= 1.01 * step,
+                    "{}: state {before} broke at delta {:e} (before {:e}), expected {:e}",
+                    case.name,
+                    lig.delta[k],
+                    lig.delta[k - 1],
+                    brk
+                );
+            }
+            // snap-in at A: the first JKR step is in tension, F = -(8/9) 1.5 pi w R* plus the
+            // damping of the approach (about 13 % of it here)
+            if before == 0 && after == 1 {
+                let f_a = -8.0 / 9.0 * 1.5 * std::f64::consts::PI * case.material.surface_energy * case.r_eff();
+                let f = lig.f_normal[k];
+                assert!(f < 0.0 && (f - f_a).abs() < 0.2 * f_a.abs(), "{}: snap-in {f} vs {f_a}", case.name);
+            }
+        }
         if !c.passes(1e-9) {
             failures.push(format!("{c:?}"));
         }

@@ -140,7 +140,7 @@ impl Worker {
             let _ = t.join();
         }
         let stderr: Vec<String> = self.stderr_tail.lock().unwrap().iter().cloned().collect();
-        let log = std::fs::read_to_string(&self.log_path).unwrap_or_default();
+        let log = String::from_utf8_lossy(&std::fs::read(&self.log_path).unwrap_or_default()).into_owned();
         let log_tail: Vec<&str> = {
             let lines: Vec<&str> = log.lines().collect();
             lines[lines.len().saturating_sub(TAIL_LINES)..].to_vec()

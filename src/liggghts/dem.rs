@@ -19,6 +19,16 @@ pub struct LiggghtsDem {
     counts: ContactCounts,
 }
 
+/// `fix external pf/callback` refuses to run without a callback: give a new grit_ext fix
+/// the extension's (with zero forces until the host sets some).
+fn install_external(worker: &mut Worker, cmds: &[String]) -> Result<()> {
+    let prefix = format!("fix {EXTERNAL_FIX} ");
+    if cmds.iter().any(|c| c.trim_start().starts_with(&prefix)) {
+        worker.set_external_forces(EXTERNAL_FIX, &[], &[])?;
+    }
+    Ok(())
+}
+
 fn to_vec3(a: &[f64]) -> Vec<Vec3> {
     a.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
 }
@@ -30,6 +40,7 @@ impl LiggghtsDem {
         let mut worker = Worker::spawn(log_path)?;
         worker.stage = "setup".into();
         worker.commands(commands)?;
+        install_external(&mut worker, commands)?;
         let mut d = LiggghtsDem {
             worker,
             setup_needed: true,
@@ -52,6 +63,7 @@ impl LiggghtsDem {
     /// More input commands (stage set-up: fixes, walls, insertion, deletion).
     pub fn commands(&mut self, cmds: &[String]) -> Result<()> {
         self.worker.commands(cmds)?;
+        install_external(&mut self.worker, cmds)?;
         self.setup_needed = true;
         self.refresh()
     }
