@@ -30,7 +30,14 @@ pub enum Geometry {
     ParticleParticle,
     /// One particle above the plane z = 0, moved along z (and slid along x).
     ParticleWall,
+    /// The same against a triangle mesh of the plane z = 0 (`fix mesh/surface`, the kind of
+    /// wall a penetrometer is), the particle above the middle of one triangle.
+    ParticleMesh,
 }
+
+/// Where the mesh-wall particle sits in the plane (inside one of the two triangles).
+const MESH_SPOT: [f64; 2] = [3e-4, -3e-4];
+const MESH_HALF: f64 = 1e-3;
 
 /// Material and contact-law parameters (one material for both bodies, walls included).
 #[derive(Clone, Copy, Debug)]
@@ -124,11 +131,12 @@ impl TwoParticleCase {
     /// particle-wall.
     pub fn standard_set() -> Vec<TwoParticleCase> {
         let mut v = Vec::new();
-        for geometry in [Geometry::ParticleParticle, Geometry::ParticleWall] {
+        for geometry in [Geometry::ParticleParticle, Geometry::ParticleWall, Geometry::ParticleMesh] {
             for law in [Law::Hertz, Law::Jkr, Law::Wcm] {
                 let g = match geometry {
                     Geometry::ParticleParticle => "pp",
                     Geometry::ParticleWall => "pw",
+                    Geometry::ParticleMesh => "pm",
                 };
                 let l = match law {
                     Law::Hertz => "hertz",
@@ -159,7 +167,7 @@ impl TwoParticleCase {
     pub fn r_eff(&self) -> f64 {
         match self.geometry {
             Geometry::ParticleParticle => self.r_i * self.r_j / (self.r_i + self.r_j),
-            Geometry::ParticleWall => self.r_j,
+            Geometry::ParticleWall | Geometry::ParticleMesh => self.r_j,
         }
     }
 
@@ -206,6 +214,10 @@ impl TwoParticleCase {
                         [-sign * self.speed, self.slide, 0.0],
                     ),
                     Geometry::ParticleWall => ([tangential, 0.0, self.r_j - delta], [self.slide, 0.0, -sign * self.speed]),
+                    Geometry::ParticleMesh => (
+                        [MESH_SPOT[0] + tangential, MESH_SPOT[1], self.r_j - delta],
+                        [self.slide, 0.0, -sign * self.speed],
+                    ),
                 };
                 out.push(Step {
                     x,
@@ -252,10 +264,15 @@ impl TwoParticleCase {
                 c.push(format!("set atom 1 diameter {:.17e} density {}", 2.0 * self.r_i, m.density));
                 c.push(format!("set atom 2 diameter {:.17e} density {}", 2.0 * self.r_j, m.density));
             }
-            Geometry::ParticleWall => {
+            Geometry::ParticleWall | Geometry::ParticleMesh => {
                 c.push(format!("create_atoms 1 single {:.17e} {:.17e} {:.17e} units box", first.x[0], first.x[1], first.x[2]));
                 c.push(format!("set atom 1 diameter {:.17e} density {}", 2.0 * self.r_j, m.density));
-                c.push("fix wall all wall/gran model wcm tangential wcm primitive type 1 zplane 0.0".into());
+                if self.geometry == Geometry::ParticleWall {
+                    c.push("fix wall all wall/gran model wcm tangential wcm primitive type 1 zplane 0.0".into());
+                } else {
+                    c.push("fix plane all mesh/surface file PLANE_STL type 1 verbose no".into());
+                    c.push("fix wall all wall/gran model wcm tangential wcm mesh n_meshes 1 meshes plane".into());
+                }
             }
         }
         c.push("run 0".into());
@@ -267,11 +284,16 @@ impl TwoParticleCase {
         std::fs::create_dir_all(dir).map_err(|e| GritError::io(format!("When creating {}", dir.display()), e))?;
         let mut w = Worker::spawn(&dir.join(format!("{}.log", self.name)))?;
         w.stage = format!("two-particle {}", self.name);
-        w.commands(&self.commands())?;
+        let stl = dir.join(format!("{}-plane.stl", self.name));
+        std::fs::write(&stl, plane_stl(MESH_HALF)).map_err(|e| GritError::io(format!("When writing {}", stl.display()), e))?;
+        let cmds: Vec<String> = self.commands().into_iter().map(|c| c.replace("PLANE_STL", &stl.display().to_string())).collect();
+        w.commands(&cmds)?;
         let motion = self.motion();
         let (move_tag, record, wall_fix) = match self.geometry {
             Geometry::ParticleParticle => (2, vec![2, 1], ""),
             Geometry::ParticleWall => (1, vec![1], "wall"),
+            // the mesh history has no state look-up: the forces tell
+            Geometry::ParticleMesh => (1, vec![1], ""),
         };
         let mut trace = Trace::default();
         // one trace request per stretch between cementations
@@ -300,7 +322,7 @@ impl TwoParticleCase {
                         let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
                         (self.r_i + self.r_j - r, [d[0] / r, d[1] / r, d[2] / r])
                     }
-                    Geometry::ParticleWall => (self.r_j - xm[2], [0.0, 0.0, -1.0]),
+                    Geometry::ParticleWall | Geometry::ParticleMesh => (self.r_j - xm[2], [0.0, 0.0, -1.0]),
                 };
                 // force on the moving body is -Fn en_(fixed->moving)... = +Fn along -en here
                 let fn_m = fm[0] * en[0] + fm[1] * en[1] + fm[2] * en[2];
@@ -326,7 +348,7 @@ impl TwoParticleCase {
                 let (mi, mj) = (self.mass(self.r_i), self.mass(self.r_j));
                 mi * mj / (mi + mj)
             }
-            Geometry::ParticleWall => self.mass(self.r_j),
+            Geometry::ParticleWall | Geometry::ParticleMesh => self.mass(self.r_j),
         };
         let le = m.restitution.ln();
         let beta = le / (le * le + PI * PI).sqrt();
@@ -348,7 +370,7 @@ impl TwoParticleCase {
                     let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
                     (self.r_i + self.r_j - dist, [d[0] / dist, d[1] / dist, d[2] / dist], s.v)
                 }
-                Geometry::ParticleWall => (self.r_j - s.x[2], [0.0, 0.0, -1.0], s.v),
+                Geometry::ParticleWall | Geometry::ParticleMesh => (self.r_j - s.x[2], [0.0, 0.0, -1.0], s.v),
             };
             // relative velocity of the moving body w.r.t. the fixed one; approach: vn > 0
             let vn = vrel[0] * n[0] + vrel[1] * n[1] + vrel[2] * n[2];
@@ -426,6 +448,21 @@ impl TwoParticleCase {
         }
         out
     }
+}
+
+/// ASCII STL of the square [-h, h]^2 in the plane z = 0, normal +z, as two triangles.
+fn plane_stl(h: f64) -> String {
+    let tri = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        format!(
+            "facet normal 0 0 1\nouter loop\nvertex {:e} {:e} 0\nvertex {:e} {:e} 0\nvertex {:e} {:e} 0\nendloop\nendfacet\n",
+            a[0], a[1], b[0], b[1], c[0], c[1]
+        )
+    };
+    format!(
+        "solid plane\n{}{}endsolid plane\n",
+        tri([-h, -h], [h, -h], [h, h]),
+        tri([-h, -h], [h, h], [-h, h])
+    )
 }
 
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -511,7 +548,7 @@ pub fn compare(name: &str, a: &Trace, b: &Trace) -> Comparison {
         ];
         c.tangential_rel = c.tangential_rel.max(norm(dt) / tmax.max(f64::MIN_POSITIVE));
         c.delta_abs = c.delta_abs.max((a.delta[k] - b.delta[k]).abs());
-        if a.state[k] != b.state[k] {
+        if a.state[k] >= 0 && b.state[k] >= 0 && a.state[k] != b.state[k] {
             c.state_mismatches += 1;
         }
     }
