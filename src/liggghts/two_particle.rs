@@ -567,3 +567,27 @@ pub fn validate(dir: &Path) -> Result<Vec<(TwoParticleCase, Trace, Comparison)>>
         })
         .collect()
 }
+
+/// The table `grit validate liggghts` prints for [`validate`]'s results, and whether all
+/// pass at `tol`.
+pub fn table(results: &[(TwoParticleCase, Trace, Comparison)], tol: f64) -> (String, bool) {
+    let mut s = format!(
+        "{:<10} {:>6} {:>12} {:>12} {:>8}  {}\n",
+        "case", "steps", "normal rel", "tangent rel", "states", "result"
+    );
+    let mut ok = true;
+    for (_, _, c) in results {
+        let pass = c.passes(tol);
+        ok &= pass;
+        s += &format!(
+            "{:<10} {:>6} {:>12.2e} {:>12.2e} {:>8}  {}\n",
+            c.name,
+            c.steps,
+            c.normal_rel,
+            c.tangential_rel,
+            c.state_mismatches,
+            if pass { "ok" } else { "FAIL" }
+        );
+    }
+    (s, ok)
+}
