@@ -19,6 +19,7 @@
 #include "error.h"
 #include "fix_external.h"
 #include "fix_property_atom.h"
+#include "fix_property_global.h"
 #include "fix_wall_gran.h"
 #include "force.h"
 #include "global_properties.h"

@@ -183,7 +183,14 @@ public:
         }
     }
 
-    void beginPass(SurfacesIntersectData &, ForceData &, ForceData &) {}
+    // Cementation from an input deck (no host call): the command
+    //   fix ID all property/global wcmCemented scalar 1
+    // cements at the next force evaluation (sticky, like grit_wcm_cement).
+    void beginPass(SurfacesIntersectData &, ForceData &, ForceData &) {
+        if (inst->cemented) return;
+        LAMMPS_NS::Fix *f = modify->find_fix_property("wcmCemented", "property/global", "scalar", 0, 0, "model wcm", false);
+        if (f && static_cast<LAMMPS_NS::FixPropertyGlobal *>(f)->compute_scalar() > 0.0) inst->cemented = true;
+    }
     void endPass(SurfacesIntersectData &, ForceData &, ForceData &) {}
 
 private:

@@ -110,3 +110,41 @@ fn cementation_makes_bonds_that_break_under_pull() {
     assert_eq!(c.n_b[0], 1, "the other bond held: {c:?}");
     dem.close().unwrap();
 }
+
+fn chain() -> Vec<String> {
+    deck(&[
+        "create_atoms 1 single 0 0 0 units box",
+        "create_atoms 1 single 1.9999e-4 0 0 units box",
+        "create_atoms 1 single 3.9998e-4 0 0 units box",
+        "set atom * diameter 2e-4 density 2500",
+        "fix integr all nve/sphere",
+    ])
+}
+
+#[test]
+fn cementation_from_the_deck() {
+    let d = tempfile::tempdir().unwrap();
+    let mut dem = LiggghtsDem::start(&d.path().join("log"), &chain()).unwrap();
+    dem.advance(10).unwrap();
+    assert_eq!(dem.counts().n_c, vec![1, 2, 1]);
+    dem.commands(&[grit::liggghts::export::CEMENT_COMMAND.to_string()]).unwrap();
+    dem.advance(1).unwrap();
+    let c = dem.counts();
+    assert_eq!((c.n_b, c.n_c), (vec![1, 2, 1], vec![0, 0, 0]));
+    dem.close().unwrap();
+}
+
+#[test]
+fn exported_deck_runs_in_stock_liggghts() {
+    let d = tempfile::tempdir().unwrap();
+    let mut cmds = chain();
+    cmds.push("fix grit_ext all external pf/callback 1 1".into());
+    cmds.push("run 100".into());
+    cmds.push(grit::liggghts::export::CEMENT_COMMAND.into());
+    cmds.push("run 100".into());
+    let launcher = grit::liggghts::export::export_deck(d.path(), "chain", &cmds).unwrap();
+    let out = std::process::Command::new(&launcher).arg("-echo").arg("none").output().unwrap();
+    let log = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && !log.contains("ERROR"), "{log}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(log.contains("Loop time") && log.contains("100 steps with 3 atoms"), "{log}");
+}

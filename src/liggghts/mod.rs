@@ -10,6 +10,7 @@
 //! - [`two_particle`]: loading, unloading and pull-off histories for `grit validate liggghts`.
 pub mod client;
 pub mod dem;
+pub mod export;
 pub mod ffi;
 pub mod library;
 pub mod protocol;
