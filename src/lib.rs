@@ -6,3 +6,4 @@ pub mod error;
 pub mod liggghts;
 pub mod post;
 pub mod run;
+pub mod validate;
