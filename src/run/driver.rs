@@ -4,10 +4,10 @@
 use super::output::{OutputDir, RunSummary, StageSummary};
 use super::progress::Progress;
 use super::setup::{native_from_case, Sample};
+use super::stage::{NativeStage, Servo, StageBackend};
 use crate::case::{Case, Stage};
-use crate::dem::contact::ContactState;
+use crate::dem::params::TimeStep;
 use crate::dem::walls::Penetrometer;
-use crate::dem::{DemBackend, NativeDem};
 use crate::error::{GritError, Result};
 use crate::post::{class_bonds, coordination_number, ring_stats, RingGeometry};
 use std::f64::consts::PI;
@@ -27,20 +27,29 @@ const WATCH_EVERY: u64 = 50;
 /// Overlap over the smaller radius beyond which a run is called unstable.
 const MAX_OVERLAP_RATIO: f64 = 0.1;
 
-/// What a stage's control says after a step.
-enum Control {
+/// What a stage's control says before the next steps.
+pub(crate) enum Control {
     Continue,
+    /// Continue, but call the control again after at most this many steps (an event is due).
+    Within(u64),
     Done(String),
 }
 
-/// Run a case with the native DEM backend.
+/// Run a case with the DEM backend it names (`backend.dem`).
 pub fn run(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary> {
-    if case.backend.dem != "native" {
-        return Err(GritError::Backend {
-            backend: case.backend.dem.clone(),
+    match case.backend.dem.as_str() {
+        "native" => run_native(case, origin, opts),
+        #[cfg(feature = "liggghts")]
+        "liggghts" => crate::liggghts::stage::run(case, origin, opts),
+        other => Err(GritError::Backend {
+            backend: other.to_string(),
             message: "this build runs backend.dem = \"native\" only; the LIGGGHTS backend needs `cargo build --release --features liggghts` (and apt-get install liggghts libliggghts-dev libopenmpi-dev)".into(),
-        });
+        }),
     }
+}
+
+/// Run a case with the native DEM backend.
+fn run_native(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary> {
     let threads = if opts.threads > 0 {
         opts.threads
     } else {
@@ -53,12 +62,19 @@ pub fn run(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary> {
             backend: "native".into(),
             message: format!("cannot start {threads} threads: {e}"),
         })?;
-    pool.install(|| Driver::new(case, origin, opts, pool.current_num_threads())?.run_all())
+    pool.install(|| {
+        let (mut dem, ts, sample) = native_from_case(case)?;
+        crate::dem::DemBackend::advance(&mut dem, 0)?;
+        let dem = NativeStage::new(dem);
+        Driver::new(case, origin, opts, pool.current_num_threads(), dem, ts, sample)?.run_all()
+    })
 }
 
-struct Driver<'a> {
+/// The stage loop over any [`StageBackend`]: the native kernel, or LIGGGHTS (feature
+/// `liggghts`), with the same criteria, guards, watchdogs and outputs.
+pub(crate) struct Driver<'a, B: StageBackend> {
     case: &'a Case,
-    dem: NativeDem,
+    pub(crate) dem: B,
     out: OutputDir,
     summary: RunSummary,
     geo_radius: f64,
@@ -71,9 +87,16 @@ struct Driver<'a> {
     particle_steps: f64,
 }
 
-impl<'a> Driver<'a> {
-    fn new(case: &'a Case, origin: &str, opts: &RunOptions, threads: usize) -> Result<Self> {
-        let (dem, ts, sample) = native_from_case(case)?;
+impl<'a, B: StageBackend> Driver<'a, B> {
+    pub(crate) fn new(
+        case: &'a Case,
+        origin: &str,
+        opts: &RunOptions,
+        threads: usize,
+        dem: B,
+        ts: TimeStep,
+        sample: Sample,
+    ) -> Result<Self> {
         let mut warnings = Vec::new();
         if let Some(w) = &ts.warning {
             eprintln!("warning: {w}");
@@ -97,23 +120,24 @@ impl<'a> Driver<'a> {
         )?;
         let summary = RunSummary {
             case: format!("{} ({origin})", case.case.name),
-            backend: "native".into(),
+            backend: dem.backend_name().into(),
             threads,
             dt: ts.dt,
             rayleigh_time: ts.rayleigh,
             dt_over_rayleigh: ts.dt / ts.rayleigh,
-            particles: dem.particles.len(),
+            particles: dem.ids().len(),
             warnings,
             status: "running".into(),
             ..Default::default()
         };
         eprintln!(
-            "grit: case '{}' from {origin}: {} particles, dt = {:.3e} s ({:.3} x Rayleigh time {:.3e} s), {threads} thread(s), output in {}",
+            "grit: case '{}' from {origin}: {} particles, dt = {:.3e} s ({:.3} x Rayleigh time {:.3e} s), {} backend, {threads} thread(s), output in {}",
             case.case.name,
-            dem.particles.len(),
+            dem.ids().len(),
             ts.dt,
             ts.dt / ts.rayleigh,
             ts.rayleigh,
+            dem.backend_name(),
             opts.out.display()
         );
         Ok(Driver {
@@ -132,8 +156,7 @@ impl<'a> Driver<'a> {
         })
     }
 
-    fn run_all(mut self) -> Result<RunSummary> {
-        self.dem.advance(0)?;
+    pub(crate) fn run_all(mut self) -> Result<RunSummary> {
         let result = (|| {
             for (index, stage) in self.case.stages.iter().enumerate() {
                 self.run_stage(index, stage)?;
@@ -161,31 +184,19 @@ impl<'a> Driver<'a> {
     }
 
     fn sample_height(&self) -> f64 {
-        self.dem
-            .walls
-            .top
-            .as_ref()
-            .map(|t| t.z)
-            .unwrap_or(f64::INFINITY)
-            - self.z_bottom
+        self.dem.top_z().unwrap_or(f64::INFINITY) - self.z_bottom
     }
 
     fn stress(&self) -> f64 {
         if self.area > 0.0 {
-            self.dem.top_force / self.area
+            self.dem.top_force() / self.area
         } else {
             0.0
         }
     }
 
     fn ring_geometry(&self) -> RingGeometry {
-        let z_top = self
-            .dem
-            .walls
-            .top
-            .as_ref()
-            .map(|t| t.z)
-            .unwrap_or(f64::INFINITY);
+        let z_top = self.dem.top_z().unwrap_or(f64::INFINITY);
         RingGeometry {
             width: self.ring_width,
             radius: self.geo_radius,
@@ -198,34 +209,47 @@ impl<'a> Driver<'a> {
         if self.geo_radius <= 0.0 {
             return Ok(());
         }
-        let counts = self.dem.counts();
-        let p = &self.dem.particles;
-        let rows = ring_stats(&self.ring_geometry(), &p.x, &p.r, &counts);
-        self.out.rings(self.dem.time, stage, label, &rows)
+        let counts = self.dem.counts()?;
+        let rows = ring_stats(
+            &self.ring_geometry(),
+            self.dem.positions(),
+            self.dem.radii(),
+            &counts,
+        );
+        self.out.rings(self.dem.time(), stage, label, &rows)
     }
 
     fn write_vtk(&mut self, label: &str) -> Result<()> {
-        let counts = self.dem.counts();
+        let counts = match self.dem.counts() {
+            Ok(c) => c,
+            // after a backend failure: the last state we have, without counts
+            Err(_) if label == "failed" => crate::dem::ContactCounts {
+                n_b: vec![0; self.dem.ids().len()],
+                n_c: vec![0; self.dem.ids().len()],
+            },
+            Err(e) => return Err(e),
+        };
         let geo = self.ring_geometry();
-        let p = &self.dem.particles;
-        let ring: Vec<u32> =
-            p.x.iter()
-                .map(|x| geo.ring_of(*x).map(|k| k as u32 + 1).unwrap_or(0))
-                .collect();
+        let d = &self.dem;
+        let ring: Vec<u32> = d
+            .positions()
+            .iter()
+            .map(|x| geo.ring_of(*x).map(|k| k as u32 + 1).unwrap_or(0))
+            .collect();
         let path = self
             .out
             .dir
             .join("vtk")
-            .join(format!("particles_{:09}_{label}.vtk", self.dem.step));
+            .join(format!("particles_{:09}_{label}.vtk", d.step()));
         crate::post::vtk::write_particles(
             &path,
-            &format!("grit {} t={:.6e}", self.case.case.name, self.dem.time),
+            &format!("grit {} t={:.6e}", self.case.case.name, d.time()),
             &crate::post::vtk::ParticleFields {
-                id: &p.id,
-                x: &p.x,
-                v: &p.v,
-                r: &p.r,
-                class: &p.class,
+                id: d.ids(),
+                x: d.positions(),
+                v: d.velocities(),
+                r: d.radii(),
+                class: d.classes(),
                 counts: &counts,
                 ring: &ring,
             },
@@ -234,117 +258,103 @@ impl<'a> Driver<'a> {
 
     fn write_histories(&mut self) -> Result<()> {
         let h = &self.case.output.history;
-        let t = self.dem.time;
-        let p = &self.dem.particles;
+        let t = self.dem.time();
         for &id in &h.particles {
-            if let Some(i) = p.id.iter().position(|&q| q == id) {
-                self.out.particle_row(t, id, p.x[i], p.v[i], p.f[i])?;
+            let d = &self.dem;
+            if let Some(i) = d.ids().iter().position(|&q| q == id) {
+                let (x, v, f) = (d.positions()[i], d.velocities()[i], d.forces()[i]);
+                self.out.particle_row(t, id, x, v, f)?;
             }
         }
         for &[a, b] in &h.contacts {
-            let (overlap, state, force) = match self.dem.pair_state(a, b) {
-                Some((delta, hist)) => {
-                    let (ia, ib) = (
-                        p.id.iter().position(|&q| q == a),
-                        p.id.iter().position(|&q| q == b),
-                    );
-                    let r_eff = match (ia, ib) {
-                        (Some(i), Some(j)) => p.r[i] * p.r[j] / (p.r[i] + p.r[j]),
-                        _ => 0.0,
-                    };
-                    let mut copy = hist;
-                    let f = if hist.state == ContactState::Open {
-                        0.0
-                    } else {
-                        self.dem
-                            .law
-                            .normal(&mut copy, delta, r_eff)
-                            .map(|n| n.0)
-                            .unwrap_or(0.0)
-                    };
-                    (delta, format!("{:?}", hist.state), f)
-                }
-                None => (f64::NAN, "far".to_string(), 0.0),
-            };
+            let (overlap, state, force) = self
+                .dem
+                .contact(a, b)?
+                .unwrap_or((f64::NAN, "far".to_string(), 0.0));
             self.out.contact_row(t, a, b, overlap, force, &state)?;
         }
         Ok(())
     }
 
     fn stage_summary(
-        &self,
+        &mut self,
         index: usize,
         name: &str,
         steps: u64,
         wall: f64,
         notes: Vec<String>,
-    ) -> StageSummary {
-        let counts = self.dem.counts();
-        let p = &self.dem.particles;
+    ) -> Result<StageSummary> {
+        let counts = self.dem.counts()?;
+        let max_overlap_ratio = self.dem.max_overlap_ratio();
+        let d = &self.dem;
+        let (x, r) = (d.positions(), d.radii());
         let h = self.sample_height();
-        let inside: f64 =
-            p.x.iter()
-                .zip(&p.r)
-                .filter(|(x, _)| x[2] <= self.z_bottom + h)
-                .map(|(_, r)| 4.0 / 3.0 * PI * r.powi(3))
-                .sum();
+        let inside: f64 = x
+            .iter()
+            .zip(r)
+            .filter(|(x, _)| x[2] <= self.z_bottom + h)
+            .map(|(_, r)| 4.0 / 3.0 * PI * r.powi(3))
+            .sum();
         let porosity = if self.area > 0.0 && h.is_finite() {
             1.0 - inside / (self.area * h)
         } else {
             f64::NAN
         };
-        StageSummary {
+        Ok(StageSummary {
             stage: name.into(),
             index,
             status: "done".into(),
-            end_time: self.dem.time,
+            end_time: d.time(),
             steps,
             wall_clock_s: wall,
             stress: self.stress(),
-            top_wall_z: self.dem.walls.top.as_ref().map(|t| t.z).unwrap_or(f64::NAN),
+            top_wall_z: d.top_z().unwrap_or(f64::NAN),
             porosity,
-            particles: p.len(),
+            particles: x.len(),
             bonds: counts.n_b.iter().map(|&b| b as u64).sum::<u64>() / 2,
             contacts: counts.n_c.iter().map(|&b| b as u64).sum::<u64>() / 2,
             coordination_number: coordination_number(&counts),
-            class_n_b: class_bonds(&p.class, self.n_classes, &counts),
-            rms_speed: self.dem.rms_speed(),
-            max_overlap_ratio: self.dem.max_overlap_ratio,
+            class_n_b: class_bonds(d.classes(), self.n_classes, &counts),
+            rms_speed: d.rms_speed(),
+            max_overlap_ratio,
             notes,
-        }
+        })
     }
 
     /// The watchdogs: NaN or Inf, too deep an overlap, a particle through a wall.
-    fn watch(&self, stage: &str) -> Result<()> {
-        let p = &self.dem.particles;
+    fn watch(&mut self, stage: &str) -> Result<()> {
+        let max_overlap_ratio = self.dem.max_overlap_ratio();
+        let d = &self.dem;
+        let (ids, x) = (d.ids(), d.positions());
         let unstable = |sign: String, cause: &str, fix: String| GritError::Unstable {
             stage: stage.into(),
-            step: self.dem.step,
+            step: d.step(),
             sign,
             cause: cause.into(),
             fix,
         };
         let dt_fix = format!(
             "lower dem.dt (now {:.3e} s = {:.3} x the Rayleigh time)",
-            self.dem.dt, self.summary.dt_over_rayleigh
+            d.dt(),
+            self.summary.dt_over_rayleigh
         );
-        if let Some(i) = p.x.iter().position(|x| !x.iter().all(|c| c.is_finite())) {
+        if let Some(i) = x.iter().position(|x| !x.iter().all(|c| c.is_finite())) {
             return Err(unstable(
-                format!("particle {} has a NaN or infinite position", p.id[i]),
+                format!("particle {} has a NaN or infinite position", ids[i]),
                 "the time step is above the stable limit of the contact stiffness",
                 dt_fix,
             ));
         }
-        if self.dem.max_overlap_ratio > MAX_OVERLAP_RATIO {
+        if max_overlap_ratio > MAX_OVERLAP_RATIO {
             return Err(unstable(
-                format!("an overlap reached {:.3} of the particle radius (limit {MAX_OVERLAP_RATIO})", self.dem.max_overlap_ratio),
+                format!("an overlap reached {:.3} of the particle radius (limit {MAX_OVERLAP_RATIO})", max_overlap_ratio),
                 "contacts are not resolved: the time step is too large for the impact speed, or a wall moves too fast",
                 format!("{dt_fix}, or lower the wall or penetrometer speed"),
             ));
         }
-        if let Some(i) = p.x.iter().position(|x| self.dem.walls.outside(*x)) {
+        if let Some(i) = d.outside() {
             return Err(unstable(
-                format!("particle {} crossed a wall (at {:?})", p.id[i], p.x[i]),
+                format!("particle {} crossed a wall (at {:?})", ids[i], x[i]),
                 "a contact with the wall was too deep for the step",
                 format!("{dt_fix}, or lower the wall or penetrometer speed"),
             ));
@@ -359,18 +369,22 @@ impl<'a> Driver<'a> {
         name: &str,
         max_steps: u64,
         expected: u64,
-        mut control: impl FnMut(&mut Driver, u64) -> Control,
+        mut control: impl FnMut(&mut Self, u64) -> Result<Control>,
     ) -> Result<(u64, String)> {
         let bar = Progress::new(self.progress, name, expected.max(1));
         let o = &self.case.output;
         let (rings_every, vtk_every, hist_every) = (o.rings_every, o.vtk_every, o.history.every);
-        let n = self.dem.particles.len() as f64;
+        let n = self.dem.ids().len() as f64;
         let mut step = 0u64;
         loop {
-            if let Control::Done(note) = control(self, step) {
-                bar.finish();
-                return Ok((step, note));
-            }
+            let hint = match control(self, step)? {
+                Control::Done(note) => {
+                    bar.finish();
+                    return Ok((step, note));
+                }
+                Control::Continue => u64::MAX,
+                Control::Within(k) => k.max(1),
+            };
             if step >= max_steps {
                 bar.finish();
                 return Err(GritError::StageGuard {
@@ -381,17 +395,31 @@ impl<'a> Driver<'a> {
                         "stress {:.4e} Pa, RMS speed {:.3e} m/s, top wall at {:.6e} m",
                         self.stress(),
                         self.dem.rms_speed(),
-                        self.dem.walls.top.as_ref().map(|t| t.z).unwrap_or(f64::NAN)
+                        self.dem.top_z().unwrap_or(f64::NAN)
                     ),
                 });
             }
-            self.dem.advance_one();
-            step += 1;
-            self.particle_steps += n;
+            // As many steps as the backend likes, up to the next event, output or watchdog.
+            let s0 = self.dem.step();
+            let to_next = |every: u64, at: u64| if every > 0 { every - at % every } else { u64::MAX };
+            let k = self
+                .dem
+                .chunk()
+                .min(hint)
+                .min(max_steps - step)
+                .min(to_next(WATCH_EVERY, step))
+                .min(to_next(rings_every, s0))
+                .min(to_next(vtk_every, s0))
+                .min(to_next(hist_every, s0))
+                .max(1);
+            self.dem.run(k)?;
+            let before = step;
+            step += k;
+            self.particle_steps += n * k as f64;
             if step % WATCH_EVERY == 0 {
                 self.watch(name)?;
             }
-            let s = self.dem.step;
+            let s = self.dem.step();
             if rings_every > 0 && s % rings_every == 0 {
                 self.write_rings(name, "periodic")?;
             }
@@ -401,12 +429,12 @@ impl<'a> Driver<'a> {
             if hist_every > 0 && s % hist_every == 0 {
                 self.write_histories()?;
             }
-            if step % 200 == 0 {
+            if step / 200 != before / 200 {
                 bar.update(
                     step,
                     &format!(
                         "t={:.4e} s stress={:.3e} Pa rms={:.2e} m/s",
-                        self.dem.time,
+                        self.dem.time(),
                         self.stress(),
                         self.dem.rms_speed()
                     ),
@@ -423,7 +451,7 @@ impl<'a> Driver<'a> {
             Stage::Generate { .. } => {
                 notes.push(format!(
                     "{} particles placed without overlap",
-                    self.dem.particles.len()
+                    self.dem.ids().len()
                 ));
                 0
             }
@@ -436,13 +464,13 @@ impl<'a> Driver<'a> {
                 let (s, note) =
                     self.run_steps(index, name, *max_steps, *max_steps, move |d, step| {
                         let v = d.dem.rms_speed();
-                        if step >= min && v < rest {
+                        Ok(if step >= min && v < rest {
                             Control::Done(format!(
                                 "RMS speed {v:.3e} m/s < {rest:.1e} m/s after {step} steps"
                             ))
                         } else {
                             Control::Continue
-                        }
+                        })
                     })?;
                 notes.push(note);
                 s
@@ -456,54 +484,52 @@ impl<'a> Driver<'a> {
                 hold_steps,
                 max_steps,
             } => {
-                let (st, tol, vmax, k, rest, hold) = (
-                    *target_stress,
-                    *tolerance,
-                    *max_wall_speed,
-                    *gain,
-                    *rest_speed,
-                    *hold_steps,
-                );
+                let (st, tol, rest, hold) = (*target_stress, *tolerance, *rest_speed, *hold_steps);
+                // The wall follows the servo every step (inside the backend); the criterion is
+                // checked at every control call, counting the steps since the last one.
+                let servo = Servo {
+                    target_stress: st,
+                    max_wall_speed: *max_wall_speed,
+                    gain: *gain,
+                };
+                self.dem.set_servo(Some(servo), self.area)?;
                 let mut held = 0u64;
-                let (s, note) = self.run_steps(index, name, *max_steps, *max_steps, move |d, _| {
+                let mut last = 0u64;
+                let (s, note) = self.run_steps(index, name, *max_steps, *max_steps, move |d, step| {
                     let sigma = d.stress();
                     let err = (st - sigma) / st;
-                    if let Some(t) = &mut d.dem.walls.top {
-                        t.v = -(k * vmax * err).clamp(-vmax, vmax);
-                    }
                     if err.abs() < tol && d.dem.rms_speed() < rest {
-                        held += 1;
+                        held += (step - last).max(1);
                     } else {
                         held = 0;
                     }
-                    if held >= hold {
+                    last = step;
+                    Ok(if held >= hold {
                         Control::Done(format!("stress {sigma:.4e} Pa within {:.1} % of {st:.3e} Pa for {hold} steps", tol * 100.0))
                     } else {
                         Control::Continue
-                    }
+                    })
                 })?;
-                if let Some(t) = &mut self.dem.walls.top {
-                    t.v = 0.0;
-                }
+                self.dem.set_servo(None, self.area)?;
                 notes.push(note);
                 s
             }
             Stage::Cement { relax_steps } => {
                 self.dem.cement()?;
-                let c = self.dem.counts();
+                let c = self.dem.counts()?;
                 notes.push(format!(
                     "{} contacts became bonds",
                     c.n_b.iter().map(|&b| b as u64).sum::<u64>() / 2
                 ));
                 let relax = *relax_steps;
                 let (s, _) = self.run_steps(index, name, relax, relax, move |_, step| {
-                    if step >= relax {
+                    Ok(if step >= relax {
                         Control::Done(String::new())
                     } else {
-                        Control::Continue
-                    }
+                        Control::Within(relax - step)
+                    })
                 })?;
-                let c = self.dem.counts();
+                let c = self.dem.counts()?;
                 notes.push(format!(
                     "{} bonds after {relax} relaxation steps at a fixed top wall",
                     c.n_b.iter().map(|&b| b as u64).sum::<u64>() / 2
@@ -518,18 +544,18 @@ impl<'a> Driver<'a> {
             Stage::Run { steps } => {
                 let n = *steps;
                 self.run_steps(index, name, n, n, move |_, step| {
-                    if step >= n {
+                    Ok(if step >= n {
                         Control::Done(String::new())
                     } else {
-                        Control::Continue
-                    }
+                        Control::Within(n - step)
+                    })
                 })?
                 .0
             }
         };
         self.write_rings(name, "end")?;
         self.write_vtk(name)?;
-        let s = self.stage_summary(index, name, steps, t0.elapsed().as_secs_f64(), notes);
+        let s = self.stage_summary(index, name, steps, t0.elapsed().as_secs_f64(), notes)?;
         eprintln!(
             "  {name}: {steps} steps, t = {:.4e} s, {:.1} s wall, stress {:.4e} Pa, porosity {:.4}, {} bonds, {} contacts, coordination {:.3}",
             s.end_time, s.wall_clock_s, s.stress, s.porosity, s.bonds, s.contacts, s.coordination_number
@@ -551,16 +577,10 @@ impl<'a> Driver<'a> {
             .penetrometer
             .as_ref()
             .expect("validated: perforate needs a penetrometer");
-        let top = self
-            .dem
-            .walls
-            .top
-            .as_ref()
-            .map(|t| t.z)
-            .unwrap_or(self.z_bottom);
+        let top = self.dem.top_z().unwrap_or(self.z_bottom);
         let height = top - self.z_bottom;
         let depth = depth.unwrap_or(height).min(height);
-        let r_max = self.dem.particles.r.iter().cloned().fold(0.0, f64::max);
+        let r_max = self.dem.radii().iter().cloned().fold(0.0, f64::max);
         let start_z = top + r_max;
         let end_z = top - depth;
         let geometry = Penetrometer {
@@ -569,15 +589,12 @@ impl<'a> Driver<'a> {
             apex_z: start_z,
             v: -pen.speed,
         };
-        if let Some(t) = &mut self.dem.walls.top {
-            t.hole_radius = geometry.circumradius();
-            t.v = 0.0;
-        }
-        self.dem.walls.penetrometer = Some(geometry);
-        let counts0 = self.dem.counts();
-        let nb0 = class_bonds(&self.dem.particles.class, self.n_classes, &counts0);
+        self.dem.insert_penetrometer(&geometry, geometry.circumradius())?;
+        let counts0 = self.dem.counts()?;
+        let nb0 = class_bonds(self.dem.classes(), self.n_classes, &counts0);
         self.write_rings("perforate", "start")?;
-        let travel = (start_z - end_z) / (pen.speed * self.dem.dt);
+        let dt = self.dem.dt();
+        let travel = (start_z - end_z) / (pen.speed * dt);
         let expected = (2.0 * travel) as u64 + relax;
         #[derive(PartialEq)]
         enum Phase {
@@ -588,40 +605,57 @@ impl<'a> Driver<'a> {
         let mut phase = Phase::In;
         let speed = pen.speed;
         let mut full_at = None;
+        // Steps (at most `cap`) until the apex, moving as the kernel moves it, satisfies `done`.
+        let steps_until = |z0: f64, v: f64, cap: u64, done: &dyn Fn(f64) -> bool| {
+            let mut z = z0;
+            for k in 1..=cap {
+                z += v * dt;
+                if done(z) {
+                    return k;
+                }
+            }
+            cap
+        };
         let (steps, _) = self.run_steps(index, "perforate", max_steps, expected, |d, step| {
+            let cap = d.dem.chunk();
+            let hint;
             match phase {
                 Phase::In => {
-                    let p = d.dem.walls.penetrometer.as_mut().expect("set above");
-                    if p.apex_z <= end_z {
-                        p.v = speed;
+                    let apex = d.dem.penetrometer_apex().expect("inserted above");
+                    if apex <= end_z {
+                        d.dem.set_penetrometer_speed(speed)?;
                         phase = Phase::Out;
                         full_at = Some(step);
+                        hint = steps_until(apex, speed, cap, &|z| z >= start_z);
+                    } else {
+                        hint = steps_until(apex, -speed, cap, &|z| z <= end_z);
                     }
                 }
                 Phase::Out => {
-                    let p = d.dem.walls.penetrometer.as_ref().expect("set above");
-                    if p.apex_z >= start_z {
-                        d.dem.walls.penetrometer = None;
+                    let apex = d.dem.penetrometer_apex().expect("inserted above");
+                    if apex >= start_z {
+                        d.dem.remove_penetrometer()?;
                         phase = Phase::Relax(step);
+                        hint = relax.max(1);
+                    } else {
+                        hint = steps_until(apex, speed, cap, &|z| z >= start_z);
                     }
                 }
                 Phase::Relax(s0) => {
                     if step >= s0 + relax {
-                        return Control::Done(String::new());
+                        return Ok(Control::Done(String::new()));
                     }
+                    hint = s0 + relax - step;
                 }
             }
             if full_at == Some(step) {
                 let _ = d.write_rings("perforate", "full_penetration");
                 let _ = d.write_vtk("full_penetration");
             }
-            Control::Continue
+            Ok(Control::Within(hint))
         })?;
-        let nb1 = class_bonds(
-            &self.dem.particles.class,
-            self.n_classes,
-            &self.dem.counts(),
-        );
+        let counts1 = self.dem.counts()?;
+        let nb1 = class_bonds(self.dem.classes(), self.n_classes, &counts1);
         // Eq. (5.4): Delta N_b = (N_b(t) - N_b(t0)) / N_b(t0) * 100 %
         self.summary.perforation_delta_n_b_percent = nb0
             .iter()

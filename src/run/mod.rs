@@ -3,6 +3,7 @@ pub mod driver;
 pub mod output;
 pub mod progress;
 pub mod setup;
+pub mod stage;
 
 pub use driver::{run, RunOptions};
 pub use output::{RunSummary, StageSummary};
