@@ -197,6 +197,14 @@ impl Worker {
         })
     }
 
+    /// Elements (0-based index) of global fix vectors, e.g. `("top", 2)` = f_top[3].
+    pub fn fix_vector(&mut self, elements: &[(&str, i32)]) -> Result<Vec<f64>> {
+        let ids: Vec<String> = elements.iter().map(|e| e.0.to_string()).collect();
+        let idx: Vec<i32> = elements.iter().map(|e| e.1).collect();
+        let mut r = self.request(Writer::new(op::FIX_VECTOR).strs(&ids).i32s(&idx), "reading fix vectors")?;
+        r.f64s().map_err(|e| backend_err(e.to_string()))
+    }
+
     pub fn set_external_forces(&mut self, fix_id: &str, tags: &[i32], forces: &[f64]) -> Result<()> {
         let w = Writer::new(op::EXTERNAL_FORCES).str(fix_id).i32s(tags).f64s(forces);
         self.request(w, "setting external forces").map(|_| ())

@@ -15,8 +15,12 @@ pub struct LiggghtsDem {
     ids: Vec<u64>,
     x: Vec<Vec3>,
     v: Vec<Vec3>,
+    f: Vec<Vec3>,
     r: Vec<f64>,
     counts: ContactCounts,
+    /// Pull the bond and contact counts after every advance (default); the stage driver
+    /// turns this off and asks with [`LiggghtsDem::refresh_counts`] when it needs them.
+    pub auto_counts: bool,
 }
 
 /// `fix external pf/callback` refuses to run without a callback: give a new grit_ext fix
@@ -48,8 +52,10 @@ impl LiggghtsDem {
             ids: vec![],
             x: vec![],
             v: vec![],
+            f: vec![],
             r: vec![],
             counts: ContactCounts::default(),
+            auto_counts: true,
         };
         d.refresh()?;
         Ok(d)
@@ -81,16 +87,26 @@ impl LiggghtsDem {
         self.worker.close()
     }
 
+    /// Total force on each particle after the last step, in the order of `ids()`.
+    pub fn forces(&self) -> &[Vec3] {
+        &self.f
+    }
+
     fn refresh(&mut self) -> Result<()> {
         let g = self.worker.gather()?;
         self.ids = g.tag.iter().map(|&t| t as u64).collect();
         self.x = to_vec3(&g.x);
         self.v = to_vec3(&g.v);
+        self.f = to_vec3(&g.f);
         self.r = g.radius;
-        self.refresh_counts()
+        if self.auto_counts {
+            self.refresh_counts()?;
+        }
+        Ok(())
     }
 
-    fn refresh_counts(&mut self) -> Result<()> {
+    /// Pull the bond and contact counts now (see `auto_counts`).
+    pub fn refresh_counts(&mut self) -> Result<()> {
         let len = self.ids.iter().copied().max().map(|m| m as usize + 1).unwrap_or(0);
         match self.worker.counts(len) {
             Ok((nb, nc, _, _)) => {

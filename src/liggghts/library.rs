@@ -105,6 +105,19 @@ impl Instance {
         })
     }
 
+    /// Element `index` (0-based) of the global vector of fix `id` (None: no such fix).
+    pub fn fix_vector(&self, id: &str, index: i32) -> Option<f64> {
+        let c = CString::new(id).ok()?;
+        // style 0 = global, type 1 = vector; LIGGGHTS mallocs the value for the caller
+        let p = unsafe { self.lib.lmp.lammps_extract_fix(self.handle, c.as_ptr() as *mut c_char, 0, 1, index, 0) };
+        if p.is_null() {
+            return None;
+        }
+        let v = unsafe { *(p as *const f64) };
+        unsafe { self.lib.lmp.lammps_free(p) };
+        Some(v)
+    }
+
     pub fn nlocal(&self) -> usize {
         self.global("nlocal").unwrap_or(0.0) as usize
     }

@@ -14,6 +14,8 @@ pub mod export;
 pub mod ffi;
 pub mod library;
 pub mod protocol;
+pub mod stage;
+pub mod translate;
 pub mod two_particle;
 pub mod worker;
 

@@ -16,6 +16,7 @@ pub mod op {
     pub const GLOBAL: u8 = 9;
     pub const TRACE: u8 = 10;
     pub const CLOSE: u8 = 11;
+    pub const FIX_VECTOR: u8 = 12;
 }
 pub const OK: u8 = 0;
 pub const ERR: u8 = 1;

@@ -151,6 +151,19 @@ fn handle(req: &mut Reader, inst: &mut Option<Instance>) -> Result<Option<Writer
             let wall_fix = req.str().map_err(io_err)?;
             trace(need(inst)?, move_tag, &xs, &vs, &record, &wall_fix).map(Some)
         }
+        op::FIX_VECTOR => {
+            let ids = req.strs().map_err(io_err)?;
+            let idx = req.i32s().map_err(io_err)?;
+            let i = need(inst)?;
+            if ids.len() != idx.len() {
+                return Err("fix vector: one index per fix id".into());
+            }
+            let mut out = Vec::with_capacity(ids.len());
+            for (id, &k) in ids.iter().zip(&idx) {
+                out.push(i.fix_vector(id, k).ok_or_else(|| format!("no global vector element {} of fix {id}", k + 1))?);
+            }
+            Ok(Some(Writer::new(OK).f64s(&out)))
+        }
         op::CLOSE => {
             if let Some(i) = inst.take() {
                 i.close();

@@ -21,6 +21,30 @@ pub struct Sample {
 
 pub fn native_from_case(case: &Case) -> Result<(NativeDem, TimeStep, Sample)> {
     let ts = time_step(case)?;
+    let particles = particles_from_case(case)?;
+    let (walls, sample) = walls_from_case(case);
+    let m = &case.material;
+    let law = ContactLaw::new(m);
+    let mut wall_law = law;
+    if !case.dem.wall_adhesion {
+        wall_law.w = 0.0;
+    }
+    let skin = case.dem.skin * case.min_radius();
+    let dem = NativeDem::new(
+        particles,
+        law,
+        wall_law,
+        walls,
+        case.dem.gravity,
+        ts.dt,
+        skin,
+    );
+    Ok((dem, ts, sample))
+}
+
+/// The initial particles of a case: generated (first stage `generate`, ids in generation
+/// order) or the explicit list. Every backend starts from this state.
+pub fn particles_from_case(case: &Case) -> Result<ParticleSet> {
     let m = &case.material;
     let mut particles = ParticleSet::default();
     match case.stages.first() {
@@ -50,7 +74,12 @@ pub fn native_from_case(case: &Case) -> Result<(NativeDem, TimeStep, Sample)> {
             }
         }
     }
-    let (walls, sample) = match &case.container {
+    Ok(particles)
+}
+
+/// The container walls of a case (top wall at rest, no penetrometer) and the sample geometry.
+pub fn walls_from_case(case: &Case) -> (Walls, Sample) {
+    match &case.container {
         Container::Cylinder { diameter, height } => {
             let r = 0.5 * diameter;
             (
@@ -104,21 +133,5 @@ pub fn native_from_case(case: &Case) -> Result<(NativeDem, TimeStep, Sample)> {
                 z_bottom: 0.0,
             },
         ),
-    };
-    let law = ContactLaw::new(m);
-    let mut wall_law = law;
-    if !case.dem.wall_adhesion {
-        wall_law.w = 0.0;
     }
-    let skin = case.dem.skin * case.min_radius();
-    let dem = NativeDem::new(
-        particles,
-        law,
-        wall_law,
-        walls,
-        case.dem.gravity,
-        ts.dt,
-        skin,
-    );
-    Ok((dem, ts, sample))
 }

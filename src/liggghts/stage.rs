@@ -1,0 +1,320 @@
+//! The LIGGGHTS backend of the stage driver: a case translated by [`Translation`], run in the
+//! worker process in chunks of steps, with the top wall servo and the penetrometer inside
+//! LIGGGHTS (see `translate`) and everything the outputs need pulled out after each chunk.
+//! `grit run` with `backend.dem = "liggghts"` comes here.
+use super::translate::{self, id, MeshWalls, TopKind, Translation, PENETROMETER_STL, TOP_HOLE_STL, TOP_PLATE_STL};
+use super::LiggghtsDem;
+use crate::case::Case;
+use crate::dem::contact::{hertz, jkr, ContactLaw};
+use crate::dem::walls::{Penetrometer, Walls};
+use crate::dem::{ContactCounts, DemBackend, Vec3};
+use crate::error::{GritError, Result};
+use crate::run::driver::Driver;
+use crate::run::setup::walls_from_case;
+use crate::run::stage::{ContactRow, Servo, StageBackend};
+use crate::run::{RunOptions, RunSummary};
+use rustc_hash::FxHashMap;
+use std::path::{Path, PathBuf};
+
+/// Steps per `run` command: a chunk costs one round trip and one gather of all atoms.
+pub const CHUNK: u64 = 50;
+
+/// Run a case on LIGGGHTS; LIGGGHTS's files and log go to `<out>/liggghts/`.
+pub fn run(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary> {
+    translate::check(case)?;
+    std::fs::create_dir_all(&opts.out).map_err(|e| GritError::io(format!("When creating {}", opts.out.display()), e))?;
+    let out = std::path::absolute(&opts.out).map_err(|e| GritError::io(format!("When resolving {}", opts.out.display()), e))?;
+    let dir = out.join("liggghts");
+    let stage = LiggghtsStage::start(case, &dir)?;
+    let t = &stage.tr.ts;
+    let ts = crate::dem::params::TimeStep { dt: t.dt, rayleigh: t.rayleigh, warning: t.warning.clone() };
+    let sample = stage.tr.sample;
+    Driver::new(case, origin, opts, 1, stage, ts, sample)?.run_all()
+}
+
+pub struct LiggghtsStage {
+    dem: LiggghtsDem,
+    pub tr: Translation,
+    wall_adhesion: bool,
+    law: ContactLaw,
+    step: u64,
+    dt: f64,
+    /// grit ids (LIGGGHTS tag - 1), in the order of the pulled arrays.
+    ids: Vec<u64>,
+    classes: Vec<u16>,
+    class_of: FxHashMap<u64, u16>,
+    counts: Option<ContactCounts>,
+    overlap: Option<f64>,
+    /// The container as the native kernel sees it (for `outside`), top wall height tracked.
+    walls: Walls,
+    servo: bool,
+    top_force: f64,
+    /// Penetrometer apex height and speed, advanced as the mesh is.
+    pen: Option<(f64, f64)>,
+    meshes: MeshWalls,
+    dir: PathBuf,
+}
+
+impl LiggghtsStage {
+    /// Translate the case, write its files into `dir` and start LIGGGHTS with the set-up.
+    pub fn start(case: &Case, dir: &Path) -> Result<LiggghtsStage> {
+        let tr = Translation::new(case, &dir.display().to_string())?;
+        tr.write_files(dir)?;
+        let mut dem = LiggghtsDem::start(&dir.join("log.liggghts"), &tr.setup)?;
+        dem.auto_counts = false;
+        let class_of = tr.particles.id.iter().copied().zip(tr.particles.class.iter().copied()).collect();
+        let (walls, _) = walls_from_case(case);
+        let mut s = LiggghtsStage {
+            dem,
+            wall_adhesion: case.dem.wall_adhesion,
+            law: ContactLaw::new(&case.material),
+            step: 0,
+            dt: tr.ts.dt,
+            ids: vec![],
+            classes: vec![],
+            class_of,
+            counts: None,
+            overlap: None,
+            walls,
+            servo: false,
+            top_force: 0.0,
+            pen: None,
+            meshes: MeshWalls::after_setup(&tr),
+            tr,
+            dir: dir.to_path_buf(),
+        };
+        s.pulled();
+        Ok(s)
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    pub fn dem(&mut self) -> &mut LiggghtsDem {
+        &mut self.dem
+    }
+
+    /// After new atom arrays came in.
+    fn pulled(&mut self) {
+        self.ids = self.dem.ids().iter().map(|&t| t - 1).collect();
+        self.classes = self.ids.iter().map(|i| self.class_of.get(i).copied().unwrap_or(u16::MAX)).collect();
+        self.counts = None;
+        self.overlap = None;
+    }
+
+    fn commands(&mut self, cmds: Vec<String>) -> Result<()> {
+        self.dem.commands(&cmds)?;
+        self.pulled();
+        Ok(())
+    }
+
+    /// Top wall force (and height, while the servo moves it) from the mesh fix.
+    fn read_top(&mut self) -> Result<()> {
+        if self.walls.top.is_none() {
+            return Ok(());
+        }
+        let mut want = vec![(id::TOP_MESH, 2)];
+        if self.servo {
+            // mesh/surface/stress/servo: elements 7-9 are the wall position
+            want.push((id::TOP_MESH, 8));
+        }
+        let v = self.dem.worker().fix_vector(&want)?;
+        self.top_force = v[0];
+        if self.servo {
+            if let Some(t) = &mut self.walls.top {
+                t.z = v[1];
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Largest pair overlap over the smaller radius, from the positions (cell list of size 2 r_max).
+pub fn max_overlap_ratio(x: &[Vec3], r: &[f64]) -> f64 {
+    let r_max = r.iter().cloned().fold(0.0, f64::max);
+    if x.is_empty() || r_max <= 0.0 {
+        return 0.0;
+    }
+    let cell = 2.0 * r_max;
+    let key = |p: &Vec3| ((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64, (p[2] / cell).floor() as i64);
+    let mut grid: FxHashMap<(i64, i64, i64), Vec<usize>> = FxHashMap::default();
+    for (i, p) in x.iter().enumerate() {
+        if p.iter().all(|c| c.is_finite()) {
+            grid.entry(key(p)).or_default().push(i);
+        }
+    }
+    let mut worst = 0.0f64;
+    for (i, p) in x.iter().enumerate() {
+        if !p.iter().all(|c| c.is_finite()) {
+            continue;
+        }
+        let c = key(p);
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    if let Some(list) = grid.get(&(c.0 + dx, c.1 + dy, c.2 + dz)) {
+                        for &j in list {
+                            if j <= i {
+                                continue;
+                            }
+                            let d = [x[j][0] - p[0], x[j][1] - p[1], x[j][2] - p[2]];
+                            let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                            let delta = r[i] + r[j] - dist;
+                            if delta > 0.0 {
+                                worst = worst.max(delta / r[i].min(r[j]));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    worst
+}
+
+impl StageBackend for LiggghtsStage {
+    fn backend_name(&self) -> &'static str {
+        "liggghts"
+    }
+    fn chunk(&self) -> u64 {
+        CHUNK
+    }
+    fn run(&mut self, n: u64) -> Result<()> {
+        self.dem.advance(n)?;
+        self.step += n;
+        if let Some((apex, v)) = &mut self.pen {
+            for _ in 0..n {
+                *apex += *v * self.dt;
+            }
+        }
+        self.pulled();
+        self.read_top()
+    }
+    fn step(&self) -> u64 {
+        self.step
+    }
+    fn time(&self) -> f64 {
+        self.dem.time()
+    }
+    fn dt(&self) -> f64 {
+        self.dt
+    }
+    fn ids(&self) -> &[u64] {
+        &self.ids
+    }
+    fn classes(&self) -> &[u16] {
+        &self.classes
+    }
+    fn positions(&self) -> &[Vec3] {
+        self.dem.positions()
+    }
+    fn velocities(&self) -> &[Vec3] {
+        self.dem.velocities()
+    }
+    fn radii(&self) -> &[f64] {
+        self.dem.radii()
+    }
+    fn forces(&self) -> &[Vec3] {
+        self.dem.forces()
+    }
+    fn counts(&mut self) -> Result<ContactCounts> {
+        if self.counts.is_none() {
+            self.dem.refresh_counts()?;
+            self.counts = Some(DemBackend::counts(&self.dem));
+        }
+        Ok(self.counts.clone().expect("set above"))
+    }
+    fn max_overlap_ratio(&mut self) -> f64 {
+        if self.overlap.is_none() {
+            self.overlap = Some(max_overlap_ratio(self.dem.positions(), self.dem.radii()));
+        }
+        self.overlap.expect("set above")
+    }
+    fn outside(&self) -> Option<usize> {
+        self.dem.positions().iter().position(|x| self.walls.outside(*x))
+    }
+    fn top_z(&self) -> Option<f64> {
+        self.walls.top.as_ref().map(|t| t.z)
+    }
+    fn top_force(&self) -> f64 {
+        self.top_force
+    }
+    fn set_servo(&mut self, servo: Option<Servo>, area: f64) -> Result<()> {
+        let Some(z) = self.top_z() else { return Ok(()) };
+        match servo {
+            Some(servo) => {
+                let c = self.meshes.top(&self.tr.file(TOP_PLATE_STL), TopKind::Servo { z, servo, area });
+                self.commands(c)?;
+                self.servo = true;
+            }
+            None => {
+                // a fresh plate at rest where the servo left the wall (the servo fix keeps
+                // its last velocity on the mesh when stopped)
+                self.read_top()?;
+                let z = self.top_z().expect("checked above");
+                self.servo = false;
+                let c = self.meshes.top(&self.tr.file(TOP_PLATE_STL), TopKind::Static { z, hole: false });
+                self.commands(c)?;
+            }
+        }
+        Ok(())
+    }
+    fn cement(&mut self) -> Result<()> {
+        self.dem.worker().cement(self.wall_adhesion)?;
+        self.counts = None;
+        Ok(())
+    }
+    fn insert_penetrometer(&mut self, geometry: &Penetrometer, hole_radius: f64) -> Result<()> {
+        let mut c = Vec::new();
+        if let Some(t) = &mut self.walls.top {
+            t.hole_radius = hole_radius;
+            let z = t.z;
+            c.extend(self.meshes.top(&self.tr.file(TOP_HOLE_STL), TopKind::Static { z, hole: true }));
+        }
+        c.extend(self.meshes.penetrometer_insert(&self.tr.file(PENETROMETER_STL), geometry.apex_z, geometry.v));
+        self.commands(c)?;
+        self.pen = Some((geometry.apex_z, geometry.v));
+        Ok(())
+    }
+    fn penetrometer_apex(&self) -> Option<f64> {
+        self.pen.map(|p| p.0)
+    }
+    fn penetrometer_speed(&self) -> f64 {
+        self.pen.map(|p| p.1).unwrap_or(0.0)
+    }
+    fn set_penetrometer_speed(&mut self, v: f64) -> Result<()> {
+        // an equal-style variable read by fix move/mesh every step: no new set-up needed
+        let c = MeshWalls::penetrometer_speed(v);
+        self.dem.worker().commands(&c)?;
+        if let Some(p) = &mut self.pen {
+            p.1 = v;
+        }
+        Ok(())
+    }
+    fn remove_penetrometer(&mut self) -> Result<()> {
+        let c = self.meshes.penetrometer_remove();
+        self.commands(c)?;
+        self.pen = None;
+        Ok(())
+    }
+    fn contact(&mut self, a: u64, b: u64) -> Result<Option<ContactRow>> {
+        let (state, a_r) = self.dem.worker().pair_state(a as i32 + 1, b as i32 + 1)?;
+        if state < 0 {
+            return Ok(None);
+        }
+        let (ia, ib) = (self.ids.iter().position(|&q| q == a), self.ids.iter().position(|&q| q == b));
+        let (Some(i), Some(j)) = (ia, ib) else { return Ok(None) };
+        let (x, r) = (self.dem.positions(), self.dem.radii());
+        let d = [x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]];
+        let delta = r[i] + r[j] - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let r_eff = r[i] * r[j] / (r[i] + r[j]);
+        let (name, f) = match state {
+            1 => ("Jkr", jkr::force(a_r, r_eff, self.law.y_eff, self.law.w)),
+            2 => ("Bond", jkr::force(a_r, r_eff, self.law.y_eff, self.law.w)),
+            3 => ("Hertz", hertz::force(a_r, r_eff, self.law.y_eff)),
+            _ => ("Open", 0.0),
+        };
+        Ok(Some((delta, name.to_string(), f)))
+    }
+}

@@ -1,0 +1,529 @@
+//! A case in LIGGGHTS terms: the same particles (a data file with the positions the native
+//! `generate` gives for the seed, or the explicit list), the same material, container,
+//! time step, gravity and contact law (liggghts-ext `model wcm tangential wcm`), and the
+//! commands of each stage action (top wall at rest or servo-controlled, the penetrometer in,
+//! out and removed). `LiggghtsStage` sends these commands from grit; `export` writes them
+//! into a standalone deck.
+//!
+//! Geometry, one to one with the native walls (`dem::walls`):
+//! - bottom and side walls: LIGGGHTS primitive walls (`zplane`, `zcylinder`, `xplane`/`yplane`),
+//!   exact like the native ones;
+//! - top wall: a triangle-mesh plate (`fix mesh/surface/stress`, which measures the force on
+//!   it); in the consolidate stage `fix mesh/surface/stress/servo` with `kp = gain`, `ki = kd = 0`,
+//!   `vel_max = max_wall_speed`, `target_val = -target_stress * area`, whose law is the native
+//!   one, `v = -clamp(gain vmax (target - stress) / target)`, applied every step; for the
+//!   perforation a plate with a central 32-gon hole of the native hole radius;
+//! - penetrometer: the octagonal prism and pyramid tip of `dem::walls::Penetrometer` as an STL
+//!   mesh moved by `fix move/mesh linear/variable` (speed from an equal-style variable, so
+//!   in and out need no new fix).
+//!
+//! Walls are atom type 2: their surface energy with the particles is `material.surface_energy`
+//! with `dem.wall_adhesion = true`, else 0 (Hertz walls, as the native `wall_law`).
+use super::dem::EXTERNAL_FIX;
+use crate::case::{Case, Container, Stage};
+use crate::dem::params::{time_step, TimeStep};
+use crate::dem::particles::ParticleSet;
+use crate::error::{GritError, Result};
+use crate::run::setup::{particles_from_case, walls_from_case, Sample};
+use crate::run::stage::Servo;
+use std::f64::consts::PI;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Fix ids used by the deck.
+pub mod id {
+    pub const TOP_MESH: &str = "top";
+    pub const PEN_MESH: &str = "pen";
+    pub const PEN_MOVE: &str = "pen_move";
+    pub const PEN_SPEED: &str = "pen_vz";
+    /// The one `fix wall/gran ... mesh` LIGGGHTS allows: every mesh wall is in it.
+    pub const MESH_WALL: &str = "w_mesh";
+}
+
+/// File names of the deck (next to the input script, or in the run's liggghts/ folder).
+pub const DATA_FILE: &str = "particles.data";
+pub const TOP_PLATE_STL: &str = "top_plate.stl";
+pub const TOP_HOLE_STL: &str = "top_hole.stl";
+pub const PENETROMETER_STL: &str = "penetrometer.stl";
+
+/// Sides of the regular polygon of the hole in the top plate.
+const HOLE_SIDES: usize = 32;
+
+/// A case translated for LIGGGHTS.
+pub struct Translation {
+    /// Folder prefix of the files in the commands ("" = the working directory).
+    pub dir: String,
+    pub particles: ParticleSet,
+    pub ts: TimeStep,
+    pub sample: Sample,
+    /// Initial top wall height [m] (None: no container).
+    pub top_z: Option<f64>,
+    pub r_max: f64,
+    /// The files the commands read: name and content.
+    pub files: Vec<(String, String)>,
+    /// Commands up to the first run: box and atoms, materials, contact law, walls, gravity,
+    /// integration, the top wall at rest.
+    pub setup: Vec<String>,
+    /// Surface energy of wall contacts [J/m^2] (0 unless dem.wall_adhesion).
+    pub wall_surface_energy: f64,
+}
+
+fn f(x: f64) -> String {
+    // round-trip exact
+    format!("{x:.17e}")
+}
+
+impl Translation {
+    pub fn new(case: &Case, dir: &str) -> Result<Translation> {
+        if dir.chars().any(char::is_whitespace) {
+            return Err(GritError::Backend {
+                backend: "liggghts".into(),
+                message: format!("LIGGGHTS input cannot name files in '{dir}' (white space in the path); use another output folder"),
+            });
+        }
+        let ts = time_step(case)?;
+        let particles = particles_from_case(case)?;
+        if particles.fixed.iter().any(|&x| x) {
+            return Err(GritError::invalid(
+                "particles.list[].fixed",
+                true,
+                "prescribed-motion particles are not translated for the liggghts backend; use backend.dem = \"native\"",
+            ));
+        }
+        let (_, sample) = walls_from_case(case);
+        let r_max = particles.r.iter().cloned().fold(0.0, f64::max);
+        let m = &case.material;
+        let wall_w = if case.dem.wall_adhesion { m.surface_energy } else { 0.0 };
+        let margin = 2.0 * r_max;
+        let top_z = match &case.container {
+            Container::None => None,
+            c => Some(c.height()),
+        };
+        // Box: the container plus margins; up to the penetrometer's top at its start.
+        let (lo, hi) = {
+            let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+            for (x, r) in particles.x.iter().zip(&particles.r) {
+                for d in 0..3 {
+                    lo[d] = lo[d].min(x[d] - r);
+                    hi[d] = hi[d].max(x[d] + r);
+                }
+            }
+            match &case.container {
+                Container::Cylinder { diameter, height } => {
+                    let e = 0.5 * diameter + 2.0 * margin;
+                    lo = [-e, -e, -margin];
+                    hi = [e, e, height + margin];
+                }
+                Container::Box { min, max } => {
+                    lo = [min[0] - 2.0 * margin, min[1] - 2.0 * margin, min[2] - margin];
+                    hi = [max[0] + 2.0 * margin, max[1] + 2.0 * margin, max[2] + margin];
+                }
+                Container::None => {
+                    let e = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(hi[2] - lo[2]).max(1e-9);
+                    for d in 0..3 {
+                        lo[d] -= e;
+                        hi[d] += e;
+                    }
+                }
+            }
+            if let (Some(p), Some(z)) = (&case.penetrometer, top_z) {
+                hi[2] = hi[2].max(z + r_max + p.tip_length + p.length + margin);
+            }
+            (lo, hi)
+        };
+
+        let mut files = vec![(DATA_FILE.to_string(), data_file(case, &particles, lo, hi))];
+        let path = |name: &str| if dir.is_empty() { name.to_string() } else { format!("{dir}/{name}") };
+        let mut c: Vec<String> = vec![
+            format!("# grit case '{}': {} particles", case.case.name, particles.len()),
+            "atom_style granular".into(),
+            "atom_modify map array".into(),
+            "boundary f f f".into(),
+            "newton off".into(),
+            "communicate single vel yes".into(),
+            "units si".into(),
+        ];
+        if m.youngs_modulus > 1e9 {
+            c.push("hard_particles yes".into());
+        }
+        c.push(format!("read_data {}", path(DATA_FILE)));
+        c.push(format!("neighbor {} bin", f(case.dem.skin * case.min_radius())));
+        c.push("neigh_modify delay 0".into());
+        c.push("# material (thesis Table 5-2); atom type 2 = walls".into());
+        c.push(format!("fix m1 all property/global youngsModulus peratomtype {} {}", f(m.youngs_modulus), f(m.youngs_modulus)));
+        c.push(format!("fix m2 all property/global poissonsRatio peratomtype {} {}", m.poisson_ratio, m.poisson_ratio));
+        let e = m.restitution;
+        c.push(format!("fix m3 all property/global coefficientRestitution peratomtypepair 2 {e} {e} {e} {e}"));
+        let mu = m.friction;
+        c.push(format!("fix m4 all property/global coefficientFriction peratomtypepair 2 {mu} {mu} {mu} {mu}"));
+        c.push(format!(
+            "fix m5 all property/global surfaceEnergy peratomtypepair 2 {} {} {} 0",
+            m.surface_energy, wall_w, wall_w
+        ));
+        c.push("# weak cement model (liggghts-ext): JKR, bonds after cementation, Hertz after".into());
+        c.push("pair_style gran model wcm tangential wcm".into());
+        c.push("pair_coeff * *".into());
+        c.push(format!("timestep {}", f(ts.dt)));
+        let g = case.dem.gravity;
+        let gm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+        if gm > 0.0 {
+            c.push(format!("fix gravi all gravity {} vector {} {} {}", f(gm), f(g[0] / gm), f(g[1] / gm), f(g[2] / gm)));
+        }
+        let wall = "wall/gran model wcm tangential wcm";
+        match &case.container {
+            Container::Cylinder { diameter, .. } => {
+                c.push(format!("fix w_bottom all {wall} primitive type 2 zplane {}", f(sample.z_bottom)));
+                c.push(format!("fix w_side all {wall} primitive type 2 zcylinder {} 0 0", f(0.5 * diameter)));
+            }
+            Container::Box { min, max } => {
+                c.push(format!("fix w_bottom all {wall} primitive type 2 zplane {}", f(min[2])));
+                c.push(format!("fix w_xlo all {wall} primitive type 2 xplane {}", f(min[0])));
+                c.push(format!("fix w_xhi all {wall} primitive type 2 xplane {}", f(max[0])));
+                c.push(format!("fix w_ylo all {wall} primitive type 2 yplane {}", f(min[1])));
+                c.push(format!("fix w_yhi all {wall} primitive type 2 yplane {}", f(max[1])));
+            }
+            Container::None => {}
+        }
+        if let Some(z) = top_z {
+            let (x0, x1, y0, y1) = (lo[0] + margin, hi[0] - margin, lo[1] + margin, hi[1] - margin);
+            files.push((TOP_PLATE_STL.into(), plate_stl(x0, x1, y0, y1)));
+            if case.penetrometer.is_some() {
+                let outer = (x1 - x0).min(y1 - y0) * 0.5;
+                let hole = case.penetrometer.as_ref().map(|p| p.inradius / (PI / 8.0).cos()).unwrap_or(0.0);
+                files.push((TOP_HOLE_STL.into(), holed_plate_stl(hole, outer)));
+            }
+            c.extend(MeshWalls::default().top(&path(TOP_PLATE_STL), TopKind::Static { z, hole: false }));
+        }
+        if let Some(p) = &case.penetrometer {
+            files.push((PENETROMETER_STL.into(), penetrometer_stl(p.inradius, p.tip_length, p.length)));
+        }
+        c.push("fix integr all nve/sphere".into());
+        c.push(format!("fix {EXTERNAL_FIX} all external pf/callback 1 1"));
+        c.push("variable grit_zero equal 0".into());
+        c.push("thermo_style custom step atoms ke".into());
+        c.push("thermo_modify lost error norm no".into());
+        c.push("thermo 100000".into());
+        Ok(Translation {
+            dir: dir.to_string(),
+            particles,
+            ts,
+            sample,
+            top_z,
+            r_max,
+            files,
+            setup: c,
+            wall_surface_energy: wall_w,
+        })
+    }
+
+    /// Writes the files the commands read into `dir`.
+    pub fn write_files(&self, dir: &Path) -> Result<()> {
+        std::fs::create_dir_all(dir).map_err(|e| GritError::io(format!("When creating {}", dir.display()), e))?;
+        for (name, text) in &self.files {
+            let p = dir.join(name);
+            std::fs::write(&p, text).map_err(|e| GritError::io(format!("When writing {}", p.display()), e))?;
+        }
+        Ok(())
+    }
+
+    fn path(&self, name: &str) -> String {
+        if self.dir.is_empty() {
+            name.to_string()
+        } else {
+            format!("{}/{name}", self.dir)
+        }
+    }
+
+    /// File path as the commands name it.
+    pub fn file(&self, name: &str) -> String {
+        self.path(name)
+    }
+}
+
+/// The top wall of the deck.
+#[derive(Clone, Copy, Debug)]
+pub enum TopKind {
+    /// A plate at rest at height z (with the penetrometer's hole).
+    Static { z: f64, hole: bool },
+    /// The servo-controlled plate starting at height z; `area` turns the stress into a force.
+    Servo { z: f64, servo: Servo, area: f64 },
+}
+
+/// The mesh walls present (top plate, penetrometer) and the commands that change them.
+/// LIGGGHTS 3.8 takes one `fix wall/gran` with meshes, so every change redefines it (the
+/// mesh-wall contact histories restart; the walls are Hertz, so only tangential springs
+/// of wall contacts are lost).
+#[derive(Clone, Debug, Default)]
+pub struct MeshWalls {
+    top: bool,
+    pen: bool,
+    wall: bool,
+}
+
+impl MeshWalls {
+    /// The state after `Translation::setup` (top plate at rest, if the case has one).
+    pub fn after_setup(tr: &Translation) -> MeshWalls {
+        let top = tr.top_z.is_some();
+        MeshWalls { top, pen: false, wall: top }
+    }
+
+    fn unwall(&mut self, c: &mut Vec<String>) {
+        if self.wall {
+            c.push(format!("unfix {}", id::MESH_WALL));
+            self.wall = false;
+        }
+    }
+
+    fn rewall(&mut self, c: &mut Vec<String>) {
+        let meshes: Vec<&str> = [(self.top, id::TOP_MESH), (self.pen, id::PEN_MESH)]
+            .iter()
+            .filter(|m| m.0)
+            .map(|m| m.1)
+            .collect();
+        if !meshes.is_empty() {
+            c.push(format!(
+                "fix {} all wall/gran model wcm tangential wcm mesh n_meshes {} meshes {}",
+                id::MESH_WALL,
+                meshes.len(),
+                meshes.join(" ")
+            ));
+            self.wall = true;
+        }
+    }
+
+    /// (Re)place the top wall; `plate` is the STL path (the holed plate for `hole`).
+    pub fn top(&mut self, plate: &str, kind: TopKind) -> Vec<String> {
+        let mut c = Vec::new();
+        self.unwall(&mut c);
+        if self.top {
+            c.push(format!("unfix {}", id::TOP_MESH));
+        }
+        c.push(match kind {
+            TopKind::Static { z, .. } => {
+                format!("fix {} all mesh/surface/stress file {plate} type 2 move 0 0 {}", id::TOP_MESH, f(z))
+            }
+            TopKind::Servo { z, servo, area } => format!(
+                "fix {} all mesh/surface/stress/servo file {plate} type 2 move 0 0 {} com 0 0 {} ctrlPV force axis 0 0 1 target_val {} vel_max {} kp {}",
+                id::TOP_MESH,
+                f(z),
+                f(z),
+                f(-servo.target_stress * area),
+                f(servo.max_wall_speed),
+                f(servo.gain)
+            ),
+        });
+        self.top = true;
+        self.rewall(&mut c);
+        c
+    }
+
+    /// The penetrometer (STL path `stl`, apex at the origin) in with its apex at `apex_z`,
+    /// moving at `v` [m/s] (negative = down).
+    pub fn penetrometer_insert(&mut self, stl: &str, apex_z: f64, v: f64) -> Vec<String> {
+        let mut c = Vec::new();
+        self.unwall(&mut c);
+        c.push(format!("variable {} equal {}", id::PEN_SPEED, f(v)));
+        c.push(format!("fix {} all mesh/surface file {stl} type 2 move 0 0 {}", id::PEN_MESH, f(apex_z)));
+        c.push(format!(
+            "fix {} all move/mesh mesh {} linear/variable v_grit_zero v_grit_zero v_{}",
+            id::PEN_MOVE,
+            id::PEN_MESH,
+            id::PEN_SPEED
+        ));
+        self.pen = true;
+        self.rewall(&mut c);
+        c
+    }
+
+    /// New penetrometer speed (an equal-style variable fix move/mesh reads every step).
+    pub fn penetrometer_speed(v: f64) -> Vec<String> {
+        vec![format!("variable {} equal {}", id::PEN_SPEED, f(v))]
+    }
+
+    pub fn penetrometer_remove(&mut self) -> Vec<String> {
+        let mut c = Vec::new();
+        self.unwall(&mut c);
+        c.push(format!("unfix {}", id::PEN_MOVE));
+        c.push(format!("unfix {}", id::PEN_MESH));
+        self.pen = false;
+        self.rewall(&mut c);
+        c
+    }
+}
+
+/// LIGGGHTS data file (atom_style granular: id type diameter density x y z), tags = id + 1.
+fn data_file(case: &Case, p: &ParticleSet, lo: [f64; 3], hi: [f64; 3]) -> String {
+    let mut s = format!(
+        "LIGGGHTS data file of grit case '{}' (tag = grit id + 1)\n\n{} atoms\n2 atom types\n\n{} {} xlo xhi\n{} {} ylo yhi\n{} {} zlo zhi\n\nAtoms\n\n",
+        case.case.name,
+        p.len(),
+        f(lo[0]),
+        f(hi[0]),
+        f(lo[1]),
+        f(hi[1]),
+        f(lo[2]),
+        f(hi[2])
+    );
+    let rho = case.material.density;
+    for i in 0..p.len() {
+        let x = p.x[i];
+        let _ = writeln!(s, "{} 1 {} {} {} {} {}", p.id[i] + 1, f(2.0 * p.r[i]), rho, f(x[0]), f(x[1]), f(x[2]));
+    }
+    let moving = p.v.iter().chain(&p.omega).any(|v| v.iter().any(|&c| c != 0.0));
+    if moving {
+        s += "\nVelocities\n\n";
+        for i in 0..p.len() {
+            let (v, w) = (p.v[i], p.omega[i]);
+            let _ = writeln!(s, "{} {} {} {} {} {} {}", p.id[i] + 1, f(v[0]), f(v[1]), f(v[2]), f(w[0]), f(w[1]), f(w[2]));
+        }
+    }
+    s
+}
+
+type P3 = [f64; 3];
+
+fn stl(name: &str, tris: &[[P3; 3]]) -> String {
+    let mut s = format!("solid {name}\n");
+    for t in tris {
+        let u = [t[1][0] - t[0][0], t[1][1] - t[0][1], t[1][2] - t[0][2]];
+        let v = [t[2][0] - t[0][0], t[2][1] - t[0][1], t[2][2] - t[0][2]];
+        let mut n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+        let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        if l > 0.0 {
+            n = [n[0] / l, n[1] / l, n[2] / l];
+        }
+        let _ = writeln!(s, "facet normal {:e} {:e} {:e}\nouter loop", n[0], n[1], n[2]);
+        for p in t {
+            let _ = writeln!(s, "vertex {} {} {}", f(p[0]), f(p[1]), f(p[2]));
+        }
+        s += "endloop\nendfacet\n";
+    }
+    s + &format!("endsolid {name}\n")
+}
+
+/// The plate z = 0 over [x0, x1] x [y0, y1], two triangles.
+fn plate_stl(x0: f64, x1: f64, y0: f64, y1: f64) -> String {
+    stl(
+        "top_plate",
+        &[
+            [[x0, y0, 0.0], [x1, y0, 0.0], [x1, y1, 0.0]],
+            [[x0, y0, 0.0], [x1, y1, 0.0], [x0, y1, 0.0]],
+        ],
+    )
+}
+
+/// The plate z = 0 with a central hole: rings of 32-gons from radius `hole` (vertices on the
+/// native hole circle) out to a 32-gon whose inradius is `outer`, spaced so the triangles
+/// stay near equilateral.
+fn holed_plate_stl(hole: f64, outer: f64) -> String {
+    let n = HOLE_SIDES;
+    let r_out = outer / (PI / n as f64).cos();
+    let q = 1.0 + 2.0 * PI / n as f64;
+    let rings = (((r_out / hole).ln() / q.ln()).ceil() as usize).max(1);
+    let radius = |k: usize| hole * (r_out / hole).powf(k as f64 / rings as f64);
+    let pt = |r: f64, i: usize| {
+        let a = 2.0 * PI * (i % n) as f64 / n as f64;
+        [r * a.cos(), r * a.sin(), 0.0]
+    };
+    let mut tris = Vec::new();
+    for k in 0..rings {
+        let (ra, rb) = (radius(k), radius(k + 1));
+        for i in 0..n {
+            let (a0, a1, b0, b1) = (pt(ra, i), pt(ra, i + 1), pt(rb, i), pt(rb, i + 1));
+            tris.push([a0, b0, b1]);
+            tris.push([a0, b1, a1]);
+        }
+    }
+    stl("top_hole", &tris)
+}
+
+/// The penetrometer of `dem::walls::Penetrometer` with its apex at the origin: octagonal
+/// pyramid (8 triangles) up to z = tip, prism of inradius r up to tip + length (split along z
+/// into near-square faces), closed on top. Face k has its outward normal at 45 k degrees.
+fn penetrometer_stl(inradius: f64, tip: f64, length: f64) -> String {
+    let rc = inradius / (PI / 8.0).cos();
+    let side = 2.0 * inradius * (PI / 8.0).tan();
+    let v = |k: usize, z: f64| {
+        let a = PI / 8.0 + PI / 4.0 * (k % 8) as f64;
+        [rc * a.cos(), rc * a.sin(), z]
+    };
+    let apex = [0.0, 0.0, 0.0];
+    let mut tris = Vec::new();
+    for k in 0..8 {
+        // outward: seen from outside, counter-clockwise
+        tris.push([apex, v(k + 1, tip), v(k, tip)]);
+    }
+    let segments = ((length / side).ceil() as usize).max(1);
+    for s in 0..segments {
+        let (z0, z1) = (tip + length * s as f64 / segments as f64, tip + length * (s + 1) as f64 / segments as f64);
+        for k in 0..8 {
+            tris.push([v(k, z0), v(k + 1, z0), v(k + 1, z1)]);
+            tris.push([v(k, z0), v(k + 1, z1), v(k, z1)]);
+        }
+    }
+    let top = tip + length;
+    let centre = [0.0, 0.0, top];
+    for k in 0..8 {
+        tris.push([centre, v(k, top), v(k + 1, top)]);
+    }
+    stl("penetrometer", &tris)
+}
+
+/// Whether a case can run on LIGGGHTS (what the translation supports).
+pub fn check(case: &Case) -> Result<()> {
+    for (i, s) in case.stages.iter().enumerate() {
+        if let Stage::Generate { .. } = s {
+            if i != 0 {
+                return Err(GritError::invalid(format!("stages[{i}].kind"), "generate", "generate must be the first stage"));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::walls::Penetrometer;
+
+    fn parse_stl(s: &str) -> Vec<[P3; 3]> {
+        let v: Vec<P3> = s
+            .lines()
+            .filter_map(|l| l.trim().strip_prefix("vertex "))
+            .map(|l| {
+                let c: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+                [c[0], c[1], c[2]]
+            })
+            .collect();
+        v.chunks(3).map(|c| [c[0], c[1], c[2]]).collect()
+    }
+
+    /// Every vertex of the penetrometer mesh lies on the native penetrometer's surface, and
+    /// face centroids too (the mesh is the same solid, not an approximation).
+    #[test]
+    fn penetrometer_mesh_is_the_native_solid() {
+        let (r, tip, len) = (0.25e-3, 0.357e-3, 10e-3);
+        let native = Penetrometer { inradius: r, tip_length: tip, apex_z: 0.0, v: 0.0 };
+        let tris = parse_stl(&penetrometer_stl(r, tip, len));
+        assert_eq!(tris.len(), 8 + 8 * 2 * ((len / (2.0 * r * (PI / 8.0).tan())).ceil() as usize) + 8);
+        for t in &tris {
+            let c = [(t[0][0] + t[1][0] + t[2][0]) / 3.0, (t[0][1] + t[1][1] + t[2][1]) / 3.0, (t[0][2] + t[1][2] + t[2][2]) / 3.0];
+            if c[2] > tip + len - 1e-9 {
+                continue; // the cap: the native prism has no top
+            }
+            for p in t.iter().chain(std::iter::once(&c)) {
+                let (d, _) = native.signed_distance(*p);
+                assert!(d.abs() < 1e-15, "point {p:?} is {d:e} off the native surface");
+            }
+        }
+    }
+
+    #[test]
+    fn holed_plate_leaves_the_hole_open_and_covers_the_sample() {
+        let tris = parse_stl(&holed_plate_stl(0.27e-3, 3.0e-3));
+        let rho = |p: &P3| (p[0] * p[0] + p[1] * p[1]).sqrt();
+        let min = tris.iter().flatten().map(rho).fold(f64::INFINITY, f64::min);
+        let max = tris.iter().flatten().map(rho).fold(0.0, f64::max);
+        assert!((min - 0.27e-3).abs() < 1e-15 && max > 3.0e-3);
+    }
+}
