@@ -19,6 +19,8 @@ enum Command {
     Cases,
     /// Validation checks against analytic solutions and conservation laws.
     Validate(cli::validate::ValidateArgs),
+    /// Export a case for another program (LIGGGHTS: a standalone input deck).
+    Export(cli::export::ExportArgs),
 }
 
 fn main() {
@@ -27,6 +29,7 @@ fn main() {
         Command::Run(a) => cli::run::main(a),
         Command::Cases => cli::cases::main(),
         Command::Validate(a) => cli::validate::main(a),
+        Command::Export(a) => cli::export::main(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

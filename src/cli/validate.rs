@@ -1,24 +1,84 @@
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
+use std::path::PathBuf;
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
 pub enum Suite {
     /// Native DEM contact laws, restitution, energy, servo, determinism.
     Dem,
+    /// Debian's LIGGGHTS + liggghts-ext vs the native kernel: (a) two-body force histories,
+    /// (b) a small sample through all stages (needs the `liggghts` feature).
+    Liggghts,
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+pub enum Sample {
+    /// About 2000 particles.
+    Full,
+    /// About 500 particles (CI).
+    Ci,
+    /// Only the two-body histories.
+    None,
 }
 
 #[derive(Args)]
 pub struct ValidateArgs {
     pub suite: Suite,
+    /// liggghts: size of the sample of part (b).
+    #[arg(long, value_enum, default_value_t = Sample::Full)]
+    pub sample: Sample,
+    /// liggghts: folder for the runs and LIGGGHTS logs (default runs/validate-liggghts).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 pub fn main(a: ValidateArgs) -> Result<()> {
     let report = match a.suite {
         Suite::Dem => grit::validate::dem::run_all(),
+        Suite::Liggghts => return liggghts(&a),
     };
     println!("{report}");
     if !report.passed() {
         bail!("validation failed");
     }
     Ok(())
+}
+
+#[cfg(feature = "liggghts")]
+fn liggghts(a: &ValidateArgs) -> Result<()> {
+    use grit::liggghts::validate as v;
+    let dir = a.out.clone().unwrap_or_else(v::default_dir);
+    std::fs::create_dir_all(&dir)?;
+    let t0 = std::time::Instant::now();
+    let results = v::two_particle(&dir.join("two-particle"))?;
+    let (ra, ta) = v::two_particle_report(&results);
+    println!("{ta}");
+    println!("{ra}\n({:.1} s)\n", t0.elapsed().as_secs_f64());
+    let mut ok = ra.passed();
+    let size = match a.sample {
+        Sample::Full => Some(v::SampleSize::Full),
+        Sample::Ci => Some(v::SampleSize::Ci),
+        Sample::None => None,
+    };
+    if let Some(size) = size {
+        let t1 = std::time::Instant::now();
+        let (na, nb, lig) = v::sample_runs(size, &dir.join("sample"))?;
+        let stats = v::sample_statistics(&na, &nb, &lig);
+        let (rb, tb) = v::sample_report(&stats, [&na, &nb, &lig]);
+        println!("{tb}");
+        println!("{rb}\n({:.1} s)", t1.elapsed().as_secs_f64());
+        ok &= rb.passed();
+    }
+    if !ok {
+        bail!("validation failed (runs and LIGGGHTS logs in {})", dir.display());
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "liggghts"))]
+fn liggghts(_a: &ValidateArgs) -> Result<()> {
+    bail!(
+        "this build has no LIGGGHTS support: build with `cargo build --release --features liggghts` \
+         (and apt-get install liggghts libliggghts-dev libopenmpi-dev libclang-dev clang)"
+    )
 }

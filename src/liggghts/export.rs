@@ -3,7 +3,10 @@
 //! case without grit (`grit export liggghts CASE DIR`).
 use super::dem::EXTERNAL_FIX;
 use super::library::extension_path;
+use super::translate::{id, num, MeshWalls, TopKind, Translation, PENETROMETER_STL, TOP_HOLE_STL, TOP_PLATE_STL};
+use crate::case::{Case, Stage};
 use crate::error::{GritError, Result};
+use crate::run::stage::Servo;
 use std::path::{Path, PathBuf};
 
 /// The deck-level form of cementation (what `grit_wcm_cement` does from the host).
@@ -29,6 +32,13 @@ pub fn export_deck(dir: &Path, name: &str, commands: &[String]) -> Result<PathBu
     }
     let input = format!("in.{name}");
     std::fs::write(dir.join(&input), deck).map_err(|e| io(&input, e))?;
+    write_launcher(dir, &input)
+}
+
+/// Writes the launcher `dir/run.sh` that runs `input` with Debian's stock `liggghts` and
+/// liggghts-ext preloaded (copied next to it).
+fn write_launcher(dir: &Path, input: &str) -> Result<PathBuf> {
+    let io = |what: &str, e| GritError::io(format!("When writing {what} in {}", dir.display()), e);
     let ext = extension_path();
     std::fs::copy(&ext, dir.join("libgrit_wcm.so")).map_err(|e| io("libgrit_wcm.so", e))?;
     let launcher = dir.join("run.sh");
@@ -36,6 +46,7 @@ pub fn export_deck(dir: &Path, name: &str, commands: &[String]) -> Result<PathBu
         "#!/bin/sh\n\
          # Runs {input} with Debian's LIGGGHTS and grit's weak cement model (libgrit_wcm.so,\n\
          # registered into libliggghts when it is loaded). Extra arguments go to liggghts.\n\
+         # Needs: apt-get install liggghts. In parallel: mpirun -np N ./run.sh\n\
          cd \"$(dirname \"$0\")\" || exit 1\n\
          exec env LD_PRELOAD=\"$PWD/libgrit_wcm.so${{LD_PRELOAD:+:$LD_PRELOAD}}\" liggghts -in {input} \"$@\"\n"
     );
@@ -46,4 +57,179 @@ pub fn export_deck(dir: &Path, name: &str, commands: &[String]) -> Result<PathBu
         std::fs::set_permissions(&launcher, std::fs::Permissions::from_mode(0o755)).map_err(|e| io("run.sh", e))?;
     }
     Ok(launcher)
+}
+
+/// `grit export liggghts CASE DIR`: the whole case as a standalone LIGGGHTS deck in `dir`
+/// (`in.<name>`, the data file, the STL meshes, libgrit_wcm.so, `run.sh`). The stages run as
+/// input-script loops with the same criteria as grit's driver, checked every
+/// [`super::stage::CHUNK`] steps; a max-steps guard prints why and stops with an error.
+/// Returns the launcher's path.
+pub fn export_case(case: &Case, dir: &Path) -> Result<PathBuf> {
+    let tr = Translation::new(case, "")?;
+    tr.write_files(dir)?;
+    let deck = case_deck(case, &tr)?;
+    let input = format!("in.{}", case.case.name);
+    std::fs::write(dir.join(&input), deck).map_err(|e| GritError::io(format!("When writing {input} in {}", dir.display()), e))?;
+    write_launcher(dir, &input)
+}
+
+/// The input script of [`export_case`].
+pub fn case_deck(case: &Case, tr: &Translation) -> Result<String> {
+    let chunk = super::stage::CHUNK;
+    let mut d = String::new();
+    let line = |d: &mut String, s: &str| {
+        d.push_str(s);
+        d.push('\n');
+    };
+    line(
+        &mut d,
+        &format!(
+            "# grit case '{}' for Debian's LIGGGHTS 3.8 with liggghts-ext (pair_style gran model wcm).\n\
+             # Written by `grit export liggghts`. Run: ./run.sh   (apt-get install liggghts)\n\
+             # Particles: {} (particles.data: the positions grit's generate stage gives for seed {}).\n\
+             # Stages: {}. Criteria are checked every {chunk} steps.",
+            case.case.name,
+            tr.particles.len(),
+            case.case.seed,
+            case.stages.iter().map(|s| s.name()).collect::<Vec<_>>().join(" > ")
+        ),
+    );
+    let ext_fix = format!("fix {EXTERNAL_FIX} ");
+    for c in &tr.setup {
+        if c.starts_with("thermo_style") || c.starts_with("thermo_modify") {
+            continue; // set with the monitors below
+        }
+        if c.starts_with(&ext_fix) {
+            line(&mut d, &format!("# (grit host forces, for the fluid coupling) {c}"));
+        } else {
+            line(&mut d, c);
+        }
+    }
+    let area = tr.sample.area;
+    let has_top = tr.top_z.is_some();
+    line(&mut d, "\n# monitors: RMS particle speed, top wall stress");
+    line(&mut d, "variable vsq atom vx*vx+vy*vy+vz*vz");
+    line(&mut d, "compute vsum all reduce sum v_vsq");
+    line(&mut d, "variable rms equal sqrt(c_vsum/atoms)");
+    if has_top && area > 0.0 {
+        line(&mut d, &format!("variable stress equal f_{}[3]/{}", id::TOP_MESH, num(area)));
+        line(&mut d, &format!("variable zt equal {}", num(tr.top_z.unwrap())));
+        line(&mut d, "thermo_style custom step atoms ke v_rms v_stress");
+    } else {
+        line(&mut d, "variable stress equal 0");
+        line(&mut d, "thermo_style custom step atoms ke v_rms");
+    }
+    line(&mut d, "thermo_modify lost error norm no");
+    let mut meshes = MeshWalls::after_setup(tr);
+    let dump = |d: &mut String, name: &str| {
+        d.push_str(&format!(
+            "dump d_{name} all custom 1 stage_{name}.dump id type radius x y z vx vy vz\nrun 0\nundump d_{name}\n"
+        ));
+    };
+    let guard = |d: &mut String, stage: &str, i: usize, what: &str| {
+        d.push_str(&format!(
+            "if \"{what}\" then \"print 'stage {stage} (stages[{i}]) reached its max_steps guard before its end criterion: raise stages[{i}].max_steps or relax the criterion'\" \"jump SELF stage_{stage}_reached_its_max_steps_guard\"\n"
+        ));
+    };
+    for (i, stage) in case.stages.iter().enumerate() {
+        let name = stage.name();
+        line(&mut d, &format!("\n# ---- stage {i}: {name}"));
+        match stage {
+            Stage::Generate { .. } => {
+                line(&mut d, "# the particles of particles.data (generated by grit without overlap)");
+            }
+            Stage::Settle { rest_speed, min_steps, max_steps } => {
+                line(&mut d, "variable n equal 0");
+                line(&mut d, &format!("label settle_{i}"));
+                line(&mut d, &format!("run {chunk}"));
+                line(&mut d, &format!("variable n equal ${{n}}+{chunk}"));
+                line(&mut d, &format!("if \"${{n}} >= {min_steps} && ${{rms}} < {}\" then \"jump SELF settle_{i}_done\"", num(*rest_speed)));
+                guard(&mut d, name, i, &format!("${{n}} >= {max_steps}"));
+                line(&mut d, &format!("jump SELF settle_{i}"));
+                line(&mut d, &format!("label settle_{i}_done"));
+                line(&mut d, "print \"settle: ${n} steps, RMS speed ${rms} m/s\"");
+            }
+            Stage::Consolidate { target_stress, tolerance, max_wall_speed, gain, rest_speed, hold_steps, max_steps } => {
+                if !has_top {
+                    return Err(GritError::invalid(format!("stages[{i}]"), "consolidate", "needs a container with a top wall"));
+                }
+                let servo = Servo { target_stress: *target_stress, max_wall_speed: *max_wall_speed, gain: *gain };
+                line(&mut d, "# stress servo on the top plate: v = -clamp(gain vmax (target - stress)/target) every step");
+                for c in meshes.top(TOP_PLATE_STL, "${zt}", TopKind::Servo { servo, area }) {
+                    line(&mut d, &c);
+                }
+                line(&mut d, &format!("variable err equal abs(({}-v_stress)/{})", num(*target_stress), num(*target_stress)));
+                line(&mut d, "variable n equal 0");
+                line(&mut d, "variable held equal 0");
+                line(&mut d, &format!("label consolidate_{i}"));
+                line(&mut d, &format!("run {chunk}"));
+                line(&mut d, &format!("variable n equal ${{n}}+{chunk}"));
+                line(
+                    &mut d,
+                    &format!(
+                        "if \"${{err}} < {} && ${{rms}} < {}\" then \"variable held equal ${{held}}+{chunk}\" else \"variable held equal 0\"",
+                        num(*tolerance),
+                        num(*rest_speed)
+                    ),
+                );
+                line(&mut d, &format!("if \"${{held}} >= {hold_steps}\" then \"jump SELF consolidate_{i}_done\""));
+                guard(&mut d, name, i, &format!("${{n}} >= {max_steps}"));
+                line(&mut d, &format!("jump SELF consolidate_{i}"));
+                line(&mut d, &format!("label consolidate_{i}_done"));
+                line(&mut d, &format!("variable zs equal f_{}[9]", id::TOP_MESH));
+                line(&mut d, "variable zt equal ${zs}");
+                line(&mut d, "print \"consolidate: ${n} steps, stress ${stress} Pa, top wall at ${zt} m\"");
+                line(&mut d, "# the plate at rest where the servo left it");
+                for c in meshes.top(TOP_PLATE_STL, "${zt}", TopKind::Static) {
+                    line(&mut d, &c);
+                }
+            }
+            Stage::Cement { relax_steps } => {
+                line(&mut d, "# cementation: every contact becomes a bond (breaks at point C); later contacts are Hertz");
+                line(&mut d, CEMENT_COMMAND);
+                if *relax_steps > 0 {
+                    line(&mut d, &format!("run {relax_steps}"));
+                }
+            }
+            Stage::Perforate { depth, relax_steps, max_steps } => {
+                let pen = case.penetrometer.as_ref().expect("validated: perforate needs a penetrometer");
+                let z0 = num(tr.sample.z_bottom);
+                line(&mut d, "# penetrometer from one r_max above the top plate down to the depth and out");
+                line(&mut d, &format!("variable pz0 equal ${{zt}}+{}", num(tr.r_max)));
+                match depth {
+                    Some(dp) => {
+                        line(&mut d, &format!("variable pz1a equal ${{zt}}-{}", num(*dp)));
+                        line(&mut d, &format!("variable pz1 equal (v_pz1a>{z0})*v_pz1a+(v_pz1a<={z0})*{z0}"));
+                    }
+                    None => line(&mut d, &format!("variable pz1 equal {z0}")),
+                }
+                line(&mut d, &format!("variable pen_n equal ceil((v_pz0-v_pz1)/({}*dt))", num(pen.speed)));
+                line(&mut d, &format!("variable pen_total equal 2*v_pen_n+{relax_steps}"));
+                guard(&mut d, name, i, &format!("${{pen_total}} > {max_steps}"));
+                let hole = TOP_HOLE_STL;
+                for c in meshes.top(hole, "${zt}", TopKind::Static) {
+                    line(&mut d, &c);
+                }
+                for c in meshes.penetrometer_insert(PENETROMETER_STL, "${pz0}", -pen.speed) {
+                    line(&mut d, &c);
+                }
+                line(&mut d, "run ${pen_n}");
+                dump(&mut d, "full_penetration");
+                for c in MeshWalls::penetrometer_speed(pen.speed) {
+                    line(&mut d, &c);
+                }
+                line(&mut d, "run ${pen_n}");
+                for c in meshes.penetrometer_remove() {
+                    line(&mut d, &c);
+                }
+                if *relax_steps > 0 {
+                    line(&mut d, &format!("run {relax_steps}"));
+                }
+            }
+            Stage::Run { steps } => line(&mut d, &format!("run {steps}")),
+        }
+        dump(&mut d, name);
+    }
+    line(&mut d, "\nprint \"grit deck done\"");
+    Ok(d)
 }

@@ -2,7 +2,7 @@
 //! worker process in chunks of steps, with the top wall servo and the penetrometer inside
 //! LIGGGHTS (see `translate`) and everything the outputs need pulled out after each chunk.
 //! `grit run` with `backend.dem = "liggghts"` comes here.
-use super::translate::{self, id, MeshWalls, TopKind, Translation, PENETROMETER_STL, TOP_HOLE_STL, TOP_PLATE_STL};
+use super::translate::{self, id, num, MeshWalls, TopKind, Translation, PENETROMETER_STL, TOP_HOLE_STL, TOP_PLATE_STL};
 use super::LiggghtsDem;
 use crate::case::Case;
 use crate::dem::contact::{hertz, jkr, ContactLaw};
@@ -244,7 +244,7 @@ impl StageBackend for LiggghtsStage {
         let Some(z) = self.top_z() else { return Ok(()) };
         match servo {
             Some(servo) => {
-                let c = self.meshes.top(&self.tr.file(TOP_PLATE_STL), TopKind::Servo { z, servo, area });
+                let c = self.meshes.top(&self.tr.file(TOP_PLATE_STL), &num(z), TopKind::Servo { servo, area });
                 self.commands(c)?;
                 self.servo = true;
             }
@@ -254,7 +254,7 @@ impl StageBackend for LiggghtsStage {
                 self.read_top()?;
                 let z = self.top_z().expect("checked above");
                 self.servo = false;
-                let c = self.meshes.top(&self.tr.file(TOP_PLATE_STL), TopKind::Static { z, hole: false });
+                let c = self.meshes.top(&self.tr.file(TOP_PLATE_STL), &num(z), TopKind::Static);
                 self.commands(c)?;
             }
         }
@@ -270,9 +270,9 @@ impl StageBackend for LiggghtsStage {
         if let Some(t) = &mut self.walls.top {
             t.hole_radius = hole_radius;
             let z = t.z;
-            c.extend(self.meshes.top(&self.tr.file(TOP_HOLE_STL), TopKind::Static { z, hole: true }));
+            c.extend(self.meshes.top(&self.tr.file(TOP_HOLE_STL), &num(z), TopKind::Static));
         }
-        c.extend(self.meshes.penetrometer_insert(&self.tr.file(PENETROMETER_STL), geometry.apex_z, geometry.v));
+        c.extend(self.meshes.penetrometer_insert(&self.tr.file(PENETROMETER_STL), &num(geometry.apex_z), geometry.v));
         self.commands(c)?;
         self.pen = Some((geometry.apex_z, geometry.v));
         Ok(())

@@ -192,7 +192,7 @@ impl Translation {
                 let hole = case.penetrometer.as_ref().map(|p| p.inradius / (PI / 8.0).cos()).unwrap_or(0.0);
                 files.push((TOP_HOLE_STL.into(), holed_plate_stl(hole, outer)));
             }
-            c.extend(MeshWalls::default().top(&path(TOP_PLATE_STL), TopKind::Static { z, hole: false }));
+            c.extend(MeshWalls::default().top(&path(TOP_PLATE_STL), &f(z), TopKind::Static));
         }
         if let Some(p) = &case.penetrometer {
             files.push((PENETROMETER_STL.into(), penetrometer_stl(p.inradius, p.tip_length, p.length)));
@@ -243,10 +243,15 @@ impl Translation {
 /// The top wall of the deck.
 #[derive(Clone, Copy, Debug)]
 pub enum TopKind {
-    /// A plate at rest at height z (with the penetrometer's hole).
-    Static { z: f64, hole: bool },
-    /// The servo-controlled plate starting at height z; `area` turns the stress into a force.
-    Servo { z: f64, servo: Servo, area: f64 },
+    /// A plate at rest.
+    Static,
+    /// The servo-controlled plate; `area` turns the stress into a force.
+    Servo { servo: Servo, area: f64 },
+}
+
+/// A number for a command, exact.
+pub fn num(x: f64) -> String {
+    f(x)
 }
 
 /// The mesh walls present (top plate, penetrometer) and the commands that change them.
@@ -291,22 +296,21 @@ impl MeshWalls {
         }
     }
 
-    /// (Re)place the top wall; `plate` is the STL path (the holed plate for `hole`).
-    pub fn top(&mut self, plate: &str, kind: TopKind) -> Vec<String> {
+    /// (Re)place the top wall at height `z` (a number or a `${variable}`); `plate` is the STL
+    /// path (the holed plate for the perforation).
+    pub fn top(&mut self, plate: &str, z: &str, kind: TopKind) -> Vec<String> {
         let mut c = Vec::new();
         self.unwall(&mut c);
         if self.top {
             c.push(format!("unfix {}", id::TOP_MESH));
         }
         c.push(match kind {
-            TopKind::Static { z, .. } => {
-                format!("fix {} all mesh/surface/stress file {plate} type 2 move 0 0 {}", id::TOP_MESH, f(z))
+            TopKind::Static => {
+                format!("fix {} all mesh/surface/stress file {plate} type 2 move 0 0 {z}", id::TOP_MESH)
             }
-            TopKind::Servo { z, servo, area } => format!(
-                "fix {} all mesh/surface/stress/servo file {plate} type 2 move 0 0 {} com 0 0 {} ctrlPV force axis 0 0 1 target_val {} vel_max {} kp {}",
+            TopKind::Servo { servo, area } => format!(
+                "fix {} all mesh/surface/stress/servo file {plate} type 2 move 0 0 {z} com 0 0 {z} ctrlPV force axis 0 0 1 target_val {} vel_max {} kp {}",
                 id::TOP_MESH,
-                f(z),
-                f(z),
                 f(-servo.target_stress * area),
                 f(servo.max_wall_speed),
                 f(servo.gain)
@@ -319,11 +323,11 @@ impl MeshWalls {
 
     /// The penetrometer (STL path `stl`, apex at the origin) in with its apex at `apex_z`,
     /// moving at `v` [m/s] (negative = down).
-    pub fn penetrometer_insert(&mut self, stl: &str, apex_z: f64, v: f64) -> Vec<String> {
+    pub fn penetrometer_insert(&mut self, stl: &str, apex_z: &str, v: f64) -> Vec<String> {
         let mut c = Vec::new();
         self.unwall(&mut c);
         c.push(format!("variable {} equal {}", id::PEN_SPEED, f(v)));
-        c.push(format!("fix {} all mesh/surface file {stl} type 2 move 0 0 {}", id::PEN_MESH, f(apex_z)));
+        c.push(format!("fix {} all mesh/surface file {stl} type 2 move 0 0 {apex_z}", id::PEN_MESH));
         c.push(format!(
             "fix {} all move/mesh mesh {} linear/variable v_grit_zero v_grit_zero v_{}",
             id::PEN_MOVE,

@@ -591,3 +591,93 @@ pub fn table(results: &[(TwoParticleCase, Trace, Comparison)], tol: f64) -> (Str
     }
     (s, ok)
 }
+
+impl TwoParticleCase {
+    /// The native kernel's case of this history: the same bodies and material, no gravity,
+    /// walls adhesive like the LIGGGHTS deck's (one atom type for particles and walls).
+    pub fn native_case(&self) -> crate::case::Case {
+        let m = &self.material;
+        let first = self.motion()[0];
+        let (container, list) = match self.geometry {
+            Geometry::ParticleParticle => (
+                "kind = \"none\"".to_string(),
+                format!(
+                    "{{ position = [0.0, 0.0, 0.0], radius = {:e} }},\n{{ position = [{:e}, {:e}, {:e}], radius = {:e} }}",
+                    self.r_i, first.x[0], first.x[1], first.x[2], self.r_j
+                ),
+            ),
+            Geometry::ParticleWall | Geometry::ParticleMesh => {
+                let e = 20.0 * self.r_j;
+                (
+                    format!("kind = \"box\"\nmin = [{:e}, {:e}, 0.0]\nmax = [{e:e}, {e:e}, {:e}]", -e, -e, 2.0 * e),
+                    format!("{{ position = [{:e}, {:e}, {:e}], radius = {:e} }}", first.x[0], first.x[1], first.x[2], self.r_j),
+                )
+            }
+        };
+        let text = format!(
+            "[case]\nname = \"two-particle-{}\"\n[material]\nyoungs_modulus = {:e}\npoisson_ratio = {}\ndensity = {:e}\nrestitution = {}\nfriction = {}\nsurface_energy = {:e}\n\
+             [particles]\nlist = [\n{list}\n]\n[container]\n{container}\n[dem]\ndt = {:e}\ngravity = [0.0, 0.0, 0.0]\nwall_adhesion = true\n[[stages]]\nkind = \"run\"\nsteps = 1\n",
+            self.name, m.youngs_modulus, m.poisson_ratio, m.density, m.restitution, m.friction, m.surface_energy, self.dt
+        );
+        crate::case::Case::from_toml(&text, "two_particle::native_case").expect("valid two-particle case")
+    }
+
+    /// The same prescribed history through grit's native kernel: every step the moving body
+    /// is put at its position with its velocity (as the worker does in LIGGGHTS) and
+    /// `NativeDem::compute_forces` evaluates the contact once, with the contact history.
+    /// The native wall history is internal, so wall states are -1 (not compared); the
+    /// forces tell.
+    pub fn run_native(&self) -> Result<Trace> {
+        use crate::dem::DemBackend;
+        let case = self.native_case();
+        let (mut dem, _, _) = crate::run::setup::native_from_case(&case)?;
+        dem.advance(0)?;
+        let pair = self.geometry == Geometry::ParticleParticle;
+        let moving_id = if pair { 1 } else { 0 };
+        let mut trace = Trace::default();
+        for s in self.motion() {
+            if s.cement_before {
+                dem.cement()?;
+            }
+            let p = &mut dem.particles;
+            let m = p.id.iter().position(|&q| q == moving_id).expect("moving body");
+            p.x[m] = s.x;
+            p.v[m] = s.v;
+            p.omega[m] = [0.0; 3];
+            if pair {
+                let i = p.id.iter().position(|&q| q == 0).expect("fixed body");
+                p.x[i] = [0.0; 3];
+                p.v[i] = [0.0; 3];
+                p.omega[i] = [0.0; 3];
+            }
+            dem.compute_forces();
+            let p = &dem.particles;
+            let m = p.id.iter().position(|&q| q == moving_id).expect("moving body");
+            let (xm, fm) = (p.x[m], p.f[m]);
+            let (delta, en) = if pair {
+                let i = p.id.iter().position(|&q| q == 0).expect("fixed body");
+                let d = [p.x[i][0] - xm[0], p.x[i][1] - xm[1], p.x[i][2] - xm[2]];
+                let r = norm(d);
+                (self.r_i + self.r_j - r, [d[0] / r, d[1] / r, d[2] / r])
+            } else {
+                (self.r_j - xm[2], [0.0, 0.0, -1.0])
+            };
+            let fn_m = dot(fm, en);
+            trace.delta.push(delta);
+            trace.f_normal.push(-fn_m);
+            trace.f_tangential.push([fm[0] - fn_m * en[0], fm[1] - fn_m * en[1], fm[2] - fn_m * en[2]]);
+            let state = if pair {
+                match dem.pair_state(0, 1).map(|(_, h)| h.state) {
+                    Some(crate::dem::contact::ContactState::Jkr) => 1,
+                    Some(crate::dem::contact::ContactState::Bond) => 2,
+                    Some(crate::dem::contact::ContactState::Hertz) => 3,
+                    _ => 0,
+                }
+            } else {
+                -1
+            };
+            trace.state.push(state);
+        }
+        Ok(trace)
+    }
+}
