@@ -4,7 +4,7 @@
 //! load, bond break at C and Hertz re-contact), particle-particle and particle-wall, to
 //! 1e-9 of the peak force, with the same contact state at every step.
 #![cfg(feature = "liggghts")]
-use grit::liggghts::two_particle::{compare, Law, TwoParticleCase};
+use grit::liggghts::two_particle::{compare, Geometry, Law, PenSpot, TwoParticleCase};
 
 fn dir() -> tempfile::TempDir {
     tempfile::tempdir().unwrap()
@@ -55,7 +55,9 @@ fn two_particle_histories_match_the_contact_law() {
                 assert!(f < 0.0 && (f - f_a).abs() < 0.2 * f_a.abs(), "{}: snap-in {f} vs {f_a}", case.name);
             }
         }
-        if !c.passes(1e-9) {
+        // the independent law assumes a plane; at the apex the contact normal turns as the
+        // body slides (tests/liggghts_validate.rs checks it against the native penetrometer)
+        if case.geometry != Geometry::ParticlePenetrometer(PenSpot::Apex) && !c.passes(1e-9) {
             failures.push(format!("{c:?}"));
         }
     }

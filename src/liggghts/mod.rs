@@ -8,6 +8,7 @@
 //!   with its message, the stage and the log tail instead of killing grit.
 //! - [`dem::LiggghtsDem`] implements [`crate::dem::DemBackend`].
 //! - [`two_particle`]: loading, unloading and pull-off histories for `grit validate liggghts`.
+pub mod bench;
 pub mod client;
 pub mod dem;
 pub mod export;

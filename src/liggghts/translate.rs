@@ -75,14 +75,27 @@ fn f(x: f64) -> String {
 
 impl Translation {
     pub fn new(case: &Case, dir: &str) -> Result<Translation> {
+        Translation::check_dir(dir)?;
+        let particles = particles_from_case(case)?;
+        Translation::with_particles(case, dir, particles, None)
+    }
+
+    fn check_dir(dir: &str) -> Result<()> {
         if dir.chars().any(char::is_whitespace) {
             return Err(GritError::Backend {
                 backend: "liggghts".into(),
                 message: format!("LIGGGHTS input cannot name files in '{dir}' (white space in the path); use another output folder"),
             });
         }
+        Ok(())
+    }
+
+    /// The same with a given particle state (ids, positions, velocities, radii) instead of
+    /// the case's initial one, and the top wall at `top` (default: the container height): the
+    /// bench runs LIGGGHTS on the native kernel's sample.
+    pub fn with_particles(case: &Case, dir: &str, particles: ParticleSet, top: Option<f64>) -> Result<Translation> {
+        Translation::check_dir(dir)?;
         let ts = time_step(case)?;
-        let particles = particles_from_case(case)?;
         if particles.fixed.iter().any(|&x| x) {
             return Err(GritError::invalid(
                 "particles.list[].fixed",
@@ -97,7 +110,7 @@ impl Translation {
         let margin = 2.0 * r_max;
         let top_z = match &case.container {
             Container::None => None,
-            c => Some(c.height()),
+            c => Some(top.unwrap_or(c.height())),
         };
         // Box: the container plus margins; up to the penetrometer's top at its start.
         let (lo, hi) = {
@@ -444,7 +457,7 @@ fn holed_plate_stl(hole: f64, outer: f64) -> String {
 /// The penetrometer of `dem::walls::Penetrometer` with its apex at the origin: octagonal
 /// pyramid (8 triangles) up to z = tip, prism of inradius r up to tip + length (split along z
 /// into near-square faces), closed on top. Face k has its outward normal at 45 k degrees.
-fn penetrometer_stl(inradius: f64, tip: f64, length: f64) -> String {
+pub fn penetrometer_stl(inradius: f64, tip: f64, length: f64) -> String {
     let rc = inradius / (PI / 8.0).cos();
     let side = 2.0 * inradius * (PI / 8.0).tan();
     let v = |k: usize, z: f64| {

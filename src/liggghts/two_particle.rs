@@ -33,6 +33,55 @@ pub enum Geometry {
     /// The same against a triangle mesh of the plane z = 0 (`fix mesh/surface`, the kind of
     /// wall a penetrometer is), the particle above the middle of one triangle.
     ParticleMesh,
+    /// Against the penetrometer: grit's STL mesh in LIGGGHTS, the analytic octagonal prism and
+    /// pyramid (`dem::walls::Penetrometer`) in the native kernel; loaded along the outward
+    /// normal at a spot of its surface, sliding along it.
+    ParticlePenetrometer(PenSpot),
+}
+
+/// Where on the penetrometer a history loads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PenSpot {
+    /// Middle of prism face 0 (normal +x).
+    Face,
+    /// The vertical edge between faces 0 and 1 (at 22.5 degrees), sliding along it.
+    Edge,
+    /// Centroid of pyramid face 0.
+    TipFace,
+    /// The apex, from below.
+    Apex,
+}
+
+/// The penetrometer of the two-body histories (the mini case's, scaled: r = 0.25 mm).
+pub const PEN_INRADIUS: f64 = 0.25e-3;
+pub const PEN_TIP: f64 = 0.357e-3;
+pub const PEN_LENGTH: f64 = 1.0e-3;
+/// Apex height of the two-body penetrometer.
+pub const PEN_APEX_Z: f64 = -0.8e-3;
+
+fn unit(a: [f64; 3]) -> [f64; 3] {
+    let l = norm(a);
+    [a[0] / l, a[1] / l, a[2] / l]
+}
+
+/// Point on the wall's surface, outward normal (towards the particle), sliding direction.
+pub fn wall_frame(g: Geometry) -> Option<([f64; 3], [f64; 3], [f64; 3])> {
+    let (r, tip, a) = (PEN_INRADIUS, PEN_TIP, PEN_APEX_Z);
+    Some(match g {
+        Geometry::ParticleParticle => return None,
+        Geometry::ParticleWall => ([0.0; 3], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]),
+        Geometry::ParticleMesh => ([MESH_SPOT[0], MESH_SPOT[1], 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]),
+        Geometry::ParticlePenetrometer(spot) => match spot {
+            PenSpot::Face => ([r, 0.0, a + tip + 0.5 * PEN_LENGTH], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+            PenSpot::Edge => {
+                let (c, s) = ((PI / 8.0).cos(), (PI / 8.0).sin());
+                let rc = r / c;
+                ([rc * c, rc * s, a + tip + 0.5 * PEN_LENGTH], [c, s, 0.0], [0.0, 0.0, 1.0])
+            }
+            PenSpot::TipFace => ([2.0 * r / 3.0, 0.0, a + 2.0 * tip / 3.0], unit([tip, 0.0, -r]), [0.0, 1.0, 0.0]),
+            PenSpot::Apex => ([0.0, 0.0, a], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]),
+        },
+    })
 }
 
 /// Where the mesh-wall particle sits in the plane (inside one of the two triangles).
@@ -131,12 +180,17 @@ impl TwoParticleCase {
     /// particle-wall.
     pub fn standard_set() -> Vec<TwoParticleCase> {
         let mut v = Vec::new();
-        for geometry in [Geometry::ParticleParticle, Geometry::ParticleWall, Geometry::ParticleMesh] {
+        let pens = [PenSpot::Face, PenSpot::Edge, PenSpot::TipFace, PenSpot::Apex].map(Geometry::ParticlePenetrometer);
+        for geometry in [Geometry::ParticleParticle, Geometry::ParticleWall, Geometry::ParticleMesh].into_iter().chain(pens) {
             for law in [Law::Hertz, Law::Jkr, Law::Wcm] {
                 let g = match geometry {
                     Geometry::ParticleParticle => "pp",
                     Geometry::ParticleWall => "pw",
                     Geometry::ParticleMesh => "pm",
+                    Geometry::ParticlePenetrometer(PenSpot::Face) => "pen-face",
+                    Geometry::ParticlePenetrometer(PenSpot::Edge) => "pen-edge",
+                    Geometry::ParticlePenetrometer(PenSpot::TipFace) => "pen-tip",
+                    Geometry::ParticlePenetrometer(PenSpot::Apex) => "pen-apex",
                 };
                 let l = match law {
                     Law::Hertz => "hertz",
@@ -167,7 +221,7 @@ impl TwoParticleCase {
     pub fn r_eff(&self) -> f64 {
         match self.geometry {
             Geometry::ParticleParticle => self.r_i * self.r_j / (self.r_i + self.r_j),
-            Geometry::ParticleWall | Geometry::ParticleMesh => self.r_j,
+            _ => self.r_j,
         }
     }
 
@@ -208,16 +262,22 @@ impl TwoParticleCase {
                 t += self.dt;
                 let tangential = self.slide * t;
                 // d(delta)/dt = sign * speed; the moving body retreats as delta grows
-                let (x, v) = match self.geometry {
-                    Geometry::ParticleParticle => (
+                let (x, v) = match wall_frame(self.geometry) {
+                    None => (
                         [self.r_i + self.r_j - delta, tangential, 0.0],
                         [-sign * self.speed, self.slide, 0.0],
                     ),
-                    Geometry::ParticleWall => ([tangential, 0.0, self.r_j - delta], [self.slide, 0.0, -sign * self.speed]),
-                    Geometry::ParticleMesh => (
-                        [MESH_SPOT[0] + tangential, MESH_SPOT[1], self.r_j - delta],
-                        [self.slide, 0.0, -sign * self.speed],
-                    ),
+                    Some((p, n, t)) => {
+                        let h = self.r_j - delta;
+                        (
+                            [p[0] + t[0] * tangential + n[0] * h, p[1] + t[1] * tangential + n[1] * h, p[2] + t[2] * tangential + n[2] * h],
+                            [
+                                t[0] * self.slide - n[0] * sign * self.speed,
+                                t[1] * self.slide - n[1] * sign * self.speed,
+                                t[2] * self.slide - n[2] * sign * self.speed,
+                            ],
+                        )
+                    }
                 };
                 out.push(Step {
                     x,
@@ -240,7 +300,7 @@ impl TwoParticleCase {
             "communicate single vel yes",
             "units si",
             "hard_particles yes",
-            "region domain block -0.001 0.001 -0.001 0.001 -0.001 0.001 units box",
+            "region domain block -0.0012 0.0012 -0.0012 0.0012 -0.0012 0.0012 units box",
             "create_box 1 domain",
             "neighbor 2e-5 bin",
             "neigh_modify delay 0",
@@ -264,14 +324,21 @@ impl TwoParticleCase {
                 c.push(format!("set atom 1 diameter {:.17e} density {}", 2.0 * self.r_i, m.density));
                 c.push(format!("set atom 2 diameter {:.17e} density {}", 2.0 * self.r_j, m.density));
             }
-            Geometry::ParticleWall | Geometry::ParticleMesh => {
+            g => {
                 c.push(format!("create_atoms 1 single {:.17e} {:.17e} {:.17e} units box", first.x[0], first.x[1], first.x[2]));
                 c.push(format!("set atom 1 diameter {:.17e} density {}", 2.0 * self.r_j, m.density));
-                if self.geometry == Geometry::ParticleWall {
-                    c.push("fix wall all wall/gran model wcm tangential wcm primitive type 1 zplane 0.0".into());
-                } else {
-                    c.push("fix plane all mesh/surface file PLANE_STL type 1 verbose no".into());
-                    c.push("fix wall all wall/gran model wcm tangential wcm mesh n_meshes 1 meshes plane".into());
+                match g {
+                    Geometry::ParticleWall => {
+                        c.push("fix wall all wall/gran model wcm tangential wcm primitive type 1 zplane 0.0".into())
+                    }
+                    Geometry::ParticleMesh => {
+                        c.push("fix plane all mesh/surface file PLANE_STL type 1 verbose no".into());
+                        c.push("fix wall all wall/gran model wcm tangential wcm mesh n_meshes 1 meshes plane".into());
+                    }
+                    _ => {
+                        c.push(format!("fix plane all mesh/surface file PEN_STL type 1 verbose no move 0 0 {PEN_APEX_Z:e}"));
+                        c.push("fix wall all wall/gran model wcm tangential wcm mesh n_meshes 1 meshes plane".into());
+                    }
                 }
             }
         }
@@ -286,14 +353,21 @@ impl TwoParticleCase {
         w.stage = format!("two-particle {}", self.name);
         let stl = dir.join(format!("{}-plane.stl", self.name));
         std::fs::write(&stl, plane_stl(MESH_HALF)).map_err(|e| GritError::io(format!("When writing {}", stl.display()), e))?;
-        let cmds: Vec<String> = self.commands().into_iter().map(|c| c.replace("PLANE_STL", &stl.display().to_string())).collect();
+        let pen = dir.join(format!("{}-penetrometer.stl", self.name));
+        std::fs::write(&pen, super::translate::penetrometer_stl(PEN_INRADIUS, PEN_TIP, PEN_LENGTH))
+            .map_err(|e| GritError::io(format!("When writing {}", pen.display()), e))?;
+        let cmds: Vec<String> = self
+            .commands()
+            .into_iter()
+            .map(|c| c.replace("PLANE_STL", &stl.display().to_string()).replace("PEN_STL", &pen.display().to_string()))
+            .collect();
         w.commands(&cmds)?;
         let motion = self.motion();
         let (move_tag, record, wall_fix) = match self.geometry {
             Geometry::ParticleParticle => (2, vec![2, 1], ""),
             Geometry::ParticleWall => (1, vec![1], "wall"),
             // the mesh history has no state look-up: the forces tell
-            Geometry::ParticleMesh => (1, vec![1], ""),
+            Geometry::ParticleMesh | Geometry::ParticlePenetrometer(_) => (1, vec![1], ""),
         };
         let mut trace = Trace::default();
         // one trace request per stretch between cementations
@@ -322,7 +396,10 @@ impl TwoParticleCase {
                         let r = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
                         (self.r_i + self.r_j - r, [d[0] / r, d[1] / r, d[2] / r])
                     }
-                    Geometry::ParticleWall | Geometry::ParticleMesh => (self.r_j - xm[2], [0.0, 0.0, -1.0]),
+                    g => {
+                        let (p, n, _) = wall_frame(g).expect("a wall");
+                        (self.r_j - dot([xm[0] - p[0], xm[1] - p[1], xm[2] - p[2]], n), [-n[0], -n[1], -n[2]])
+                    }
                 };
                 // force on the moving body is -Fn en_(fixed->moving)... = +Fn along -en here
                 let fn_m = fm[0] * en[0] + fm[1] * en[1] + fm[2] * en[2];
@@ -348,7 +425,7 @@ impl TwoParticleCase {
                 let (mi, mj) = (self.mass(self.r_i), self.mass(self.r_j));
                 mi * mj / (mi + mj)
             }
-            Geometry::ParticleWall | Geometry::ParticleMesh => self.mass(self.r_j),
+            _ => self.mass(self.r_j),
         };
         let le = m.restitution.ln();
         let beta = le / (le * le + PI * PI).sqrt();
@@ -370,7 +447,11 @@ impl TwoParticleCase {
                     let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
                     (self.r_i + self.r_j - dist, [d[0] / dist, d[1] / dist, d[2] / dist], s.v)
                 }
-                Geometry::ParticleWall | Geometry::ParticleMesh => (self.r_j - s.x[2], [0.0, 0.0, -1.0], s.v),
+                g => {
+                    let (p, n, _) = wall_frame(g).expect("a wall");
+                    let h = dot([s.x[0] - p[0], s.x[1] - p[1], s.x[2] - p[2]], n);
+                    (self.r_j - h, [-n[0], -n[1], -n[2]], s.v)
+                }
             };
             // relative velocity of the moving body w.r.t. the fixed one; approach: vn > 0
             let vn = vrel[0] * n[0] + vrel[1] * n[1] + vrel[2] * n[2];
@@ -606,6 +687,10 @@ impl TwoParticleCase {
                     self.r_i, first.x[0], first.x[1], first.x[2], self.r_j
                 ),
             ),
+            Geometry::ParticlePenetrometer(_) => (
+                "kind = \"none\"".to_string(),
+                format!("{{ position = [{:e}, {:e}, {:e}], radius = {:e} }}", first.x[0], first.x[1], first.x[2], self.r_j),
+            ),
             Geometry::ParticleWall | Geometry::ParticleMesh => {
                 let e = 20.0 * self.r_j;
                 (
@@ -631,6 +716,14 @@ impl TwoParticleCase {
         use crate::dem::DemBackend;
         let case = self.native_case();
         let (mut dem, _, _) = crate::run::setup::native_from_case(&case)?;
+        if let Geometry::ParticlePenetrometer(_) = self.geometry {
+            dem.walls.penetrometer = Some(crate::dem::walls::Penetrometer {
+                inradius: PEN_INRADIUS,
+                tip_length: PEN_TIP,
+                apex_z: PEN_APEX_Z,
+                v: 0.0,
+            });
+        }
         dem.advance(0)?;
         let pair = self.geometry == Geometry::ParticleParticle;
         let moving_id = if pair { 1 } else { 0 };
@@ -660,7 +753,8 @@ impl TwoParticleCase {
                 let r = norm(d);
                 (self.r_i + self.r_j - r, [d[0] / r, d[1] / r, d[2] / r])
             } else {
-                (self.r_j - xm[2], [0.0, 0.0, -1.0])
+                let (p, n, _) = wall_frame(self.geometry).expect("a wall");
+                (self.r_j - dot([xm[0] - p[0], xm[1] - p[1], xm[2] - p[2]], n), [-n[0], -n[1], -n[2]])
             };
             let fn_m = dot(fm, en);
             trace.delta.push(delta);

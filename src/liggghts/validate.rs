@@ -143,6 +143,11 @@ pub struct SampleRun {
 }
 
 fn run_sample(case: &Case, out: &Path) -> Result<SampleRun> {
+    // the case as a file, to rerun one by hand with `grit run`
+    std::fs::create_dir_all(out).map_err(|e| GritError::io(format!("When creating {}", out.display()), e))?;
+    let toml = toml::to_string(case).expect("a case serialises");
+    let p = out.join("case.toml");
+    std::fs::write(&p, toml).map_err(|e| GritError::io(format!("When writing {}", p.display()), e))?;
     let t0 = std::time::Instant::now();
     let opts = RunOptions { out: out.to_path_buf(), threads: 1, progress: false };
     let summary = crate::run::run(case, &format!("grit validate liggghts ({})", case.backend.dem), &opts)?;
