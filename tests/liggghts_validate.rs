@@ -19,7 +19,7 @@ fn two_body_histories_native_vs_liggghts() {
 #[test]
 fn ci_sample_statistics_within_the_native_seed_spread() {
     let d = tempfile::tempdir().unwrap();
-    let (na, nb, lig) = sample_runs(SampleSize::Ci, d.path()).unwrap();
+    let (native, lig) = sample_runs(SampleSize::Ci, d.path()).unwrap();
     // the LIGGGHTS run wrote what a native run writes
     let out = d.path().join("liggghts-seed1");
     for f in ["summary.json", "rings.csv", "case.toml", "liggghts/log.liggghts"] {
@@ -33,9 +33,10 @@ fn ci_sample_statistics_within_the_native_seed_spread() {
     let stages: Vec<&str> = summary["stages"].as_array().unwrap().iter().map(|s| s["stage"].as_str().unwrap()).collect();
     assert_eq!(stages, ["generate", "settle", "consolidate", "cement", "perforate"]);
     // same initial state on both backends
-    assert_eq!(na.summary.stages[0].porosity, lig.summary.stages[0].porosity);
-    let stats = sample_statistics(&na, &nb, &lig);
-    let (report, table) = sample_report(&stats, [&na, &nb, &lig]);
+    assert_eq!(native[0].summary.stages[0].porosity, lig.summary.stages[0].porosity);
+    let stats = sample_statistics(&native, &lig);
+    assert_eq!(stats.len(), 3 * 4 * 2);
+    let (report, table) = sample_report(&stats, &native, &lig);
     println!("{table}\n{report}");
     assert!(report.passed(), "{table}");
 }

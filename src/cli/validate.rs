@@ -62,9 +62,9 @@ fn liggghts(a: &ValidateArgs) -> Result<()> {
     };
     if let Some(size) = size {
         let t1 = std::time::Instant::now();
-        let (na, nb, lig) = v::sample_runs(size, &dir.join("sample"))?;
-        let stats = v::sample_statistics(&na, &nb, &lig);
-        let (rb, tb) = v::sample_report(&stats, [&na, &nb, &lig]);
+        let (native, lig) = v::sample_runs(size, &dir.join("sample"))?;
+        let stats = v::sample_statistics(&native, &lig);
+        let (rb, tb) = v::sample_report(&stats, &native, &lig);
         println!("{tb}");
         println!("{rb}\n({:.1} s)", t1.elapsed().as_secs_f64());
         ok &= rb.passed();

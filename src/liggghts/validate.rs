@@ -5,15 +5,20 @@
 //!     step in both codes: normal and tangential force histories must agree to 1e-9 of their
 //!     peak, with the same contact state at every step.
 //! (b) A small sample (a reduced copy of cases/mini/perforation.toml) through settle,
-//!     consolidate, cement and perforate on both backends, from the same generated state.
-//!     The runs are chaotic, so statistics are compared: bulk and per-ring porosity, mean N_b,
-//!     N_c, coordination number, per-ring N_b after the perforation. The yardstick is the
-//!     spread between two native runs of different seeds: for each kind of statistic the RMS
-//!     of (native seed A - native seed B) over its stages or rings, s; LIGGGHTS (seed A) must be
-//!     within 3 s of native seed A. If both backends were statistically equivalent and their
-//!     difference as large as a seed change, |LIGGGHTS - native| / s would be a t-like
-//!     variable, beyond 3 a few % of the time per statistic; sharing the initial state makes
-//!     the backends closer than two seeds, so 3 s is not loose.
+//!     consolidate, cement and perforate on both backends, LIGGGHTS from the same generated
+//!     state as native seed A. The runs are chaotic, so statistics are compared: per ring and
+//!     over the sample, porosity, mean N_b, mean N_c and coordination number N_t, at the end
+//!     of the consolidate, cement and perforate stages. The yardstick is the seed spread of
+//!     the native kernel: native seeds A, B, C give, for each statistic and stage, the RMS
+//!     over the rings of the pairwise seed differences, s (2 degrees of freedom per ring).
+//!     - Rings: RMS over the rings of (LIGGGHTS - native A) <= 3 s. If LIGGGHTS were just
+//!       another seed this ratio squared would be F-distributed (n_rings, 2 n_rings degrees of
+//!       freedom): 9 is beyond its 99.9 % point for the 6 rings of the CI sample, so a pass is
+//!       not luck and a fail is a real difference, not bad luck.
+//!     - Over the sample: |LIGGGHTS - native A| <= 3 s sqrt(sum_k w_k^2), the ring spread
+//!       carried to the particle-weighted (volume-weighted for porosity) mean over rings, as
+//!       if rings were independent.
+//!     Sharing the initial state only brings the two backends closer than two seeds.
 use super::two_particle::{compare, Comparison, TwoParticleCase};
 use crate::case::{Case, Container, Stage};
 use crate::error::{GritError, Result};
@@ -87,9 +92,11 @@ impl SampleSize {
 
 /// The sample of (b): cases/mini/perforation.toml with every class count times `scale` and
 /// the cylinder scaled by scale^(1/3) in diameter and height (same shape, same particle sizes,
-/// same penetrometer). Servo settings suited to the smaller sample (gain 1, 0.5 m/s) and a
-/// 4 m/s penetrometer keep both kernels in their stable range; settle and consolidation criteria
-/// as in the mini case, relaxed a little for the small sample.
+/// same penetrometer). Servo settings suited to the smaller sample (gain 1, 0.5 m/s: the mini
+/// case's gain 4 at 2 m/s does not settle on 1 MPa in 600 000 steps), a 4 m/s penetrometer
+/// pushed to half the container height (all the way to the bottom plate it crushes the
+/// grains under its tip: overlaps beyond 0.1 r in the native watchdog), settle and
+/// consolidation criteria relaxed a little for the small sample.
 pub fn sample_case(scale: f64, seed: u64, backend: &str) -> Case {
     let mut c = Case::embedded_default();
     c.case.name = format!("liggghts-sample-{scale}-seed{seed}-{backend}");
@@ -108,6 +115,7 @@ pub fn sample_case(scale: f64, seed: u64, backend: &str) -> Case {
     if let Some(p) = &mut c.penetrometer {
         p.speed = 4.0;
     }
+    let height = c.container.height();
     for s in &mut c.stages {
         match s {
             Stage::Generate { fill_height, .. } => *fill_height *= l,
@@ -124,7 +132,10 @@ pub fn sample_case(scale: f64, seed: u64, backend: &str) -> Case {
                 *max_steps = 400_000;
             }
             Stage::Cement { relax_steps } => *relax_steps = 2000,
-            Stage::Perforate { relax_steps, .. } => *relax_steps = 1000,
+            Stage::Perforate { relax_steps, depth, .. } => {
+                *relax_steps = 1000;
+                *depth = Some(0.5 * height);
+            }
             _ => {}
         }
     }
@@ -133,12 +144,23 @@ pub fn sample_case(scale: f64, seed: u64, backend: &str) -> Case {
     c
 }
 
-/// One run of (b): the summary and the ring rows at the end of each stage.
+/// Ring values at the end of a stage (from rings.csv).
+#[derive(Clone, Debug, Default)]
+pub struct Ring {
+    pub count: f64,
+    /// Annulus area over the full disc's [-] (volume weight).
+    pub area_fraction: f64,
+    pub porosity: f64,
+    pub n_b: f64,
+    pub n_c: f64,
+    pub n_t: f64,
+}
+
+/// One run of (b): the summary and the rings at the end of each stage.
 #[derive(Clone, Debug)]
 pub struct SampleRun {
     pub summary: RunSummary,
-    /// (stage, ring porosity, ring N_b) per ring at the stage's end.
-    pub rings: Vec<(String, Vec<f64>, Vec<f64>)>,
+    pub rings: Vec<(String, Vec<Ring>)>,
     pub wall_s: f64,
 }
 
@@ -154,132 +176,180 @@ fn run_sample(case: &Case, out: &Path) -> Result<SampleRun> {
     let wall_s = t0.elapsed().as_secs_f64();
     let path = out.join("rings.csv");
     let text = std::fs::read_to_string(&path).map_err(|e| GritError::io(format!("When reading {}", path.display()), e))?;
-    let mut rings: Vec<(String, Vec<f64>, Vec<f64>)> = Vec::new();
+    let mut rings: Vec<(String, Vec<Ring>)> = Vec::new();
     for l in text.lines().skip(1) {
         let c: Vec<&str> = l.split(',').collect();
         if c.len() < 11 || c[2] != "end" {
             continue;
         }
-        let (por, nb) = (c[7].parse().unwrap_or(f64::NAN), c[8].parse().unwrap_or(f64::NAN));
+        let v = |i: usize| c[i].parse::<f64>().unwrap_or(f64::NAN);
+        let ring = Ring { count: v(6), area_fraction: v(5) * v(5) - v(4) * v(4), porosity: v(7), n_b: v(8), n_c: v(9), n_t: v(10) };
         match rings.last_mut() {
-            Some(r) if r.0 == c[1] => {
-                r.1.push(por);
-                r.2.push(nb);
-            }
-            _ => rings.push((c[1].to_string(), vec![por], vec![nb])),
+            Some(r) if r.0 == c[1] => r.1.push(ring),
+            _ => rings.push((c[1].to_string(), vec![ring])),
+        }
+    }
+    for (_, rs) in &mut rings {
+        let total: f64 = rs.iter().map(|r| r.area_fraction).sum();
+        for r in rs.iter_mut() {
+            r.area_fraction /= total;
         }
     }
     Ok(SampleRun { summary, rings, wall_s })
 }
 
-/// The three runs of (b): native seeds A and B and LIGGGHTS seed A (LIGGGHTS in its worker
-/// process alongside the native runs).
-pub fn sample_runs(size: SampleSize, dir: &Path) -> Result<(SampleRun, SampleRun, SampleRun)> {
+/// Native seeds of (b); LIGGGHTS runs the first.
+pub const SEEDS: [u64; 3] = [1, 2, 3];
+
+/// The runs of (b): native seeds A, B, C (in a thread, one after the other) and LIGGGHTS seed
+/// A (in its worker process) at the same time.
+pub fn sample_runs(size: SampleSize, dir: &Path) -> Result<(Vec<SampleRun>, SampleRun)> {
     let scale = size.scale();
-    let (a, b) = (1, 2);
-    let native_dir = |s: u64| dir.join(format!("native-seed{s}"));
-    let (na, nb) = (native_dir(a), native_dir(b));
-    let native = std::thread::spawn(move || -> Result<(SampleRun, SampleRun)> {
-        let ra = run_sample(&sample_case(scale, a, "native"), &na)?;
-        let rb = run_sample(&sample_case(scale, b, "native"), &nb)?;
-        Ok((ra, rb))
+    let dirs: Vec<(u64, PathBuf)> = SEEDS.iter().map(|&s| (s, dir.join(format!("native-seed{s}")))).collect();
+    let native = std::thread::spawn(move || -> Result<Vec<SampleRun>> {
+        dirs.iter().map(|(s, d)| run_sample(&sample_case(scale, *s, "native"), d)).collect()
     });
+    let a = SEEDS[0];
     let lig = run_sample(&sample_case(scale, a, "liggghts"), &dir.join(format!("liggghts-seed{a}")));
-    let native = native.join().map_err(|_| GritError::Backend { backend: "native".into(), message: "the native run panicked".into() })?;
-    let (ra, rb) = native?;
-    Ok((ra, rb, lig?))
+    let native = native.join().map_err(|_| GritError::Backend { backend: "native".into(), message: "the native runs panicked".into() })?;
+    Ok((native?, lig?))
 }
 
-/// One statistic of (b).
+/// One check of (b).
 #[derive(Clone, Debug)]
 pub struct Statistic {
     pub kind: &'static str,
-    pub at: String,
-    pub native_a: f64,
-    pub native_b: f64,
+    pub stage: String,
+    /// "rings (RMS)" or "sample".
+    pub scope: &'static str,
+    /// Native seed A, B, C values (sample means; for rings the RMS of seed A's ring values).
+    pub native: Vec<f64>,
     pub liggghts: f64,
+    /// |LIGGGHTS - native A| (sample) or RMS over rings of it.
+    pub diff: f64,
+    /// Native seed spread s (ring RMS of pairwise differences), and the tolerance.
+    pub spread: f64,
     pub tolerance: f64,
 }
 
 impl Statistic {
-    pub fn diff(&self) -> f64 {
-        (self.liggghts - self.native_a).abs()
-    }
     pub fn passes(&self) -> bool {
-        self.diff() <= self.tolerance
+        self.diff <= self.tolerance
     }
 }
 
-/// The statistics of (b) with their tolerances (3 x the pooled native seed spread per kind).
-pub fn sample_statistics(na: &SampleRun, nb: &SampleRun, lig: &SampleRun) -> Vec<Statistic> {
-    let mut stats: Vec<Statistic> = Vec::new();
-    let stage = |r: &SampleRun, name: &str| r.summary.stages.iter().find(|s| s.stage == name).cloned();
-    let mut push = |kind: &'static str, at: String, v: [f64; 3]| {
-        stats.push(Statistic { kind, at, native_a: v[0], native_b: v[1], liggghts: v[2], tolerance: 0.0 });
-    };
-    for name in ["settle", "consolidate", "cement", "perforate"] {
-        let (Some(a), Some(b), Some(l)) = (stage(na, name), stage(nb, name), stage(lig, name)) else { continue };
-        let mean = |s: &crate::run::StageSummary, n: u64| 2.0 * n as f64 / s.particles.max(1) as f64;
-        if name != "settle" {
-            push("bulk porosity", name.into(), [a.porosity, b.porosity, l.porosity]);
-        }
-        if name == "cement" || name == "perforate" {
-            push("mean N_b", name.into(), [mean(&a, a.bonds), mean(&b, b.bonds), mean(&l, l.bonds)]);
-        }
-        push("mean N_c", name.into(), [mean(&a, a.contacts), mean(&b, b.contacts), mean(&l, l.contacts)]);
-        push("coordination number", name.into(), [a.coordination_number, b.coordination_number, l.coordination_number]);
+const KINDS: [&str; 4] = ["porosity", "N_b", "N_c", "N_t (coordination)"];
+
+fn value(kind: &str, r: &Ring) -> f64 {
+    match kind {
+        "porosity" => r.porosity,
+        "N_b" => r.n_b,
+        "N_c" => r.n_c,
+        _ => r.n_t,
     }
-    let rings = |r: &SampleRun, name: &str| r.rings.iter().find(|x| x.0 == name).cloned();
-    for (name, kind, which) in [("consolidate", "ring porosity", 1), ("perforate", "ring porosity", 1), ("perforate", "ring N_b", 2)] {
-        let (Some(a), Some(b), Some(l)) = (rings(na, name), rings(nb, name), rings(lig, name)) else { continue };
-        let pick = |x: &(String, Vec<f64>, Vec<f64>)| if which == 1 { x.1.clone() } else { x.2.clone() };
-        let (a, b, l) = (pick(&a), pick(&b), pick(&l));
-        for k in 0..a.len().min(b.len()).min(l.len()) {
-            push(kind, format!("{name}, ring {}", k + 1), [a[k], b[k], l[k]]);
+}
+
+/// The checks of (b).
+pub fn sample_statistics(native: &[SampleRun], lig: &SampleRun) -> Vec<Statistic> {
+    let mut out = Vec::new();
+    let rings_of = |r: &SampleRun, stage: &str| r.rings.iter().find(|x| x.0 == stage).map(|x| x.1.clone());
+    for stage in ["consolidate", "cement", "perforate"] {
+        let Some(l) = rings_of(lig, stage) else { continue };
+        let nat: Vec<Vec<Ring>> = native.iter().filter_map(|r| rings_of(r, stage)).collect();
+        if nat.len() < 2 {
+            continue;
+        }
+        let nr = nat.iter().map(|n| n.len()).min().unwrap_or(0).min(l.len());
+        for kind in KINDS {
+            let v = |rs: &[Ring], k: usize| value(kind, &rs[k]);
+            // native spread: RMS over rings and seed pairs
+            let (mut sum, mut n) = (0.0, 0usize);
+            for a in 0..nat.len() {
+                for b in a + 1..nat.len() {
+                    for k in 0..nr {
+                        sum += (v(&nat[a], k) - v(&nat[b], k)).powi(2);
+                        n += 1;
+                    }
+                }
+            }
+            let spread = (sum / n.max(1) as f64).sqrt();
+            let rms = |x: &[Ring], y: &[Ring]| ((0..nr).map(|k| (v(x, k) - v(y, k)).powi(2)).sum::<f64>() / nr.max(1) as f64).sqrt();
+            let ring_rms = |x: &[Ring]| ((0..nr).map(|k| v(x, k).powi(2)).sum::<f64>() / nr.max(1) as f64).sqrt();
+            out.push(Statistic {
+                kind,
+                stage: stage.into(),
+                scope: "rings (RMS)",
+                native: nat.iter().map(|n| ring_rms(n)).collect(),
+                liggghts: ring_rms(&l),
+                diff: rms(&l, &nat[0]),
+                spread,
+                tolerance: SPREAD_FACTOR * spread,
+            });
+            // the sample mean over the rings, weights from native A's rings
+            let w: Vec<f64> = if kind == "porosity" {
+                nat[0][..nr].iter().map(|r| r.area_fraction).collect()
+            } else {
+                let total: f64 = nat[0][..nr].iter().map(|r| r.count).sum();
+                nat[0][..nr].iter().map(|r| r.count / total.max(1.0)).collect()
+            };
+            let mean = |x: &[Ring]| (0..nr).map(|k| w[k] * v(x, k)).sum::<f64>();
+            let carry = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+            out.push(Statistic {
+                kind,
+                stage: stage.into(),
+                scope: "sample",
+                native: nat.iter().map(|n| mean(n)).collect(),
+                liggghts: mean(&l),
+                diff: (mean(&l) - mean(&nat[0])).abs(),
+                spread: spread * carry,
+                tolerance: SPREAD_FACTOR * spread * carry,
+            });
         }
     }
-    // pooled spread per kind
-    let mut kinds: Vec<&'static str> = Vec::new();
-    for s in &stats {
-        if !kinds.contains(&s.kind) {
-            kinds.push(s.kind);
-        }
-    }
-    for kind in kinds {
-        let d: Vec<f64> = stats.iter().filter(|s| s.kind == kind).map(|s| s.native_a - s.native_b).collect();
-        let spread = (d.iter().map(|x| x * x).sum::<f64>() / d.len().max(1) as f64).sqrt();
-        for s in stats.iter_mut().filter(|s| s.kind == kind) {
-            s.tolerance = SPREAD_FACTOR * spread;
-        }
-    }
-    stats
+    out
 }
 
 /// The table and checks of (b).
-pub fn sample_report(stats: &[Statistic], runs: [&SampleRun; 3]) -> (Report, String) {
-    let mut r = Report::new("grit validate liggghts (b): sample statistics, LIGGGHTS vs native (same seed), tolerance 3 x native seed spread");
+pub fn sample_report(stats: &[Statistic], native: &[SampleRun], lig: &SampleRun) -> (Report, String) {
+    let mut r = Report::new("grit validate liggghts (b): sample statistics, LIGGGHTS vs native seed A, tolerance 3 x native seed spread");
     let mut t = format!(
-        "{:<20} {:<22} {:>11} {:>11} {:>11} {:>10} {:>10}  {}\n",
-        "statistic", "at", "native A", "native B", "liggghts A", "|lig - A|", "tolerance", ""
+        "{:<19} {:<12} {:<12} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>10}  {}
+",
+        "statistic", "stage", "scope", "native A", "native B", "native C", "liggghts", "|lig - A|", "spread s", "tolerance", ""
     );
     for s in stats {
+        let n = |i: usize| s.native.get(i).copied().unwrap_or(f64::NAN);
         t += &format!(
-            "{:<20} {:<22} {:>11.5} {:>11.5} {:>11.5} {:>10.2e} {:>10.2e}  {}\n",
+            "{:<19} {:<12} {:<12} {:>9.4} {:>9.4} {:>9.4} {:>10.4} {:>10.2e} {:>10.2e} {:>10.2e}  {}
+",
             s.kind,
-            s.at,
-            s.native_a,
-            s.native_b,
+            s.stage,
+            s.scope,
+            n(0),
+            n(1),
+            n(2),
             s.liggghts,
-            s.diff(),
+            s.diff,
+            s.spread,
             s.tolerance,
             if s.passes() { "ok" } else { "FAIL" }
         );
-        r.check(&format!("{} ({})", s.kind, s.at), "native seed A; tolerance 3 x RMS(native A - native B) of the kind", s.diff(), s.tolerance);
+        r.check(
+            &format!("{} {}, {}", s.kind, s.scope, s.stage),
+            "native seed A; tolerance 3 x native seed spread",
+            s.diff,
+            s.tolerance,
+        );
     }
-    let [a, b, l] = runs;
+    let a = &native[0];
     t += &format!(
-        "particles {}; wall time: native A {:.1} s, native B {:.1} s, liggghts A {:.1} s; s per particle-step: native {:.3e}, liggghts {:.3e}\n",
-        a.summary.particles, a.wall_s, b.wall_s, l.wall_s, a.summary.seconds_per_particle_step, l.summary.seconds_per_particle_step
+        "particles {}; wall time: native {} s, liggghts {:.1} s; s per particle-step: native {:.3e}, liggghts {:.3e} (1 core each, both at once)
+",
+        a.summary.particles,
+        native.iter().map(|n| format!("{:.1}", n.wall_s)).collect::<Vec<_>>().join(" / "),
+        lig.wall_s,
+        a.summary.seconds_per_particle_step,
+        lig.summary.seconds_per_particle_step
     );
     (r, t)
 }
