@@ -7,6 +7,8 @@ pub mod coupling;
 pub mod dem;
 pub mod error;
 pub mod fluid;
+#[cfg(feature = "liggghts")]
+pub mod liggghts;
 pub mod mesh;
 pub mod post;
 pub mod run;

@@ -21,6 +21,8 @@ enum Command {
     Validate(cli::validate::ValidateArgs),
     /// Benchmarks: seconds per particle-step, time shares.
     Bench(cli::bench::BenchArgs),
+    /// Export a case for another program (LIGGGHTS: a standalone input deck).
+    Export(cli::export::ExportArgs),
 }
 
 fn main() {
@@ -30,6 +32,7 @@ fn main() {
         Command::Cases => cli::cases::main(),
         Command::Validate(a) => cli::validate::main(a),
         Command::Bench(a) => cli::bench::main(a),
+        Command::Export(a) => cli::export::main(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -2,5 +2,6 @@
 
 pub mod bench;
 pub mod cases;
+pub mod export;
 pub mod run;
 pub mod validate;
