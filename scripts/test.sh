@@ -12,6 +12,9 @@ if [ -n "$missing" ]; then
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq $missing
 fi
-cargo build --release --all-targets
-cargo test --release
+# The embedded-default build (no external solver) must stay warning-free too.
+cargo build --release
+# Everything, with the LIGGGHTS backend: its tests run Debian's LIGGGHTS for real.
+cargo build --release --features liggghts --all-targets
+cargo test --release --features liggghts
 ./target/release/grit validate dem
