@@ -29,7 +29,7 @@ fn main() {
                 std::thread::spawn(move || {
                     let case = sample_case(size.scale(), seed, &backend);
                     let out = dir.join(format!("{backend}-seed{seed}"));
-                    let opts = RunOptions { out, threads: 1, progress: false };
+                    let opts = RunOptions { out, threads: 1, progress: false, quiet: true };
                     (backend.clone(), seed, run(&case, "liggghts_spread", &opts))
                 })
             })

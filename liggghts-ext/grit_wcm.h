@@ -31,6 +31,9 @@ int grit_wcm_counts(void *lmp, int len, int *n_b, int *n_c, long *n_bonds, long 
 int grit_wcm_pair_state(void *lmp, int ti, int tj, double *a);
 /* State, contact radius and tangential spring of the primitive wall fix `fix_id` with atom tag. */
 int grit_wcm_wall_state(void *lmp, const char *fix_id, int tag, double *a, double *xi3);
+/* Lowest and highest node height of the mesh of fix `fix_id` (mesh/surface styles; local
+ * elements: one rank). */
+int grit_wcm_mesh_z_range(void *lmp, const char *fix_id, double *zmin, double *zmax);
 /* Drop the per-instance state (call before lammps_close). */
 void grit_wcm_forget(void *lmp);
 const char *grit_wcm_last_error(void);

@@ -18,6 +18,8 @@
 #include "atom.h"
 #include "error.h"
 #include "fix_external.h"
+#include "fix_mesh.h"
+#include "abstract_mesh.h"
 #include "fix_property_atom.h"
 #include "fix_property_global.h"
 #include "fix_wall_gran.h"
@@ -127,7 +129,7 @@ static PairGran *pair_gran(LAMMPS *lmp) {
 
 using namespace grit_wcm;
 
-GRIT_WCM_API int grit_wcm_abi_version(void) { return 1; }
+GRIT_WCM_API int grit_wcm_abi_version(void) { return 2; }
 
 GRIT_WCM_API void grit_wcm_register(void) { register_all(); }
 
@@ -260,6 +262,27 @@ GRIT_WCM_API int grit_wcm_wall_state(void *ptr, const char *fix_id, int t, doubl
         return (int)h[off];
     }
     return -1;
+}
+
+GRIT_WCM_API int grit_wcm_mesh_z_range(void *ptr, const char *fix_id, double *zmin, double *zmax) {
+    LAMMPS *lmp = static_cast<LAMMPS *>(ptr);
+    const int ifix = lmp->modify->find_fix(fix_id);
+    if (ifix < 0) return fail(-1, std::string("no fix with id ") + fix_id);
+    Fix *fix = lmp->modify->fix[ifix];
+    if (std::strncmp(fix->style, "mesh/surface", 12) != 0)
+        return fail(-2, std::string("fix ") + fix_id + " is not a mesh/surface fix");
+    AbstractMesh *mesh = static_cast<FixMesh *>(fix)->mesh();
+    double lo = 1e300, hi = -1e300, x[3];
+    for (int i = 0; i < mesh->sizeLocal(); ++i) {
+        for (int j = 0; j < mesh->numNodes(); ++j) {
+            mesh->node_slow(i, j, x);
+            if (x[2] < lo) lo = x[2];
+            if (x[2] > hi) hi = x[2];
+        }
+    }
+    *zmin = lo;
+    *zmax = hi;
+    return 0;
 }
 
 GRIT_WCM_API void grit_wcm_forget(void *ptr) { instances().erase(static_cast<LAMMPS *>(ptr)); }

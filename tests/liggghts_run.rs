@@ -67,7 +67,7 @@ dem = "{backend}"
 fn stage_guard_stops_a_liggghts_run_and_keeps_the_outputs() {
     let d = tempfile::tempdir().unwrap();
     let case = small_case("liggghts", 300, 1e-12);
-    let opts = RunOptions { out: d.path().to_path_buf(), threads: 1, progress: false };
+    let opts = RunOptions { out: d.path().to_path_buf(), threads: 1, progress: false, quiet: true };
     let err = run(&case, "test", &opts).unwrap_err().to_string();
     assert!(err.contains("stage 'settle' reached its max_steps guard (300 steps)"), "{err}");
     let summary = std::fs::read_to_string(d.path().join("summary.json")).unwrap();

@@ -6,6 +6,8 @@ use std::path::PathBuf;
 pub enum Suite {
     /// Native DEM contact laws, restitution, energy, servo, determinism.
     Dem,
+    /// Native fluid and model-A coupling: fixed bed, radial Darcy, settling, mesh convergence.
+    Fluid,
     /// Debian's LIGGGHTS + liggghts-ext vs the native kernel: (a) two-body force histories,
     /// (b) a small sample through all stages (needs the `liggghts` feature).
     Liggghts,
@@ -33,12 +35,20 @@ pub struct ValidateArgs {
 }
 
 pub fn main(a: ValidateArgs) -> Result<()> {
-    let report = match a.suite {
-        Suite::Dem => grit::validate::dem::run_all(),
+    let passed = match a.suite {
+        Suite::Dem => {
+            let report = grit::validate::dem::run_all();
+            println!("{report}");
+            report.passed()
+        }
+        Suite::Fluid => {
+            let report = grit::fluid::validate::run_all()?;
+            println!("{report}");
+            report.passed()
+        }
         Suite::Liggghts => return liggghts(&a),
     };
-    println!("{report}");
-    if !report.passed() {
+    if !passed {
         bail!("validation failed");
     }
     Ok(())

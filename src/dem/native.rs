@@ -2,7 +2,9 @@
 //! per pair into a buffer and gathered per particle in a fixed order, so that the result is
 //! bit-identical for any thread count.
 use super::backend::{ContactCounts, DemBackend, Vec3};
-use super::contact::{ContactHistory, ContactLaw, ContactState, Kinematics, DELTA_C_OVER_DELTA_D};
+use super::contact::{
+    ContactHistory, ContactLaw, ContactState, Kinematics, PairConstants, DELTA_C_OVER_DELTA_D,
+};
 use super::neighbor::PairList;
 use super::particles::ParticleSet;
 use super::vec3::{cross, dot, scale};
@@ -12,21 +14,31 @@ use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
 /// Result of one pair for the gather: force on i, n x F_t, and half the overlap.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 struct PairOut {
     f: Vec3,
     m: Vec3,
     half_delta: f64,
 }
 
+/// What the pair loop reads of one particle.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
+struct Packed {
+    x: Vec3,
+    r: f64,
+    v: Vec3,
+    w: Vec3,
+}
+
 /// Wall time spent in each part of the step.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Timers {
     pub neighbor: Duration,
     pub contacts: Duration,
     pub integrate: Duration,
 }
 
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
 pub struct NativeDem {
     pub particles: ParticleSet,
     pub law: ContactLaw,
@@ -41,6 +53,10 @@ pub struct NativeDem {
     /// Per particle, N_SLOTS wall contact histories.
     wall_hist: Vec<ContactHistory>,
     out: Vec<PairOut>,
+    #[serde(skip)]
+    packed: Vec<Packed>,
+    /// R*, 1/R* and the dashpot constant of each pair, set at every rebuild.
+    pair_consts: Vec<PairConstants>,
     /// Vertical force of the particles on the top wall [N] (positive = pushing it up).
     pub top_force: f64,
     /// Vertical force of the particles on the penetrometer [N].
@@ -75,6 +91,8 @@ impl NativeDem {
             pairs: PairList::new(skin),
             wall_hist: vec![ContactHistory::default(); n * N_SLOTS],
             out: Vec::new(),
+            packed: Vec::new(),
+            pair_consts: Vec::new(),
             top_force: 0.0,
             penetrometer_force: 0.0,
             max_overlap_ratio: 0.0,
@@ -85,7 +103,24 @@ impl NativeDem {
 
     fn rebuild(&mut self) {
         let order = self.pairs.rebuild(&mut self.particles);
-        self.permute_wall_hist(&order);
+        self.after_rebuild(&order);
+    }
+
+    /// Follow a pair-list rebuild that re-sorted the particles by `order`.
+    fn after_rebuild(&mut self, order: &[usize]) {
+        self.permute_wall_hist(order);
+        let p = &self.particles;
+        let law = &self.law;
+        self.pair_consts = self
+            .pairs
+            .i
+            .iter()
+            .zip(&self.pairs.j)
+            .map(|(&i, &j)| {
+                let (i, j) = (i as usize, j as usize);
+                law.pair_constants(p.r[i], p.r[j], p.m[i], p.m[j])
+            })
+            .collect();
     }
 
     fn permute_wall_hist(&mut self, order: &[usize]) {
@@ -103,8 +138,109 @@ impl NativeDem {
         self.particles.permute(&order);
         self.permute_wall_hist(&order);
         let order = self.pairs.rebuild_from(&mut self.particles, &old);
-        self.permute_wall_hist(&order);
+        self.after_rebuild(&order);
         self.compute_forces();
+    }
+
+    /// A copy of this sample repeated `nx` x `ny` times in x and y with `pitch` between the
+    /// copies, with every contact (bonds included) copied too, inside a box side wall around
+    /// them (benchmark samples of 1e5 particles from one prepared mini sample).
+    pub fn tiled(&self, nx: usize, ny: usize, pitch: f64) -> NativeDem {
+        let src = &self.particles;
+        let id_max = src.id.iter().copied().max().unwrap_or(0) + 1;
+        let mut p = ParticleSet::default();
+        let mut wall_hist = Vec::new();
+        for ty in 0..ny {
+            for tx in 0..nx {
+                let t = (ty * nx + tx) as u64;
+                let off = [tx as f64 * pitch, ty as f64 * pitch, 0.0];
+                for i in 0..src.len() {
+                    let x = src.x[i];
+                    p.id.push(t * id_max + src.id[i]);
+                    p.class.push(src.class[i]);
+                    p.x.push([x[0] + off[0], x[1] + off[1], x[2]]);
+                    p.v.push(src.v[i]);
+                    p.omega.push(src.omega[i]);
+                    p.f.push([0.0; 3]);
+                    p.torque.push([0.0; 3]);
+                    p.r.push(src.r[i]);
+                    p.m.push(src.m[i]);
+                    p.f_ext.push([0.0; 3]);
+                    p.fixed.push(src.fixed[i]);
+                }
+                wall_hist.extend_from_slice(&self.wall_hist);
+            }
+        }
+        let old = self.pairs.harvest(src);
+        let mut contacts = rustc_hash::FxHashMap::default();
+        for t in 0..(nx * ny) as u64 {
+            for (&(a, b), h) in &old {
+                contacts.insert((t * id_max + a, t * id_max + b), *h);
+            }
+        }
+        let r_max = src.r.iter().cloned().fold(0.0, f64::max);
+        let half = 0.5 * pitch;
+        let mut walls = self.walls.clone();
+        walls.side = super::walls::Side::Box {
+            min: [-half - r_max, -half - r_max],
+            max: [
+                (nx as f64 - 0.5) * pitch + r_max,
+                (ny as f64 - 0.5) * pitch + r_max,
+            ],
+        };
+        walls.penetrometer = None;
+        // The side wall changes shape: its contacts start afresh.
+        for h in wall_hist.chunks_mut(N_SLOTS) {
+            h[super::walls::SIDE0..super::walls::PENETROMETER].fill(ContactHistory::default());
+        }
+        let mut dem = NativeDem::new(
+            p,
+            self.law,
+            self.wall_law,
+            walls,
+            self.gravity,
+            self.dt,
+            self.pairs.skin,
+        );
+        dem.wall_hist = wall_hist;
+        let order = dem.pairs.rebuild_from(&mut dem.particles, &contacts);
+        dem.after_rebuild(&order);
+        dem.compute_forces();
+        dem
+    }
+
+    /// Change the Verlet skin [m] and rebuild the pair list (contacts are kept).
+    pub fn set_skin(&mut self, skin: f64) {
+        self.pairs.skin = skin;
+        self.wall_reach = skin;
+        self.rebuild();
+        self.compute_forces();
+    }
+
+    /// Bytes held by the particle arrays, contact lists and histories.
+    pub fn memory_bytes(&self) -> usize {
+        use std::mem::size_of;
+        let n = self.particles.len();
+        let per_particle = 7 * size_of::<Vec3>()
+            + 3 * size_of::<f64>()
+            + size_of::<u16>()
+            + size_of::<bool>()
+            + N_SLOTS * size_of::<ContactHistory>()
+            + 2 * size_of::<u32>()
+            + size_of::<Vec3>();
+        let per_pair = 2 * size_of::<u32>()
+            + size_of::<ContactHistory>()
+            + size_of::<PairOut>()
+            + size_of::<u32>();
+        n * per_particle + self.pairs.len() * per_pair
+    }
+
+    /// Take the penetrometer out of the run (and forget its contacts).
+    pub fn remove_penetrometer(&mut self) {
+        self.walls.penetrometer = None;
+        for h in self.wall_hist.chunks_mut(N_SLOTS) {
+            h[super::walls::PENETROMETER] = ContactHistory::default();
+        }
     }
 
     /// Forces and torques on every particle at the current positions and velocities.
@@ -117,23 +253,35 @@ impl NativeDem {
         let dt = self.dt;
         let p = &self.particles;
         let law = self.law;
-        let (pi, pj) = (&self.pairs.i, &self.pairs.j);
-        self.out.resize(pi.len(), PairOut::default());
+        // Pack what the pair loop reads of each particle into one record (one bounds check
+        // and one cache line pair per neighbour instead of four arrays).
+        self.packed.resize(p.len(), Packed::default());
+        self.packed
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(|(i, q)| {
+                *q = Packed {
+                    x: p.x[i],
+                    r: p.r[i],
+                    v: p.v[i],
+                    w: p.omega[i],
+                };
+            });
+        let packed = &self.packed;
+        self.out.resize(self.pairs.i.len(), PairOut::default());
         let max_ratio = self
             .pairs
             .hist
             .par_iter_mut()
             .zip(self.out.par_iter_mut())
-            .enumerate()
+            .zip(self.pair_consts.par_iter())
+            .zip(self.pairs.i.par_iter().zip(self.pairs.j.par_iter()))
             .with_min_len(2048)
-            .map(|(k, (h, o))| {
-                let (i, j) = (pi[k] as usize, pj[k] as usize);
-                let d = [
-                    p.x[j][0] - p.x[i][0],
-                    p.x[j][1] - p.x[i][1],
-                    p.x[j][2] - p.x[i][2],
-                ];
-                let (ri, rj) = (p.r[i], p.r[j]);
+            .map(|(((h, o), pc), (&i, &j))| {
+                let (a, b) = (&packed[i as usize], &packed[j as usize]);
+                let d = [b.x[0] - a.x[0], b.x[1] - a.x[1], b.x[2] - a.x[2]];
+                let (ri, rj) = (a.r, b.r);
                 let d2 = dot(d, d);
                 if h.state == ContactState::Open && d2 > (ri + rj) * (ri + rj) {
                     *o = PairOut::default();
@@ -145,23 +293,23 @@ impl NativeDem {
                 let n = scale(d, 1.0 / dist);
                 let half = 0.5 * delta;
                 let (li, lj) = (ri - half, rj - half);
-                let (wi, wj) = (p.omega[i], p.omega[j]);
                 let wn = [
-                    li * wi[0] + lj * wj[0],
-                    li * wi[1] + lj * wj[1],
-                    li * wi[2] + lj * wj[2],
+                    li * a.w[0] + lj * b.w[0],
+                    li * a.w[1] + lj * b.w[1],
+                    li * a.w[2] + lj * b.w[2],
                 ];
                 let rot = cross(wn, n);
                 let v_rel = [
-                    p.v[i][0] - p.v[j][0] + rot[0],
-                    p.v[i][1] - p.v[j][1] + rot[1],
-                    p.v[i][2] - p.v[j][2] + rot[2],
+                    a.v[0] - b.v[0] + rot[0],
+                    a.v[1] - b.v[1] + rot[1],
+                    a.v[2] - b.v[2] + rot[2],
                 ];
                 let kin = Kinematics {
                     n,
                     delta,
-                    r_eff: ri * rj / (ri + rj),
-                    m_eff: p.m[i] * p.m[j] / (p.m[i] + p.m[j]),
+                    r_eff: pc.r_eff,
+                    inv_r_eff: pc.inv_r_eff,
+                    damp_n: pc.damp_n,
                     v_rel,
                 };
                 match law.force(&kin, h, dt) {
@@ -189,6 +337,7 @@ impl NativeDem {
         let wall_law = self.wall_law;
         let g = self.gravity;
         let reach = self.wall_reach;
+        let slots = walls.active_slots();
         let ParticleSet {
             x,
             v,
@@ -214,8 +363,7 @@ impl NativeDem {
                     m[i] * g[2] + f_ext[i][2],
                 ];
                 let mut tq = [0.0; 3];
-                for k in pairs.row_start[i] as usize..pairs.row_start[i + 1] as usize {
-                    let o = &out[k];
+                for o in &out[pairs.row_start[i] as usize..pairs.row_start[i + 1] as usize] {
                     let l = r[i] - o.half_delta;
                     for c in 0..3 {
                         acc[c] += o.f[c];
@@ -233,7 +381,8 @@ impl NativeDem {
                     }
                 }
                 let mut fz = (0.0, 0.0);
-                for (slot, h) in wh.iter_mut().enumerate() {
+                for &slot in &slots {
+                    let h = &mut wh[slot];
                     let Some(gap) = walls.gap(slot, x[i], r[i], reach) else {
                         if h.state != ContactState::Open {
                             *h = ContactHistory::default();
@@ -250,11 +399,13 @@ impl NativeDem {
                         v[i][1] + rot[1] - gap.v_wall[1],
                         v[i][2] + rot[2] - gap.v_wall[2],
                     ];
+                    let pc = wall_law.pair_constants(r[i], f64::INFINITY, m[i], f64::INFINITY);
                     let kin = Kinematics {
                         n: gap.n,
                         delta: gap.delta,
-                        r_eff: r[i],
-                        m_eff: m[i],
+                        r_eff: pc.r_eff,
+                        inv_r_eff: pc.inv_r_eff,
+                        damp_n: pc.damp_n,
                         v_rel,
                     };
                     if let Some(c) = wall_law.force(&kin, h, dt) {

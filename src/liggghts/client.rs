@@ -205,6 +205,13 @@ impl Worker {
         r.f64s().map_err(|e| backend_err(e.to_string()))
     }
 
+    /// Lowest and highest node height of a mesh fix [m].
+    pub fn mesh_z_range(&mut self, fix_id: &str) -> Result<(f64, f64)> {
+        let mut r = self.request(Writer::new(op::MESH_Z).str(fix_id), "reading a mesh position")?;
+        let e = |e: std::io::Error| backend_err(e.to_string());
+        Ok((r.f64().map_err(e)?, r.f64().map_err(e)?))
+    }
+
     pub fn set_external_forces(&mut self, fix_id: &str, tags: &[i32], forces: &[f64]) -> Result<()> {
         let w = Writer::new(op::EXTERNAL_FORCES).str(fix_id).i32s(tags).f64s(forces);
         self.request(w, "setting external forces").map(|_| ())

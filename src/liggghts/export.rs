@@ -3,7 +3,7 @@
 //! case without grit (`grit export liggghts CASE DIR`).
 use super::dem::EXTERNAL_FIX;
 use super::library::extension_path;
-use super::translate::{id, num, MeshWalls, TopKind, Translation, PENETROMETER_STL, TOP_HOLE_STL, TOP_PLATE_STL};
+use super::translate::{id, num, MeshWalls, Translation};
 use crate::case::{Case, Stage};
 use crate::error::{GritError, Result};
 use crate::run::stage::Servo;
@@ -112,15 +112,18 @@ pub fn case_deck(case: &Case, tr: &Translation) -> Result<String> {
     line(&mut d, "compute vsum all reduce sum v_vsq");
     line(&mut d, "variable rms equal sqrt(c_vsum/atoms)");
     if has_top && area > 0.0 {
-        line(&mut d, &format!("variable stress equal f_{}[3]/{}", id::TOP_MESH, num(area)));
-        line(&mut d, &format!("variable zt equal {}", num(tr.top_z.unwrap())));
-        line(&mut d, "thermo_style custom step atoms ke v_rms v_stress");
+        line(&mut d, &format!("variable stress equal v_{}", id::STRESS));
+        line(&mut d, "# the top plate's height, from the grains it rests on (within their overlap)");
+        line(&mut d, "variable grain_top atom z+radius");
+        line(&mut d, "compute ztop all reduce max v_grain_top");
+        line(&mut d, "variable ztop_now equal c_ztop");
+        line(&mut d, "thermo_style custom step atoms ke v_rms v_stress c_ztop");
     } else {
         line(&mut d, "variable stress equal 0");
         line(&mut d, "thermo_style custom step atoms ke v_rms");
     }
     line(&mut d, "thermo_modify lost error norm no");
-    let mut meshes = MeshWalls::after_setup(tr);
+    let mut meshes: MeshWalls = tr.meshes.clone();
     let dump = |d: &mut String, name: &str| {
         d.push_str(&format!(
             "dump d_{name} all custom 1 stage_{name}.dump id type radius x y z vx vy vz\nrun 0\nundump d_{name}\n"
@@ -149,13 +152,19 @@ pub fn case_deck(case: &Case, tr: &Translation) -> Result<String> {
                 line(&mut d, &format!("label settle_{i}_done"));
                 line(&mut d, "print \"settle: ${n} steps, RMS speed ${rms} m/s\"");
             }
-            Stage::Consolidate { target_stress, tolerance, max_wall_speed, gain, rest_speed, hold_steps, max_steps } => {
+            Stage::Consolidate { target_stress, tolerance, max_wall_speed, gain, approach_fraction, rest_speed, hold_steps, max_steps } => {
                 if !has_top {
                     return Err(GritError::invalid(format!("stages[{i}]"), "consolidate", "needs a container with a top wall"));
                 }
-                let servo = Servo { target_stress: *target_stress, max_wall_speed: *max_wall_speed, gain: *gain };
-                line(&mut d, "# stress servo on the top plate: v = -clamp(gain vmax (target - stress)/target) every step");
-                for c in meshes.top(TOP_PLATE_STL, "${zt}", TopKind::Servo { servo, area }) {
+                let servo = Servo {
+                    target_stress: *target_stress,
+                    max_wall_speed: *max_wall_speed,
+                    gain: *gain,
+                    approach_fraction: *approach_fraction,
+                };
+                line(&mut d, "# stress servo on the top plate, every step: down at vmax below approach_fraction x target,");
+                line(&mut d, "# then v = -clamp(gain (target - stress)/target, vmax)");
+                for c in meshes.servo(Some(&servo)) {
                     line(&mut d, &c);
                 }
                 line(&mut d, &format!("variable err equal abs(({}-v_stress)/{})", num(*target_stress), num(*target_stress)));
@@ -176,11 +185,9 @@ pub fn case_deck(case: &Case, tr: &Translation) -> Result<String> {
                 guard(&mut d, name, i, &format!("${{n}} >= {max_steps}"));
                 line(&mut d, &format!("jump SELF consolidate_{i}"));
                 line(&mut d, &format!("label consolidate_{i}_done"));
-                line(&mut d, &format!("variable zs equal f_{}[9]", id::TOP_MESH));
-                line(&mut d, "variable zt equal ${zs}");
-                line(&mut d, "print \"consolidate: ${n} steps, stress ${stress} Pa, top wall at ${zt} m\"");
-                line(&mut d, "# the plate at rest where the servo left it");
-                for c in meshes.top(TOP_PLATE_STL, "${zt}", TopKind::Static) {
+                line(&mut d, "print \"consolidate: ${n} steps, stress ${stress} Pa, grains up to ${ztop_now} m\"");
+                line(&mut d, "# the plate stays where the servo left it");
+                for c in meshes.servo(None) {
                     line(&mut d, &c);
                 }
             }
@@ -193,24 +200,22 @@ pub fn case_deck(case: &Case, tr: &Translation) -> Result<String> {
             }
             Stage::Perforate { depth, relax_steps, max_steps } => {
                 let pen = case.penetrometer.as_ref().expect("validated: perforate needs a penetrometer");
-                let z0 = num(tr.sample.z_bottom);
+                let z0 = num(tr.sample.z_bottom + 2.0 * tr.r_max);
                 line(&mut d, "# penetrometer from one r_max above the top plate down to the depth and out");
+                line(&mut d, "variable zt equal ${ztop_now}");
                 line(&mut d, &format!("variable pz0 equal ${{zt}}+{}", num(tr.r_max)));
                 match depth {
                     Some(dp) => {
                         line(&mut d, &format!("variable pz1a equal ${{zt}}-{}", num(*dp)));
                         line(&mut d, &format!("variable pz1 equal (v_pz1a>{z0})*v_pz1a+(v_pz1a<={z0})*{z0}"));
                     }
+                    // default: the apex stops one largest diameter above the bottom plate
                     None => line(&mut d, &format!("variable pz1 equal {z0}")),
                 }
                 line(&mut d, &format!("variable pen_n equal ceil((v_pz0-v_pz1)/({}*dt))", num(pen.speed)));
                 line(&mut d, &format!("variable pen_total equal 2*v_pen_n+{relax_steps}"));
                 guard(&mut d, name, i, &format!("${{pen_total}} > {max_steps}"));
-                let hole = TOP_HOLE_STL;
-                for c in meshes.top(hole, "${zt}", TopKind::Static) {
-                    line(&mut d, &c);
-                }
-                for c in meshes.penetrometer_insert(PENETROMETER_STL, "${pz0}", -pen.speed) {
+                for c in meshes.penetrometer_insert("${pz0}", -pen.speed) {
                     line(&mut d, &c);
                 }
                 line(&mut d, "run ${pen_n}");

@@ -2,7 +2,7 @@
 //! worker process in chunks of steps, with the top wall servo and the penetrometer inside
 //! LIGGGHTS (see `translate`) and everything the outputs need pulled out after each chunk.
 //! `grit run` with `backend.dem = "liggghts"` comes here.
-use super::translate::{self, id, num, MeshWalls, TopKind, Translation, PENETROMETER_STL, TOP_HOLE_STL, TOP_PLATE_STL};
+use super::translate::{self, id, num, MeshWalls, Translation};
 use super::LiggghtsDem;
 use crate::case::Case;
 use crate::dem::contact::{hertz, jkr, ContactLaw};
@@ -29,7 +29,7 @@ pub fn run(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary> {
     let t = &stage.tr.ts;
     let ts = crate::dem::params::TimeStep { dt: t.dt, rayleigh: t.rayleigh, warning: t.warning.clone() };
     let sample = stage.tr.sample;
-    Driver::new(case, origin, opts, 1, stage, ts, sample)?.run_all()
+    Driver::new(case, origin, opts, 1, stage, ts, sample)?.run_all(case.stages.len()).map(|(s, _)| s)
 }
 
 pub struct LiggghtsStage {
@@ -79,7 +79,7 @@ impl LiggghtsStage {
             servo: false,
             top_force: 0.0,
             pen: None,
-            meshes: MeshWalls::after_setup(&tr),
+            meshes: tr.meshes.clone(),
             tr,
             dir: dir.to_path_buf(),
         };
@@ -109,21 +109,18 @@ impl LiggghtsStage {
         Ok(())
     }
 
-    /// Top wall force (and height, while the servo moves it) from the mesh fix.
+    /// Top wall force from the mesh fixes (f_ID[3]), and its height while the servo moves it.
     fn read_top(&mut self) -> Result<()> {
-        if self.walls.top.is_none() {
+        if self.walls.top.is_none() || !self.meshes.has_top() {
             return Ok(());
         }
-        let mut want = vec![(id::TOP_MESH, 2)];
-        if self.servo {
-            // mesh/surface/stress/servo: elements 7-9 are the wall position
-            want.push((id::TOP_MESH, 8));
-        }
+        let want: Vec<(&str, i32)> = self.meshes.top_meshes().into_iter().map(|m| (m, 2)).collect();
         let v = self.dem.worker().fix_vector(&want)?;
-        self.top_force = v[0];
+        self.top_force = v.iter().sum();
         if self.servo {
+            let (lo, _) = self.dem.worker().mesh_z_range(id::TOP_MESH)?;
             if let Some(t) = &mut self.walls.top {
-                t.z = v[1];
+                t.z = lo;
             }
         }
         Ok(())
@@ -240,24 +237,17 @@ impl StageBackend for LiggghtsStage {
     fn top_force(&self) -> f64 {
         self.top_force
     }
-    fn set_servo(&mut self, servo: Option<Servo>, area: f64) -> Result<()> {
-        let Some(z) = self.top_z() else { return Ok(()) };
-        match servo {
-            Some(servo) => {
-                let c = self.meshes.top(&self.tr.file(TOP_PLATE_STL), &num(z), TopKind::Servo { servo, area });
-                self.commands(c)?;
-                self.servo = true;
-            }
-            None => {
-                // a fresh plate at rest where the servo left the wall (the servo fix keeps
-                // its last velocity on the mesh when stopped)
-                self.read_top()?;
-                let z = self.top_z().expect("checked above");
-                self.servo = false;
-                let c = self.meshes.top(&self.tr.file(TOP_PLATE_STL), &num(z), TopKind::Static);
-                self.commands(c)?;
-            }
+    fn set_servo(&mut self, servo: Option<Servo>, _area: f64) -> Result<()> {
+        if self.top_z().is_none() {
+            return Ok(());
         }
+        // a variable fix move/mesh evaluates every step: no new set-up
+        let c = self.meshes.servo(servo.as_ref());
+        self.dem.worker().commands(&c)?;
+        if servo.is_none() {
+            self.read_top()?; // where the servo left the wall
+        }
+        self.servo = servo.is_some();
         Ok(())
     }
     fn cement(&mut self) -> Result<()> {
@@ -266,13 +256,10 @@ impl StageBackend for LiggghtsStage {
         Ok(())
     }
     fn insert_penetrometer(&mut self, geometry: &Penetrometer, hole_radius: f64) -> Result<()> {
-        let mut c = Vec::new();
         if let Some(t) = &mut self.walls.top {
             t.hole_radius = hole_radius;
-            let z = t.z;
-            c.extend(self.meshes.top(&self.tr.file(TOP_HOLE_STL), &num(z), TopKind::Static));
         }
-        c.extend(self.meshes.penetrometer_insert(&self.tr.file(PENETROMETER_STL), &num(geometry.apex_z), geometry.v));
+        let c = self.meshes.penetrometer_insert(&num(geometry.apex_z), geometry.v);
         self.commands(c)?;
         self.pen = Some((geometry.apex_z, geometry.v));
         Ok(())

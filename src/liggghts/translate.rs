@@ -9,10 +9,12 @@
 //! - bottom and side walls: LIGGGHTS primitive walls (`zplane`, `zcylinder`, `xplane`/`yplane`),
 //!   exact like the native ones;
 //! - top wall: a triangle-mesh plate (`fix mesh/surface/stress`, which measures the force on
-//!   it); in the consolidate stage `fix mesh/surface/stress/servo` with `kp = gain`, `ki = kd = 0`,
-//!   `vel_max = max_wall_speed`, `target_val = -target_stress * area`, whose law is the native
-//!   one, `v = -clamp(gain vmax (target - stress) / target)`, applied every step; for the
-//!   perforation a plate with a central 32-gon hole of the native hole radius;
+//!   it) moved by `fix move/mesh linear/variable` with the equal-style variable `top_vz`: 0 at
+//!   rest, in the consolidate stage the native servo law written as a LIGGGHTS formula of the
+//!   measured stress (approach at max speed below `approach_fraction` of the target, then
+//!   `-clamp(gain (target - stress) / target, vmax)`), evaluated every step; with a
+//!   penetrometer the plate is two meshes, a plate with a central 32-gon hole (vertices on the
+//!   native hole circle) and the plug that fills it, removed when the penetrometer goes in;
 //! - penetrometer: the octagonal prism and pyramid tip of `dem::walls::Penetrometer` as an STL
 //!   mesh moved by `fix move/mesh linear/variable` (speed from an equal-style variable, so
 //!   in and out need no new fix).
@@ -33,6 +35,12 @@ use std::path::Path;
 /// Fix ids used by the deck.
 pub mod id {
     pub const TOP_MESH: &str = "top";
+    pub const TOP_MOVE: &str = "top_move";
+    pub const PLUG_MESH: &str = "plug";
+    pub const PLUG_MOVE: &str = "plug_move";
+    /// Equal-style variables: the top wall's speed and the stress it measures.
+    pub const TOP_SPEED: &str = "top_vz";
+    pub const STRESS: &str = "grit_stress";
     pub const PEN_MESH: &str = "pen";
     pub const PEN_MOVE: &str = "pen_move";
     pub const PEN_SPEED: &str = "pen_vz";
@@ -44,6 +52,7 @@ pub mod id {
 pub const DATA_FILE: &str = "particles.data";
 pub const TOP_PLATE_STL: &str = "top_plate.stl";
 pub const TOP_HOLE_STL: &str = "top_hole.stl";
+pub const TOP_PLUG_STL: &str = "top_plug.stl";
 pub const PENETROMETER_STL: &str = "penetrometer.stl";
 
 /// Sides of the regular polygon of the hole in the top plate.
@@ -66,6 +75,8 @@ pub struct Translation {
     pub setup: Vec<String>,
     /// Surface energy of wall contacts [J/m^2] (0 unless dem.wall_adhesion).
     pub wall_surface_energy: f64,
+    /// The mesh walls as the set-up leaves them.
+    pub meshes: MeshWalls,
 }
 
 fn f(x: f64) -> String {
@@ -197,22 +208,33 @@ impl Translation {
             }
             Container::None => {}
         }
+        c.push("variable grit_zero equal 0".into());
+        let mut meshes = MeshWalls {
+            area: sample.area,
+            pen_stl: path(PENETROMETER_STL),
+            ..MeshWalls::default()
+        };
         if let Some(z) = top_z {
             let (x0, x1, y0, y1) = (lo[0] + margin, hi[0] - margin, lo[1] + margin, hi[1] - margin);
-            files.push((TOP_PLATE_STL.into(), plate_stl(x0, x1, y0, y1)));
-            if case.penetrometer.is_some() {
-                let outer = (x1 - x0).min(y1 - y0) * 0.5;
-                let hole = case.penetrometer.as_ref().map(|p| p.inradius / (PI / 8.0).cos()).unwrap_or(0.0);
-                files.push((TOP_HOLE_STL.into(), holed_plate_stl(hole, outer)));
+            match &case.penetrometer {
+                Some(p) => {
+                    let outer = (x1 - x0).min(y1 - y0) * 0.5;
+                    let hole = p.inradius / (PI / 8.0).cos();
+                    files.push((TOP_HOLE_STL.into(), holed_plate_stl(hole, outer)));
+                    files.push((TOP_PLUG_STL.into(), plug_stl(hole)));
+                    c.extend(meshes.setup(&path(TOP_HOLE_STL), Some(&path(TOP_PLUG_STL)), &f(z)));
+                }
+                None => {
+                    files.push((TOP_PLATE_STL.into(), plate_stl(x0, x1, y0, y1)));
+                    c.extend(meshes.setup(&path(TOP_PLATE_STL), None, &f(z)));
+                }
             }
-            c.extend(MeshWalls::default().top(&path(TOP_PLATE_STL), &f(z), TopKind::Static));
         }
         if let Some(p) = &case.penetrometer {
             files.push((PENETROMETER_STL.into(), penetrometer_stl(p.inradius, p.tip_length, p.length)));
         }
         c.push("fix integr all nve/sphere".into());
         c.push(format!("fix {EXTERNAL_FIX} all external pf/callback 1 1"));
-        c.push("variable grit_zero equal 0".into());
         c.push("thermo_style custom step atoms ke".into());
         c.push("thermo_modify lost error norm no".into());
         c.push("thermo 100000".into());
@@ -226,6 +248,7 @@ impl Translation {
             files,
             setup: c,
             wall_surface_energy: wall_w,
+            meshes,
         })
     }
 
@@ -253,36 +276,64 @@ impl Translation {
     }
 }
 
-/// The top wall of the deck.
-#[derive(Clone, Copy, Debug)]
-pub enum TopKind {
-    /// A plate at rest.
-    Static,
-    /// The servo-controlled plate; `area` turns the stress into a force.
-    Servo { servo: Servo, area: f64 },
-}
-
 /// A number for a command, exact.
 pub fn num(x: f64) -> String {
     f(x)
 }
 
-/// The mesh walls present (top plate, penetrometer) and the commands that change them.
-/// LIGGGHTS 3.8 takes one `fix wall/gran` with meshes, so every change redefines it (the
-/// mesh-wall contact histories restart; the walls are Hertz, so only tangential springs
-/// of wall contacts are lost).
+/// The mesh walls present (top plate and plug, penetrometer) and the commands that change
+/// them. LIGGGHTS 3.8 takes one `fix wall/gran` with meshes, so adding or removing a mesh
+/// redefines it (the mesh-wall contact histories restart: the walls are Hertz, so only the
+/// tangential springs of wall contacts are lost); moving the top plate does not.
 #[derive(Clone, Debug, Default)]
 pub struct MeshWalls {
+    /// Cross-section of the sample [m^2] (stress = force / area).
+    pub area: f64,
+    pen_stl: String,
     top: bool,
+    plug: bool,
     pen: bool,
     wall: bool,
 }
 
 impl MeshWalls {
-    /// The state after `Translation::setup` (top plate at rest, if the case has one).
-    pub fn after_setup(tr: &Translation) -> MeshWalls {
-        let top = tr.top_z.is_some();
-        MeshWalls { top, pen: false, wall: top }
+    /// The top plate (and its plug) at height `z`, at rest.
+    fn setup(&mut self, plate: &str, plug: Option<&str>, z: &str) -> Vec<String> {
+        let mut c = vec![format!("variable {} equal 0", id::TOP_SPEED)];
+        let mesh = |c: &mut Vec<String>, mesh: &str, mover: &str, file: &str| {
+            c.push(format!("fix {mesh} all mesh/surface/stress file {file} type 2 move 0 0 {z}"));
+            c.push(format!("fix {mover} all move/mesh mesh {mesh} linear/variable v_grit_zero v_grit_zero v_{}", id::TOP_SPEED));
+        };
+        mesh(&mut c, id::TOP_MESH, id::TOP_MOVE, plate);
+        self.top = true;
+        if let Some(p) = plug {
+            mesh(&mut c, id::PLUG_MESH, id::PLUG_MOVE, p);
+            self.plug = true;
+        }
+        c.push(self.stress_variable());
+        self.rewall(&mut c);
+        c
+    }
+
+    /// The mesh fixes whose force is the top wall's (the plate, and the plug while it is in).
+    pub fn top_meshes(&self) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        if self.top {
+            v.push(id::TOP_MESH);
+        }
+        if self.plug {
+            v.push(id::PLUG_MESH);
+        }
+        v
+    }
+
+    pub fn has_top(&self) -> bool {
+        self.top
+    }
+
+    fn stress_variable(&self) -> String {
+        let forces: Vec<String> = self.top_meshes().iter().map(|m| format!("f_{m}[3]")).collect();
+        format!("variable {} equal ({})/{}", id::STRESS, forces.join("+"), f(self.area))
     }
 
     fn unwall(&mut self, c: &mut Vec<String>) {
@@ -293,7 +344,7 @@ impl MeshWalls {
     }
 
     fn rewall(&mut self, c: &mut Vec<String>) {
-        let meshes: Vec<&str> = [(self.top, id::TOP_MESH), (self.pen, id::PEN_MESH)]
+        let meshes: Vec<&str> = [(self.top, id::TOP_MESH), (self.plug, id::PLUG_MESH), (self.pen, id::PEN_MESH)]
             .iter()
             .filter(|m| m.0)
             .map(|m| m.1)
@@ -309,38 +360,39 @@ impl MeshWalls {
         }
     }
 
-    /// (Re)place the top wall at height `z` (a number or a `${variable}`); `plate` is the STL
-    /// path (the holed plate for the perforation).
-    pub fn top(&mut self, plate: &str, z: &str, kind: TopKind) -> Vec<String> {
-        let mut c = Vec::new();
-        self.unwall(&mut c);
-        if self.top {
-            c.push(format!("unfix {}", id::TOP_MESH));
-        }
-        c.push(match kind {
-            TopKind::Static => {
-                format!("fix {} all mesh/surface/stress file {plate} type 2 move 0 0 {z}", id::TOP_MESH)
+    /// The top wall's motion: the native servo law (`Servo::speed`) as LIGGGHTS variables of
+    /// the measured stress, evaluated by `fix move/mesh` every step; None: at rest.
+    pub fn servo(&self, servo: Option<&Servo>) -> Vec<String> {
+        match servo {
+            None => vec![format!("variable {} equal 0", id::TOP_SPEED)],
+            Some(s) => {
+                let (st, vmax) = (f(s.target_stress), f(s.max_wall_speed));
+                let a = f(s.approach_fraction * s.target_stress);
+                let sg = format!("v_{}", id::STRESS);
+                vec![
+                    format!("variable grit_err equal ({st}-{sg})/{st}"),
+                    format!("variable grit_u equal {}*v_grit_err/{vmax}", f(s.gain)),
+                    // clamp(u, -1, 1) without min/max (not in LIGGGHTS 3.8 formulas)
+                    "variable grit_clamp equal v_grit_u*(abs(v_grit_u)<=1)+(v_grit_u>1)-(v_grit_u<-1)".into(),
+                    format!("variable {} equal -{vmax}*({sg}<{a})-{vmax}*v_grit_clamp*({sg}>={a})", id::TOP_SPEED),
+                ]
             }
-            TopKind::Servo { servo, area } => format!(
-                "fix {} all mesh/surface/stress/servo file {plate} type 2 move 0 0 {z} com 0 0 {z} ctrlPV force axis 0 0 1 target_val {} vel_max {} kp {}",
-                id::TOP_MESH,
-                f(-servo.target_stress * area),
-                f(servo.max_wall_speed),
-                f(servo.gain)
-            ),
-        });
-        self.top = true;
-        self.rewall(&mut c);
-        c
+        }
     }
 
-    /// The penetrometer (STL path `stl`, apex at the origin) in with its apex at `apex_z`,
-    /// moving at `v` [m/s] (negative = down).
-    pub fn penetrometer_insert(&mut self, stl: &str, apex_z: &str, v: f64) -> Vec<String> {
+    /// The penetrometer (apex at the origin in its STL) in with its apex at `apex_z` (a number
+    /// or a `${variable}`), moving at `v` [m/s] (negative = down); the plug leaves the plate.
+    pub fn penetrometer_insert(&mut self, apex_z: &str, v: f64) -> Vec<String> {
         let mut c = Vec::new();
         self.unwall(&mut c);
+        if self.plug {
+            c.push(format!("unfix {}", id::PLUG_MOVE));
+            c.push(format!("unfix {}", id::PLUG_MESH));
+            self.plug = false;
+            c.push(self.stress_variable());
+        }
         c.push(format!("variable {} equal {}", id::PEN_SPEED, f(v)));
-        c.push(format!("fix {} all mesh/surface file {stl} type 2 move 0 0 {apex_z}", id::PEN_MESH));
+        c.push(format!("fix {} all mesh/surface file {} type 2 move 0 0 {apex_z}", id::PEN_MESH, self.pen_stl));
         c.push(format!(
             "fix {} all move/mesh mesh {} linear/variable v_grit_zero v_grit_zero v_{}",
             id::PEN_MOVE,
@@ -452,6 +504,17 @@ fn holed_plate_stl(hole: f64, outer: f64) -> String {
         }
     }
     stl("top_hole", &tris)
+}
+
+/// The disc that fills the hole of [`holed_plate_stl`]: the same 32-gon, a fan from the centre.
+fn plug_stl(hole: f64) -> String {
+    let n = HOLE_SIDES;
+    let pt = |i: usize| {
+        let a = 2.0 * PI * (i % n) as f64 / n as f64;
+        [hole * a.cos(), hole * a.sin(), 0.0]
+    };
+    let tris: Vec<[P3; 3]> = (0..n).map(|i| [[0.0, 0.0, 0.0], pt(i), pt(i + 1)]).collect();
+    stl("top_plug", &tris)
 }
 
 /// The penetrometer of `dem::walls::Penetrometer` with its apex at the origin: octagonal

@@ -92,11 +92,7 @@ impl SampleSize {
 
 /// The sample of (b): cases/mini/perforation.toml with every class count times `scale` and
 /// the cylinder scaled by scale^(1/3) in diameter and height (same shape, same particle sizes,
-/// same penetrometer). Servo settings suited to the smaller sample (gain 1, 0.5 m/s: the mini
-/// case's gain 4 at 2 m/s does not settle on 1 MPa in 600 000 steps), a 4 m/s penetrometer
-/// pushed to half the container height (all the way to the bottom plate it crushes the
-/// grains under its tip: overlaps beyond 0.1 r in the native watchdog), settle and
-/// consolidation criteria relaxed a little for the small sample.
+/// same penetrometer, same stage settings; settle's minimum steps halved).
 pub fn sample_case(scale: f64, seed: u64, backend: &str) -> Case {
     let mut c = Case::embedded_default();
     c.case.name = format!("liggghts-sample-{scale}-seed{seed}-{backend}");
@@ -112,30 +108,10 @@ pub fn sample_case(scale: f64, seed: u64, backend: &str) -> Case {
         *diameter *= l;
         *height *= l;
     }
-    if let Some(p) = &mut c.penetrometer {
-        p.speed = 4.0;
-    }
-    let height = c.container.height();
     for s in &mut c.stages {
         match s {
             Stage::Generate { fill_height, .. } => *fill_height *= l,
-            Stage::Settle { min_steps, max_steps, .. } => {
-                *min_steps = 1000;
-                *max_steps = 20_000;
-            }
-            Stage::Consolidate { tolerance, max_wall_speed, gain, rest_speed, hold_steps, max_steps, .. } => {
-                *tolerance = 0.05;
-                *max_wall_speed = 0.5;
-                *gain = 1.0;
-                *rest_speed = 0.01;
-                *hold_steps = 500;
-                *max_steps = 400_000;
-            }
-            Stage::Cement { relax_steps } => *relax_steps = 2000,
-            Stage::Perforate { relax_steps, depth, .. } => {
-                *relax_steps = 1000;
-                *depth = Some(0.5 * height);
-            }
+            Stage::Settle { min_steps, .. } => *min_steps /= 2,
             _ => {}
         }
     }
@@ -171,7 +147,7 @@ fn run_sample(case: &Case, out: &Path) -> Result<SampleRun> {
     let p = out.join("case.toml");
     std::fs::write(&p, toml).map_err(|e| GritError::io(format!("When writing {}", p.display()), e))?;
     let t0 = std::time::Instant::now();
-    let opts = RunOptions { out: out.to_path_buf(), threads: 1, progress: false };
+    let opts = RunOptions { out: out.to_path_buf(), threads: 1, progress: false, quiet: true };
     let summary = crate::run::run(case, &format!("grit validate liggghts ({})", case.backend.dem), &opts)?;
     let wall_s = t0.elapsed().as_secs_f64();
     let path = out.join("rings.csv");

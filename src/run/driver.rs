@@ -8,6 +8,7 @@ use super::stage::{NativeStage, Servo, StageBackend};
 use crate::case::{Case, Stage};
 use crate::dem::params::TimeStep;
 use crate::dem::walls::Penetrometer;
+use crate::dem::NativeDem;
 use crate::error::{GritError, Result};
 use crate::post::{class_bonds, coordination_number, ring_stats, RingGeometry};
 use std::f64::consts::PI;
@@ -19,7 +20,10 @@ pub struct RunOptions {
     pub out: PathBuf,
     /// Worker threads (0: the case's dem.threads, or all cores).
     pub threads: usize,
+    /// Draw a progress bar (on a terminal).
     pub progress: bool,
+    /// No progress lines at all.
+    pub quiet: bool,
 }
 
 /// Steps between two watchdog checks.
@@ -62,12 +66,26 @@ fn run_native(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary
             backend: "native".into(),
             message: format!("cannot start {threads} threads: {e}"),
         })?;
-    pool.install(|| {
-        let (mut dem, ts, sample) = native_from_case(case)?;
-        crate::dem::DemBackend::advance(&mut dem, 0)?;
-        let dem = NativeStage::new(dem);
-        Driver::new(case, origin, opts, pool.current_num_threads(), dem, ts, sample)?.run_all()
-    })
+    pool.install(|| native_driver(case, origin, opts, pool.current_num_threads())?.run_all(case.stages.len()).map(|(s, _)| s))
+}
+
+fn native_driver<'a>(case: &'a Case, origin: &str, opts: &RunOptions, threads: usize) -> Result<Driver<'a, NativeStage>> {
+    let (mut dem, ts, sample) = native_from_case(case)?;
+    crate::dem::DemBackend::advance(&mut dem, 0)?;
+    Driver::new(case, origin, opts, threads, NativeStage::new(dem), ts, sample)
+}
+
+/// Run the first `stages` stages of a case (outputs to `opts.out`) and hand back the native
+/// DEM in its final state (benchmarks start from a prepared sample this way).
+pub fn prepare(
+    case: &Case,
+    origin: &str,
+    opts: &RunOptions,
+    stages: usize,
+) -> Result<(RunSummary, NativeDem)> {
+    native_driver(case, origin, opts, rayon::current_num_threads())?
+        .run_all(stages)
+        .map(|(s, d)| (s, d.dem))
 }
 
 /// The stage loop over any [`StageBackend`]: the native kernel, or LIGGGHTS (feature
@@ -83,6 +101,7 @@ pub(crate) struct Driver<'a, B: StageBackend> {
     ring_width: f64,
     n_classes: usize,
     progress: bool,
+    quiet: bool,
     start: Instant,
     particle_steps: f64,
 }
@@ -151,14 +170,16 @@ impl<'a, B: StageBackend> Driver<'a, B> {
             ring_width,
             n_classes: case.particles.classes.len(),
             progress: opts.progress,
+            quiet: opts.quiet,
             start: Instant::now(),
             particle_steps: 0.0,
         })
     }
 
-    pub(crate) fn run_all(mut self) -> Result<RunSummary> {
+    /// Run the first `stages` stages; the summary and the backend in its final state.
+    pub(crate) fn run_all(mut self, stages: usize) -> Result<(RunSummary, B)> {
         let result = (|| {
-            for (index, stage) in self.case.stages.iter().enumerate() {
+            for (index, stage) in self.case.stages.iter().enumerate().take(stages) {
                 self.run_stage(index, stage)?;
             }
             Ok(())
@@ -170,7 +191,7 @@ impl<'a, B: StageBackend> Driver<'a, B> {
                 self.summary.status = "done".into();
                 self.out.summary(&self.summary)?;
                 self.out.flush()?;
-                Ok(self.summary)
+                Ok((self.summary, self.dem))
             }
             Err(e) => {
                 // Keep what was computed: final state in VTK, the summary with the reason.
@@ -371,7 +392,7 @@ impl<'a, B: StageBackend> Driver<'a, B> {
         expected: u64,
         mut control: impl FnMut(&mut Self, u64) -> Result<Control>,
     ) -> Result<(u64, String)> {
-        let bar = Progress::new(self.progress, name, expected.max(1));
+        let bar = Progress::new(self.progress, self.quiet, name, expected.max(1));
         let o = &self.case.output;
         let (rings_every, vtk_every, hist_every) = (o.rings_every, o.vtk_every, o.history.every);
         let n = self.dem.ids().len() as f64;
@@ -416,17 +437,17 @@ impl<'a, B: StageBackend> Driver<'a, B> {
             let before = step;
             step += k;
             self.particle_steps += n * k as f64;
-            if step % WATCH_EVERY == 0 {
+            if step.is_multiple_of(WATCH_EVERY) {
                 self.watch(name)?;
             }
             let s = self.dem.step();
-            if rings_every > 0 && s % rings_every == 0 {
+            if rings_every > 0 && s.is_multiple_of(rings_every) {
                 self.write_rings(name, "periodic")?;
             }
-            if vtk_every > 0 && s % vtk_every == 0 {
+            if vtk_every > 0 && s.is_multiple_of(vtk_every) {
                 self.write_vtk(name)?;
             }
-            if hist_every > 0 && s % hist_every == 0 {
+            if hist_every > 0 && s.is_multiple_of(hist_every) {
                 self.write_histories()?;
             }
             if step / 200 != before / 200 {
@@ -480,6 +501,7 @@ impl<'a, B: StageBackend> Driver<'a, B> {
                 tolerance,
                 max_wall_speed,
                 gain,
+                approach_fraction,
                 rest_speed,
                 hold_steps,
                 max_steps,
@@ -491,6 +513,7 @@ impl<'a, B: StageBackend> Driver<'a, B> {
                     target_stress: st,
                     max_wall_speed: *max_wall_speed,
                     gain: *gain,
+                    approach_fraction: *approach_fraction,
                 };
                 self.dem.set_servo(Some(servo), self.area)?;
                 let mut held = 0u64;
@@ -579,8 +602,12 @@ impl<'a, B: StageBackend> Driver<'a, B> {
             .expect("validated: perforate needs a penetrometer");
         let top = self.dem.top_z().unwrap_or(self.z_bottom);
         let height = top - self.z_bottom;
-        let depth = depth.unwrap_or(height).min(height);
         let r_max = self.dem.radii().iter().cloned().fold(0.0, f64::max);
+        // Default: the tip stops one largest diameter above the bottom wall (a grain caught
+        // between the tip and the rigid bottom would be crushed).
+        let depth = depth
+            .unwrap_or(height - 2.0 * r_max)
+            .min(height - 2.0 * r_max);
         let start_z = top + r_max;
         let end_z = top - depth;
         let geometry = Penetrometer {

@@ -5,5 +5,5 @@ pub mod progress;
 pub mod setup;
 pub mod stage;
 
-pub use driver::{run, RunOptions};
+pub use driver::{prepare, run, RunOptions};
 pub use output::{RunSummary, StageSummary};

@@ -8,22 +8,30 @@ use crate::dem::walls::Penetrometer;
 use crate::dem::{ContactCounts, DemBackend, NativeDem, Vec3};
 use crate::error::Result;
 
-/// The stress servo of the top wall (thesis Ch. 4): every step
-/// `v = -clamp(gain * vmax * (target - stress) / target, -vmax, vmax)`.
+/// The stress servo of the top wall (thesis Ch. 4), every step: down at `max_wall_speed`
+/// while the stress is below `approach_fraction` of the target, then
+/// `v = -clamp(gain * (target - stress) / target, -vmax, vmax)` (gain in m/s).
 #[derive(Clone, Copy, Debug)]
 pub struct Servo {
     /// Target vertical stress [Pa].
     pub target_stress: f64,
-    /// Wall speed limit [m/s].
+    /// Approach speed and speed limit [m/s].
     pub max_wall_speed: f64,
+    /// Proportional gain [m/s].
     pub gain: f64,
+    pub approach_fraction: f64,
 }
 
 impl Servo {
     /// Wall speed [m/s] (negative = down) for the measured stress.
     pub fn speed(&self, stress: f64) -> f64 {
-        let err = (self.target_stress - stress) / self.target_stress;
-        -(self.gain * self.max_wall_speed * err).clamp(-self.max_wall_speed, self.max_wall_speed)
+        let (st, vmax) = (self.target_stress, self.max_wall_speed);
+        if stress < self.approach_fraction * st {
+            -vmax
+        } else {
+            let err = (st - stress) / st;
+            -(self.gain * err).clamp(-vmax, vmax)
+        }
     }
 }
 
@@ -194,7 +202,7 @@ impl StageBackend for NativeStage {
         Ok(())
     }
     fn remove_penetrometer(&mut self) -> Result<()> {
-        self.dem.walls.penetrometer = None;
+        self.dem.remove_penetrometer();
         Ok(())
     }
     fn contact(&mut self, a: u64, b: u64) -> Result<Option<ContactRow>> {
@@ -210,7 +218,7 @@ impl StageBackend for NativeStage {
             let f = if hist.state == ContactState::Open {
                 0.0
             } else {
-                dem.law.normal(&mut copy, delta, r_eff).map(|n| n.0).unwrap_or(0.0)
+                dem.law.normal(&mut copy, delta, r_eff, 1.0 / r_eff).map(|n| n.0).unwrap_or(0.0)
             };
             (delta, format!("{:?}", hist.state), f)
         }))
