@@ -1,96 +1,45 @@
 //! Native vs LIGGGHTS on the same sample, seconds per particle-step side by side: the
-//! `grit validate liggghts` sample (ci: ~500, full: ~2000 particles, or the mini case) is
-//! settled and consolidated by the native kernel (servo to 1 MPa), cemented, and then both
-//! backends run the same cemented state for STEPS steps: native `NativeDem::advance` on 1 and
-//! 2 threads, LIGGGHTS (`liggghts::bench`) on 1 and 2 MPI ranks.
-//! `cargo run --release --features liggghts --example liggghts_bench -- ci|full|mini [STEPS]`
-use grit::case::Case;
-use grit::dem::DemBackend;
+//! cemented mini sample of `grit bench dem` (`bench::dem::cemented_mini`, or the
+//! `grit validate liggghts` CI sample through its cement stage), timed on the native kernel
+//! (`bench::dem::measure`, 1 and 2 threads) and on Debian's LIGGGHTS with liggghts-ext
+//! (`liggghts::bench`, 1 and 2 MPI ranks), the same state, contact law and walls.
+//! `cargo run --release --features liggghts --example liggghts_bench -- [mini|ci] [STEPS]`
+use grit::bench::dem::{cemented_mini, measure};
+use grit::case::Stage;
 use grit::liggghts::bench::{liggghts_seconds_per_particle_step, BenchSample};
 use grit::liggghts::validate::{sample_case, SampleSize};
-use grit::run::setup::native_from_case;
-use grit::run::stage::Servo;
+use grit::run::{prepare, RunOptions};
 use std::time::Instant;
 
-fn main() {
+fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let which = args.first().cloned().unwrap_or_else(|| "ci".into());
-    let steps: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(2000);
-    let case: Case = match which.as_str() {
-        "mini" => Case::embedded_default(),
-        "full" => sample_case(SampleSize::Full.scale(), 1, "native"),
-        _ => sample_case(SampleSize::Ci.scale(), 1, "native"),
-    };
+    let which = args.first().cloned().unwrap_or_else(|| "mini".into());
+    let steps: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(1000);
     let t0 = Instant::now();
-    let (mut dem, _, sample) = native_from_case(&case).expect("case");
-    dem.advance(2000).unwrap();
-    // consolidate: the native servo law until the stress holds within 5 % for 500 steps
-    let servo = Servo {
-        target_stress: 1e6,
-        max_wall_speed: 0.5,
-        gain: 0.5,
-        approach_fraction: 0.05,
+    let (case, dem) = if which == "ci" {
+        let case = sample_case(SampleSize::Ci.scale(), 1, "native");
+        let upto = case.stages.iter().position(|s| matches!(s, Stage::Cement { .. })).unwrap() + 1;
+        let dir = tempfile::tempdir()?;
+        let opts = RunOptions { out: dir.path().to_path_buf(), threads: 0, progress: false, quiet: true };
+        let (_, dem) = prepare(&case, "ci sample", &opts, upto)?;
+        (case, dem)
+    } else {
+        cemented_mini()?
     };
-    let mut held = 0;
-    for _ in 0..600_000 {
-        let stress = dem.top_force / sample.area;
-        dem.walls.top.as_mut().unwrap().v = servo.speed(stress);
-        dem.advance_one();
-        held = if ((stress - 1e6) / 1e6).abs() < 0.05 && dem.rms_speed() < 0.01 {
-            held + 1
-        } else {
-            0
-        };
-        if held >= 500 {
-            break;
-        }
-    }
-    dem.walls.top.as_mut().unwrap().v = 0.0;
-    dem.cement().unwrap();
-    dem.advance(1000).unwrap();
-    let c = dem.counts();
-    let n = dem.particles.len();
-    println!(
-        "sample '{which}': {n} particles, consolidated and cemented natively in {:.1} s; {:.2} bonds per particle",
-        t0.elapsed().as_secs_f64(),
-        c.n_b.iter().map(|&b| b as f64).sum::<f64>() / n as f64
-    );
-    let native = |threads: usize| {
-        let mut d = native_from_case(&case).unwrap().0;
-        // the same state: particles, walls, contact histories
-        d.particles = dem.particles.clone();
-        d.walls = dem.walls.clone();
-        d.pairs = dem.pairs.clone();
-        d.law = dem.law;
-        d.wall_law = dem.wall_law;
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        pool.install(|| {
-            d.advance(10).unwrap();
-            let t = Instant::now();
-            d.advance(steps).unwrap();
-            t.elapsed().as_secs_f64() / (steps as f64 * n as f64)
-        })
-    };
+    println!("sample '{which}': {} particles, prepared in {:.1} s", dem.particles.len(), t0.elapsed().as_secs_f64());
     let dir = std::env::temp_dir().join("grit-liggghts-bench");
-    let bench = |ranks: usize| {
-        let s = BenchSample::from_native(&case, &dem, true);
-        liggghts_seconds_per_particle_step(&s, steps, ranks, &dir.join(format!("np{ranks}")))
-            .expect("LIGGGHTS bench")
-    };
-    println!(
-        "{:>8} {:>16} {:>16} {:>10}",
-        "cores", "native s/p-step", "LIGGGHTS s/p-step", "ratio"
-    );
+    println!("{:>6} {:>16} {:>18} {:>8} {:>8}", "cores", "native s/p-step", "LIGGGHTS s/p-step", "ratio", "N_b");
     for k in [1usize, 2] {
-        let nat = native(k);
-        let lig = bench(k);
+        let nat = measure(&which, &dem, k, steps);
+        let sample = BenchSample::from_native(&case, &dem, true);
+        let lig = liggghts_seconds_per_particle_step(&sample, steps, k, &dir.join(format!("np{k}")))?;
         println!(
-            "{k:>8} {nat:>16.3e} {:>16.3e} {:>10.2}",
+            "{k:>6} {:>16.3e} {:>18.3e} {:>8.2} {:>8.2}",
+            nat.seconds_per_particle_step,
             lig.seconds_per_particle_step,
-            lig.seconds_per_particle_step / nat
+            lig.seconds_per_particle_step / nat.seconds_per_particle_step,
+            nat.bonds_per_particle
         );
     }
+    Ok(())
 }

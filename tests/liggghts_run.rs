@@ -67,26 +67,12 @@ dem = "{backend}"
 fn stage_guard_stops_a_liggghts_run_and_keeps_the_outputs() {
     let d = tempfile::tempdir().unwrap();
     let case = small_case("liggghts", 300, 1e-12);
-    let opts = RunOptions {
-        out: d.path().to_path_buf(),
-        threads: 1,
-        progress: false,
-        quiet: true,
-    };
+    let opts = RunOptions { out: d.path().to_path_buf(), threads: 1, progress: false, quiet: true };
     let err = run(&case, "test", &opts).unwrap_err().to_string();
-    assert!(
-        err.contains("stage 'settle' reached its max_steps guard (300 steps)"),
-        "{err}"
-    );
+    assert!(err.contains("stage 'settle' reached its max_steps guard (300 steps)"), "{err}");
     let summary = std::fs::read_to_string(d.path().join("summary.json")).unwrap();
-    assert!(
-        summary.contains("failed: stage 'settle'") && summary.contains("\"backend\": \"liggghts\""),
-        "{summary}"
-    );
-    let vtk: Vec<String> = std::fs::read_dir(d.path().join("vtk"))
-        .unwrap()
-        .map(|e| e.unwrap().file_name().into_string().unwrap())
-        .collect();
+    assert!(summary.contains("failed: stage 'settle'") && summary.contains("\"backend\": \"liggghts\""), "{summary}");
+    let vtk: Vec<String> = std::fs::read_dir(d.path().join("vtk")).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
     assert!(vtk.iter().any(|f| f.ends_with("_failed.vtk")), "{vtk:?}");
 }
 
@@ -95,46 +81,19 @@ fn exported_case_deck_runs_all_stages_in_stock_liggghts() {
     let d = tempfile::tempdir().unwrap();
     let case = small_case("native", 5000, 1e-2);
     let launcher = grit::liggghts::export::export_case(&case, d.path()).unwrap();
-    let out = std::process::Command::new(&launcher)
-        .arg("-echo")
-        .arg("none")
-        .output()
-        .unwrap();
+    let out = std::process::Command::new(&launcher).arg("-echo").arg("none").output().unwrap();
     let log = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success() && !log.contains("ERROR"),
-        "{log}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(
-        log.contains("settle: ") && log.contains("consolidate: ") && log.contains("grit deck done"),
-        "{log}"
-    );
-    for stage in [
-        "settle",
-        "consolidate",
-        "cement",
-        "full_penetration",
-        "perforate",
-    ] {
-        assert!(
-            d.path().join(format!("stage_{stage}.dump")).exists(),
-            "{stage}"
-        );
+    assert!(out.status.success() && !log.contains("ERROR"), "{log}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(log.contains("settle: ") && log.contains("consolidate: ") && log.contains("grit deck done"), "{log}");
+    for stage in ["settle", "consolidate", "cement", "full_penetration", "perforate"] {
+        assert!(d.path().join(format!("stage_{stage}.dump")).exists(), "{stage}");
     }
     // its guard: an impossible settle criterion stops the deck with an error naming the stage
     let d2 = tempfile::tempdir().unwrap();
     let case = small_case("native", 300, 1e-12);
     let launcher = grit::liggghts::export::export_case(&case, d2.path()).unwrap();
-    let out = std::process::Command::new(&launcher)
-        .arg("-echo")
-        .arg("none")
-        .output()
-        .unwrap();
+    let out = std::process::Command::new(&launcher).arg("-echo").arg("none").output().unwrap();
     let log = String::from_utf8_lossy(&out.stdout);
     assert!(!out.status.success(), "{log}");
-    assert!(
-        log.contains("stage settle (stages[1]) reached its max_steps guard"),
-        "{log}"
-    );
+    assert!(log.contains("stage settle (stages[1]) reached its max_steps guard"), "{log}");
 }

@@ -17,6 +17,7 @@ pub mod op {
     pub const TRACE: u8 = 10;
     pub const CLOSE: u8 = 11;
     pub const FIX_VECTOR: u8 = 12;
+    pub const MESH_Z: u8 = 13;
 }
 pub const OK: u8 = 0;
 pub const ERR: u8 = 1;

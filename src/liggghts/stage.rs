@@ -2,9 +2,7 @@
 //! worker process in chunks of steps, with the top wall servo and the penetrometer inside
 //! LIGGGHTS (see `translate`) and everything the outputs need pulled out after each chunk.
 //! `grit run` with `backend.dem = "liggghts"` comes here.
-use super::translate::{
-    self, id, num, MeshWalls, TopKind, Translation, PENETROMETER_STL, TOP_HOLE_STL, TOP_PLATE_STL,
-};
+use super::translate::{self, id, num, MeshWalls, Translation};
 use super::LiggghtsDem;
 use crate::case::Case;
 use crate::dem::contact::{hertz, jkr, ContactLaw};
@@ -24,22 +22,14 @@ pub const CHUNK: u64 = 50;
 /// Run a case on LIGGGHTS; LIGGGHTS's files and log go to `<out>/liggghts/`.
 pub fn run(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary> {
     translate::check(case)?;
-    std::fs::create_dir_all(&opts.out)
-        .map_err(|e| GritError::io(format!("When creating {}", opts.out.display()), e))?;
-    let out = std::path::absolute(&opts.out)
-        .map_err(|e| GritError::io(format!("When resolving {}", opts.out.display()), e))?;
+    std::fs::create_dir_all(&opts.out).map_err(|e| GritError::io(format!("When creating {}", opts.out.display()), e))?;
+    let out = std::path::absolute(&opts.out).map_err(|e| GritError::io(format!("When resolving {}", opts.out.display()), e))?;
     let dir = out.join("liggghts");
     let stage = LiggghtsStage::start(case, &dir)?;
     let t = &stage.tr.ts;
-    let ts = crate::dem::params::TimeStep {
-        dt: t.dt,
-        rayleigh: t.rayleigh,
-        warning: t.warning.clone(),
-    };
+    let ts = crate::dem::params::TimeStep { dt: t.dt, rayleigh: t.rayleigh, warning: t.warning.clone() };
     let sample = stage.tr.sample;
-    Driver::new(case, origin, opts, 1, stage, ts, sample)?
-        .run_all(case.stages.len())
-        .map(|(s, _)| s)
+    Driver::new(case, origin, opts, 1, stage, ts, sample)?.run_all(case.stages.len()).map(|(s, _)| s)
 }
 
 pub struct LiggghtsStage {
@@ -72,13 +62,7 @@ impl LiggghtsStage {
         tr.write_files(dir)?;
         let mut dem = LiggghtsDem::start(&dir.join("log.liggghts"), &tr.setup)?;
         dem.auto_counts = false;
-        let class_of = tr
-            .particles
-            .id
-            .iter()
-            .copied()
-            .zip(tr.particles.class.iter().copied())
-            .collect();
+        let class_of = tr.particles.id.iter().copied().zip(tr.particles.class.iter().copied()).collect();
         let (walls, _) = walls_from_case(case);
         let mut s = LiggghtsStage {
             dem,
@@ -95,7 +79,7 @@ impl LiggghtsStage {
             servo: false,
             top_force: 0.0,
             pen: None,
-            meshes: MeshWalls::after_setup(&tr),
+            meshes: tr.meshes.clone(),
             tr,
             dir: dir.to_path_buf(),
         };
@@ -114,11 +98,7 @@ impl LiggghtsStage {
     /// After new atom arrays came in.
     fn pulled(&mut self) {
         self.ids = self.dem.ids().iter().map(|&t| t - 1).collect();
-        self.classes = self
-            .ids
-            .iter()
-            .map(|i| self.class_of.get(i).copied().unwrap_or(u16::MAX))
-            .collect();
+        self.classes = self.ids.iter().map(|i| self.class_of.get(i).copied().unwrap_or(u16::MAX)).collect();
         self.counts = None;
         self.overlap = None;
     }
@@ -129,21 +109,18 @@ impl LiggghtsStage {
         Ok(())
     }
 
-    /// Top wall force (and height, while the servo moves it) from the mesh fix.
+    /// Top wall force from the mesh fixes (f_ID[3]), and its height while the servo moves it.
     fn read_top(&mut self) -> Result<()> {
-        if self.walls.top.is_none() {
+        if self.walls.top.is_none() || !self.meshes.has_top() {
             return Ok(());
         }
-        let mut want = vec![(id::TOP_MESH, 2)];
-        if self.servo {
-            // mesh/surface/stress/servo: elements 7-9 are the wall position
-            want.push((id::TOP_MESH, 8));
-        }
+        let want: Vec<(&str, i32)> = self.meshes.top_meshes().into_iter().map(|m| (m, 2)).collect();
         let v = self.dem.worker().fix_vector(&want)?;
-        self.top_force = v[0];
+        self.top_force = v.iter().sum();
         if self.servo {
+            let (lo, _) = self.dem.worker().mesh_z_range(id::TOP_MESH)?;
             if let Some(t) = &mut self.walls.top {
-                t.z = v[1];
+                t.z = lo;
             }
         }
         Ok(())
@@ -157,13 +134,7 @@ pub fn max_overlap_ratio(x: &[Vec3], r: &[f64]) -> f64 {
         return 0.0;
     }
     let cell = 2.0 * r_max;
-    let key = |p: &Vec3| {
-        (
-            (p[0] / cell).floor() as i64,
-            (p[1] / cell).floor() as i64,
-            (p[2] / cell).floor() as i64,
-        )
-    };
+    let key = |p: &Vec3| ((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64, (p[2] / cell).floor() as i64);
     let mut grid: FxHashMap<(i64, i64, i64), Vec<usize>> = FxHashMap::default();
     for (i, p) in x.iter().enumerate() {
         if p.iter().all(|c| c.is_finite()) {
@@ -258,10 +229,7 @@ impl StageBackend for LiggghtsStage {
         self.overlap.expect("set above")
     }
     fn outside(&self) -> Option<usize> {
-        self.dem
-            .positions()
-            .iter()
-            .position(|x| self.walls.outside(*x))
+        self.dem.positions().iter().position(|x| self.walls.outside(*x))
     }
     fn top_z(&self) -> Option<f64> {
         self.walls.top.as_ref().map(|t| t.z)
@@ -269,30 +237,17 @@ impl StageBackend for LiggghtsStage {
     fn top_force(&self) -> f64 {
         self.top_force
     }
-    fn set_servo(&mut self, servo: Option<Servo>, area: f64) -> Result<()> {
-        let Some(z) = self.top_z() else { return Ok(()) };
-        match servo {
-            Some(servo) => {
-                let c = self.meshes.top(
-                    &self.tr.file(TOP_PLATE_STL),
-                    &num(z),
-                    TopKind::Servo { servo, area },
-                );
-                self.commands(c)?;
-                self.servo = true;
-            }
-            None => {
-                // a fresh plate at rest where the servo left the wall (the servo fix keeps
-                // its last velocity on the mesh when stopped)
-                self.read_top()?;
-                let z = self.top_z().expect("checked above");
-                self.servo = false;
-                let c = self
-                    .meshes
-                    .top(&self.tr.file(TOP_PLATE_STL), &num(z), TopKind::Static);
-                self.commands(c)?;
-            }
+    fn set_servo(&mut self, servo: Option<Servo>, _area: f64) -> Result<()> {
+        if self.top_z().is_none() {
+            return Ok(());
         }
+        // a variable fix move/mesh evaluates every step: no new set-up
+        let c = self.meshes.servo(servo.as_ref());
+        self.dem.worker().commands(&c)?;
+        if servo.is_none() {
+            self.read_top()?; // where the servo left the wall
+        }
+        self.servo = servo.is_some();
         Ok(())
     }
     fn cement(&mut self) -> Result<()> {
@@ -301,20 +256,10 @@ impl StageBackend for LiggghtsStage {
         Ok(())
     }
     fn insert_penetrometer(&mut self, geometry: &Penetrometer, hole_radius: f64) -> Result<()> {
-        let mut c = Vec::new();
         if let Some(t) = &mut self.walls.top {
             t.hole_radius = hole_radius;
-            let z = t.z;
-            c.extend(
-                self.meshes
-                    .top(&self.tr.file(TOP_HOLE_STL), &num(z), TopKind::Static),
-            );
         }
-        c.extend(self.meshes.penetrometer_insert(
-            &self.tr.file(PENETROMETER_STL),
-            &num(geometry.apex_z),
-            geometry.v,
-        ));
+        let c = self.meshes.penetrometer_insert(&num(geometry.apex_z), geometry.v);
         self.commands(c)?;
         self.pen = Some((geometry.apex_z, geometry.v));
         Ok(())
@@ -345,13 +290,8 @@ impl StageBackend for LiggghtsStage {
         if state < 0 {
             return Ok(None);
         }
-        let (ia, ib) = (
-            self.ids.iter().position(|&q| q == a),
-            self.ids.iter().position(|&q| q == b),
-        );
-        let (Some(i), Some(j)) = (ia, ib) else {
-            return Ok(None);
-        };
+        let (ia, ib) = (self.ids.iter().position(|&q| q == a), self.ids.iter().position(|&q| q == b));
+        let (Some(i), Some(j)) = (ia, ib) else { return Ok(None) };
         let (x, r) = (self.dem.positions(), self.dem.radii());
         let d = [x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]];
         let delta = r[i] + r[j] - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();

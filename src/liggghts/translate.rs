@@ -9,10 +9,12 @@
 //! - bottom and side walls: LIGGGHTS primitive walls (`zplane`, `zcylinder`, `xplane`/`yplane`),
 //!   exact like the native ones;
 //! - top wall: a triangle-mesh plate (`fix mesh/surface/stress`, which measures the force on
-//!   it); in the consolidate stage `fix mesh/surface/stress/servo` with `kp = gain`, `ki = kd = 0`,
-//!   `vel_max = max_wall_speed`, `target_val = -target_stress * area`, whose law is the native
-//!   one, `v = -clamp(gain vmax (target - stress) / target)`, applied every step; for the
-//!   perforation a plate with a central 32-gon hole of the native hole radius;
+//!   it) moved by `fix move/mesh linear/variable` with the equal-style variable `top_vz`: 0 at
+//!   rest, in the consolidate stage the native servo law written as a LIGGGHTS formula of the
+//!   measured stress (approach at max speed below `approach_fraction` of the target, then
+//!   `-clamp(gain (target - stress) / target, vmax)`), evaluated every step; with a
+//!   penetrometer the plate is two meshes, a plate with a central 32-gon hole (vertices on the
+//!   native hole circle) and the plug that fills it, removed when the penetrometer goes in;
 //! - penetrometer: the octagonal prism and pyramid tip of `dem::walls::Penetrometer` as an STL
 //!   mesh moved by `fix move/mesh linear/variable` (speed from an equal-style variable, so
 //!   in and out need no new fix).
@@ -33,6 +35,12 @@ use std::path::Path;
 /// Fix ids used by the deck.
 pub mod id {
     pub const TOP_MESH: &str = "top";
+    pub const TOP_MOVE: &str = "top_move";
+    pub const PLUG_MESH: &str = "plug";
+    pub const PLUG_MOVE: &str = "plug_move";
+    /// Equal-style variables: the top wall's speed and the stress it measures.
+    pub const TOP_SPEED: &str = "top_vz";
+    pub const STRESS: &str = "grit_stress";
     pub const PEN_MESH: &str = "pen";
     pub const PEN_MOVE: &str = "pen_move";
     pub const PEN_SPEED: &str = "pen_vz";
@@ -44,6 +52,7 @@ pub mod id {
 pub const DATA_FILE: &str = "particles.data";
 pub const TOP_PLATE_STL: &str = "top_plate.stl";
 pub const TOP_HOLE_STL: &str = "top_hole.stl";
+pub const TOP_PLUG_STL: &str = "top_plug.stl";
 pub const PENETROMETER_STL: &str = "penetrometer.stl";
 
 /// Sides of the regular polygon of the hole in the top plate.
@@ -66,6 +75,8 @@ pub struct Translation {
     pub setup: Vec<String>,
     /// Surface energy of wall contacts [J/m^2] (0 unless dem.wall_adhesion).
     pub wall_surface_energy: f64,
+    /// The mesh walls as the set-up leaves them.
+    pub meshes: MeshWalls,
 }
 
 fn f(x: f64) -> String {
@@ -93,12 +104,7 @@ impl Translation {
     /// The same with a given particle state (ids, positions, velocities, radii) instead of
     /// the case's initial one, and the top wall at `top` (default: the container height): the
     /// bench runs LIGGGHTS on the native kernel's sample.
-    pub fn with_particles(
-        case: &Case,
-        dir: &str,
-        particles: ParticleSet,
-        top: Option<f64>,
-    ) -> Result<Translation> {
+    pub fn with_particles(case: &Case, dir: &str, particles: ParticleSet, top: Option<f64>) -> Result<Translation> {
         Translation::check_dir(dir)?;
         let ts = time_step(case)?;
         if particles.fixed.iter().any(|&x| x) {
@@ -111,11 +117,7 @@ impl Translation {
         let (_, sample) = walls_from_case(case);
         let r_max = particles.r.iter().cloned().fold(0.0, f64::max);
         let m = &case.material;
-        let wall_w = if case.dem.wall_adhesion {
-            m.surface_energy
-        } else {
-            0.0
-        };
+        let wall_w = if case.dem.wall_adhesion { m.surface_energy } else { 0.0 };
         let margin = 2.0 * r_max;
         let top_z = match &case.container {
             Container::None => None,
@@ -137,22 +139,11 @@ impl Translation {
                     hi = [e, e, height + margin];
                 }
                 Container::Box { min, max } => {
-                    lo = [
-                        min[0] - 2.0 * margin,
-                        min[1] - 2.0 * margin,
-                        min[2] - margin,
-                    ];
-                    hi = [
-                        max[0] + 2.0 * margin,
-                        max[1] + 2.0 * margin,
-                        max[2] + margin,
-                    ];
+                    lo = [min[0] - 2.0 * margin, min[1] - 2.0 * margin, min[2] - margin];
+                    hi = [max[0] + 2.0 * margin, max[1] + 2.0 * margin, max[2] + margin];
                 }
                 Container::None => {
-                    let e = (hi[0] - lo[0])
-                        .max(hi[1] - lo[1])
-                        .max(hi[2] - lo[2])
-                        .max(1e-9);
+                    let e = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(hi[2] - lo[2]).max(1e-9);
                     for d in 0..3 {
                         lo[d] -= e;
                         hi[d] += e;
@@ -166,19 +157,9 @@ impl Translation {
         };
 
         let mut files = vec![(DATA_FILE.to_string(), data_file(case, &particles, lo, hi))];
-        let path = |name: &str| {
-            if dir.is_empty() {
-                name.to_string()
-            } else {
-                format!("{dir}/{name}")
-            }
-        };
+        let path = |name: &str| if dir.is_empty() { name.to_string() } else { format!("{dir}/{name}") };
         let mut c: Vec<String> = vec![
-            format!(
-                "# grit case '{}': {} particles",
-                case.case.name,
-                particles.len()
-            ),
+            format!("# grit case '{}': {} particles", case.case.name, particles.len()),
             "atom_style granular".into(),
             "atom_modify map array".into(),
             "boundary f f f".into(),
@@ -190,114 +171,70 @@ impl Translation {
             c.push("hard_particles yes".into());
         }
         c.push(format!("read_data {}", path(DATA_FILE)));
-        c.push(format!(
-            "neighbor {} bin",
-            f(case.dem.skin * case.min_radius())
-        ));
+        c.push(format!("neighbor {} bin", f(case.dem.skin * case.min_radius())));
         c.push("neigh_modify delay 0".into());
         c.push("# material (thesis Table 5-2); atom type 2 = walls".into());
-        c.push(format!(
-            "fix m1 all property/global youngsModulus peratomtype {} {}",
-            f(m.youngs_modulus),
-            f(m.youngs_modulus)
-        ));
-        c.push(format!(
-            "fix m2 all property/global poissonsRatio peratomtype {} {}",
-            m.poisson_ratio, m.poisson_ratio
-        ));
+        c.push(format!("fix m1 all property/global youngsModulus peratomtype {} {}", f(m.youngs_modulus), f(m.youngs_modulus)));
+        c.push(format!("fix m2 all property/global poissonsRatio peratomtype {} {}", m.poisson_ratio, m.poisson_ratio));
         let e = m.restitution;
-        c.push(format!(
-            "fix m3 all property/global coefficientRestitution peratomtypepair 2 {e} {e} {e} {e}"
-        ));
+        c.push(format!("fix m3 all property/global coefficientRestitution peratomtypepair 2 {e} {e} {e} {e}"));
         let mu = m.friction;
-        c.push(format!(
-            "fix m4 all property/global coefficientFriction peratomtypepair 2 {mu} {mu} {mu} {mu}"
-        ));
+        c.push(format!("fix m4 all property/global coefficientFriction peratomtypepair 2 {mu} {mu} {mu} {mu}"));
         c.push(format!(
             "fix m5 all property/global surfaceEnergy peratomtypepair 2 {} {} {} 0",
             m.surface_energy, wall_w, wall_w
         ));
-        c.push(
-            "# weak cement model (liggghts-ext): JKR, bonds after cementation, Hertz after".into(),
-        );
+        c.push("# weak cement model (liggghts-ext): JKR, bonds after cementation, Hertz after".into());
         c.push("pair_style gran model wcm tangential wcm".into());
         c.push("pair_coeff * *".into());
         c.push(format!("timestep {}", f(ts.dt)));
         let g = case.dem.gravity;
         let gm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
         if gm > 0.0 {
-            c.push(format!(
-                "fix gravi all gravity {} vector {} {} {}",
-                f(gm),
-                f(g[0] / gm),
-                f(g[1] / gm),
-                f(g[2] / gm)
-            ));
+            c.push(format!("fix gravi all gravity {} vector {} {} {}", f(gm), f(g[0] / gm), f(g[1] / gm), f(g[2] / gm)));
         }
         let wall = "wall/gran model wcm tangential wcm";
         match &case.container {
             Container::Cylinder { diameter, .. } => {
-                c.push(format!(
-                    "fix w_bottom all {wall} primitive type 2 zplane {}",
-                    f(sample.z_bottom)
-                ));
-                c.push(format!(
-                    "fix w_side all {wall} primitive type 2 zcylinder {} 0 0",
-                    f(0.5 * diameter)
-                ));
+                c.push(format!("fix w_bottom all {wall} primitive type 2 zplane {}", f(sample.z_bottom)));
+                c.push(format!("fix w_side all {wall} primitive type 2 zcylinder {} 0 0", f(0.5 * diameter)));
             }
             Container::Box { min, max } => {
-                c.push(format!(
-                    "fix w_bottom all {wall} primitive type 2 zplane {}",
-                    f(min[2])
-                ));
-                c.push(format!(
-                    "fix w_xlo all {wall} primitive type 2 xplane {}",
-                    f(min[0])
-                ));
-                c.push(format!(
-                    "fix w_xhi all {wall} primitive type 2 xplane {}",
-                    f(max[0])
-                ));
-                c.push(format!(
-                    "fix w_ylo all {wall} primitive type 2 yplane {}",
-                    f(min[1])
-                ));
-                c.push(format!(
-                    "fix w_yhi all {wall} primitive type 2 yplane {}",
-                    f(max[1])
-                ));
+                c.push(format!("fix w_bottom all {wall} primitive type 2 zplane {}", f(min[2])));
+                c.push(format!("fix w_xlo all {wall} primitive type 2 xplane {}", f(min[0])));
+                c.push(format!("fix w_xhi all {wall} primitive type 2 xplane {}", f(max[0])));
+                c.push(format!("fix w_ylo all {wall} primitive type 2 yplane {}", f(min[1])));
+                c.push(format!("fix w_yhi all {wall} primitive type 2 yplane {}", f(max[1])));
             }
             Container::None => {}
         }
+        c.push("variable grit_zero equal 0".into());
+        let mut meshes = MeshWalls {
+            area: sample.area,
+            pen_stl: path(PENETROMETER_STL),
+            ..MeshWalls::default()
+        };
         if let Some(z) = top_z {
-            let (x0, x1, y0, y1) = (
-                lo[0] + margin,
-                hi[0] - margin,
-                lo[1] + margin,
-                hi[1] - margin,
-            );
-            files.push((TOP_PLATE_STL.into(), plate_stl(x0, x1, y0, y1)));
-            if case.penetrometer.is_some() {
-                let outer = (x1 - x0).min(y1 - y0) * 0.5;
-                let hole = case
-                    .penetrometer
-                    .as_ref()
-                    .map(|p| p.inradius / (PI / 8.0).cos())
-                    .unwrap_or(0.0);
-                files.push((TOP_HOLE_STL.into(), holed_plate_stl(hole, outer)));
+            let (x0, x1, y0, y1) = (lo[0] + margin, hi[0] - margin, lo[1] + margin, hi[1] - margin);
+            match &case.penetrometer {
+                Some(p) => {
+                    let outer = (x1 - x0).min(y1 - y0) * 0.5;
+                    let hole = p.inradius / (PI / 8.0).cos();
+                    files.push((TOP_HOLE_STL.into(), holed_plate_stl(hole, outer)));
+                    files.push((TOP_PLUG_STL.into(), plug_stl(hole)));
+                    c.extend(meshes.setup(&path(TOP_HOLE_STL), Some(&path(TOP_PLUG_STL)), &f(z)));
+                }
+                None => {
+                    files.push((TOP_PLATE_STL.into(), plate_stl(x0, x1, y0, y1)));
+                    c.extend(meshes.setup(&path(TOP_PLATE_STL), None, &f(z)));
+                }
             }
-            c.extend(MeshWalls::default().top(&path(TOP_PLATE_STL), &f(z), TopKind::Static));
         }
         if let Some(p) = &case.penetrometer {
-            files.push((
-                PENETROMETER_STL.into(),
-                penetrometer_stl(p.inradius, p.tip_length, p.length),
-            ));
+            files.push((PENETROMETER_STL.into(), penetrometer_stl(p.inradius, p.tip_length, p.length)));
         }
         c.push("fix integr all nve/sphere".into());
         c.push(format!("fix {EXTERNAL_FIX} all external pf/callback 1 1"));
-        c.push("variable grit_zero equal 0".into());
         c.push("thermo_style custom step atoms ke".into());
         c.push("thermo_modify lost error norm no".into());
         c.push("thermo 100000".into());
@@ -311,17 +248,16 @@ impl Translation {
             files,
             setup: c,
             wall_surface_energy: wall_w,
+            meshes,
         })
     }
 
     /// Writes the files the commands read into `dir`.
     pub fn write_files(&self, dir: &Path) -> Result<()> {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| GritError::io(format!("When creating {}", dir.display()), e))?;
+        std::fs::create_dir_all(dir).map_err(|e| GritError::io(format!("When creating {}", dir.display()), e))?;
         for (name, text) in &self.files {
             let p = dir.join(name);
-            std::fs::write(&p, text)
-                .map_err(|e| GritError::io(format!("When writing {}", p.display()), e))?;
+            std::fs::write(&p, text).map_err(|e| GritError::io(format!("When writing {}", p.display()), e))?;
         }
         Ok(())
     }
@@ -340,40 +276,64 @@ impl Translation {
     }
 }
 
-/// The top wall of the deck.
-#[derive(Clone, Copy, Debug)]
-pub enum TopKind {
-    /// A plate at rest.
-    Static,
-    /// The servo-controlled plate; `area` turns the stress into a force.
-    Servo { servo: Servo, area: f64 },
-}
-
 /// A number for a command, exact.
 pub fn num(x: f64) -> String {
     f(x)
 }
 
-/// The mesh walls present (top plate, penetrometer) and the commands that change them.
-/// LIGGGHTS 3.8 takes one `fix wall/gran` with meshes, so every change redefines it (the
-/// mesh-wall contact histories restart; the walls are Hertz, so only tangential springs
-/// of wall contacts are lost).
+/// The mesh walls present (top plate and plug, penetrometer) and the commands that change
+/// them. LIGGGHTS 3.8 takes one `fix wall/gran` with meshes, so adding or removing a mesh
+/// redefines it (the mesh-wall contact histories restart: the walls are Hertz, so only the
+/// tangential springs of wall contacts are lost); moving the top plate does not.
 #[derive(Clone, Debug, Default)]
 pub struct MeshWalls {
+    /// Cross-section of the sample [m^2] (stress = force / area).
+    pub area: f64,
+    pen_stl: String,
     top: bool,
+    plug: bool,
     pen: bool,
     wall: bool,
 }
 
 impl MeshWalls {
-    /// The state after `Translation::setup` (top plate at rest, if the case has one).
-    pub fn after_setup(tr: &Translation) -> MeshWalls {
-        let top = tr.top_z.is_some();
-        MeshWalls {
-            top,
-            pen: false,
-            wall: top,
+    /// The top plate (and its plug) at height `z`, at rest.
+    fn setup(&mut self, plate: &str, plug: Option<&str>, z: &str) -> Vec<String> {
+        let mut c = vec![format!("variable {} equal 0", id::TOP_SPEED)];
+        let mesh = |c: &mut Vec<String>, mesh: &str, mover: &str, file: &str| {
+            c.push(format!("fix {mesh} all mesh/surface/stress file {file} type 2 move 0 0 {z}"));
+            c.push(format!("fix {mover} all move/mesh mesh {mesh} linear/variable v_grit_zero v_grit_zero v_{}", id::TOP_SPEED));
+        };
+        mesh(&mut c, id::TOP_MESH, id::TOP_MOVE, plate);
+        self.top = true;
+        if let Some(p) = plug {
+            mesh(&mut c, id::PLUG_MESH, id::PLUG_MOVE, p);
+            self.plug = true;
         }
+        c.push(self.stress_variable());
+        self.rewall(&mut c);
+        c
+    }
+
+    /// The mesh fixes whose force is the top wall's (the plate, and the plug while it is in).
+    pub fn top_meshes(&self) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        if self.top {
+            v.push(id::TOP_MESH);
+        }
+        if self.plug {
+            v.push(id::PLUG_MESH);
+        }
+        v
+    }
+
+    pub fn has_top(&self) -> bool {
+        self.top
+    }
+
+    fn stress_variable(&self) -> String {
+        let forces: Vec<String> = self.top_meshes().iter().map(|m| format!("f_{m}[3]")).collect();
+        format!("variable {} equal ({})/{}", id::STRESS, forces.join("+"), f(self.area))
     }
 
     fn unwall(&mut self, c: &mut Vec<String>) {
@@ -384,7 +344,7 @@ impl MeshWalls {
     }
 
     fn rewall(&mut self, c: &mut Vec<String>) {
-        let meshes: Vec<&str> = [(self.top, id::TOP_MESH), (self.pen, id::PEN_MESH)]
+        let meshes: Vec<&str> = [(self.top, id::TOP_MESH), (self.plug, id::PLUG_MESH), (self.pen, id::PEN_MESH)]
             .iter()
             .filter(|m| m.0)
             .map(|m| m.1)
@@ -400,41 +360,39 @@ impl MeshWalls {
         }
     }
 
-    /// (Re)place the top wall at height `z` (a number or a `${variable}`); `plate` is the STL
-    /// path (the holed plate for the perforation).
-    pub fn top(&mut self, plate: &str, z: &str, kind: TopKind) -> Vec<String> {
-        let mut c = Vec::new();
-        self.unwall(&mut c);
-        if self.top {
-            c.push(format!("unfix {}", id::TOP_MESH));
-        }
-        c.push(match kind {
-            TopKind::Static => {
-                format!("fix {} all mesh/surface/stress file {plate} type 2 move 0 0 {z}", id::TOP_MESH)
+    /// The top wall's motion: the native servo law (`Servo::speed`) as LIGGGHTS variables of
+    /// the measured stress, evaluated by `fix move/mesh` every step; None: at rest.
+    pub fn servo(&self, servo: Option<&Servo>) -> Vec<String> {
+        match servo {
+            None => vec![format!("variable {} equal 0", id::TOP_SPEED)],
+            Some(s) => {
+                let (st, vmax) = (f(s.target_stress), f(s.max_wall_speed));
+                let a = f(s.approach_fraction * s.target_stress);
+                let sg = format!("v_{}", id::STRESS);
+                vec![
+                    format!("variable grit_err equal ({st}-{sg})/{st}"),
+                    format!("variable grit_u equal {}*v_grit_err/{vmax}", f(s.gain)),
+                    // clamp(u, -1, 1) without min/max (not in LIGGGHTS 3.8 formulas)
+                    "variable grit_clamp equal v_grit_u*(abs(v_grit_u)<=1)+(v_grit_u>1)-(v_grit_u<-1)".into(),
+                    format!("variable {} equal -{vmax}*({sg}<{a})-{vmax}*v_grit_clamp*({sg}>={a})", id::TOP_SPEED),
+                ]
             }
-            TopKind::Servo { servo, area } => format!(
-                "fix {} all mesh/surface/stress/servo file {plate} type 2 move 0 0 {z} com 0 0 {z} ctrlPV force axis 0 0 1 target_val {} vel_max {} kp {}",
-                id::TOP_MESH,
-                f(-servo.target_stress * area),
-                f(servo.max_wall_speed),
-                f(servo.gain)
-            ),
-        });
-        self.top = true;
-        self.rewall(&mut c);
-        c
+        }
     }
 
-    /// The penetrometer (STL path `stl`, apex at the origin) in with its apex at `apex_z`,
-    /// moving at `v` [m/s] (negative = down).
-    pub fn penetrometer_insert(&mut self, stl: &str, apex_z: &str, v: f64) -> Vec<String> {
+    /// The penetrometer (apex at the origin in its STL) in with its apex at `apex_z` (a number
+    /// or a `${variable}`), moving at `v` [m/s] (negative = down); the plug leaves the plate.
+    pub fn penetrometer_insert(&mut self, apex_z: &str, v: f64) -> Vec<String> {
         let mut c = Vec::new();
         self.unwall(&mut c);
+        if self.plug {
+            c.push(format!("unfix {}", id::PLUG_MOVE));
+            c.push(format!("unfix {}", id::PLUG_MESH));
+            self.plug = false;
+            c.push(self.stress_variable());
+        }
         c.push(format!("variable {} equal {}", id::PEN_SPEED, f(v)));
-        c.push(format!(
-            "fix {} all mesh/surface file {stl} type 2 move 0 0 {apex_z}",
-            id::PEN_MESH
-        ));
+        c.push(format!("fix {} all mesh/surface file {} type 2 move 0 0 {apex_z}", id::PEN_MESH, self.pen_stl));
         c.push(format!(
             "fix {} all move/mesh mesh {} linear/variable v_grit_zero v_grit_zero v_{}",
             id::PEN_MOVE,
@@ -478,36 +436,14 @@ fn data_file(case: &Case, p: &ParticleSet, lo: [f64; 3], hi: [f64; 3]) -> String
     let rho = case.material.density;
     for i in 0..p.len() {
         let x = p.x[i];
-        let _ = writeln!(
-            s,
-            "{} 1 {} {} {} {} {}",
-            p.id[i] + 1,
-            f(2.0 * p.r[i]),
-            rho,
-            f(x[0]),
-            f(x[1]),
-            f(x[2])
-        );
+        let _ = writeln!(s, "{} 1 {} {} {} {} {}", p.id[i] + 1, f(2.0 * p.r[i]), rho, f(x[0]), f(x[1]), f(x[2]));
     }
-    let moving =
-        p.v.iter()
-            .chain(&p.omega)
-            .any(|v| v.iter().any(|&c| c != 0.0));
+    let moving = p.v.iter().chain(&p.omega).any(|v| v.iter().any(|&c| c != 0.0));
     if moving {
         s += "\nVelocities\n\n";
         for i in 0..p.len() {
             let (v, w) = (p.v[i], p.omega[i]);
-            let _ = writeln!(
-                s,
-                "{} {} {} {} {} {} {}",
-                p.id[i] + 1,
-                f(v[0]),
-                f(v[1]),
-                f(v[2]),
-                f(w[0]),
-                f(w[1]),
-                f(w[2])
-            );
+            let _ = writeln!(s, "{} {} {} {} {} {} {}", p.id[i] + 1, f(v[0]), f(v[1]), f(v[2]), f(w[0]), f(w[1]), f(w[2]));
         }
     }
     s
@@ -520,20 +456,12 @@ fn stl(name: &str, tris: &[[P3; 3]]) -> String {
     for t in tris {
         let u = [t[1][0] - t[0][0], t[1][1] - t[0][1], t[1][2] - t[0][2]];
         let v = [t[2][0] - t[0][0], t[2][1] - t[0][1], t[2][2] - t[0][2]];
-        let mut n = [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ];
+        let mut n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
         let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
         if l > 0.0 {
             n = [n[0] / l, n[1] / l, n[2] / l];
         }
-        let _ = writeln!(
-            s,
-            "facet normal {:e} {:e} {:e}\nouter loop",
-            n[0], n[1], n[2]
-        );
+        let _ = writeln!(s, "facet normal {:e} {:e} {:e}\nouter loop", n[0], n[1], n[2]);
         for p in t {
             let _ = writeln!(s, "vertex {} {} {}", f(p[0]), f(p[1]), f(p[2]));
         }
@@ -578,6 +506,17 @@ fn holed_plate_stl(hole: f64, outer: f64) -> String {
     stl("top_hole", &tris)
 }
 
+/// The disc that fills the hole of [`holed_plate_stl`]: the same 32-gon, a fan from the centre.
+fn plug_stl(hole: f64) -> String {
+    let n = HOLE_SIDES;
+    let pt = |i: usize| {
+        let a = 2.0 * PI * (i % n) as f64 / n as f64;
+        [hole * a.cos(), hole * a.sin(), 0.0]
+    };
+    let tris: Vec<[P3; 3]> = (0..n).map(|i| [[0.0, 0.0, 0.0], pt(i), pt(i + 1)]).collect();
+    stl("top_plug", &tris)
+}
+
 /// The penetrometer of `dem::walls::Penetrometer` with its apex at the origin: octagonal
 /// pyramid (8 triangles) up to z = tip, prism of inradius r up to tip + length (split along z
 /// into near-square faces), closed on top. Face k has its outward normal at 45 k degrees.
@@ -596,10 +535,7 @@ pub fn penetrometer_stl(inradius: f64, tip: f64, length: f64) -> String {
     }
     let segments = ((length / side).ceil() as usize).max(1);
     for s in 0..segments {
-        let (z0, z1) = (
-            tip + length * s as f64 / segments as f64,
-            tip + length * (s + 1) as f64 / segments as f64,
-        );
+        let (z0, z1) = (tip + length * s as f64 / segments as f64, tip + length * (s + 1) as f64 / segments as f64);
         for k in 0..8 {
             tris.push([v(k, z0), v(k + 1, z0), v(k + 1, z1)]);
             tris.push([v(k, z0), v(k + 1, z1), v(k, z1)]);
@@ -618,11 +554,7 @@ pub fn check(case: &Case) -> Result<()> {
     for (i, s) in case.stages.iter().enumerate() {
         if let Stage::Generate { .. } = s {
             if i != 0 {
-                return Err(GritError::invalid(
-                    format!("stages[{i}].kind"),
-                    "generate",
-                    "generate must be the first stage",
-                ));
+                return Err(GritError::invalid(format!("stages[{i}].kind"), "generate", "generate must be the first stage"));
             }
         }
     }
@@ -651,32 +583,17 @@ mod tests {
     #[test]
     fn penetrometer_mesh_is_the_native_solid() {
         let (r, tip, len) = (0.25e-3, 0.357e-3, 10e-3);
-        let native = Penetrometer {
-            inradius: r,
-            tip_length: tip,
-            apex_z: 0.0,
-            v: 0.0,
-        };
+        let native = Penetrometer { inradius: r, tip_length: tip, apex_z: 0.0, v: 0.0 };
         let tris = parse_stl(&penetrometer_stl(r, tip, len));
-        assert_eq!(
-            tris.len(),
-            8 + 8 * 2 * ((len / (2.0 * r * (PI / 8.0).tan())).ceil() as usize) + 8
-        );
+        assert_eq!(tris.len(), 8 + 8 * 2 * ((len / (2.0 * r * (PI / 8.0).tan())).ceil() as usize) + 8);
         for t in &tris {
-            let c = [
-                (t[0][0] + t[1][0] + t[2][0]) / 3.0,
-                (t[0][1] + t[1][1] + t[2][1]) / 3.0,
-                (t[0][2] + t[1][2] + t[2][2]) / 3.0,
-            ];
+            let c = [(t[0][0] + t[1][0] + t[2][0]) / 3.0, (t[0][1] + t[1][1] + t[2][1]) / 3.0, (t[0][2] + t[1][2] + t[2][2]) / 3.0];
             if c[2] > tip + len - 1e-9 {
                 continue; // the cap: the native prism has no top
             }
             for p in t.iter().chain(std::iter::once(&c)) {
                 let (d, _) = native.signed_distance(*p);
-                assert!(
-                    d.abs() < 1e-15,
-                    "point {p:?} is {d:e} off the native surface"
-                );
+                assert!(d.abs() < 1e-15, "point {p:?} is {d:e} off the native surface");
             }
         }
     }

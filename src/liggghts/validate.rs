@@ -47,12 +47,8 @@ pub fn two_particle(dir: &Path) -> Result<Vec<(TwoParticleCase, Comparison, Comp
 }
 
 /// The table and checks of (a).
-pub fn two_particle_report(
-    results: &[(TwoParticleCase, Comparison, Comparison)],
-) -> (Report, String) {
-    let mut r = Report::new(
-        "grit validate liggghts (a): two-body histories, LIGGGHTS + liggghts-ext vs native kernel",
-    );
+pub fn two_particle_report(results: &[(TwoParticleCase, Comparison, Comparison)]) -> (Report, String) {
+    let mut r = Report::new("grit validate liggghts (a): two-body histories, LIGGGHTS + liggghts-ext vs native kernel");
     let mut t = format!(
         "{:<10} {:>6} {:>14} {:>14} {:>10} {:>14}\n",
         "history", "steps", "F_n vs native", "F_t vs native", "states", "F_n vs law"
@@ -63,18 +59,8 @@ pub fn two_particle_report(
             case.name, n.steps, n.normal_rel, n.tangential_rel, n.state_mismatches, a.normal_rel
         );
         let what = "native NativeDem::compute_forces on the same prescribed motion";
-        r.check(
-            &format!("{}: normal force, max |dF| / max |F|", case.name),
-            what,
-            n.normal_rel,
-            TWO_PARTICLE_TOL,
-        );
-        r.check(
-            &format!("{}: tangential force, max |dF| / max |F|", case.name),
-            what,
-            n.tangential_rel,
-            TWO_PARTICLE_TOL,
-        );
+        r.check(&format!("{}: normal force, max |dF| / max |F|", case.name), what, n.normal_rel, TWO_PARTICLE_TOL);
+        r.check(&format!("{}: tangential force, max |dF| / max |F|", case.name), what, n.tangential_rel, TWO_PARTICLE_TOL);
         r.check(
             &format!("{}: steps with another contact state", case.name),
             "native pair state; independent law for walls",
@@ -106,11 +92,7 @@ impl SampleSize {
 
 /// The sample of (b): cases/mini/perforation.toml with every class count times `scale` and
 /// the cylinder scaled by scale^(1/3) in diameter and height (same shape, same particle sizes,
-/// same penetrometer). Servo settings suited to the smaller sample (gain 1, 0.5 m/s: the mini
-/// case's gain 4 at 2 m/s does not settle on 1 MPa in 600 000 steps), a 4 m/s penetrometer
-/// pushed to half the container height (all the way to the bottom plate it crushes the
-/// grains under its tip: overlaps beyond 0.1 r in the native watchdog), settle and
-/// consolidation criteria relaxed a little for the small sample.
+/// same penetrometer, same stage settings; settle's minimum steps halved).
 pub fn sample_case(scale: f64, seed: u64, backend: &str) -> Case {
     let mut c = Case::embedded_default();
     c.case.name = format!("liggghts-sample-{scale}-seed{seed}-{backend}");
@@ -126,44 +108,10 @@ pub fn sample_case(scale: f64, seed: u64, backend: &str) -> Case {
         *diameter *= l;
         *height *= l;
     }
-    if let Some(p) = &mut c.penetrometer {
-        p.speed = 4.0;
-    }
-    let height = c.container.height();
     for s in &mut c.stages {
         match s {
             Stage::Generate { fill_height, .. } => *fill_height *= l,
-            Stage::Settle {
-                min_steps,
-                max_steps,
-                ..
-            } => {
-                *min_steps = 1000;
-                *max_steps = 20_000;
-            }
-            Stage::Consolidate {
-                tolerance,
-                max_wall_speed,
-                gain,
-                rest_speed,
-                hold_steps,
-                max_steps,
-                ..
-            } => {
-                *tolerance = 0.05;
-                *max_wall_speed = 0.5;
-                *gain = 1.0;
-                *rest_speed = 0.01;
-                *hold_steps = 500;
-                *max_steps = 400_000;
-            }
-            Stage::Cement { relax_steps } => *relax_steps = 2000,
-            Stage::Perforate {
-                relax_steps, depth, ..
-            } => {
-                *relax_steps = 1000;
-                *depth = Some(0.5 * height);
-            }
+            Stage::Settle { min_steps, .. } => *min_steps /= 2,
             _ => {}
         }
     }
@@ -194,28 +142,16 @@ pub struct SampleRun {
 
 fn run_sample(case: &Case, out: &Path) -> Result<SampleRun> {
     // the case as a file, to rerun one by hand with `grit run`
-    std::fs::create_dir_all(out)
-        .map_err(|e| GritError::io(format!("When creating {}", out.display()), e))?;
+    std::fs::create_dir_all(out).map_err(|e| GritError::io(format!("When creating {}", out.display()), e))?;
     let toml = toml::to_string(case).expect("a case serialises");
     let p = out.join("case.toml");
-    std::fs::write(&p, toml)
-        .map_err(|e| GritError::io(format!("When writing {}", p.display()), e))?;
+    std::fs::write(&p, toml).map_err(|e| GritError::io(format!("When writing {}", p.display()), e))?;
     let t0 = std::time::Instant::now();
-    let opts = RunOptions {
-        out: out.to_path_buf(),
-        threads: 1,
-        progress: false,
-        quiet: true,
-    };
-    let summary = crate::run::run(
-        case,
-        &format!("grit validate liggghts ({})", case.backend.dem),
-        &opts,
-    )?;
+    let opts = RunOptions { out: out.to_path_buf(), threads: 1, progress: false, quiet: true };
+    let summary = crate::run::run(case, &format!("grit validate liggghts ({})", case.backend.dem), &opts)?;
     let wall_s = t0.elapsed().as_secs_f64();
     let path = out.join("rings.csv");
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| GritError::io(format!("When reading {}", path.display()), e))?;
+    let text = std::fs::read_to_string(&path).map_err(|e| GritError::io(format!("When reading {}", path.display()), e))?;
     let mut rings: Vec<(String, Vec<Ring>)> = Vec::new();
     for l in text.lines().skip(1) {
         let c: Vec<&str> = l.split(',').collect();
@@ -223,14 +159,7 @@ fn run_sample(case: &Case, out: &Path) -> Result<SampleRun> {
             continue;
         }
         let v = |i: usize| c[i].parse::<f64>().unwrap_or(f64::NAN);
-        let ring = Ring {
-            count: v(6),
-            area_fraction: v(5) * v(5) - v(4) * v(4),
-            porosity: v(7),
-            n_b: v(8),
-            n_c: v(9),
-            n_t: v(10),
-        };
+        let ring = Ring { count: v(6), area_fraction: v(5) * v(5) - v(4) * v(4), porosity: v(7), n_b: v(8), n_c: v(9), n_t: v(10) };
         match rings.last_mut() {
             Some(r) if r.0 == c[1] => r.1.push(ring),
             _ => rings.push((c[1].to_string(), vec![ring])),
@@ -242,11 +171,7 @@ fn run_sample(case: &Case, out: &Path) -> Result<SampleRun> {
             r.area_fraction /= total;
         }
     }
-    Ok(SampleRun {
-        summary,
-        rings,
-        wall_s,
-    })
+    Ok(SampleRun { summary, rings, wall_s })
 }
 
 /// Native seeds of (b); LIGGGHTS runs the first.
@@ -256,24 +181,13 @@ pub const SEEDS: [u64; 3] = [1, 2, 3];
 /// A (in its worker process) at the same time.
 pub fn sample_runs(size: SampleSize, dir: &Path) -> Result<(Vec<SampleRun>, SampleRun)> {
     let scale = size.scale();
-    let dirs: Vec<(u64, PathBuf)> = SEEDS
-        .iter()
-        .map(|&s| (s, dir.join(format!("native-seed{s}"))))
-        .collect();
+    let dirs: Vec<(u64, PathBuf)> = SEEDS.iter().map(|&s| (s, dir.join(format!("native-seed{s}")))).collect();
     let native = std::thread::spawn(move || -> Result<Vec<SampleRun>> {
-        dirs.iter()
-            .map(|(s, d)| run_sample(&sample_case(scale, *s, "native"), d))
-            .collect()
+        dirs.iter().map(|(s, d)| run_sample(&sample_case(scale, *s, "native"), d)).collect()
     });
     let a = SEEDS[0];
-    let lig = run_sample(
-        &sample_case(scale, a, "liggghts"),
-        &dir.join(format!("liggghts-seed{a}")),
-    );
-    let native = native.join().map_err(|_| GritError::Backend {
-        backend: "native".into(),
-        message: "the native runs panicked".into(),
-    })?;
+    let lig = run_sample(&sample_case(scale, a, "liggghts"), &dir.join(format!("liggghts-seed{a}")));
+    let native = native.join().map_err(|_| GritError::Backend { backend: "native".into(), message: "the native runs panicked".into() })?;
     Ok((native?, lig?))
 }
 
@@ -314,12 +228,9 @@ fn value(kind: &str, r: &Ring) -> f64 {
 /// The checks of (b).
 pub fn sample_statistics(native: &[SampleRun], lig: &SampleRun) -> Vec<Statistic> {
     let mut out = Vec::new();
-    let rings_of =
-        |r: &SampleRun, stage: &str| r.rings.iter().find(|x| x.0 == stage).map(|x| x.1.clone());
+    let rings_of = |r: &SampleRun, stage: &str| r.rings.iter().find(|x| x.0 == stage).map(|x| x.1.clone());
     for stage in ["consolidate", "cement", "perforate"] {
-        let Some(l) = rings_of(lig, stage) else {
-            continue;
-        };
+        let Some(l) = rings_of(lig, stage) else { continue };
         let nat: Vec<Vec<Ring>> = native.iter().filter_map(|r| rings_of(r, stage)).collect();
         if nat.len() < 2 {
             continue;
@@ -338,13 +249,8 @@ pub fn sample_statistics(native: &[SampleRun], lig: &SampleRun) -> Vec<Statistic
                 }
             }
             let spread = (sum / n.max(1) as f64).sqrt();
-            let rms = |x: &[Ring], y: &[Ring]| {
-                ((0..nr).map(|k| (v(x, k) - v(y, k)).powi(2)).sum::<f64>() / nr.max(1) as f64)
-                    .sqrt()
-            };
-            let ring_rms = |x: &[Ring]| {
-                ((0..nr).map(|k| v(x, k).powi(2)).sum::<f64>() / nr.max(1) as f64).sqrt()
-            };
+            let rms = |x: &[Ring], y: &[Ring]| ((0..nr).map(|k| (v(x, k) - v(y, k)).powi(2)).sum::<f64>() / nr.max(1) as f64).sqrt();
+            let ring_rms = |x: &[Ring]| ((0..nr).map(|k| v(x, k).powi(2)).sum::<f64>() / nr.max(1) as f64).sqrt();
             out.push(Statistic {
                 kind,
                 stage: stage.into(),
@@ -360,10 +266,7 @@ pub fn sample_statistics(native: &[SampleRun], lig: &SampleRun) -> Vec<Statistic
                 nat[0][..nr].iter().map(|r| r.area_fraction).collect()
             } else {
                 let total: f64 = nat[0][..nr].iter().map(|r| r.count).sum();
-                nat[0][..nr]
-                    .iter()
-                    .map(|r| r.count / total.max(1.0))
-                    .collect()
+                nat[0][..nr].iter().map(|r| r.count / total.max(1.0)).collect()
             };
             let mean = |x: &[Ring]| (0..nr).map(|k| w[k] * v(x, k)).sum::<f64>();
             let carry = w.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -383,26 +286,12 @@ pub fn sample_statistics(native: &[SampleRun], lig: &SampleRun) -> Vec<Statistic
 }
 
 /// The table and checks of (b).
-pub fn sample_report(
-    stats: &[Statistic],
-    native: &[SampleRun],
-    lig: &SampleRun,
-) -> (Report, String) {
+pub fn sample_report(stats: &[Statistic], native: &[SampleRun], lig: &SampleRun) -> (Report, String) {
     let mut r = Report::new("grit validate liggghts (b): sample statistics, LIGGGHTS vs native seed A, tolerance 3 x native seed spread");
     let mut t = format!(
         "{:<19} {:<12} {:<12} {:>9} {:>9} {:>9} {:>10} {:>10} {:>10} {:>10}  {}
 ",
-        "statistic",
-        "stage",
-        "scope",
-        "native A",
-        "native B",
-        "native C",
-        "liggghts",
-        "|lig - A|",
-        "spread s",
-        "tolerance",
-        ""
+        "statistic", "stage", "scope", "native A", "native B", "native C", "liggghts", "|lig - A|", "spread s", "tolerance", ""
     );
     for s in stats {
         let n = |i: usize| s.native.get(i).copied().unwrap_or(f64::NAN);

@@ -8,6 +8,7 @@ use super::stage::{NativeStage, Servo, StageBackend};
 use crate::case::{Case, Stage};
 use crate::dem::params::TimeStep;
 use crate::dem::walls::Penetrometer;
+use crate::dem::NativeDem;
 use crate::error::{GritError, Result};
 use crate::post::{class_bonds, coordination_number, ring_stats, RingGeometry};
 use std::f64::consts::PI;
@@ -65,46 +66,26 @@ fn run_native(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary
             backend: "native".into(),
             message: format!("cannot start {threads} threads: {e}"),
         })?;
-    pool.install(|| {
-        let (mut dem, ts, sample) = native_from_case(case)?;
-        crate::dem::DemBackend::advance(&mut dem, 0)?;
-        let dem = NativeStage::new(dem);
-        Driver::new(
-            case,
-            origin,
-            opts,
-            pool.current_num_threads(),
-            dem,
-            ts,
-            sample,
-        )?
-        .run_all(case.stages.len())
-        .map(|(s, _)| s)
-    })
+    pool.install(|| native_driver(case, origin, opts, pool.current_num_threads())?.run_all(case.stages.len()).map(|(s, _)| s))
 }
 
-/// Run the first `stages` stages of a case on the native kernel (outputs to `opts.out`, on the
-/// current rayon pool) and hand back the DEM in its final state (benchmarks start from a
-/// prepared sample this way).
+fn native_driver<'a>(case: &'a Case, origin: &str, opts: &RunOptions, threads: usize) -> Result<Driver<'a, NativeStage>> {
+    let (mut dem, ts, sample) = native_from_case(case)?;
+    crate::dem::DemBackend::advance(&mut dem, 0)?;
+    Driver::new(case, origin, opts, threads, NativeStage::new(dem), ts, sample)
+}
+
+/// Run the first `stages` stages of a case (outputs to `opts.out`) and hand back the native
+/// DEM in its final state (benchmarks start from a prepared sample this way).
 pub fn prepare(
     case: &Case,
     origin: &str,
     opts: &RunOptions,
     stages: usize,
-) -> Result<(RunSummary, crate::dem::NativeDem)> {
-    let (mut dem, ts, sample) = native_from_case(case)?;
-    crate::dem::DemBackend::advance(&mut dem, 0)?;
-    let (summary, stage) = Driver::new(
-        case,
-        origin,
-        opts,
-        rayon::current_num_threads(),
-        NativeStage::new(dem),
-        ts,
-        sample,
-    )?
-    .run_all(stages)?;
-    Ok((summary, stage.dem))
+) -> Result<(RunSummary, NativeDem)> {
+    native_driver(case, origin, opts, rayon::current_num_threads())?
+        .run_all(stages)
+        .map(|(s, d)| (s, d.dem))
 }
 
 /// The stage loop over any [`StageBackend`]: the native kernel, or LIGGGHTS (feature
@@ -195,6 +176,7 @@ impl<'a, B: StageBackend> Driver<'a, B> {
         })
     }
 
+    /// Run the first `stages` stages; the summary and the backend in its final state.
     pub(crate) fn run_all(mut self, stages: usize) -> Result<(RunSummary, B)> {
         let result = (|| {
             for (index, stage) in self.case.stages.iter().enumerate().take(stages) {
@@ -306,10 +288,10 @@ impl<'a, B: StageBackend> Driver<'a, B> {
             }
         }
         for &[a, b] in &h.contacts {
-            let (overlap, state, force) =
-                self.dem
-                    .contact(a, b)?
-                    .unwrap_or((f64::NAN, "far".to_string(), 0.0));
+            let (overlap, state, force) = self
+                .dem
+                .contact(a, b)?
+                .unwrap_or((f64::NAN, "far".to_string(), 0.0));
             self.out.contact_row(t, a, b, overlap, force, &state)?;
         }
         Ok(())
@@ -440,13 +422,7 @@ impl<'a, B: StageBackend> Driver<'a, B> {
             }
             // As many steps as the backend likes, up to the next event, output or watchdog.
             let s0 = self.dem.step();
-            let to_next = |every: u64, at: u64| {
-                if every > 0 {
-                    every - at % every
-                } else {
-                    u64::MAX
-                }
-            };
+            let to_next = |every: u64, at: u64| if every > 0 { every - at % every } else { u64::MAX };
             let k = self
                 .dem
                 .chunk()
@@ -640,8 +616,7 @@ impl<'a, B: StageBackend> Driver<'a, B> {
             apex_z: start_z,
             v: -pen.speed,
         };
-        self.dem
-            .insert_penetrometer(&geometry, geometry.circumradius())?;
+        self.dem.insert_penetrometer(&geometry, geometry.circumradius())?;
         let counts0 = self.dem.counts()?;
         let nb0 = class_bonds(self.dem.classes(), self.n_classes, &counts0);
         self.write_rings("perforate", "start")?;

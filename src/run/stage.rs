@@ -8,16 +8,16 @@ use crate::dem::walls::Penetrometer;
 use crate::dem::{ContactCounts, DemBackend, NativeDem, Vec3};
 use crate::error::Result;
 
-/// The stress servo of the top wall (thesis Ch. 4): every step the wall moves down at vmax
-/// while the stress is below `approach_fraction` of the target (loose packing), then at
-/// `v = -clamp(gain * (target - stress) / target, -vmax, vmax)`.
+/// The stress servo of the top wall (thesis Ch. 4), every step: down at `max_wall_speed`
+/// while the stress is below `approach_fraction` of the target, then
+/// `v = -clamp(gain * (target - stress) / target, -vmax, vmax)` (gain in m/s).
 #[derive(Clone, Copy, Debug)]
 pub struct Servo {
     /// Target vertical stress [Pa].
     pub target_stress: f64,
-    /// Wall speed limit [m/s].
+    /// Approach speed and speed limit [m/s].
     pub max_wall_speed: f64,
-    /// Wall speed per unit relative stress error [m/s].
+    /// Proportional gain [m/s].
     pub gain: f64,
     pub approach_fraction: f64,
 }
@@ -25,11 +25,13 @@ pub struct Servo {
 impl Servo {
     /// Wall speed [m/s] (negative = down) for the measured stress.
     pub fn speed(&self, stress: f64) -> f64 {
-        if stress < self.approach_fraction * self.target_stress {
-            return -self.max_wall_speed;
+        let (st, vmax) = (self.target_stress, self.max_wall_speed);
+        if stress < self.approach_fraction * st {
+            -vmax
+        } else {
+            let err = (st - stress) / st;
+            -(self.gain * err).clamp(-vmax, vmax)
         }
-        let err = (self.target_stress - stress) / self.target_stress;
-        -(self.gain * err).clamp(-self.max_wall_speed, self.max_wall_speed)
     }
 }
 
@@ -63,11 +65,7 @@ pub trait StageBackend {
         if v.is_empty() {
             return 0.0;
         }
-        (v.iter()
-            .map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-            .sum::<f64>()
-            / v.len() as f64)
-            .sqrt()
+        (v.iter().map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sum::<f64>() / v.len() as f64).sqrt()
     }
     /// Largest particle-pair overlap over the smaller radius.
     fn max_overlap_ratio(&mut self) -> f64;
@@ -119,11 +117,7 @@ impl StageBackend for NativeStage {
     fn run(&mut self, n: u64) -> Result<()> {
         for _ in 0..n {
             if let (Some((s, area)), Some(t)) = (self.servo, self.dem.walls.top.as_mut()) {
-                let stress = if area > 0.0 {
-                    self.dem.top_force / area
-                } else {
-                    0.0
-                };
+                let stress = if area > 0.0 { self.dem.top_force / area } else { 0.0 };
                 t.v = s.speed(stress);
             }
             self.dem.advance_one();
@@ -167,11 +161,7 @@ impl StageBackend for NativeStage {
         self.dem.max_overlap_ratio
     }
     fn outside(&self) -> Option<usize> {
-        self.dem
-            .particles
-            .x
-            .iter()
-            .position(|x| self.dem.walls.outside(*x))
+        self.dem.particles.x.iter().position(|x| self.dem.walls.outside(*x))
     }
     fn top_z(&self) -> Option<f64> {
         self.dem.walls.top.as_ref().map(|t| t.z)
@@ -203,12 +193,7 @@ impl StageBackend for NativeStage {
         self.dem.walls.penetrometer.as_ref().map(|p| p.apex_z)
     }
     fn penetrometer_speed(&self) -> f64 {
-        self.dem
-            .walls
-            .penetrometer
-            .as_ref()
-            .map(|p| p.v)
-            .unwrap_or(0.0)
+        self.dem.walls.penetrometer.as_ref().map(|p| p.v).unwrap_or(0.0)
     }
     fn set_penetrometer_speed(&mut self, v: f64) -> Result<()> {
         if let Some(p) = &mut self.dem.walls.penetrometer {
@@ -217,17 +202,14 @@ impl StageBackend for NativeStage {
         Ok(())
     }
     fn remove_penetrometer(&mut self) -> Result<()> {
-        self.dem.walls.penetrometer = None;
+        self.dem.remove_penetrometer();
         Ok(())
     }
     fn contact(&mut self, a: u64, b: u64) -> Result<Option<ContactRow>> {
         let dem = &self.dem;
         let p = &dem.particles;
         Ok(dem.pair_state(a, b).map(|(delta, hist)| {
-            let (ia, ib) = (
-                p.id.iter().position(|&q| q == a),
-                p.id.iter().position(|&q| q == b),
-            );
+            let (ia, ib) = (p.id.iter().position(|&q| q == a), p.id.iter().position(|&q| q == b));
             let r_eff = match (ia, ib) {
                 (Some(i), Some(j)) => p.r[i] * p.r[j] / (p.r[i] + p.r[j]),
                 _ => 0.0,
@@ -236,10 +218,7 @@ impl StageBackend for NativeStage {
             let f = if hist.state == ContactState::Open {
                 0.0
             } else {
-                dem.law
-                    .normal(&mut copy, delta, r_eff, 1.0 / r_eff)
-                    .map(|n| n.0)
-                    .unwrap_or(0.0)
+                dem.law.normal(&mut copy, delta, r_eff, 1.0 / r_eff).map(|n| n.0).unwrap_or(0.0)
             };
             (delta, format!("{:?}", hist.state), f)
         }))
