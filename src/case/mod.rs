@@ -2,12 +2,14 @@
 //!
 //! A case describes the particles (size classes or an explicit list), their material, the
 //! container, the DEM settings, an optional penetrometer, the stages and the outputs.
+mod fluid;
 mod validate;
 
 use crate::error::{GritError, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+pub use fluid::{check_dt, Fluid, FluidMesh, ProduceStage};
 pub use validate::validate;
 
 /// The embedded default case (the mini perforation case), used when no case is given.
@@ -25,6 +27,8 @@ pub struct Case {
     pub dem: DemSettings,
     pub penetrometer: Option<Penetrometer>,
     pub stages: Vec<Stage>,
+    /// The fluid of the `produce` stage (docs/case-format.md, "Sand production").
+    pub fluid: Option<Fluid>,
     #[serde(default)]
     pub output: Output,
     #[serde(default)]
@@ -244,6 +248,9 @@ pub enum Stage {
     },
     /// A plain run of `steps` steps (verification cases).
     Run { steps: u64 },
+    /// Sand production (Ch. 5.3, 6): the `[fluid]` flows through the perforated sample,
+    /// coupled by model A; produced particles are counted and deleted.
+    Produce(ProduceStage),
 }
 fn default_attempts() -> u64 {
     2000
@@ -276,6 +283,7 @@ impl Stage {
             Stage::Cement { .. } => "cement",
             Stage::Perforate { .. } => "perforate",
             Stage::Run { .. } => "run",
+            Stage::Produce(_) => "produce",
         }
     }
 }

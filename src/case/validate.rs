@@ -296,6 +296,7 @@ pub fn validate(case: &Case) -> Result<()> {
                 nonzero(&key("max_steps"), *max_steps)?;
             }
             Stage::Run { steps } => nonzero(&key("steps"), *steps)?,
+            Stage::Produce(p) => super::fluid::validate_produce(&key, p)?,
         }
     }
     if case.backend.dem != "native" && case.backend.dem != "liggghts" {
@@ -305,6 +306,7 @@ pub fn validate(case: &Case) -> Result<()> {
             "must be \"native\" or \"liggghts\"",
         ));
     }
+    validate_produce_needs(case)?;
     let o = &case.output;
     positive("output.ring_width_r", o.ring_width_r)?;
     if let Some(w) = o.ring_width {
@@ -338,4 +340,71 @@ fn nonzero(key: &str, v: u64) -> Result<()> {
     } else {
         Err(GritError::invalid(key, v, "must be > 0"))
     }
+}
+
+/// A produce stage needs a `[fluid]` table and a cylinder; the fluid table is checked on its own.
+fn validate_produce_needs(case: &Case) -> Result<()> {
+    let produce: Vec<usize> = case
+        .stages
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| matches!(s, Stage::Produce(_)))
+        .map(|(i, _)| i)
+        .collect();
+    for &i in &produce {
+        if case.fluid.is_none() {
+            return Err(GritError::invalid(
+                format!("stages[{i}].kind"),
+                "produce",
+                "needs a [fluid] table",
+            ));
+        }
+        if !matches!(case.container, Container::Cylinder { .. }) {
+            return Err(GritError::invalid(
+                format!("stages[{i}].kind"),
+                "produce",
+                "needs container.kind = \"cylinder\" (the O-grid of the sample)",
+            ));
+        }
+        let outlet = case.fluid.as_ref().and_then(|f| f.outlet_radius);
+        if case.penetrometer.is_none() && outlet.is_none() {
+            return Err(GritError::invalid(
+                format!("stages[{i}].kind"),
+                "produce",
+                "needs fluid.outlet_radius or a [penetrometer] (outlet = its circumradius)",
+            ));
+        }
+    }
+    if let Some(f) = &case.fluid {
+        let outlet = f.outlet_radius;
+        if produce.is_empty() {
+            return Err(GritError::invalid(
+                "fluid",
+                "[fluid]",
+                "is used by a produce stage only: add a [[stages]] kind = \"produce\" or drop the table",
+            ));
+        }
+        // The DEM step of the coupled stage: its dem_dt, else dem.dt when given.
+        let dem_dt = case.stages.iter().find_map(|s| match s {
+            Stage::Produce(p) => Some(p.dem_dt.or(case.dem.dt)),
+            _ => None,
+        });
+        super::fluid::validate_fluid(f, dem_dt.flatten())?;
+        if let Container::Cylinder { diameter, .. } = case.container {
+            let r_out = outlet.unwrap_or_else(|| {
+                case.penetrometer
+                    .as_ref()
+                    .map(|p| p.inradius / (std::f64::consts::PI / 8.0).cos())
+                    .unwrap_or(0.0)
+            });
+            if r_out >= 0.5 * diameter {
+                return Err(GritError::invalid(
+                    "fluid.outlet_radius",
+                    r_out,
+                    format!("must be < container.diameter / 2 = {}", 0.5 * diameter),
+                ));
+            }
+        }
+    }
+    Ok(())
 }

@@ -27,6 +27,7 @@ pub struct Timers {
     pub integrate: Duration,
 }
 
+#[derive(Clone)]
 pub struct NativeDem {
     pub particles: ParticleSet,
     pub law: ContactLaw,

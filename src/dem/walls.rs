@@ -186,9 +186,8 @@ impl Walls {
             }
             TOP => {
                 let t = self.top.as_ref()?;
-                if t.hole_radius > 0.0 && x[0] * x[0] + x[1] * x[1] < t.hole_radius * t.hole_radius
-                {
-                    return None;
+                if t.hole_radius > 0.0 {
+                    return Self::holed_plate(t, x, r, reach);
                 }
                 WallGap {
                     delta: r - (t.z - x[2]),
@@ -247,6 +246,41 @@ impl Walls {
         (g.delta >= -reach).then_some(g)
     }
 
+    /// The top wall once it has a hole: a plate of zero thickness at z = t.z with a circular
+    /// hole on the axis, touched from below or above (sand produced through the hole can settle
+    /// on it, Ch. 6), the hole's rim an edge. The gap is the distance from the centre to the
+    /// nearest point of the plate (the plane outside the hole, or the rim circle).
+    fn holed_plate(t: &TopWall, x: Vec3, r: f64, reach: f64) -> Option<WallGap> {
+        let rho = (x[0] * x[0] + x[1] * x[1]).sqrt();
+        let dz = x[2] - t.z;
+        let (dist, n) = if rho >= t.hole_radius {
+            (dz.abs(), [0.0, 0.0, if dz > 0.0 { -1.0 } else { 1.0 }])
+        } else {
+            // Nearest point on the rim: (hole_radius x/rho, hole_radius y/rho, t.z).
+            let (ex, ey) = if rho > 0.0 {
+                (x[0] / rho, x[1] / rho)
+            } else {
+                (1.0, 0.0)
+            };
+            let d = [
+                (t.hole_radius - rho) * ex,
+                (t.hole_radius - rho) * ey,
+                -dz,
+            ];
+            let l = norm(d);
+            if l == 0.0 {
+                return None;
+            }
+            (l, scale(d, 1.0 / l))
+        };
+        let delta = r - dist;
+        (delta >= -reach).then_some(WallGap {
+            delta,
+            n,
+            v_wall: [0.0, 0.0, t.v],
+        })
+    }
+
     /// The wall slots that exist, in slot order.
     pub fn active_slots(&self) -> Vec<usize> {
         let mut v = Vec::with_capacity(N_SLOTS);
@@ -275,8 +309,8 @@ impl Walls {
             }
         }
         if let Some(t) = &self.top {
-            let in_hole = x[0] * x[0] + x[1] * x[1] < t.hole_radius * t.hole_radius;
-            if x[2] > t.z && !in_hole {
+            // A plate with a hole can be passed through the hole and touched from above.
+            if x[2] > t.z && t.hole_radius <= 0.0 {
                 return true;
             }
         }
@@ -293,6 +327,40 @@ impl Walls {
 #[cfg(test)]
 mod tests {
     use super::*;
+    #[test]
+    fn holed_top_plate_from_below_above_and_at_the_rim() {
+        let w = Walls {
+            bottom: None,
+            top: Some(TopWall {
+                z: 1.0,
+                v: 0.0,
+                hole_radius: 0.5,
+            }),
+            side: Side::None,
+            penetrometer: None,
+        };
+        let r = 0.1;
+        // Below the plate, outside the hole: normal +z, overlap r - gap.
+        let g = w.gap(TOP, [0.8, 0.0, 0.95], r, 0.0).unwrap();
+        assert!((g.delta - 0.05).abs() < 1e-12 && g.n == [0.0, 0.0, 1.0]);
+        // Above the plate (sand settled on it): normal -z.
+        let g = w.gap(TOP, [0.0, 0.8, 1.04], r, 0.0).unwrap();
+        assert!((g.delta - 0.06).abs() < 1e-12 && g.n == [0.0, 0.0, -1.0]);
+        // Inside the hole, far from the rim: no contact.
+        assert!(w.gap(TOP, [0.1, 0.0, 1.0], r, 0.0).is_none());
+        // Inside the hole next to the rim, at the plate's height: the rim pushes inward.
+        let g = w.gap(TOP, [0.45, 0.0, 1.0], r, 0.0).unwrap();
+        assert!((g.delta - 0.05).abs() < 1e-12 && (g.n[0] - 1.0).abs() < 1e-12);
+        // Diagonal to the rim: distance sqrt(0.03^2 + 0.04^2) = 0.05.
+        let g = w.gap(TOP, [0.47, 0.0, 1.04], r, 0.0).unwrap();
+        assert!((g.delta - 0.05).abs() < 1e-12);
+        assert!((g.n[0] - 0.6).abs() < 1e-12 && (g.n[2] + 0.8).abs() < 1e-12);
+        // Above a holed plate is not outside the container; above a plain piston it is.
+        assert!(!w.outside([0.8, 0.0, 1.2]));
+        let mut piston = w.clone();
+        piston.top.as_mut().unwrap().hole_radius = 0.0;
+        assert!(piston.outside([0.8, 0.0, 1.2]));
+    }
     fn pen() -> Penetrometer {
         Penetrometer {
             inradius: 0.7e-3,

@@ -62,3 +62,97 @@ pub fn write_particles(path: &Path, title: &str, p: &ParticleFields) -> Result<(
         )
     })
 }
+
+/// Point lists of the cells as VTK hexahedra (8 points: a face, then the points joined to it
+/// by an edge), or `None` for a cell that is not a hexahedron (6 quads, 8 points).
+fn hex_cells(mesh: &crate::mesh::PolyMesh) -> Vec<Option<[usize; 8]>> {
+    (0..mesh.n_cells())
+        .map(|c| {
+            let faces = mesh.cell_faces_of(c);
+            if faces.len() != 6 || faces.iter().any(|&f| mesh.faces[f].len() != 4) {
+                return None;
+            }
+            let f0 = faces[0];
+            // VTK wants the base face's normal pointing into the cell (towards points 4-7):
+            // a face's point order gives a normal out of its owner.
+            let mut base: Vec<usize> = mesh.faces[f0].clone();
+            if mesh.owner[f0] == c {
+                base.reverse();
+            }
+            let mut hex = [0usize; 8];
+            for (k, &v) in base.iter().enumerate() {
+                hex[k] = v;
+                let mut found = None;
+                'faces: for &f in &faces[1..] {
+                    let pts = &mesh.faces[f];
+                    for i in 0..4 {
+                        let (a, b) = (pts[i], pts[(i + 1) % 4]);
+                        let w = if a == v { b } else if b == v { a } else { continue };
+                        if !base.contains(&w) {
+                            found = Some(w);
+                            break 'faces;
+                        }
+                    }
+                }
+                hex[k + 4] = found?;
+            }
+            Some(hex)
+        })
+        .collect()
+}
+
+/// Fluid cells in a legacy VTK file: void fraction, U, p (and the cell-averaged particle
+/// velocity). Non-hexahedral cells are skipped (the O-grid has none).
+pub fn write_fluid_cells(
+    path: &Path,
+    title: &str,
+    mesh: &crate::mesh::PolyMesh,
+    eps: &[f64],
+    u: &[Vec3],
+    p: &[f64],
+    u_p: &[Vec3],
+) -> Result<()> {
+    let hexes = hex_cells(mesh);
+    let keep: Vec<usize> = (0..mesh.n_cells()).filter(|&c| hexes[c].is_some()).collect();
+    let points: Vec<f64> = mesh.points.iter().flat_map(|x| x.iter().copied()).collect();
+    let mut vertices = Vec::with_capacity(keep.len() * 9);
+    for &c in &keep {
+        vertices.push(8u32);
+        vertices.extend(hexes[c].expect("kept").iter().map(|&v| v as u32));
+    }
+    let cells = Cells {
+        cell_verts: VertexNumbers::Legacy {
+            num_cells: keep.len() as u32,
+            vertices,
+        },
+        types: vec![CellType::Hexahedron; keep.len()],
+    };
+    let pick = |v: &[f64]| keep.iter().map(|&c| v[c]).collect::<Vec<f64>>();
+    let pick3 = |v: &[Vec3]| keep.iter().flat_map(|&c| v[c]).collect::<Vec<f64>>();
+    let attrs = Attributes {
+        point: vec![],
+        cell: vec![
+            Attribute::scalars("voidfraction", 1).with_data(pick(eps)),
+            Attribute::vectors("U").with_data(pick3(u)),
+            Attribute::scalars("p", 1).with_data(pick(p)),
+            Attribute::vectors("Us").with_data(pick3(u_p)),
+        ],
+    };
+    let vtk = Vtk {
+        version: Version::new((4, 2)),
+        title: title.to_string(),
+        byte_order: ByteOrder::BigEndian,
+        file_path: None,
+        data: DataSet::inline(UnstructuredGridPiece {
+            points: points.into(),
+            cells,
+            data: attrs,
+        }),
+    };
+    vtk.export(path).map_err(|e| {
+        GritError::io(
+            format!("When writing {}", path.display()),
+            std::io::Error::other(format!("{e:?}")),
+        )
+    })
+}

@@ -14,6 +14,10 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// The produce stage (sand production, fluid coupling): src/run/produce.rs.
+#[path = "produce.rs"]
+pub mod produce;
+
 #[derive(Clone, Debug)]
 pub struct RunOptions {
     pub out: PathBuf,
@@ -517,6 +521,7 @@ impl<'a> Driver<'a> {
                 relax_steps,
                 max_steps,
             } => self.perforate(index, *depth, *relax_steps, *max_steps, &mut notes)?,
+            Stage::Produce(p) => self.produce(index, p, &mut notes)?,
             Stage::Run { steps } => {
                 let n = *steps;
                 self.run_steps(index, name, n, n, move |_, step| {

@@ -48,6 +48,9 @@ pub struct RunSummary {
     pub warnings: Vec<String>,
     /// Table 5-3: change of mean N_b per class over the perforation [%] (Eq. 5.4).
     pub perforation_delta_n_b_percent: Vec<f64>,
+    /// The produce stage: fluid, mesh, produced sand, time shares (src/run/produce.rs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub production: Option<super::driver::produce::ProductionSummary>,
     pub status: String,
 }
 

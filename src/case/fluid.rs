@@ -1,0 +1,395 @@
+//! The `[fluid]` table and the `produce` stage's keys (thesis Ch. 4, Tables 4-1 and 6-2; Ch. 5.3
+//! and 6.2): fluid phase, boundary conditions, CFD mesh, CFD time step and coupling interval,
+//! void-fraction model and force switches. docs/case-format.md, section "Sand production",
+//! documents every key.
+use crate::error::{GritError, Result};
+use crate::fluid::FluidProps;
+use serde::{Deserialize, Serialize};
+
+/// The fluid of the coupled stage (one phase, model A).
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fluid {
+    /// "water" (Ch. 5.3), "heavy_oil" or "light_oil" (Table 6-2), or "custom" (then `density`
+    /// and `viscosity` are required). `density` / `viscosity` override a named phase.
+    #[serde(default = "default_phase")]
+    pub phase: String,
+    /// Density rho_f [kg/m^3].
+    pub density: Option<f64>,
+    /// Kinematic viscosity nu [m^2/s] (the thesis tables give nu; mu = rho nu).
+    pub viscosity: Option<f64>,
+    /// Inlet velocity [m/s], radially inward on the whole side wall (Table 4-1).
+    pub inlet_velocity: f64,
+    /// Outlet pressure [Pa] (full pressure at the outlet, Table 4-1).
+    pub outlet_pressure: f64,
+    /// Outlet radius [m] on the top wall. Default: the penetrometer circumradius (the DEM hole).
+    pub outlet_radius: Option<f64>,
+    /// CFD time step [s]; must equal `coupling_interval` x the DEM step of the produce stage.
+    /// Default: that product.
+    pub dt: Option<f64>,
+    /// Coupling interval N: one fluid step and one exchange every N DEM steps.
+    pub coupling_interval: u64,
+    /// "centre" or "divided" (CFDEM voidFractionModel).
+    #[serde(default = "default_void_fraction")]
+    pub void_fraction: String,
+    /// Lower bound of the void fraction (CFDEM alphaMin).
+    #[serde(default = "default_eps_min")]
+    pub eps_min: f64,
+    /// Di Felice drag (Eqs. 3.18-3.21) on the particles and its reaction on the fluid.
+    #[serde(default = "yes")]
+    pub drag: bool,
+    /// "implicit" (K_sl in the momentum matrix, CFDEM) or "explicit".
+    #[serde(default = "default_treatment")]
+    pub drag_treatment: String,
+    /// Pressure-gradient force -V_p grad p (Eq. 3.3), buoyancy included.
+    #[serde(default = "yes")]
+    pub pressure_force: bool,
+    /// Viscous force V_p div tau (Eq. 3.4).
+    #[serde(default = "yes")]
+    pub viscous_force: bool,
+    /// Above the top surface (outside the mesh) the fluid leaving the outlet is a plug flow of
+    /// the outlet's mean velocity over the hole and at rest beside it; particles there get drag
+    /// and buoyancy from it. false: particles above the top surface feel no fluid at all.
+    #[serde(default = "yes")]
+    pub outlet_jet: bool,
+    /// PISO pressure correctors per fluid step.
+    #[serde(default = "default_correctors")]
+    pub n_correctors: usize,
+    /// Convection scheme: "linear" or "upwind".
+    #[serde(default = "default_convection")]
+    pub convection: String,
+    #[serde(default)]
+    pub mesh: FluidMesh,
+}
+
+/// The CFD mesh: an O-grid of the sample cylinder as it stands after perforation (top wall
+/// height, outlet of the hole radius). Give one of `cells`, `spacing` or the explicit counts.
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FluidMesh {
+    /// Target cell count (the thesis: 3920 for Set I, 2344 for Set II).
+    pub cells: Option<usize>,
+    /// Nominal cell length [m] (the thesis Ch. 6: 3.98e-4).
+    pub spacing: Option<f64>,
+    /// Explicit O-grid counts (all four together).
+    pub n_core: Option<usize>,
+    pub n_transition: Option<usize>,
+    pub n_outer: Option<usize>,
+    pub n_z: Option<usize>,
+    /// Core half-width a / R (default 0.3).
+    pub core_fraction: Option<f64>,
+    /// Transition circle radius r_t / R (default 0.55).
+    pub transition_fraction: Option<f64>,
+    /// Outer ring expansion ratio (default 1).
+    pub radial_grading: Option<f64>,
+    /// What a breach of Eq. 3.22 (dx_cfd / d_p > 3) does: "error" (default), "warn" or "off".
+    /// A mesh whose smallest cells breach it but whose mean cell passes is always a warning.
+    #[serde(default = "default_check")]
+    pub cell_check: String,
+    /// Particle diameter d_p of Eq. 3.22 [m]. Default: the mass-median diameter D50 of the
+    /// size classes (the thesis: 0.227 mm).
+    pub cell_check_diameter: Option<f64>,
+}
+
+fn default_phase() -> String {
+    "water".into()
+}
+fn default_void_fraction() -> String {
+    "centre".into()
+}
+fn default_eps_min() -> f64 {
+    0.1
+}
+fn yes() -> bool {
+    true
+}
+fn default_treatment() -> String {
+    "implicit".into()
+}
+fn default_correctors() -> usize {
+    2
+}
+fn default_convection() -> String {
+    "linear".into()
+}
+fn default_check() -> String {
+    "error".into()
+}
+
+/// Keys of the `produce` stage.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProduceStage {
+    /// Physical time of the stage [s]. Give `duration` or `steps`.
+    pub duration: Option<f64>,
+    /// DEM steps of the stage.
+    pub steps: Option<u64>,
+    /// DEM time step of the stage [s] (Table 4-1: 1e-8 Set I, 2e-8 Set II). Default: dem.dt.
+    pub dem_dt: Option<f64>,
+    /// A particle counts as produced while its centre is more than this many of its own
+    /// diameters above the top surface (Ch. 6: one).
+    #[serde(default = "default_produced")]
+    pub produced_height: f64,
+    /// ... and is deleted from the run above this many diameters (Ch. 6: four).
+    #[serde(default = "default_delete")]
+    pub delete_height: f64,
+    /// Coupling steps between two rows of coupling.csv (and sand.csv).
+    #[serde(default = "one")]
+    pub series_every: u64,
+    /// Coupling steps between two fluid VTK files (0: at the start and the end only).
+    #[serde(default)]
+    pub fluid_vtk_every: u64,
+}
+fn default_produced() -> f64 {
+    1.0
+}
+fn default_delete() -> f64 {
+    4.0
+}
+fn one() -> u64 {
+    1
+}
+
+impl Fluid {
+    /// Density and kinematic viscosity of the phase.
+    pub fn props(&self) -> Result<FluidProps> {
+        let base = match self.phase.as_str() {
+            "water" => Some(FluidProps::WATER),
+            "heavy_oil" => Some(FluidProps::HEAVY_OIL),
+            "light_oil" => Some(FluidProps::LIGHT_OIL),
+            "custom" => None,
+            other => {
+                return Err(GritError::invalid(
+                    "fluid.phase",
+                    other,
+                    "must be \"water\", \"heavy_oil\", \"light_oil\" or \"custom\"",
+                ))
+            }
+        };
+        let rho = self.density.or(base.map(|b| b.rho));
+        let nu = self.viscosity.or(base.map(|b| b.nu));
+        match (rho, nu) {
+            (Some(rho), Some(nu)) => Ok(FluidProps { rho, nu }),
+            _ => Err(GritError::invalid(
+                "fluid.phase",
+                "custom",
+                "needs fluid.density and fluid.viscosity",
+            )),
+        }
+    }
+}
+
+fn positive(key: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(GritError::invalid(key, v, "must be a finite number > 0"))
+    }
+}
+
+/// Rules of the `[fluid]` table (those that need no run-time state).
+pub fn validate_fluid(f: &Fluid, dem_dt: Option<f64>) -> Result<()> {
+    let props = f.props()?;
+    positive("fluid.density", props.rho)?;
+    positive("fluid.viscosity", props.nu)?;
+    if !(f.inlet_velocity.is_finite() && f.inlet_velocity >= 0.0) {
+        return Err(GritError::invalid(
+            "fluid.inlet_velocity",
+            f.inlet_velocity,
+            "must be a finite number >= 0 (m/s, radially inward)",
+        ));
+    }
+    if !f.outlet_pressure.is_finite() {
+        return Err(GritError::invalid(
+            "fluid.outlet_pressure",
+            f.outlet_pressure,
+            "must be finite",
+        ));
+    }
+    if let Some(r) = f.outlet_radius {
+        positive("fluid.outlet_radius", r)?;
+    }
+    if f.coupling_interval == 0 {
+        return Err(GritError::invalid(
+            "fluid.coupling_interval",
+            0,
+            "must be >= 1 (DEM steps per fluid step)",
+        ));
+    }
+    if let Some(dt) = f.dt {
+        positive("fluid.dt", dt)?;
+        if let Some(d) = dem_dt {
+            check_dt(dt, d, f.coupling_interval)?;
+        }
+    }
+    if !matches!(f.void_fraction.as_str(), "centre" | "divided") {
+        return Err(GritError::invalid(
+            "fluid.void_fraction",
+            &f.void_fraction,
+            "must be \"centre\" or \"divided\"",
+        ));
+    }
+    if !(f.eps_min > 0.0 && f.eps_min < 1.0) {
+        return Err(GritError::invalid(
+            "fluid.eps_min",
+            f.eps_min,
+            "must be in (0, 1)",
+        ));
+    }
+    if !matches!(f.drag_treatment.as_str(), "implicit" | "explicit") {
+        return Err(GritError::invalid(
+            "fluid.drag_treatment",
+            &f.drag_treatment,
+            "must be \"implicit\" or \"explicit\"",
+        ));
+    }
+    if !matches!(f.convection.as_str(), "linear" | "upwind") {
+        return Err(GritError::invalid(
+            "fluid.convection",
+            &f.convection,
+            "must be \"linear\" or \"upwind\"",
+        ));
+    }
+    if f.n_correctors == 0 || f.n_correctors > 20 {
+        return Err(GritError::invalid(
+            "fluid.n_correctors",
+            f.n_correctors,
+            "must be in [1, 20]",
+        ));
+    }
+    let m = &f.mesh;
+    let explicit = [m.n_core, m.n_transition, m.n_outer, m.n_z];
+    let n_explicit = explicit.iter().filter(|v| v.is_some()).count();
+    let ways = m.cells.is_some() as usize + m.spacing.is_some() as usize + (n_explicit > 0) as usize;
+    if ways > 1 {
+        return Err(GritError::invalid(
+            "fluid.mesh",
+            "cells/spacing/n_core..",
+            "give one of fluid.mesh.cells, fluid.mesh.spacing or the explicit counts",
+        ));
+    }
+    if ways == 0 {
+        return Err(GritError::invalid(
+            "fluid.mesh",
+            "{}",
+            "give fluid.mesh.cells, fluid.mesh.spacing or n_core, n_transition, n_outer and n_z",
+        ));
+    }
+    if n_explicit > 0 && n_explicit < 4 {
+        return Err(GritError::invalid(
+            "fluid.mesh",
+            format!("{n_explicit} of 4 counts"),
+            "n_core, n_transition, n_outer and n_z go together",
+        ));
+    }
+    for (k, v) in [
+        ("fluid.mesh.n_core", m.n_core),
+        ("fluid.mesh.n_transition", m.n_transition),
+        ("fluid.mesh.n_outer", m.n_outer),
+        ("fluid.mesh.n_z", m.n_z),
+    ] {
+        if v == Some(0) {
+            return Err(GritError::invalid(k, 0, "must be >= 1"));
+        }
+    }
+    if let Some(c) = m.cells {
+        if !(20..=2_000_000).contains(&c) {
+            return Err(GritError::invalid(
+                "fluid.mesh.cells",
+                c,
+                "must be in [20, 2e6]",
+            ));
+        }
+    }
+    if let Some(s) = m.spacing {
+        positive("fluid.mesh.spacing", s)?;
+    }
+    if let Some(v) = m.core_fraction {
+        if !(v > 0.0 && v < 0.7) {
+            return Err(GritError::invalid(
+                "fluid.mesh.core_fraction",
+                v,
+                "must be in (0, 0.7)",
+            ));
+        }
+    }
+    if let Some(v) = m.transition_fraction {
+        if !(v > 0.0 && v < 1.0) {
+            return Err(GritError::invalid(
+                "fluid.mesh.transition_fraction",
+                v,
+                "must be in (0, 1)",
+            ));
+        }
+    }
+    if let Some(v) = m.radial_grading {
+        positive("fluid.mesh.radial_grading", v)?;
+    }
+    if !matches!(m.cell_check.as_str(), "error" | "warn" | "off") {
+        return Err(GritError::invalid(
+            "fluid.mesh.cell_check",
+            &m.cell_check,
+            "must be \"error\", \"warn\" or \"off\"",
+        ));
+    }
+    if let Some(d) = m.cell_check_diameter {
+        positive("fluid.mesh.cell_check_diameter", d)?;
+    }
+    Ok(())
+}
+
+/// CFD dt = N x DEM dt (thesis Ch. 5.3: "an integer multiple of the DEM time-step").
+pub fn check_dt(cfd_dt: f64, dem_dt: f64, n: u64) -> Result<()> {
+    let want = n as f64 * dem_dt;
+    if (cfd_dt - want).abs() > 1e-9 * want {
+        return Err(GritError::invalid(
+            "fluid.dt",
+            cfd_dt,
+            format!(
+                "must equal fluid.coupling_interval x the DEM step = {n} x {dem_dt:e} = {want:e} s (or leave fluid.dt out)"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Rules of one produce stage.
+pub fn validate_produce(key: &dyn Fn(&str) -> String, p: &ProduceStage) -> Result<()> {
+    match (p.duration, p.steps) {
+        (Some(_), Some(_)) => {
+            return Err(GritError::invalid(
+                key("duration"),
+                "duration and steps",
+                "give duration or steps, not both",
+            ))
+        }
+        (None, None) => {
+            return Err(GritError::invalid(
+                key("duration"),
+                "none",
+                "give duration (s) or steps",
+            ))
+        }
+        (Some(d), None) => positive(&key("duration"), d)?,
+        (None, Some(s)) => {
+            if s == 0 {
+                return Err(GritError::invalid(key("steps"), 0, "must be > 0"));
+            }
+        }
+    }
+    if let Some(dt) = p.dem_dt {
+        positive(&key("dem_dt"), dt)?;
+    }
+    positive(&key("produced_height"), p.produced_height)?;
+    if !(p.delete_height.is_finite() && p.delete_height > p.produced_height) {
+        return Err(GritError::invalid(
+            key("delete_height"),
+            p.delete_height,
+            format!("must be > produced_height = {}", p.produced_height),
+        ));
+    }
+    if p.series_every == 0 {
+        return Err(GritError::invalid(key("series_every"), 0, "must be >= 1"));
+    }
+    Ok(())
+}

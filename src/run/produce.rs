@@ -1,0 +1,1072 @@
+//! The `produce` stage: sand production from the perforated sample (thesis Ch. 4, 5.3, 6.2).
+//!
+//! The CFD mesh is an O-grid of the sample as it stands at the start of the stage (bottom wall
+//! to the fixed top wall, outlet of the hole's radius on the top wall). Every N DEM steps
+//! (N = `fluid.coupling_interval`, CFD Δt = N DEM Δt):
+//! 1. the model-A exchange (void fraction, Di Felice drag with implicit K_sl, -V∇p, V∇·τ) from
+//!    the particles' positions and velocities and the fluid of the last step;
+//! 2. those forces go to the particles and stay constant for the next N DEM steps;
+//! 3. one PISO step of the fluid with the exchange's ε, K_sl and sources (CFDEM's order).
+//!
+//! Above the top surface the particles are outside the mesh. With `fluid.outlet_jet` (default)
+//! the fluid leaving the outlet is taken as a plug flow of the outlet's mean velocity
+//! Q_out / (π r_hole²) over the hole (void fraction of the particles in the jet column of height
+//! `delete_height` maximum diameters) and as fluid at rest beside it: particles there get Di
+//! Felice drag and buoyancy (-V_p ρ_f g). Their drag reaction has no cell to go to and is not
+//! fed back. Without the jet they feel no fluid. Particles that lie below the top surface
+//! outside the mesh (slivers between the polygonal mesh and the cylinder) get no fluid force
+//! and are counted in `coupling.csv` (`n_outside`).
+//!
+//! A particle counts as produced while its centre is more than `produced_height` of its own
+//! diameters above the top surface, and is deleted above `delete_height` diameters (Ch. 6: 1
+//! and 4); the produced count and mass are those of the particles in that zone plus the
+//! deleted ones, so they drop when a particle falls back onto the top plate (as the thesis's
+//! light-oil curve does between t2 and t3). `deleted` and `ever_produced` never drop.
+use super::{Control, Driver, RunOptions};
+use crate::case::{check_dt, Case, Container, Fluid as FluidCase, ProduceStage, Stage};
+use crate::coupling::{
+    di_felice, Coupler, CouplingParams, DragTreatment, Exchange, FluidState, Particles,
+    VoidFractionModel,
+};
+use crate::dem::{DemBackend, NativeDem, Vec3};
+use crate::error::{GritError, Result};
+use crate::fluid::{
+    sample_bcs, Convection, FluidBackend, NativeFluid, PisoControls, StepReport,
+};
+use crate::mesh::{CellSizeCheck, CellSizeVerdict, OGridParams, PolyMesh};
+use crate::post::plot::{line_plot, Series};
+use crate::post::{ring_stats, RingRow};
+use rustc_hash::FxHashSet;
+use serde::Serialize;
+use std::f64::consts::PI;
+use std::fs::File;
+use std::io::{BufWriter, Write};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// One row of coupling.csv: the state at a coupling step (thesis Figs. 6.5, 6.10-6.12).
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct CouplingSample {
+    pub time: f64,
+    pub dem_step: u64,
+    /// Mean velocity over the meshed outlet patch, Q_out / A_outlet(mesh) [m/s].
+    pub outlet_velocity: f64,
+    /// Q_out / (π r_hole²): the jet through the DEM hole [m/s].
+    pub jet_velocity: f64,
+    /// Largest |U| over the cells [m/s].
+    pub u_max: f64,
+    /// Mean |v_p| over all particles [m/s].
+    pub mean_particle_velocity: f64,
+    /// Mean |F| per particle over all particles [N].
+    pub mean_drag: f64,
+    pub mean_pressure: f64,
+    pub mean_viscous: f64,
+    /// Eq. 6.3 Courant number, mean and max over cells.
+    pub courant_mean: f64,
+    pub courant_max: f64,
+    /// Particles below the top surface that lie in no cell.
+    pub n_outside: usize,
+    /// Particles above the top surface (in the outlet jet or on the top plate).
+    pub n_above: usize,
+    /// |fluid reaction + Σ particle drag| / Σ |particle drag| for the particles in the mesh,
+    /// with the reaction Σ_c V_c (K_sl (U_s - U) + f_explicit) at the U of the exchange.
+    pub drag_balance: f64,
+    /// Fluid continuity error of the step.
+    pub continuity: f64,
+    /// Pressure-solver iterations of the step.
+    pub p_iterations: usize,
+}
+
+/// A deleted (escaped) particle.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Removed {
+    pub id: u64,
+    pub class: u16,
+    pub mass: f64,
+    pub time: f64,
+}
+
+/// One row of sand.csv.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct SandRow {
+    pub time: f64,
+    /// In the produced zone now, plus deleted.
+    pub produced: usize,
+    pub produced_mass: f64,
+    pub deleted: usize,
+    pub deleted_mass: f64,
+    /// Particles that were ever in the produced zone (never drops).
+    pub ever_produced: usize,
+    pub ever_produced_mass: f64,
+    /// Produced count and mass per size class (in the zone plus deleted).
+    pub class_count: Vec<usize>,
+    pub class_mass: Vec<f64>,
+}
+
+/// Wall time per part of the coupled stage.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StageTimers {
+    pub exchange: Duration,
+    pub fluid: Duration,
+    pub bookkeeping: Duration,
+    pub output: Duration,
+}
+
+/// What summary.json gets for a produce stage.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct ProductionSummary {
+    pub fluid: String,
+    pub rho_f: f64,
+    pub nu_f: f64,
+    pub inlet_velocity: f64,
+    pub outlet_pressure: f64,
+    pub mesh_cells: usize,
+    pub mesh_counts: [usize; 4],
+    pub outlet_radius: f64,
+    pub outlet_area_mesh: f64,
+    pub cell_check: String,
+    pub dem_dt: f64,
+    pub cfd_dt: f64,
+    pub coupling_interval: u64,
+    pub coupling_steps: u64,
+    pub duration: f64,
+    pub initial_particles: usize,
+    pub initial_mass: f64,
+    pub remaining_particles: usize,
+    pub remaining_mass: f64,
+    pub final_sand: SandRow,
+    /// Diameters of the size classes [m] (the order of `final_sand.class_*`).
+    pub class_diameters: Vec<f64>,
+    /// Time of the last rise of the produced mass (t_end of Eq. 5.7), if any sand came out.
+    pub t_end: Option<f64>,
+    pub max_courant: f64,
+    pub max_drag_balance: f64,
+    /// Wall-clock seconds and shares of the stage.
+    pub wall_s: f64,
+    pub dem_s: f64,
+    pub exchange_s: f64,
+    pub fluid_s: f64,
+    pub other_s: f64,
+    pub share_dem: f64,
+    pub share_exchange: f64,
+    pub share_fluid: f64,
+    pub share_other: f64,
+}
+
+/// Mass-median diameter D50 of the size classes: the cumulative mass fraction at the class
+/// diameters, interpolated linearly to 50 %.
+pub fn d50(case: &Case) -> f64 {
+    let counts = case.class_counts();
+    let mut cl: Vec<(f64, f64)> = case
+        .particles
+        .classes
+        .iter()
+        .zip(&counts)
+        .map(|(c, &n)| (c.diameter, n as f64 * c.diameter.powi(3)))
+        .collect();
+    if cl.is_empty() {
+        return 2.0 * case.max_radius();
+    }
+    cl.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let total: f64 = cl.iter().map(|c| c.1).sum();
+    let mut cum = 0.0;
+    let mut prev = (cl[0].0, 0.0);
+    for &(d, m) in &cl {
+        cum += m / total;
+        if cum >= 0.5 {
+            if prev.1 >= 0.5 || cum == prev.1 {
+                return d;
+            }
+            return prev.0 + (d - prev.0) * (0.5 - prev.1) / (cum - prev.1);
+        }
+        prev = (d, cum);
+    }
+    cl[cl.len() - 1].0
+}
+
+/// The coupled-stage state, independent of the driver (the bench runs it on a copy of a
+/// prepared sample).
+pub struct Production {
+    pub fluid: NativeFluid,
+    coupler: Coupler,
+    params: CouplingParams,
+    pub interval: u64,
+    z_top: f64,
+    hole_radius: f64,
+    outlet_area_mesh: f64,
+    produced_h: f64,
+    delete_h: f64,
+    jet: bool,
+    gravity: Vec3,
+    n_classes: usize,
+    pub initial_mass: f64,
+    pub initial_particles: usize,
+    pub deleted: Vec<Removed>,
+    ever: FxHashSet<u64>,
+    ever_mass: f64,
+    pub timers: StageTimers,
+    pub coupling_steps: u64,
+    /// Last exchange's void fraction and U_s (for the fluid VTK files).
+    last_eps: Vec<f64>,
+    last_us: Vec<Vec3>,
+    pub last_sample: CouplingSample,
+    zone: (usize, f64),
+    pub cell_check: CellSizeCheck,
+    pub mesh_counts: [usize; 4],
+}
+
+/// What `Production::before_step` reports.
+pub struct StepEvents {
+    /// A coupling step happened: its sample.
+    pub sample: Option<CouplingSample>,
+    /// The produced or deleted count changed.
+    pub sand_changed: bool,
+}
+
+impl Production {
+    /// Mesh the sample, check Eq. 3.22, start the fluid at rest and the coupler.
+    pub fn new(case: &Case, fc: &FluidCase, stage: &ProduceStage, dem: &mut NativeDem) -> Result<(Self, Vec<String>)> {
+        let mut warnings = Vec::new();
+        let Container::Cylinder { diameter, .. } = case.container else {
+            return Err(GritError::invalid(
+                "container.kind",
+                "not cylinder",
+                "the produce stage needs a cylinder",
+            ));
+        };
+        let props = fc.props()?;
+        let top = dem.walls.top.as_mut().ok_or_else(|| {
+            GritError::invalid("container", "no top wall", "the produce stage needs a top wall")
+        })?;
+        let hole_dem = top.hole_radius;
+        let r_out = fc.outlet_radius.unwrap_or(if hole_dem > 0.0 {
+            hole_dem
+        } else {
+            case.penetrometer
+                .as_ref()
+                .map(|p| p.inradius / (PI / 8.0).cos())
+                .unwrap_or(0.0)
+        });
+        // The top wall stays fixed with its central hole.
+        top.v = 0.0;
+        if top.hole_radius <= 0.0 {
+            top.hole_radius = r_out;
+        }
+        let hole_radius = top.hole_radius;
+        let z_top = top.z;
+        let z_bottom = dem.walls.bottom.unwrap_or(0.0);
+        let height = z_top - z_bottom;
+        if !(height > 0.0) {
+            return Err(GritError::invalid(
+                "top wall height",
+                height,
+                "the sample must have a positive height",
+            ));
+        }
+        let m = &fc.mesh;
+        let mut og = if let Some(n) = m.cells {
+            OGridParams::with_target_cells(diameter, height, r_out, n)
+        } else if let Some(dx) = m.spacing {
+            OGridParams::with_spacing(diameter, height, r_out, dx)
+        } else {
+            OGridParams {
+                diameter,
+                height,
+                outlet_radius: r_out,
+                n_core: m.n_core.unwrap_or(1),
+                n_transition: m.n_transition.unwrap_or(1),
+                n_outer: m.n_outer.unwrap_or(1),
+                n_z: m.n_z.unwrap_or(1),
+                ..Default::default()
+            }
+        };
+        if let Some(v) = m.core_fraction {
+            og.core_fraction = v;
+        }
+        if let Some(v) = m.transition_fraction {
+            og.transition_fraction = v;
+        }
+        if let Some(v) = m.radial_grading {
+            og.radial_grading = v;
+        }
+        let mut mesh = og.build()?;
+        if z_bottom != 0.0 {
+            // The generator puts the bottom at z = 0; shift the points and rebuild geometry.
+            let pts = mesh.points.iter().map(|p| [p[0], p[1], p[2] + z_bottom]).collect();
+            mesh = PolyMesh::new(pts, mesh.faces, mesh.owner, mesh.neighbour, mesh.patches)?;
+        }
+        let outlet_area_mesh = mesh.patch_area("outlet");
+        if !(outlet_area_mesh > 0.0) {
+            return Err(GritError::invalid(
+                "fluid.mesh",
+                format!("n_core = {}", og.n_core),
+                format!(
+                    "no top face of the mesh has its centre within the outlet radius {r_out:.3e} m: use an odd n_core or finer core cells"
+                ),
+            ));
+        }
+        let d_p = m.cell_check_diameter.unwrap_or_else(|| d50(case));
+        let check = CellSizeCheck::evaluate(&mesh, d_p);
+        match (check.verdict, m.cell_check.as_str()) {
+            (_, "off") | (CellSizeVerdict::Satisfied, _) => {}
+            (CellSizeVerdict::Violated, "error") => {
+                return Err(GritError::invalid(
+                    "fluid.mesh",
+                    format!("{} cells", mesh.n_cells()),
+                    format!("{check} (or set fluid.mesh.cell_check = \"warn\")"),
+                ))
+            }
+            _ => warnings.push(format!("fluid.mesh ({} cells): {check}", mesh.n_cells())),
+        }
+        let dem_dt = dem.dt;
+        let cfd_dt = fc.coupling_interval as f64 * dem_dt;
+        if let Some(dt) = fc.dt {
+            check_dt(dt, dem_dt, fc.coupling_interval)?;
+        }
+        let ctl = PisoControls {
+            dt: cfd_dt,
+            n_correctors: fc.n_correctors,
+            convection: if fc.convection == "upwind" {
+                Convection::Upwind
+            } else {
+                Convection::Linear
+            },
+            gravity: dem.gravity,
+            ..Default::default()
+        };
+        let bcs = sample_bcs(&mesh, fc.inlet_velocity, fc.outlet_pressure)?;
+        let params = CouplingParams {
+            void_fraction: if fc.void_fraction == "divided" {
+                VoidFractionModel::Divided
+            } else {
+                VoidFractionModel::Centre
+            },
+            drag: fc.drag,
+            drag_treatment: if fc.drag_treatment == "explicit" {
+                DragTreatment::Explicit
+            } else {
+                DragTreatment::Implicit
+            },
+            pressure_force: fc.pressure_force,
+            viscous_force: fc.viscous_force,
+            eps_min: fc.eps_min,
+        };
+        let coupler = Coupler::new(&mesh, params);
+        let nc = mesh.n_cells();
+        let fluid = NativeFluid::new(mesh, props, bcs, ctl)?;
+        let p = &dem.particles;
+        let initial_mass = p.m.iter().sum();
+        Ok((
+            Production {
+                fluid,
+                coupler,
+                params,
+                interval: fc.coupling_interval,
+                z_top,
+                hole_radius,
+                outlet_area_mesh,
+                produced_h: stage.produced_height,
+                delete_h: stage.delete_height,
+                jet: fc.outlet_jet,
+                gravity: dem.gravity,
+                n_classes: case.particles.classes.len(),
+                initial_mass,
+                initial_particles: p.len(),
+                deleted: Vec::new(),
+                ever: FxHashSet::default(),
+                ever_mass: 0.0,
+                timers: StageTimers::default(),
+                coupling_steps: 0,
+                last_eps: vec![1.0; nc],
+                last_us: vec![[0.0; 3]; nc],
+                last_sample: CouplingSample::default(),
+                zone: (0, 0.0),
+                cell_check: check,
+                mesh_counts: [og.n_core, og.n_transition, og.n_outer, og.n_z],
+            },
+            warnings,
+        ))
+    }
+
+    pub fn mesh(&self) -> &PolyMesh {
+        self.fluid.mesh()
+    }
+    pub fn outlet_area_mesh(&self) -> f64 {
+        self.outlet_area_mesh
+    }
+    pub fn hole_radius(&self) -> f64 {
+        self.hole_radius
+    }
+
+    /// Height of the centre above the top surface in units of the particle's diameter.
+    fn lift(&self, x: Vec3, r: f64) -> f64 {
+        (x[2] - self.z_top) / (2.0 * r)
+    }
+
+    /// Count the produced zone, delete the particles above `delete_height`. Returns whether
+    /// a count changed.
+    fn bookkeeping(&mut self, dem: &mut NativeDem) -> bool {
+        let p = &dem.particles;
+        let mut keep: Option<Vec<bool>> = None;
+        let (mut n_zone, mut m_zone) = (0usize, 0.0);
+        for i in 0..p.len() {
+            let h = self.lift(p.x[i], p.r[i]);
+            if h > self.delete_h {
+                keep.get_or_insert_with(|| vec![true; p.len()])[i] = false;
+                self.deleted.push(Removed {
+                    id: p.id[i],
+                    class: p.class[i],
+                    mass: p.m[i],
+                    time: dem.time,
+                });
+                if self.ever.insert(p.id[i]) {
+                    self.ever_mass += p.m[i];
+                }
+            } else if h > self.produced_h {
+                n_zone += 1;
+                m_zone += p.m[i];
+                if self.ever.insert(p.id[i]) {
+                    self.ever_mass += p.m[i];
+                }
+            }
+        }
+        let deleted_now = keep.is_some();
+        if let Some(k) = keep {
+            dem.retain(&k);
+        }
+        let changed = deleted_now || n_zone != self.zone.0;
+        self.zone = (n_zone, m_zone);
+        changed
+    }
+
+    /// The current sand counts.
+    pub fn sand_row(&self, dem: &NativeDem) -> SandRow {
+        let nc = self.n_classes;
+        let mut row = SandRow {
+            time: dem.time,
+            class_count: vec![0; nc],
+            class_mass: vec![0.0; nc],
+            ..Default::default()
+        };
+        let add = |row: &mut SandRow, class: u16, m: f64| {
+            row.produced += 1;
+            row.produced_mass += m;
+            if (class as usize) < nc {
+                row.class_count[class as usize] += 1;
+                row.class_mass[class as usize] += m;
+            }
+        };
+        let p = &dem.particles;
+        for i in 0..p.len() {
+            let h = self.lift(p.x[i], p.r[i]);
+            if h > self.produced_h {
+                add(&mut row, p.class[i], p.m[i]);
+            }
+        }
+        for d in &self.deleted {
+            add(&mut row, d.class, d.mass);
+            row.deleted += 1;
+            row.deleted_mass += d.mass;
+        }
+        row.ever_produced = self.ever.len();
+        row.ever_produced_mass = self.ever_mass;
+        row
+    }
+
+    /// Fluid forces on the particles above the top surface (outlet jet, module doc).
+    fn above_forces(&self, dem: &NativeDem, forces: &mut [Vec3], drag: &mut [Vec3], pres: &mut [Vec3]) -> usize {
+        let p = &dem.particles;
+        let u_jet = self.fluid.patch_flux("outlet") / (PI * self.hole_radius * self.hole_radius);
+        let (rho, mu) = (self.fluid.rho(), self.fluid.mu());
+        let d_max = p.r.iter().cloned().fold(0.0, f64::max) * 2.0;
+        let col = PI * self.hole_radius * self.hole_radius * self.delete_h * d_max.max(1e-30);
+        let mut solid = 0.0;
+        let mut above = Vec::new();
+        for i in 0..p.len() {
+            if p.x[i][2] > self.z_top {
+                above.push(i);
+                let rho_xy = (p.x[i][0].powi(2) + p.x[i][1].powi(2)).sqrt();
+                if rho_xy < self.hole_radius {
+                    solid += 4.0 / 3.0 * PI * p.r[i].powi(3);
+                }
+            }
+        }
+        if !self.jet {
+            return above.len();
+        }
+        let eps_jet = (1.0 - solid / col).clamp(self.params.eps_min, 1.0);
+        for &i in &above {
+            let rho_xy = (p.x[i][0].powi(2) + p.x[i][1].powi(2)).sqrt();
+            let (u_f, eps) = if rho_xy < self.hole_radius {
+                ([0.0, 0.0, u_jet], eps_jet)
+            } else {
+                ([0.0; 3], 1.0)
+            };
+            let vp = 4.0 / 3.0 * PI * p.r[i].powi(3);
+            let mut f = [0.0; 3];
+            if self.params.drag {
+                let ur = [u_f[0] - p.v[i][0], u_f[1] - p.v[i][1], u_f[2] - p.v[i][2]];
+                let mag = (ur[0] * ur[0] + ur[1] * ur[1] + ur[2] * ur[2]).sqrt();
+                let b = di_felice::beta(rho, mu, 2.0 * p.r[i], eps, mag);
+                drag[i] = [b * ur[0], b * ur[1], b * ur[2]];
+                for k in 0..3 {
+                    f[k] += drag[i][k];
+                }
+            }
+            if self.params.pressure_force {
+                // Fluid at rest or in plug flow: grad p = rho_f g (hydrostatic).
+                pres[i] = [
+                    -vp * rho * self.gravity[0],
+                    -vp * rho * self.gravity[1],
+                    -vp * rho * self.gravity[2],
+                ];
+                for k in 0..3 {
+                    f[k] += pres[i][k];
+                }
+            }
+            forces[i] = f;
+        }
+        above.len()
+    }
+
+    /// One coupling step: exchange, forces to the DEM, one fluid step.
+    pub fn couple(&mut self, dem: &mut NativeDem) -> Result<CouplingSample> {
+        let t0 = Instant::now();
+        let ex: Exchange = {
+            let p = &dem.particles;
+            let mesh = self.fluid.mesh();
+            self.coupler.exchange(
+                mesh,
+                Particles {
+                    x: &p.x,
+                    v: &p.v,
+                    r: &p.r,
+                },
+                FluidState::of(&self.fluid),
+            )
+        };
+        // Momentum balance of the drag at the U of the exchange.
+        let drag_balance = {
+            let mesh = self.fluid.mesh();
+            let u = self.fluid.u();
+            let f = &ex.fields;
+            let mut reaction = [0.0; 3];
+            for c in 0..mesh.n_cells() {
+                let v = mesh.cell_volumes[c];
+                for k in 0..3 {
+                    reaction[k] += v * (f.ksl[c] * (f.u_p_avg[c][k] - u[c][k]) + f.f_explicit[c][k]);
+                }
+            }
+            let mut sum = [0.0; 3];
+            let mut mag = 0.0;
+            for (i, d) in ex.drag.iter().enumerate() {
+                if ex.cell[i].is_some() {
+                    for k in 0..3 {
+                        sum[k] += d[k];
+                    }
+                    mag += (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+                }
+            }
+            let res = ((reaction[0] + sum[0]).powi(2)
+                + (reaction[1] + sum[1]).powi(2)
+                + (reaction[2] + sum[2]).powi(2))
+            .sqrt();
+            if mag > 0.0 {
+                res / mag
+            } else {
+                0.0
+            }
+        };
+        let mut forces = ex.total();
+        let mut drag = ex.drag.clone();
+        let mut pres = ex.pressure.clone();
+        let n_above = self.above_forces(dem, &mut forces, &mut drag, &mut pres);
+        let n_outside = ex.stats.n_outside.saturating_sub(n_above);
+        dem.set_external_forces(&forces)?;
+        let t1 = Instant::now();
+        self.timers.exchange += t1 - t0;
+        let rep: StepReport = self.fluid.step(&ex.fields)?;
+        self.timers.fluid += t1.elapsed();
+        self.coupling_steps += 1;
+        self.last_eps.clone_from(&ex.fields.eps);
+        self.last_us.clone_from(&ex.fields.u_p_avg);
+        let np = dem.particles.len().max(1) as f64;
+        let mean = |v: &[Vec3]| {
+            v.iter()
+                .map(|f| (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt())
+                .sum::<f64>()
+                / np
+        };
+        let q = self.fluid.patch_flux("outlet");
+        let u_max = self
+            .fluid
+            .u()
+            .iter()
+            .map(|u| (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt())
+            .fold(0.0, f64::max);
+        if !u_max.is_finite() {
+            return Err(GritError::Unstable {
+                stage: "produce".into(),
+                step: dem.step,
+                sign: "the fluid velocity is NaN or infinite".into(),
+                cause: "the fluid step diverged".into(),
+                fix: format!(
+                    "lower fluid.coupling_interval (CFD dt now {:.3e} s, Courant max {:.3e})",
+                    self.fluid.dt(),
+                    rep.courant_max
+                ),
+            });
+        }
+        let s = CouplingSample {
+            time: dem.time,
+            dem_step: dem.step,
+            outlet_velocity: q / self.outlet_area_mesh,
+            jet_velocity: q / (PI * self.hole_radius * self.hole_radius),
+            u_max,
+            mean_particle_velocity: mean(&dem.particles.v),
+            mean_drag: mean(&drag),
+            mean_pressure: mean(&pres),
+            mean_viscous: mean(&ex.viscous),
+            courant_mean: rep.courant_mean,
+            courant_max: rep.courant_max,
+            n_outside,
+            n_above,
+            drag_balance,
+            continuity: rep.continuity_error,
+            p_iterations: rep.p_iterations,
+        };
+        self.last_sample = s;
+        Ok(s)
+    }
+
+    /// Call before each DEM step `step` (0-based within the stage): production bookkeeping
+    /// every step, the coupling every `interval` steps.
+    pub fn before_step(&mut self, dem: &mut NativeDem, step: u64) -> Result<StepEvents> {
+        let t0 = Instant::now();
+        let sand_changed = self.bookkeeping(dem);
+        self.timers.bookkeeping += t0.elapsed();
+        let sample = if step % self.interval == 0 {
+            Some(self.couple(dem)?)
+        } else {
+            None
+        };
+        Ok(StepEvents {
+            sample,
+            sand_changed,
+        })
+    }
+
+    /// Fluid cells to a legacy VTK file.
+    pub fn write_fluid_vtk(&self, path: &Path, title: &str) -> Result<()> {
+        crate::post::vtk::write_fluid_cells(
+            path,
+            title,
+            self.fluid.mesh(),
+            &self.last_eps,
+            self.fluid.u(),
+            self.fluid.p(),
+            &self.last_us,
+        )
+    }
+}
+
+fn csv(path: &Path) -> Result<BufWriter<File>> {
+    File::create(path)
+        .map(BufWriter::new)
+        .map_err(|e| GritError::io(format!("When creating {}", path.display()), e))
+}
+
+fn wr(path: &Path) -> impl Fn(std::io::Error) -> GritError + '_ {
+    move |e| GritError::io(format!("When writing {}", path.display()), e)
+}
+
+/// Eqs. 5.7-5.9: t_d = t / t_end, Mcum_d = M(t) / M(t_end) (the integral of the sand rate is
+/// the produced mass), M_d^i = Mcum_d^i - Mcum_d^(i-1) on `bins` equal t_d intervals.
+/// t_end is the time of the last rise of the produced mass. None when no sand came out.
+pub fn dimensionless(rows: &[(f64, f64)], t0: f64, bins: usize) -> Option<(f64, Vec<(f64, f64)>, Vec<(f64, f64)>)> {
+    let mut t_end = None;
+    let mut best = 0.0;
+    for &(t, m) in rows {
+        if m > best {
+            best = m;
+            t_end = Some(t);
+        }
+    }
+    let t_end = t_end?;
+    let m_end = rows
+        .iter()
+        .rev()
+        .find(|r| r.0 <= t_end)
+        .map(|r| r.1)
+        .unwrap_or(best);
+    let span = t_end - t0;
+    if !(span > 0.0 && m_end > 0.0) {
+        return None;
+    }
+    let curve: Vec<(f64, f64)> = rows
+        .iter()
+        .filter(|r| r.0 <= t_end)
+        .map(|&(t, m)| ((t - t0) / span, m / m_end))
+        .collect();
+    let at = |td: f64| {
+        curve
+            .iter()
+            .rev()
+            .find(|c| c.0 <= td + 1e-12)
+            .map(|c| c.1)
+            .unwrap_or(0.0)
+    };
+    let inc = (1..=bins)
+        .map(|i| {
+            let td = i as f64 / bins as f64;
+            (td, at(td) - at((i - 1) as f64 / bins as f64))
+        })
+        .collect();
+    Some((t_end, curve, inc))
+}
+
+impl<'a> Driver<'a> {
+    /// The produce stage (thesis Ch. 5.3 and 6.2).
+    pub(super) fn produce(
+        &mut self,
+        index: usize,
+        stage: &ProduceStage,
+        notes: &mut Vec<String>,
+    ) -> Result<u64> {
+        let case = self.case;
+        let fc = case
+            .fluid
+            .as_ref()
+            .expect("validated: produce needs [fluid]");
+        if let Some(dt) = stage.dem_dt {
+            self.dem.dt = dt;
+        }
+        let dem_dt = self.dem.dt;
+        if dem_dt > 0.2 * self.summary.rayleigh_time {
+            let w = format!(
+                "produce: DEM dt {dem_dt:.3e} s is {:.3} x the Rayleigh time (> 0.2)",
+                dem_dt / self.summary.rayleigh_time
+            );
+            eprintln!("warning: {w}");
+            self.summary.warnings.push(w);
+        }
+        let total = match (stage.duration, stage.steps) {
+            (_, Some(s)) => s,
+            (Some(d), None) => (d / dem_dt).round().max(1.0) as u64,
+            _ => unreachable!("validated"),
+        };
+        let (mut prod, warnings) = Production::new(case, fc, stage, &mut self.dem)?;
+        for w in warnings {
+            eprintln!("warning: {w}");
+            self.summary.warnings.push(w.clone());
+            notes.push(w);
+        }
+        let props = fc.props()?;
+        eprintln!(
+            "  produce: {} ({} kg/m^3, nu {:.3e} m^2/s), inlet {:.3e} m/s, outlet {:.3e} Pa; O-grid {} cells {:?}, outlet r {:.3e} m; DEM dt {dem_dt:.3e} s, CFD dt {:.3e} s (N = {}); {total} DEM steps",
+            fc.phase, props.rho, props.nu, fc.inlet_velocity, fc.outlet_pressure,
+            prod.mesh().n_cells(), prod.mesh_counts, prod.hole_radius(), prod.fluid.dt(), prod.interval
+        );
+        notes.push(prod.cell_check.to_string());
+        let dir = self.out.dir.clone();
+        let sand_path = dir.join("sand.csv");
+        let series_path = dir.join("coupling.csv");
+        let mut sand = csv(&sand_path)?;
+        let diam: Vec<f64> = case.particles.classes.iter().map(|c| c.diameter).collect();
+        {
+            let mut h = String::from(
+                "time,produced,produced_mass,deleted,deleted_mass,ever_produced,ever_produced_mass",
+            );
+            for d in &diam {
+                h.push_str(&format!(",n_{:.3}mm", d * 1e3));
+            }
+            for d in &diam {
+                h.push_str(&format!(",m_{:.3}mm", d * 1e3));
+            }
+            writeln!(sand, "{h}").map_err(wr(&sand_path))?;
+        }
+        let mut series = csv(&series_path)?;
+        writeln!(series, "time,dem_step,outlet_velocity,jet_velocity,u_max,mean_particle_velocity,mean_drag,mean_pressure,mean_viscous,courant_mean,courant_max,n_outside,n_above,drag_balance,continuity,p_iterations").map_err(wr(&series_path))?;
+        let t_start = self.dem.time;
+        let dem_t0 = self.dem.timers;
+        let wall0 = Instant::now();
+        let every = stage.series_every;
+        let vtk_every = stage.fluid_vtk_every;
+        let rings_every = if case.output.rings_every > 0 {
+            case.output.rings_every
+        } else {
+            (total / 20).max(1)
+        };
+        let mut ring_series: Vec<(f64, Vec<RingRow>)> = Vec::new();
+        let mut sand_series: Vec<(f64, f64, f64)> = Vec::new();
+        let mut failure: Option<GritError> = None;
+        let mut max_courant = 0.0f64;
+        let mut max_balance = 0.0f64;
+        let name = "produce";
+        let (steps, _) = self.run_steps(index, name, total, total, |d, step| {
+            if step >= total || failure.is_some() {
+                return Control::Done(String::new());
+            }
+            let ev = match prod.before_step(&mut d.dem, step) {
+                Ok(ev) => ev,
+                Err(e) => {
+                    failure = Some(e);
+                    return Control::Done(String::new());
+                }
+            };
+            let t0 = Instant::now();
+            let mut io = || -> Result<()> {
+                let coupled = ev.sample.is_some();
+                if let Some(s) = &ev.sample {
+                    max_courant = max_courant.max(s.courant_max);
+                    max_balance = max_balance.max(s.drag_balance);
+                }
+                let k = prod.coupling_steps;
+                if ev.sand_changed || (coupled && (k - 1) % every == 0) {
+                    let row = prod.sand_row(&d.dem);
+                    sand_series.push((row.time - t_start, row.produced_mass, row.deleted_mass));
+                    write_sand_row(&row, &mut sand).map_err(wr(&sand_path))?;
+                }
+                if let Some(s) = ev.sample.filter(|_| (k - 1) % every == 0) {
+                    writeln!(
+                        series,
+                        "{:.9e},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{},{},{:.3e},{:.3e},{}",
+                        s.time, s.dem_step, s.outlet_velocity, s.jet_velocity, s.u_max,
+                        s.mean_particle_velocity, s.mean_drag, s.mean_pressure, s.mean_viscous,
+                        s.courant_mean, s.courant_max, s.n_outside, s.n_above, s.drag_balance,
+                        s.continuity, s.p_iterations
+                    )
+                    .map_err(wr(&series_path))?;
+                }
+                if coupled && (k == 1 || (vtk_every > 0 && k % vtk_every == 0)) {
+                    let path = dir
+                        .join("vtk")
+                        .join(format!("fluid_{:09}_produce.vtk", d.dem.step));
+                    prod.write_fluid_vtk(&path, &format!("grit fluid t={:.6e}", d.dem.time))?;
+                }
+                if step % rings_every == 0 {
+                    let counts = d.dem.counts();
+                    let p = &d.dem.particles;
+                    ring_series.push((
+                        d.dem.time - t_start,
+                        ring_stats(&d.ring_geometry(), &p.x, &p.r, &counts),
+                    ));
+                }
+                Ok(())
+            };
+            if let Err(e) = io() {
+                failure = Some(e);
+                return Control::Done(String::new());
+            }
+            prod.timers.output += t0.elapsed();
+            Control::Continue
+        })?;
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        let wall = wall0.elapsed().as_secs_f64();
+        // Final rows and files.
+        let last = prod.sand_row(&self.dem);
+        sand_series.push((last.time - t_start, last.produced_mass, last.deleted_mass));
+        write_sand_row(&last, &mut sand).map_err(wr(&sand_path))?;
+        sand.flush().map_err(wr(&sand_path))?;
+        series.flush().map_err(wr(&series_path))?;
+        {
+            let counts = self.dem.counts();
+            let p = &self.dem.particles;
+            ring_series.push((
+                self.dem.time - t_start,
+                ring_stats(&self.ring_geometry(), &p.x, &p.r, &counts),
+            ));
+        }
+        let path = dir
+            .join("vtk")
+            .join(format!("fluid_{:09}_produce_end.vtk", self.dem.step));
+        prod.write_fluid_vtk(&path, &format!("grit fluid t={:.6e}", self.dem.time))?;
+        let t_end = write_dimensionless(&dir, &sand_series)?;
+        write_plots(&dir, &sand_series, &ring_series)?;
+        let dt_dem = {
+            let t = self.dem.timers;
+            (t.neighbor + t.contacts + t.integrate)
+                .saturating_sub(dem_t0.neighbor + dem_t0.contacts + dem_t0.integrate)
+                .as_secs_f64()
+        };
+        let ex_s = prod.timers.exchange.as_secs_f64();
+        let fl_s = prod.timers.fluid.as_secs_f64();
+        let other = (wall - dt_dem - ex_s - fl_s).max(0.0);
+        let remaining_mass: f64 = self.dem.particles.m.iter().sum();
+        let ps = ProductionSummary {
+            fluid: fc.phase.clone(),
+            rho_f: props.rho,
+            nu_f: props.nu,
+            inlet_velocity: fc.inlet_velocity,
+            outlet_pressure: fc.outlet_pressure,
+            mesh_cells: prod.mesh().n_cells(),
+            mesh_counts: prod.mesh_counts,
+            outlet_radius: prod.hole_radius(),
+            outlet_area_mesh: prod.outlet_area_mesh(),
+            cell_check: prod.cell_check.to_string(),
+            dem_dt,
+            cfd_dt: prod.fluid.dt(),
+            coupling_interval: prod.interval,
+            coupling_steps: prod.coupling_steps,
+            duration: self.dem.time - t_start,
+            initial_particles: prod.initial_particles,
+            initial_mass: prod.initial_mass,
+            remaining_particles: self.dem.particles.len(),
+            remaining_mass,
+            final_sand: last.clone(),
+            class_diameters: diam.clone(),
+            t_end: t_end.map(|t| t + t_start),
+            max_courant,
+            max_drag_balance: max_balance,
+            wall_s: wall,
+            dem_s: dt_dem,
+            exchange_s: ex_s,
+            fluid_s: fl_s,
+            other_s: other,
+            share_dem: dt_dem / wall,
+            share_exchange: ex_s / wall,
+            share_fluid: fl_s / wall,
+            share_other: other / wall,
+        };
+        notes.push(format!(
+            "produced {} particles, {:.4e} kg ({:.4} mg; {} deleted, {} ever produced) of {:.4e} kg; per class {:?}",
+            last.produced, last.produced_mass, last.produced_mass * 1e6, last.deleted, last.ever_produced,
+            prod.initial_mass, last.class_count
+        ));
+        notes.push(format!(
+            "time shares: DEM {:.1} %, exchange {:.1} %, fluid {:.1} %, other {:.1} % of {wall:.1} s",
+            100.0 * ps.share_dem, 100.0 * ps.share_exchange, 100.0 * ps.share_fluid, 100.0 * ps.share_other
+        ));
+        eprintln!("  produce: {}", notes[notes.len() - 2]);
+        eprintln!("  produce: {}", notes[notes.len() - 1]);
+        self.summary.production = Some(ps);
+        Ok(steps)
+    }
+}
+
+fn write_sand_row(row: &SandRow, w: &mut BufWriter<File>) -> std::io::Result<()> {
+    write!(
+        w,
+        "{:.9e},{},{:.6e},{},{:.6e},{},{:.6e}",
+        row.time,
+        row.produced,
+        row.produced_mass,
+        row.deleted,
+        row.deleted_mass,
+        row.ever_produced,
+        row.ever_produced_mass
+    )?;
+    for n in &row.class_count {
+        write!(w, ",{n}")?;
+    }
+    for m in &row.class_mass {
+        write!(w, ",{m:.6e}")?;
+    }
+    writeln!(w)
+}
+
+/// sand_dimensionless.csv (Eqs. 5.7-5.8) and sand_increments.csv (Eq. 5.9, ten t_d bins).
+fn write_dimensionless(dir: &Path, sand: &[(f64, f64, f64)]) -> Result<Option<f64>> {
+    let rows: Vec<(f64, f64)> = sand.iter().map(|s| (s.0, s.1)).collect();
+    let p1 = dir.join("sand_dimensionless.csv");
+    let p2 = dir.join("sand_increments.csv");
+    let mut w1 = csv(&p1)?;
+    let mut w2 = csv(&p2)?;
+    writeln!(w1, "t_d,Mcum_d").map_err(wr(&p1))?;
+    writeln!(w2, "t_d,M_d").map_err(wr(&p2))?;
+    let res = dimensionless(&rows, 0.0, 10);
+    let t_end = match &res {
+        Some((t_end, curve, inc)) => {
+            for (t, m) in curve {
+                writeln!(w1, "{t:.6},{m:.6}").map_err(wr(&p1))?;
+            }
+            for (t, m) in inc {
+                writeln!(w2, "{t:.2},{m:.6}").map_err(wr(&p2))?;
+            }
+            Some(*t_end)
+        }
+        None => None,
+    };
+    w1.flush().map_err(wr(&p1))?;
+    w2.flush().map_err(wr(&p2))?;
+    Ok(t_end)
+}
+
+/// sand.png, rings_porosity.png, rings_nb.png and rings_time.csv (the plotted ring series).
+fn write_plots(dir: &Path, sand: &[(f64, f64, f64)], rings: &[(f64, Vec<RingRow>)]) -> Result<()> {
+    let ms = |t: f64| t * 1e3;
+    line_plot(
+        &dir.join("sand.png"),
+        "Produced sand",
+        "time in produce stage [ms]",
+        "mass [mg]",
+        &[
+            Series::line("produced (zone + deleted)", sand.iter().map(|s| (ms(s.0), s.1 * 1e6)).collect()),
+            Series::line("deleted (escaped)", sand.iter().map(|s| (ms(s.0), s.2 * 1e6)).collect()),
+        ],
+    )?;
+    let n_rings = rings.first().map(|r| r.1.len()).unwrap_or(0);
+    let ring = |f: &dyn Fn(&RingRow) -> f64| -> Vec<Series> {
+        (0..n_rings)
+            .map(|k| {
+                Series::line(
+                    format!("ring {}", k + 1),
+                    rings.iter().map(|(t, rows)| (ms(*t), f(&rows[k]))).collect(),
+                )
+            })
+            .collect()
+    };
+    line_plot(
+        &dir.join("rings_porosity.png"),
+        "Ring porosity",
+        "time in produce stage [ms]",
+        "porosity [-]",
+        &ring(&|r| r.porosity),
+    )?;
+    line_plot(
+        &dir.join("rings_nb.png"),
+        "Ring bond number N_b",
+        "time in produce stage [ms]",
+        "mean N_b [-]",
+        &ring(&|r| r.n_b),
+    )?;
+    let p = dir.join("rings_time.csv");
+    let mut w = csv(&p)?;
+    writeln!(w, "time,ring,count,porosity,n_b,n_c,n_t").map_err(wr(&p))?;
+    for (t, rows) in rings {
+        for r in rows {
+            writeln!(
+                w,
+                "{t:.9e},{},{},{:.6},{:.4},{:.4},{:.4}",
+                r.ring, r.count, r.porosity, r.n_b, r.n_c, r.n_t
+            )
+            .map_err(wr(&p))?;
+        }
+    }
+    w.flush().map_err(wr(&p))
+}
+
+/// A sample prepared by the stages before the first produce stage.
+pub struct Prepared {
+    pub dem: NativeDem,
+    pub summary: super::RunSummary,
+}
+
+/// Run the stages of `case` before its first produce stage (for `grit bench coupling`).
+pub fn prepare(case: &Case, origin: &str, opts: &RunOptions) -> Result<Prepared> {
+    let threads = rayon::current_num_threads();
+    let mut d = Driver::new(case, origin, opts, threads)?;
+    d.dem.advance(0)?;
+    for (i, s) in case.stages.iter().enumerate() {
+        if matches!(s, Stage::Produce(_)) {
+            break;
+        }
+        d.run_stage(i, s)?;
+    }
+    Ok(Prepared {
+        dem: d.dem,
+        summary: d.summary,
+    })
+}
