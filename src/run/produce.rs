@@ -55,6 +55,9 @@ pub struct CouplingSample {
     pub jet_velocity: f64,
     /// Largest |U| over the cells [m/s].
     pub u_max: f64,
+    /// Superficial volume flux in through the inlet and out through the outlet [m^3/s].
+    pub inlet_flux: f64,
+    pub outlet_flux: f64,
     /// Mean |v_p| over all particles [m/s].
     pub mean_particle_velocity: f64,
     /// Mean |F| per particle over all particles [N].
@@ -254,6 +257,8 @@ impl Production {
         }
         let hole_radius = top.hole_radius;
         let z_top = top.z;
+        // The walls may have changed (the hole): forces at the current state.
+        dem.compute_forces();
         let z_bottom = dem.walls.bottom.unwrap_or(0.0);
         let height = z_top - z_bottom;
         if !(height > 0.0) {
@@ -623,6 +628,8 @@ impl Production {
             outlet_velocity: q / self.outlet_area_mesh,
             jet_velocity: q / (PI * self.hole_radius * self.hole_radius),
             u_max,
+            inlet_flux: -self.fluid.patch_flux("inlet"),
+            outlet_flux: q,
             mean_particle_velocity: mean(&dem.particles.v),
             mean_drag: mean(&drag),
             mean_pressure: mean(&pres),
@@ -786,7 +793,7 @@ impl<'a> Driver<'a> {
             writeln!(sand, "{h}").map_err(wr(&sand_path))?;
         }
         let mut series = csv(&series_path)?;
-        writeln!(series, "time,dem_step,outlet_velocity,jet_velocity,u_max,mean_particle_velocity,mean_drag,mean_pressure,mean_viscous,courant_mean,courant_max,n_outside,n_above,drag_balance,continuity,p_iterations").map_err(wr(&series_path))?;
+        writeln!(series, "time,dem_step,outlet_velocity,jet_velocity,u_max,inlet_flux,outlet_flux,mean_particle_velocity,mean_drag,mean_pressure,mean_viscous,courant_mean,courant_max,n_outside,n_above,drag_balance,continuity,p_iterations").map_err(wr(&series_path))?;
         let t_start = self.dem.time;
         let dem_t0 = self.dem.timers;
         let wall0 = Instant::now();
@@ -830,8 +837,8 @@ impl<'a> Driver<'a> {
                 if let Some(s) = ev.sample.filter(|_| (k - 1) % every == 0) {
                     writeln!(
                         series,
-                        "{:.9e},{},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{},{},{:.3e},{:.3e},{}",
-                        s.time, s.dem_step, s.outlet_velocity, s.jet_velocity, s.u_max,
+                        "{:.9e},{},{:.6e},{:.6e},{:.6e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{},{},{:.3e},{:.3e},{}",
+                        s.time, s.dem_step, s.outlet_velocity, s.jet_velocity, s.u_max, s.inlet_flux, s.outlet_flux,
                         s.mean_particle_velocity, s.mean_drag, s.mean_pressure, s.mean_viscous,
                         s.courant_mean, s.courant_max, s.n_outside, s.n_above, s.drag_balance,
                         s.continuity, s.p_iterations

@@ -1,0 +1,240 @@
+//! The produce stage: a short coupled run on a small explicit sample checks the conservation
+//! laws (fluid reaction = -Σ particle drag at every coupling step; produced + remaining mass =
+//! initial mass) and the produced/deleted bookkeeping; plus the case-key rules.
+use grit::case::Case;
+use std::f64::consts::PI;
+
+const H: f64 = 2.0e-3;
+const R_P: f64 = 0.1e-3;
+
+/// A 4 mm x 2 mm cylinder with a loose lattice of 0.2 mm particles below the top wall, and
+/// three particles in the outlet hole above it: A in the produced zone (2 d above the top),
+/// B just under the deletion height (3.9 d) rising at 2 m/s, C below the produced height
+/// (0.5 d).
+fn case_text(phase: &str, n: u64, steps: u64, extra_fluid: &str) -> String {
+    let mut list = String::new();
+    let mut count = 0;
+    let s = 0.26e-3;
+    for k in 0..6 {
+        for i in -7..=7 {
+            for j in -7..=7 {
+                let (x, y, z) = (i as f64 * s, j as f64 * s, 0.15e-3 + k as f64 * s);
+                // Outside the tunnel (r > 0.45 mm) and inside the wall (r < 1.85 mm).
+                let rho = (x * x + y * y as f64).sqrt();
+                if rho < 0.45e-3 || rho > 1.85e-3 {
+                    continue;
+                }
+                list.push_str(&format!(
+                    "  {{ position = [{x:e}, {y:e}, {z:e}], radius = {R_P:e} }},\n"
+                ));
+                count += 1;
+            }
+        }
+    }
+    assert!(count > 150, "{count}");
+    let d = 2.0 * R_P;
+    for (x, y, h, vz) in [
+        (0.0, 0.0, 2.0, 0.0),
+        (0.21e-3, 0.0, 3.9, 2.0),
+        (-0.21e-3, 0.0, 0.5, 0.0),
+    ] {
+        list.push_str(&format!(
+            "  {{ position = [{x:e}, {y:e}, {:e}], radius = {R_P:e}, velocity = [0.0, 0.0, {vz}] }},\n",
+            H + h * d
+        ));
+    }
+    format!(
+        r#"
+[case]
+name = "produce-test"
+
+[material]
+youngs_modulus = 7e10
+poisson_ratio = 0.3
+density = 2500.0
+restitution = 0.5
+friction = 0.3
+surface_energy = 0.0
+
+[particles]
+list = [
+{list}]
+
+[container]
+kind = "cylinder"
+diameter = 4e-3
+height = {H:e}
+
+[dem]
+dt = 1e-8
+
+[[stages]]
+kind = "produce"
+steps = {steps}
+series_every = 1
+
+[fluid]
+phase = "{phase}"
+inlet_velocity = 5e-5
+outlet_pressure = 1e6
+outlet_radius = 0.35e-3
+coupling_interval = {n}
+{extra_fluid}
+
+[fluid.mesh]
+n_core = 3
+n_transition = 1
+n_outer = 2
+n_z = 2
+cell_check = "warn"
+"#
+    )
+}
+
+fn run(text: &str) -> (serde_json::Value, std::path::PathBuf, tempfile::TempDir) {
+    let case = Case::from_toml(text, "test").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let opts = grit::run::RunOptions {
+        out: out.clone(),
+        threads: 1,
+        progress: false,
+    };
+    grit::run::run(&case, "test", &opts).unwrap();
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    (s, out, dir)
+}
+
+#[test]
+fn coupled_run_conserves_momentum_and_mass_and_counts_sand() {
+    let steps = 1500;
+    let n = 10;
+    let (s, out, _dir) = run(&case_text("water", n, steps, ""));
+    let p = &s["production"];
+    let m_p = 2500.0 * 4.0 / 3.0 * PI * R_P.powi(3);
+    // Bookkeeping: B rises 0.1 d = 20 um at 2 m/s (10 us, 1000 steps) and is deleted; A stays
+    // in the produced zone; C never reaches it.
+    let sand = &p["final_sand"];
+    assert_eq!(sand["deleted"], 1, "{sand}");
+    assert_eq!(sand["produced"], 2, "{sand}");
+    assert_eq!(sand["ever_produced"], 2, "{sand}");
+    let deleted_mass = sand["deleted_mass"].as_f64().unwrap();
+    assert!((deleted_mass - m_p).abs() < 1e-12 * m_p);
+    // Mass: remaining + deleted = initial, to round-off.
+    let m0 = p["initial_mass"].as_f64().unwrap();
+    let m1 = p["remaining_mass"].as_f64().unwrap();
+    assert!(
+        ((m1 + deleted_mass) - m0).abs() < 1e-12 * m0,
+        "initial {m0:e}, remaining {m1:e} + deleted {deleted_mass:e}"
+    );
+    assert_eq!(
+        p["remaining_particles"].as_u64().unwrap() + 1,
+        p["initial_particles"].as_u64().unwrap()
+    );
+    // Momentum: at every coupling step the fluid's drag reaction is minus the particles' drag.
+    let balance = p["max_drag_balance"].as_f64().unwrap();
+    assert!(balance < 1e-10, "drag balance {balance:e}");
+    assert_eq!(p["coupling_steps"], steps / n);
+    // The coupling series: one row per coupling step, finite, the fluid flowing out.
+    let series = std::fs::read_to_string(out.join("coupling.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = series
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len() as u64, steps / n);
+    let last = rows.last().unwrap();
+    assert!(last.iter().all(|v| v.is_finite()));
+    // Continuity: with the particles nearly at rest (d eps/dt ~ 0) what comes in goes out.
+    // The inlet velocity is the interstitial one (CFDEM's fixedValue U), so the inflow is
+    // eps_wall x u_in x the polygonal side area: between 0.8 and 1 of u_in x pi D H here.
+    let (q_in, q_out) = (last[5], last[6]);
+    let nominal = 5e-5 * PI * 4e-3 * H;
+    assert!(q_in > 0.8 * nominal && q_in < nominal, "Q_in {q_in:e} vs {nominal:e}");
+    assert!(((q_out - q_in) / q_in).abs() < 1e-4, "Q_out {q_out:e} vs Q_in {q_in:e}");
+    // The jet velocity is Q_out over the hole (to the 7 digits the CSV prints).
+    assert!((last[3] * PI * 0.35e-3f64.powi(2) - q_out).abs() < 1e-6 * q_out);
+    assert!(last[8] > 0.0, "mean drag {}", last[8]);
+    // sand.csv ends with the final counts; the plots and the fluid VTK exist.
+    let sand_csv = std::fs::read_to_string(out.join("sand.csv")).unwrap();
+    let last_row: Vec<&str> = sand_csv.lines().last().unwrap().split(',').collect();
+    assert_eq!((last_row[1], last_row[3]), ("2", "1"));
+    for f in ["sand.png", "rings_porosity.png", "rings_nb.png", "sand_dimensionless.csv"] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let vtk: Vec<_> = std::fs::read_dir(out.join("vtk"))
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with("fluid_"))
+        .collect();
+    assert!(vtk.len() >= 2);
+    // Time shares add up.
+    let shares: f64 = ["share_dem", "share_exchange", "share_fluid", "share_other"]
+        .iter()
+        .map(|k| p[k].as_f64().unwrap())
+        .sum();
+    assert!((shares - 1.0).abs() < 1e-9, "{shares}");
+}
+
+#[test]
+fn explicit_drag_and_divided_void_fraction_balance_too() {
+    let (s, _out, _dir) = run(&case_text(
+        "heavy_oil",
+        5,
+        200,
+        "drag_treatment = \"explicit\"\nvoid_fraction = \"divided\"",
+    ));
+    let b = s["production"]["max_drag_balance"].as_f64().unwrap();
+    assert!(b < 1e-10, "{b:e}");
+}
+
+fn err(text: &str) -> String {
+    Case::from_toml(text, "t").unwrap_err().to_string()
+}
+
+#[test]
+fn produce_keys_are_validated_with_key_value_and_rule() {
+    let ok = case_text("water", 10, 100, "");
+    assert!(Case::from_toml(&ok, "t").is_ok());
+    let e = err(&ok.replace("coupling_interval = 10", "coupling_interval = 0"));
+    assert!(e.contains("fluid.coupling_interval = 0"), "{e}");
+    let e = err(&ok.replace("coupling_interval = 10", "coupling_interval = 10\ndt = 2e-7"));
+    assert!(e.contains("fluid.dt = 0.0000002") && e.contains("10 x 1e-8"), "{e}");
+    let e = err(&ok.replace("phase = \"water\"", "phase = \"mud\""));
+    assert!(e.contains("fluid.phase = mud"), "{e}");
+    let e = err(&ok.replace("phase = \"water\"", "phase = \"custom\""));
+    assert!(e.contains("needs fluid.density and fluid.viscosity"), "{e}");
+    let e = err(&ok.replace("n_z = 2\n", ""));
+    assert!(e.contains("n_core, n_transition, n_outer and n_z go together"), "{e}");
+    let e = err(&ok.replace("steps = 100", "steps = 100\nduration = 1e-3"));
+    assert!(e.contains("stages[0].duration") && e.contains("not both"), "{e}");
+    let e = err(&ok.replace("series_every = 1", "delete_height = 0.5"));
+    assert!(e.contains("stages[0].delete_height = 0.5"), "{e}");
+    let e = err(&ok.replace("cell_check = \"warn\"", "cell_check = \"maybe\""));
+    assert!(e.contains("fluid.mesh.cell_check = maybe"), "{e}");
+    // A produce stage without [fluid], and a [fluid] without a produce stage.
+    let no_fluid = ok[..ok.find("[fluid]").unwrap()].to_string();
+    let e = err(&no_fluid);
+    assert!(e.contains("stages[0].kind = produce: needs a [fluid] table"), "{e}");
+    let no_stage = ok.replace("kind = \"produce\"\nsteps = 100\nseries_every = 1", "kind = \"run\"\nsteps = 100");
+    let e = err(&no_stage);
+    assert!(e.contains("is used by a produce stage only"), "{e}");
+}
+
+#[test]
+fn eq_3_22_breach_is_an_error_unless_downgraded() {
+    let fine = case_text("water", 10, 100, "").replace(
+        "n_core = 3\nn_transition = 1\nn_outer = 2\nn_z = 2\ncell_check = \"warn\"",
+        "n_core = 9\nn_transition = 3\nn_outer = 6\nn_z = 8",
+    );
+    let case = Case::from_toml(&fine, "t").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let opts = grit::run::RunOptions {
+        out: dir.path().join("r"),
+        threads: 1,
+        progress: false,
+    };
+    let e = grit::run::run(&case, "t", &opts).unwrap_err().to_string();
+    assert!(e.contains("Eq. 3.22 violated") && e.contains("cell_check"), "{e}");
+}
