@@ -1,4 +1,5 @@
 //! grit: CFD-DEM co-simulation of sand production in weak sandstone.
+pub mod bench;
 pub mod case;
 pub mod coupling;
 pub mod dem;

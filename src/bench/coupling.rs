@@ -1,0 +1,343 @@
+//! `grit bench coupling`: run time against error for the coupling interval N (thesis Table
+//! 7-3's method) on the mini water case.
+//!
+//! The dry stages of the case (generate ... perforate) run once; each N then starts from a copy
+//! of the same perforated sample and runs the produce stage for the same physical time with
+//! CFD Δt = N DEM Δt. Every 100 DEM steps (a common multiple of 1, 10, 50 and 100, where
+//! every run has just coupled) the mean particle speed and the mean drag, pressure and viscous
+//! force magnitudes are sampled. The relative error of N against N = 1 is
+//! Σ_k |q_N(t_k) - q_1(t_k)| / Σ_k |q_1(t_k)| (the L1 difference of the two time series over
+//! the L1 norm of the reference); the error of the time means is reported beside it.
+use crate::case::{Case, Stage};
+use crate::fluid::FluidBackend;
+use crate::error::{GritError, Result};
+use crate::post::plot::{line_plot, Series};
+use crate::run::driver::produce::{prepare, Production};
+use crate::run::RunOptions;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// The case the bench runs by default.
+pub const MINI_WATER: &str = include_str!("../../cases/mini/water.toml");
+
+/// DEM steps between two samples: a multiple of every N benchmarked.
+pub const SAMPLE_EVERY: u64 = 100;
+
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Case text (TOML) and its name in messages; its first produce stage is benchmarked.
+    pub case_text: String,
+    pub origin: String,
+    /// Coupling intervals; the first is the reference (Table 7-3: 1, 10, 50, 100).
+    pub intervals: Vec<u64>,
+    /// Physical time of each coupled run [s] (Table 7-3: 2e-4 s).
+    pub duration: f64,
+    pub threads: usize,
+    /// Where the prepared sample's run, the table, CSV, JSON and plot go.
+    pub out: PathBuf,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            case_text: MINI_WATER.to_string(),
+            origin: "cases/mini/water.toml (embedded)".into(),
+            intervals: vec![1, 10, 50, 100],
+            duration: 2e-4,
+            threads: 0,
+            out: PathBuf::from("runs/bench-coupling"),
+        }
+    }
+}
+
+/// The four sampled quantities (Table 7-3's columns).
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct Quantities {
+    pub particle_velocity: f64,
+    pub drag: f64,
+    pub pressure: f64,
+    pub viscous: f64,
+}
+
+impl Quantities {
+    fn get(&self, k: usize) -> f64 {
+        [self.particle_velocity, self.drag, self.pressure, self.viscous][k]
+    }
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Row {
+    pub n: u64,
+    pub cfd_dt: f64,
+    pub wall_s: f64,
+    /// Wall time of the reference over this one's, minus 1 (Table 7-3's "speed up").
+    pub speed_up: f64,
+    pub share_dem: f64,
+    pub share_exchange: f64,
+    pub share_fluid: f64,
+    /// L1 relative error of the time series against the reference [%].
+    pub error_percent: Quantities,
+    /// Relative error of the time means against the reference [%].
+    pub mean_error_percent: Quantities,
+    /// Time means.
+    pub mean: Quantities,
+    pub produced: usize,
+    pub samples: usize,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    pub case: String,
+    pub particles: usize,
+    pub cells: usize,
+    pub dem_dt: f64,
+    pub duration: f64,
+    pub threads: usize,
+    pub prepare_wall_s: f64,
+    pub rows: Vec<Row>,
+}
+
+impl std::fmt::Display for Report {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "grit bench coupling: {} ({} particles, {} cells), DEM dt {:.1e} s, {:.1e} s of coupled flow per run, {} thread(s)",
+            self.case, self.particles, self.cells, self.dem_dt, self.duration, self.threads
+        )?;
+        writeln!(
+            f,
+            "relative error = L1 difference of the series sampled every {SAMPLE_EVERY} DEM steps over the L1 norm of N = {}'s",
+            self.rows.first().map(|r| r.n).unwrap_or(1)
+        )?;
+        writeln!(
+            f,
+            "{:>5} {:>9} {:>9} {:>8} | {:>9} {:>9} {:>9} {:>9} | {:>6} {:>6} {:>6}",
+            "N", "CFD dt", "wall [s]", "speedup", "v_p [%]", "drag [%]", "press [%]", "visc [%]", "DEM", "exch", "fluid"
+        )?;
+        for r in &self.rows {
+            let e = &r.error_percent;
+            writeln!(
+                f,
+                "{:>5} {:>9.1e} {:>9.2} {:>7.0}% | {:>9.3} {:>9.3} {:>9.3} {:>9.3} | {:>5.1}% {:>5.1}% {:>5.1}%",
+                r.n,
+                r.cfd_dt,
+                r.wall_s,
+                100.0 * r.speed_up,
+                e.particle_velocity,
+                e.drag,
+                e.pressure,
+                e.viscous,
+                100.0 * r.share_dem,
+                100.0 * r.share_exchange,
+                100.0 * r.share_fluid
+            )?;
+        }
+        Ok(())
+    }
+}
+
+/// Run the bench; writes bench_coupling.{txt,csv,json,png} into `opts.out`.
+pub fn run(opts: &Options) -> Result<Report> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads)
+        .build()
+        .map_err(|e| GritError::Backend {
+            backend: "native".into(),
+            message: format!("cannot start {} threads: {e}", opts.threads),
+        })?;
+    pool.install(|| run_in_pool(opts))
+}
+
+fn run_in_pool(opts: &Options) -> Result<Report> {
+    if opts.intervals.is_empty() || opts.intervals.contains(&0) {
+        return Err(GritError::invalid(
+            "bench coupling intervals",
+            format!("{:?}", opts.intervals),
+            "give intervals >= 1",
+        ));
+    }
+    if let Some(&n) = opts.intervals.iter().find(|&&n| SAMPLE_EVERY % n != 0) {
+        return Err(GritError::invalid(
+            "bench coupling interval",
+            n,
+            format!("must divide {SAMPLE_EVERY} (the sampling period in DEM steps)"),
+        ));
+    }
+    let case = Case::from_toml(&opts.case_text, &opts.origin)?;
+    let Some(stage) = case.stages.iter().find_map(|s| match s {
+        Stage::Produce(p) => Some(p.clone()),
+        _ => None,
+    }) else {
+        return Err(GritError::invalid(
+            "stages",
+            &opts.origin,
+            "the bench needs a case with a produce stage",
+        ));
+    };
+    let fluid0 = case.fluid.clone().expect("validated: produce has [fluid]");
+    std::fs::create_dir_all(&opts.out)
+        .map_err(|e| GritError::io(format!("When creating {}", opts.out.display()), e))?;
+    let t0 = Instant::now();
+    let prep_opts = RunOptions {
+        out: opts.out.join("prepare"),
+        threads: opts.threads,
+        progress: false,
+    };
+    eprintln!(
+        "bench coupling: preparing the perforated sample of {} (once)",
+        opts.origin
+    );
+    let prepared = prepare(&case, &opts.origin, &prep_opts)?;
+    let prepare_wall_s = t0.elapsed().as_secs_f64();
+    let dem_dt = stage.dem_dt.unwrap_or(prepared.dem.dt);
+    let steps = (opts.duration / dem_dt).round() as u64;
+    let mut series: Vec<(u64, f64, Vec<Quantities>, Row)> = Vec::new();
+    let mut cells = 0;
+    for &n in &opts.intervals {
+        let mut dem = prepared.dem.clone();
+        dem.dt = dem_dt;
+        let mut fc = fluid0.clone();
+        fc.coupling_interval = n;
+        fc.dt = None;
+        let (mut prod, _warnings) = Production::new(&case, &fc, &stage, &mut dem)?;
+        cells = prod.mesh().n_cells();
+        let dem0 = dem.timers;
+        let wall0 = Instant::now();
+        let mut samples = Vec::new();
+        for step in 0..steps {
+            prod.before_step(&mut dem, step)?;
+            if step % SAMPLE_EVERY == 0 {
+                let s = prod.last_sample;
+                let v = &dem.particles.v;
+                let vp = v
+                    .iter()
+                    .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
+                    .sum::<f64>()
+                    / v.len().max(1) as f64;
+                samples.push(Quantities {
+                    particle_velocity: vp,
+                    drag: s.mean_drag,
+                    pressure: s.mean_pressure,
+                    viscous: s.mean_viscous,
+                });
+            }
+            dem.advance_one();
+        }
+        let wall = wall0.elapsed().as_secs_f64();
+        if dem.particles.x.iter().any(|x| !x.iter().all(|c| c.is_finite())) {
+            return Err(GritError::Unstable {
+                stage: "bench coupling".into(),
+                step: dem.step,
+                sign: format!("N = {n}: a particle position is NaN"),
+                cause: "the coupled run diverged".into(),
+                fix: "lower the coupling interval or the DEM time step".into(),
+            });
+        }
+        let t = dem.timers;
+        let dem_s = (t.neighbor + t.contacts + t.integrate)
+            .saturating_sub(dem0.neighbor + dem0.contacts + dem0.integrate)
+            .as_secs_f64();
+        let produced = prod.sand_row(&dem).produced;
+        let row = Row {
+            n,
+            cfd_dt: prod.fluid.dt(),
+            wall_s: wall,
+            speed_up: 0.0,
+            share_dem: dem_s / wall,
+            share_exchange: prod.timers.exchange.as_secs_f64() / wall,
+            share_fluid: prod.timers.fluid.as_secs_f64() / wall,
+            error_percent: Quantities::default(),
+            mean_error_percent: Quantities::default(),
+            mean: Quantities::default(),
+            produced,
+            samples: samples.len(),
+        };
+        eprintln!(
+            "bench coupling: N = {n:>3}: {wall:.2} s for {steps} DEM steps ({} fluid steps)",
+            prod.coupling_steps
+        );
+        series.push((n, wall, samples, row));
+    }
+    // Errors against the reference.
+    let reference = series[0].2.clone();
+    let ref_wall = series[0].1;
+    let mean = |s: &[Quantities], k: usize| s.iter().map(|q| q.get(k)).sum::<f64>() / s.len().max(1) as f64;
+    let mut rows = Vec::new();
+    for (_, wall, s, mut row) in series {
+        let m = s.len().min(reference.len());
+        let mut e = [0.0; 4];
+        let mut me = [0.0; 4];
+        let mut mv = [0.0; 4];
+        for k in 0..4 {
+            let num: f64 = (0..m).map(|i| (s[i].get(k) - reference[i].get(k)).abs()).sum();
+            let den: f64 = (0..m).map(|i| reference[i].get(k).abs()).sum();
+            e[k] = if den > 0.0 { 100.0 * num / den } else { 0.0 };
+            let (a, b) = (mean(&s, k), mean(&reference, k));
+            me[k] = if b != 0.0 { 100.0 * (a - b).abs() / b.abs() } else { 0.0 };
+            mv[k] = a;
+        }
+        let q = |v: [f64; 4]| Quantities {
+            particle_velocity: v[0],
+            drag: v[1],
+            pressure: v[2],
+            viscous: v[3],
+        };
+        row.error_percent = q(e);
+        row.mean_error_percent = q(me);
+        row.mean = q(mv);
+        row.speed_up = ref_wall / wall - 1.0;
+        rows.push(row);
+    }
+    let report = Report {
+        case: case.case.name.clone(),
+        particles: prepared.dem.particles.len(),
+        cells,
+        dem_dt,
+        duration: steps as f64 * dem_dt,
+        threads: rayon::current_num_threads(),
+        prepare_wall_s,
+        rows,
+    };
+    write_outputs(opts, &report)?;
+    Ok(report)
+}
+
+fn write_outputs(opts: &Options, r: &Report) -> Result<()> {
+    let io = |p: &PathBuf| {
+        let p = p.clone();
+        move |e: std::io::Error| GritError::io(format!("When writing {}", p.display()), e)
+    };
+    let txt = opts.out.join("bench_coupling.txt");
+    std::fs::write(&txt, r.to_string()).map_err(io(&txt))?;
+    let json = opts.out.join("bench_coupling.json");
+    std::fs::write(&json, serde_json::to_string_pretty(r).expect("serialises")).map_err(io(&json))?;
+    let csv = opts.out.join("bench_coupling.csv");
+    let mut s = String::from("n,cfd_dt,wall_s,speed_up,err_particle_velocity,err_drag,err_pressure,err_viscous,mean_err_particle_velocity,mean_err_drag,mean_err_pressure,mean_err_viscous,share_dem,share_exchange,share_fluid\n");
+    for x in &r.rows {
+        let (e, m) = (&x.error_percent, &x.mean_error_percent);
+        s.push_str(&format!(
+            "{},{:e},{:.4},{:.4},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.4},{:.4},{:.4}\n",
+            x.n, x.cfd_dt, x.wall_s, x.speed_up, e.particle_velocity, e.drag, e.pressure, e.viscous,
+            m.particle_velocity, m.drag, m.pressure, m.viscous, x.share_dem, x.share_exchange, x.share_fluid
+        ));
+    }
+    std::fs::write(&csv, s).map_err(io(&csv))?;
+    let names = ["particle velocity", "drag", "pressure force", "viscous force"];
+    let series: Vec<Series> = (0..4)
+        .map(|k| {
+            Series::line(
+                names[k],
+                r.rows.iter().map(|x| (x.wall_s, x.error_percent.get(k))).collect(),
+            )
+            .with_markers()
+        })
+        .collect();
+    line_plot(
+        &opts.out.join("bench_coupling.png"),
+        "Run time vs relative error, N = 1, 10, 50, 100",
+        "wall-clock time of the coupled run [s]",
+        "relative error vs N = 1 [%]",
+        &series,
+    )
+}

@@ -1,0 +1,2 @@
+//! Benchmarks behind `grit bench`.
+pub mod coupling;
