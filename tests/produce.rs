@@ -238,3 +238,35 @@ fn eq_3_22_breach_is_an_error_unless_downgraded() {
     let e = grit::run::run(&case, "t", &opts).unwrap_err().to_string();
     assert!(e.contains("Eq. 3.22 violated") && e.contains("cell_check"), "{e}");
 }
+
+/// The shipped thesis and mini cases mesh to the thesis's cell counts (or the mini's 90) with
+/// an outlet on the axis, at the sample heights the thesis reports.
+#[test]
+fn shipped_cases_mesh_with_an_outlet() {
+    use grit::run::driver::produce::{d50, sample_mesh};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases");
+    for (file, height, cells) in [
+        ("thesis/set1-water.toml", 6.471e-3, 3920),
+        ("thesis/set2-heavy-oil.toml", 6.008e-3, 2344),
+        ("thesis/set2-light-oil.toml", 6.008e-3, 2344),
+        ("mini/water.toml", 2.06e-3, 90),
+        ("mini/heavy-oil.toml", 2.06e-3, 90),
+        ("mini/light-oil.toml", 2.06e-3, 90),
+    ] {
+        let case = Case::load(&root.join(file)).unwrap();
+        let fc = case.fluid.as_ref().unwrap();
+        let pen = case.penetrometer.as_ref().unwrap();
+        let r_out = pen.inradius / (PI / 8.0).cos();
+        let grit::case::Container::Cylinder { diameter, .. } = case.container else {
+            panic!()
+        };
+        let (mesh, _) = sample_mesh(fc, diameter, height, r_out).unwrap();
+        let n = mesh.n_cells() as f64;
+        assert!((n - cells as f64).abs() <= 0.03 * cells as f64, "{file}: {n} cells");
+        let a = mesh.patch_area("outlet");
+        assert!(a > 0.0, "{file}: no outlet face");
+        // Table 5-1's D50 by mass.
+        let d = d50(&case);
+        assert!(d > 0.22e-3 && d < 0.25e-3, "{file}: D50 {d:e}");
+    }
+}

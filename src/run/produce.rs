@@ -187,6 +187,37 @@ pub fn d50(case: &Case) -> f64 {
     cl[cl.len() - 1].0
 }
 
+/// The O-grid of `[fluid.mesh]` for a sample of this diameter and height (bottom at z = 0).
+pub fn sample_mesh(fc: &FluidCase, diameter: f64, height: f64, r_out: f64) -> Result<(PolyMesh, OGridParams)> {
+    let m = &fc.mesh;
+    let mut og = if let Some(n) = m.cells {
+        OGridParams::with_target_cells(diameter, height, r_out, n)
+    } else if let Some(dx) = m.spacing {
+        OGridParams::with_spacing(diameter, height, r_out, dx)
+    } else {
+        OGridParams {
+            diameter,
+            height,
+            outlet_radius: r_out,
+            n_core: m.n_core.unwrap_or(1),
+            n_transition: m.n_transition.unwrap_or(1),
+            n_outer: m.n_outer.unwrap_or(1),
+            n_z: m.n_z.unwrap_or(1),
+            ..Default::default()
+        }
+    };
+    if let Some(v) = m.core_fraction {
+        og.core_fraction = v;
+    }
+    if let Some(v) = m.transition_fraction {
+        og.transition_fraction = v;
+    }
+    if let Some(v) = m.radial_grading {
+        og.radial_grading = v;
+    }
+    Ok((og.build()?, og))
+}
+
 /// The coupled-stage state, independent of the driver (the bench runs it on a copy of a
 /// prepared sample).
 pub struct Production {
@@ -268,38 +299,13 @@ impl Production {
                 "the sample must have a positive height",
             ));
         }
-        let m = &fc.mesh;
-        let mut og = if let Some(n) = m.cells {
-            OGridParams::with_target_cells(diameter, height, r_out, n)
-        } else if let Some(dx) = m.spacing {
-            OGridParams::with_spacing(diameter, height, r_out, dx)
-        } else {
-            OGridParams {
-                diameter,
-                height,
-                outlet_radius: r_out,
-                n_core: m.n_core.unwrap_or(1),
-                n_transition: m.n_transition.unwrap_or(1),
-                n_outer: m.n_outer.unwrap_or(1),
-                n_z: m.n_z.unwrap_or(1),
-                ..Default::default()
-            }
-        };
-        if let Some(v) = m.core_fraction {
-            og.core_fraction = v;
-        }
-        if let Some(v) = m.transition_fraction {
-            og.transition_fraction = v;
-        }
-        if let Some(v) = m.radial_grading {
-            og.radial_grading = v;
-        }
-        let mut mesh = og.build()?;
+        let (mut mesh, og) = sample_mesh(fc, diameter, height, r_out)?;
         if z_bottom != 0.0 {
             // The generator puts the bottom at z = 0; shift the points and rebuild geometry.
             let pts = mesh.points.iter().map(|p| [p[0], p[1], p[2] + z_bottom]).collect();
             mesh = PolyMesh::new(pts, mesh.faces, mesh.owner, mesh.neighbour, mesh.patches)?;
         }
+        let m = &fc.mesh;
         let outlet_area_mesh = mesh.patch_area("outlet");
         if !(outlet_area_mesh > 0.0) {
             return Err(GritError::invalid(
