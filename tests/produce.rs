@@ -169,6 +169,24 @@ fn coupled_run_conserves_momentum_and_mass_and_counts_sand() {
         .filter(|e| e.file_name().to_string_lossy().starts_with("fluid_"))
         .collect();
     assert!(vtk.len() >= 2);
+    // The fluid VTK reads back: 90 hexahedra with voidfraction, U and p per cell.
+    let v = vtkio::Vtk::import(vtk[0].path()).unwrap();
+    let vtkio::model::DataSet::UnstructuredGrid { pieces, .. } = v.data else {
+        panic!("not an unstructured grid")
+    };
+    let vtkio::model::Piece::Inline(piece) = &pieces[0] else {
+        panic!()
+    };
+    assert_eq!(piece.cells.types.len(), 90);
+    assert!(piece
+        .cells
+        .types
+        .iter()
+        .all(|t| *t == vtkio::model::CellType::Hexahedron));
+    let names: Vec<String> = piece.data.cell.iter().map(|a| a.name().to_string()).collect();
+    for n in ["voidfraction", "U", "p"] {
+        assert!(names.iter().any(|m| m == n), "{names:?}");
+    }
     // Time shares add up.
     let shares: f64 = ["share_dem", "share_exchange", "share_fluid", "share_other"]
         .iter()
@@ -269,4 +287,20 @@ fn shipped_cases_mesh_with_an_outlet() {
         let d = d50(&case);
         assert!(d > 0.22e-3 && d < 0.25e-3, "{file}: D50 {d:e}");
     }
+}
+
+/// Eqs. 5.7-5.9 on a hand-made record: t_end is the last rise, Mcum_d ends at 1, the
+/// increments add up to 1.
+#[test]
+fn dimensionless_curves_follow_eqs_5_7_to_5_9() {
+    use grit::run::driver::produce::dimensionless;
+    let rows = [(0.0, 0.0), (1.0, 1.0), (2.0, 3.0), (3.0, 2.0), (4.0, 4.0), (6.0, 4.0)];
+    let (t_end, curve, inc) = dimensionless(&rows, 0.0, 4).unwrap();
+    assert_eq!(t_end, 4.0);
+    assert_eq!(curve.last().unwrap(), &(1.0, 1.0));
+    assert_eq!(curve[2], (0.5, 0.75));
+    let total: f64 = inc.iter().map(|i| i.1).sum();
+    assert!((total - 1.0).abs() < 1e-12);
+    assert_eq!(inc[0], (0.25, 0.25));
+    assert!(dimensionless(&[(0.0, 0.0), (1.0, 0.0)], 0.0, 10).is_none());
 }

@@ -12,7 +12,7 @@ use crate::case::{Case, Stage};
 use crate::fluid::FluidBackend;
 use crate::error::{GritError, Result};
 use crate::post::plot::{line_plot, Series};
-use crate::run::driver::produce::{prepare, Production};
+use crate::run::driver::produce::{prepare, Prepared, Production, SandRow};
 use crate::run::RunOptions;
 use serde::Serialize;
 use std::path::PathBuf;
@@ -165,17 +165,6 @@ fn run_in_pool(opts: &Options) -> Result<Report> {
         ));
     }
     let case = Case::from_toml(&opts.case_text, &opts.origin)?;
-    let Some(stage) = case.stages.iter().find_map(|s| match s {
-        Stage::Produce(p) => Some(p.clone()),
-        _ => None,
-    }) else {
-        return Err(GritError::invalid(
-            "stages",
-            &opts.origin,
-            "the bench needs a case with a produce stage",
-        ));
-    };
-    let fluid0 = case.fluid.clone().expect("validated: produce has [fluid]");
     std::fs::create_dir_all(&opts.out)
         .map_err(|e| GritError::io(format!("When creating {}", opts.out.display()), e))?;
     let t0 = Instant::now();
@@ -190,6 +179,22 @@ fn run_in_pool(opts: &Options) -> Result<Report> {
     );
     let prepared = prepare(&case, &opts.origin, &prep_opts)?;
     let prepare_wall_s = t0.elapsed().as_secs_f64();
+    sweep(opts, &case, &prepared, prepare_wall_s)
+}
+
+/// The N sweep from a prepared sample (`prepare` of the same case).
+pub fn sweep(opts: &Options, case: &Case, prepared: &Prepared, prepare_wall_s: f64) -> Result<Report> {
+    let Some(stage) = case.stages.iter().find_map(|s| match s {
+        Stage::Produce(p) => Some(p.clone()),
+        _ => None,
+    }) else {
+        return Err(GritError::invalid(
+            "stages",
+            &opts.origin,
+            "the bench needs a case with a produce stage",
+        ));
+    };
+    let fluid0 = case.fluid.clone().expect("validated: produce has [fluid]");
     let dem_dt = stage.dem_dt.unwrap_or(prepared.dem.dt);
     let steps = (opts.duration / dem_dt).round() as u64;
     let mut series: Vec<(u64, f64, Vec<Quantities>, Row)> = Vec::new();
@@ -200,7 +205,7 @@ fn run_in_pool(opts: &Options) -> Result<Report> {
         let mut fc = fluid0.clone();
         fc.coupling_interval = n;
         fc.dt = None;
-        let (mut prod, _warnings) = Production::new(&case, &fc, &stage, &mut dem)?;
+        let (mut prod, _warnings) = Production::new(case, &fc, &stage, &mut dem)?;
         cells = prod.mesh().n_cells();
         let dem0 = dem.timers;
         let wall0 = Instant::now();
@@ -340,4 +345,57 @@ fn write_outputs(opts: &Options, r: &Report) -> Result<()> {
         "relative error vs N = 1 [%]",
         &series,
     )
+}
+
+/// What `produce_from` returns.
+#[derive(Clone, Debug, Serialize)]
+pub struct ProduceResult {
+    pub case: String,
+    pub steps: u64,
+    pub wall_s: f64,
+    pub sand: SandRow,
+    pub class_diameters: Vec<f64>,
+    pub last: crate::run::driver::produce::CouplingSample,
+    pub max_courant: f64,
+}
+
+/// Run the produce stage of `case` on a copy of `prepared` (the same loop as `grit run`'s
+/// produce stage without its files): several fluids from one prepared sample.
+pub fn produce_from(case: &Case, prepared: &Prepared) -> Result<ProduceResult> {
+    let stage = case
+        .stages
+        .iter()
+        .find_map(|s| match s {
+            Stage::Produce(p) => Some(p.clone()),
+            _ => None,
+        })
+        .ok_or_else(|| GritError::invalid("stages", &case.case.name, "no produce stage"))?;
+    let fc = case.fluid.clone().expect("validated");
+    let mut dem = prepared.dem.clone();
+    if let Some(dt) = stage.dem_dt {
+        dem.dt = dt;
+    }
+    let steps = match (stage.duration, stage.steps) {
+        (_, Some(s)) => s,
+        (Some(d), None) => (d / dem.dt).round().max(1.0) as u64,
+        _ => unreachable!("validated"),
+    };
+    let (mut prod, _) = Production::new(case, &fc, &stage, &mut dem)?;
+    let t0 = Instant::now();
+    let mut max_courant = 0.0f64;
+    for step in 0..steps {
+        if let Some(s) = prod.before_step(&mut dem, step)?.sample {
+            max_courant = max_courant.max(s.courant_max);
+        }
+        dem.advance_one();
+    }
+    Ok(ProduceResult {
+        case: case.case.name.clone(),
+        steps,
+        wall_s: t0.elapsed().as_secs_f64(),
+        sand: prod.sand_row(&dem),
+        class_diameters: case.particles.classes.iter().map(|c| c.diameter).collect(),
+        last: prod.last_sample,
+        max_courant,
+    })
 }
