@@ -52,6 +52,10 @@ pub struct Fluid {
     /// and buoyancy from it. false: particles above the top surface feel no fluid at all.
     #[serde(default = "yes")]
     pub outlet_jet: bool,
+    /// Keep the ∂ε/∂t terms of model A (continuity and ddt(ε U)). false freezes ε over each
+    /// fluid step (grains displace no fluid), see docs/case-format.md.
+    #[serde(default = "yes")]
+    pub ddt_void_fraction: bool,
     /// PISO pressure correctors per fluid step.
     #[serde(default = "default_correctors")]
     pub n_correctors: usize,

@@ -82,6 +82,11 @@ pub struct PisoControls {
     pub convection: Convection,
     /// Rhie-Chow time-derivative consistency (OpenFOAM fvc::ddtCorr).
     pub ddt_corr: bool,
+    /// Keep ∂ε/∂t in continuity and in ddt(ε, U) (model A). false: the void fraction is frozen
+    /// over each step (ε_old = ε), so that grains moving between cells displace no fluid: the
+    /// centre void fraction jumps by V_p / V_cell when a grain's centre crosses a face, and on
+    /// cells of a few grain diameters ∂ε/∂t then drives spikes of m/s through the faces.
+    pub ddt_void_fraction: bool,
     /// Gravity g [m/s²].
     pub gravity: Vec3,
     pub p_solver: SolverControls,
@@ -97,6 +102,7 @@ impl Default for PisoControls {
             momentum_predictor: true,
             convection: Convection::Linear,
             ddt_corr: true,
+            ddt_void_fraction: true,
             gravity: [0.0, 0.0, -9.81],
             p_solver: SolverControls::new(1e-10, 0.0, 2000),
             u_solver: SolverControls::new(1e-10, 0.0, 1000),
@@ -783,7 +789,11 @@ impl FluidBackend for NativeFluid {
             self.eps.copy_from_slice(&c.eps);
             self.first_step = false;
         }
-        self.eps_old.copy_from_slice(&self.eps);
+        if self.ctl.ddt_void_fraction {
+            self.eps_old.copy_from_slice(&self.eps);
+        } else {
+            self.eps_old.copy_from_slice(&c.eps);
+        }
         self.eps.copy_from_slice(&c.eps);
         self.ksl.copy_from_slice(&c.ksl);
         self.f_explicit.copy_from_slice(&c.f_explicit);

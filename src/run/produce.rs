@@ -343,6 +343,7 @@ impl Production {
                 Convection::Linear
             },
             gravity: dem.gravity,
+            ddt_void_fraction: fc.ddt_void_fraction,
             ..Default::default()
         };
         let bcs = sample_bcs(&mesh, fc.inlet_velocity, fc.outlet_pressure)?;
