@@ -52,9 +52,10 @@ pub struct Fluid {
     /// and buoyancy from it. false: particles above the top surface feel no fluid at all.
     #[serde(default = "yes")]
     pub outlet_jet: bool,
-    /// Keep the ∂ε/∂t terms of model A (continuity and ddt(ε U)). false freezes ε over each
-    /// fluid step (grains displace no fluid), see docs/case-format.md.
-    #[serde(default = "yes")]
+    /// Keep the ∂ε/∂t terms of model A (continuity and ddt(ε U)). Default false: ε is frozen
+    /// over each fluid step (grains displace no fluid); with the terms on, the coupled mini
+    /// sample runs away (docs/case-format.md).
+    #[serde(default)]
     pub ddt_void_fraction: bool,
     /// PISO pressure correctors per fluid step.
     #[serde(default = "default_correctors")]
