@@ -29,7 +29,7 @@ fn main() {
         assert_eq!(dry(c), dry(&cases[0]), "{}: dry stages differ from {}", c.case.name, cases[0].case.name);
     }
     let t0 = Instant::now();
-    let opts = grit::run::RunOptions { out: out.join("prepare"), threads: 0, progress: false };
+    let opts = grit::run::RunOptions { out: out.join("prepare"), threads: 0, progress: false, quiet: true };
     let prepared = prepare(&cases[0], &files[0], &opts).unwrap();
     let prep_s = t0.elapsed().as_secs_f64();
     eprintln!("prepared in {prep_s:.1} s: {} particles", prepared.dem.particles.len());

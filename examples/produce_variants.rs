@@ -9,7 +9,7 @@ fn main() {
     let relax: u64 = args.get(1).map(|s| s.parse().unwrap()).unwrap_or(20000);
     let steps: u64 = args.get(2).map(|s| s.parse().unwrap()).unwrap_or(20000);
     let case = Case::load("cases/mini/water.toml".as_ref()).unwrap();
-    let opts = grit::run::RunOptions { out: "/tmp/variants-prep".into(), threads: 0, progress: false };
+    let opts = grit::run::RunOptions { out: "/tmp/variants-prep".into(), threads: 0, progress: false, quiet: true };
     let mut prepared = prepare(&case, "mini water", &opts).unwrap();
     let rms = |d: &grit::dem::NativeDem| {
         let v = &d.particles.v;

@@ -99,6 +99,7 @@ fn run(text: &str) -> (serde_json::Value, std::path::PathBuf, tempfile::TempDir)
         out: out.clone(),
         threads: 1,
         progress: false,
+        quiet: true,
     };
     grit::run::run(&case, "test", &opts).unwrap();
     let s: serde_json::Value =
@@ -252,6 +253,7 @@ fn eq_3_22_breach_is_an_error_unless_downgraded() {
         out: dir.path().join("r"),
         threads: 1,
         progress: false,
+        quiet: true,
     };
     let e = grit::run::run(&case, "t", &opts).unwrap_err().to_string();
     assert!(e.contains("Eq. 3.22 violated") && e.contains("cell_check"), "{e}");

@@ -172,6 +172,7 @@ fn run_in_pool(opts: &Options) -> Result<Report> {
         out: opts.out.join("prepare"),
         threads: opts.threads,
         progress: false,
+        quiet: true,
     };
     eprintln!(
         "bench coupling: preparing the perforated sample of {} (once)",

@@ -1,2 +1,4 @@
-//! Benchmarks behind `grit bench`.
+//! Benchmarks: ratios measured side by side in one run (the machine is shared and noisy, so
+//! absolute times are only indicative).
 pub mod coupling;
+pub mod dem;

@@ -23,7 +23,10 @@ pub struct RunOptions {
     pub out: PathBuf,
     /// Worker threads (0: the case's dem.threads, or all cores).
     pub threads: usize,
+    /// Draw a progress bar (on a terminal).
     pub progress: bool,
+    /// No progress lines at all.
+    pub quiet: bool,
 }
 
 /// Steps between two watchdog checks.
@@ -57,7 +60,22 @@ pub fn run(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary> {
             backend: "native".into(),
             message: format!("cannot start {threads} threads: {e}"),
         })?;
-    pool.install(|| Driver::new(case, origin, opts, pool.current_num_threads())?.run_all())
+    pool.install(|| {
+        Driver::new(case, origin, opts, pool.current_num_threads())?
+            .run_all(case.stages.len())
+            .map(|(s, _)| s)
+    })
+}
+
+/// Run the first `stages` stages of a case (outputs to `opts.out`) and hand back the native
+/// DEM in its final state (benchmarks start from a prepared sample this way).
+pub fn prepare(
+    case: &Case,
+    origin: &str,
+    opts: &RunOptions,
+    stages: usize,
+) -> Result<(RunSummary, NativeDem)> {
+    Driver::new(case, origin, opts, rayon::current_num_threads())?.run_all(stages)
 }
 
 struct Driver<'a> {
@@ -71,6 +89,7 @@ struct Driver<'a> {
     ring_width: f64,
     n_classes: usize,
     progress: bool,
+    quiet: bool,
     start: Instant,
     particle_steps: f64,
 }
@@ -131,15 +150,16 @@ impl<'a> Driver<'a> {
             ring_width,
             n_classes: case.particles.classes.len(),
             progress: opts.progress,
+            quiet: opts.quiet,
             start: Instant::now(),
             particle_steps: 0.0,
         })
     }
 
-    fn run_all(mut self) -> Result<RunSummary> {
+    fn run_all(mut self, stages: usize) -> Result<(RunSummary, NativeDem)> {
         self.dem.advance(0)?;
         let result = (|| {
-            for (index, stage) in self.case.stages.iter().enumerate() {
+            for (index, stage) in self.case.stages.iter().enumerate().take(stages) {
                 self.run_stage(index, stage)?;
             }
             Ok(())
@@ -151,7 +171,7 @@ impl<'a> Driver<'a> {
                 self.summary.status = "done".into();
                 self.out.summary(&self.summary)?;
                 self.out.flush()?;
-                Ok(self.summary)
+                Ok((self.summary, self.dem))
             }
             Err(e) => {
                 // Keep what was computed: final state in VTK, the summary with the reason.
@@ -262,7 +282,7 @@ impl<'a> Driver<'a> {
                     } else {
                         self.dem
                             .law
-                            .normal(&mut copy, delta, r_eff)
+                            .normal(&mut copy, delta, r_eff, 1.0 / r_eff)
                             .map(|n| n.0)
                             .unwrap_or(0.0)
                     };
@@ -365,7 +385,7 @@ impl<'a> Driver<'a> {
         expected: u64,
         mut control: impl FnMut(&mut Driver, u64) -> Control,
     ) -> Result<(u64, String)> {
-        let bar = Progress::new(self.progress, name, expected.max(1));
+        let bar = Progress::new(self.progress, self.quiet, name, expected.max(1));
         let o = &self.case.output;
         let (rings_every, vtk_every, hist_every) = (o.rings_every, o.vtk_every, o.history.every);
         let n = self.dem.particles.len() as f64;
@@ -392,20 +412,20 @@ impl<'a> Driver<'a> {
             self.dem.advance_one();
             step += 1;
             self.particle_steps += n;
-            if step % WATCH_EVERY == 0 {
+            if step.is_multiple_of(WATCH_EVERY) {
                 self.watch(name)?;
             }
             let s = self.dem.step;
-            if rings_every > 0 && s % rings_every == 0 {
+            if rings_every > 0 && s.is_multiple_of(rings_every) {
                 self.write_rings(name, "periodic")?;
             }
-            if vtk_every > 0 && s % vtk_every == 0 {
+            if vtk_every > 0 && s.is_multiple_of(vtk_every) {
                 self.write_vtk(name)?;
             }
-            if hist_every > 0 && s % hist_every == 0 {
+            if hist_every > 0 && s.is_multiple_of(hist_every) {
                 self.write_histories()?;
             }
-            if step % 200 == 0 {
+            if step.is_multiple_of(200) {
                 bar.update(
                     step,
                     &format!(
@@ -566,8 +586,12 @@ impl<'a> Driver<'a> {
             .map(|t| t.z)
             .unwrap_or(self.z_bottom);
         let height = top - self.z_bottom;
-        let depth = depth.unwrap_or(height).min(height);
         let r_max = self.dem.particles.r.iter().cloned().fold(0.0, f64::max);
+        // Default: the tip stops one largest diameter above the bottom wall (a grain caught
+        // between the tip and the rigid bottom would be crushed).
+        let depth = depth
+            .unwrap_or(height - 2.0 * r_max)
+            .min(height - 2.0 * r_max);
         let start_z = top + r_max;
         let end_z = top - depth;
         let geometry = Penetrometer {

@@ -1070,17 +1070,11 @@ pub struct Prepared {
 
 /// Run the stages of `case` before its first produce stage (for `grit bench coupling`).
 pub fn prepare(case: &Case, origin: &str, opts: &RunOptions) -> Result<Prepared> {
-    let threads = rayon::current_num_threads();
-    let mut d = Driver::new(case, origin, opts, threads)?;
-    d.dem.advance(0)?;
-    for (i, s) in case.stages.iter().enumerate() {
-        if matches!(s, Stage::Produce(_)) {
-            break;
-        }
-        d.run_stage(i, s)?;
-    }
-    Ok(Prepared {
-        dem: d.dem,
-        summary: d.summary,
-    })
+    let first = case
+        .stages
+        .iter()
+        .position(|s| matches!(s, Stage::Produce(_)))
+        .unwrap_or(case.stages.len());
+    let (summary, dem) = super::prepare(case, origin, opts, first)?;
+    Ok(Prepared { dem, summary })
 }
