@@ -3,6 +3,7 @@
 //! is prepared once, each fluid's produce stage runs on a copy (the same loop as `grit run`,
 //! which is deterministic), and then the coupling bench (N = 1, 10, 50, 100) on mini water.
 //! Usage: cargo run --release --example mini_sets [-- OUT_DIR [CASE...]]
+//! GRIT_DURATION=s overrides the produce stages' duration; GRIT_NO_BENCH=1 skips the sweep.
 use grit::bench::coupling::{produce_from, sweep, Options};
 use grit::case::{Case, Stage};
 use grit::run::driver::produce::prepare;
@@ -20,7 +21,18 @@ fn main() {
             .map(|n| format!("cases/mini/{n}.toml"))
             .collect()
     };
-    let cases: Vec<Case> = files.iter().map(|f| Case::load(f.as_ref()).unwrap()).collect();
+    let mut cases: Vec<Case> = files.iter().map(|f| Case::load(f.as_ref()).unwrap()).collect();
+    if let Ok(d) = std::env::var("GRIT_DURATION") {
+        let d: f64 = d.parse().expect("GRIT_DURATION in seconds");
+        for c in &mut cases {
+            for s in &mut c.stages {
+                if let Stage::Produce(p) = s {
+                    p.duration = Some(d);
+                    p.steps = None;
+                }
+            }
+        }
+    }
     let dry = |c: &Case| {
         let s: Vec<&Stage> = c.stages.iter().filter(|s| !matches!(s, Stage::Produce(_))).collect();
         serde_json::to_string(&(s, &c.particles, &c.material, &c.container, &c.dem, &c.penetrometer, c.case.seed)).unwrap()
@@ -46,7 +58,7 @@ fn main() {
     }
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("mini_sets.json"), serde_json::to_string_pretty(&results).unwrap()).unwrap();
-    if cases[0].case.name == "mini-water" {
+    if cases[0].case.name == "mini-water" && std::env::var("GRIT_NO_BENCH").is_err() {
         let o = Options { out: out.clone(), ..Default::default() };
         let rep = sweep(&o, &cases[0], &prepared, prep_s).unwrap();
         println!("{rep}");

@@ -144,6 +144,9 @@ pub struct ProductionSummary {
     pub t_end: Option<f64>,
     pub max_courant: f64,
     pub max_drag_balance: f64,
+    /// Largest fluid speed and largest mean particle speed seen at a coupling step [m/s].
+    pub max_u: f64,
+    pub max_mean_particle_velocity: f64,
     /// Wall-clock seconds and shares of the stage.
     pub wall_s: f64,
     pub dem_s: f64,
@@ -816,6 +819,8 @@ impl<'a> Driver<'a> {
         let mut failure: Option<GritError> = None;
         let mut max_courant = 0.0f64;
         let mut max_balance = 0.0f64;
+        let mut max_u = 0.0f64;
+        let mut max_vp = 0.0f64;
         let name = "produce";
         let (steps, _) = self.run_steps(index, name, total, total, |d, step| {
             if step >= total || failure.is_some() {
@@ -834,6 +839,8 @@ impl<'a> Driver<'a> {
                 if let Some(s) = &ev.sample {
                     max_courant = max_courant.max(s.courant_max);
                     max_balance = max_balance.max(s.drag_balance);
+                    max_u = max_u.max(s.u_max);
+                    max_vp = max_vp.max(s.mean_particle_velocity);
                 }
                 let k = prod.coupling_steps;
                 if ev.sand_changed || (coupled && (k - 1) % every == 0) {
@@ -934,6 +941,8 @@ impl<'a> Driver<'a> {
             t_end: t_end.map(|t| t + t_start),
             max_courant,
             max_drag_balance: max_balance,
+            max_u,
+            max_mean_particle_velocity: max_vp,
             wall_s: wall,
             dem_s: dt_dem,
             exchange_s: ex_s,
