@@ -18,21 +18,39 @@ fn main() -> anyhow::Result<()> {
     let t0 = Instant::now();
     let (case, dem) = if which == "ci" {
         let case = sample_case(SampleSize::Ci.scale(), 1, "native");
-        let upto = case.stages.iter().position(|s| matches!(s, Stage::Cement { .. })).unwrap() + 1;
+        let upto = case
+            .stages
+            .iter()
+            .position(|s| matches!(s, Stage::Cement { .. }))
+            .unwrap()
+            + 1;
         let dir = tempfile::tempdir()?;
-        let opts = RunOptions { out: dir.path().to_path_buf(), threads: 0, progress: false, quiet: true };
+        let opts = RunOptions {
+            out: dir.path().to_path_buf(),
+            threads: 0,
+            progress: false,
+            quiet: true,
+        };
         let (_, dem) = prepare(&case, "ci sample", &opts, upto)?;
         (case, dem)
     } else {
         cemented_mini()?
     };
-    println!("sample '{which}': {} particles, prepared in {:.1} s", dem.particles.len(), t0.elapsed().as_secs_f64());
+    println!(
+        "sample '{which}': {} particles, prepared in {:.1} s",
+        dem.particles.len(),
+        t0.elapsed().as_secs_f64()
+    );
     let dir = std::env::temp_dir().join("grit-liggghts-bench");
-    println!("{:>6} {:>16} {:>18} {:>8} {:>8}", "cores", "native s/p-step", "LIGGGHTS s/p-step", "ratio", "N_b");
+    println!(
+        "{:>6} {:>16} {:>18} {:>8} {:>8}",
+        "cores", "native s/p-step", "LIGGGHTS s/p-step", "ratio", "N_b"
+    );
     for k in [1usize, 2] {
         let nat = measure(&which, &dem, k, steps);
         let sample = BenchSample::from_native(&case, &dem, true);
-        let lig = liggghts_seconds_per_particle_step(&sample, steps, k, &dir.join(format!("np{k}")))?;
+        let lig =
+            liggghts_seconds_per_particle_step(&sample, steps, k, &dir.join(format!("np{k}")))?;
         println!(
             "{k:>6} {:>16.3e} {:>18.3e} {:>8.2} {:>8.2}",
             nat.seconds_per_particle_step,

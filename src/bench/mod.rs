@@ -1,3 +1,4 @@
 //! Benchmarks: ratios measured side by side in one run (the machine is shared and noisy, so
 //! absolute times are only indicative).
+pub mod coupling;
 pub mod dem;

@@ -14,7 +14,10 @@ const BACKEND: &str = "liggghts";
 const TAIL_LINES: usize = 40;
 
 fn backend_err(message: impl Into<String>) -> GritError {
-    GritError::Backend { backend: BACKEND.into(), message: message.into() }
+    GritError::Backend {
+        backend: BACKEND.into(),
+        message: message.into(),
+    }
 }
 
 /// The worker binary: `GRIT_LIGGGHTS_WORKER`, else next to the running executable (or one
@@ -99,10 +102,16 @@ impl Worker {
             last_request: String::new(),
             dead: None,
         };
-        let args: Vec<String> = ["liggghts", "-log", &log_path.display().to_string(), "-echo", "log"]
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
+        let args: Vec<String> = [
+            "liggghts",
+            "-log",
+            &log_path.display().to_string(),
+            "-echo",
+            "log",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
         w.request(Writer::new(op::OPEN).strs(&args), "open LIGGGHTS")?;
         Ok(w)
     }
@@ -117,7 +126,9 @@ impl Worker {
             return Err(backend_err(format!("the LIGGGHTS worker is gone: {d}")));
         }
         self.last_request = what.to_string();
-        let reply = w.send(&mut self.to).and_then(|_| Reader::recv(&mut self.from));
+        let reply = w
+            .send(&mut self.to)
+            .and_then(|_| Reader::recv(&mut self.from));
         match reply {
             Ok(Some(mut r)) => match r.u8() {
                 Ok(OK) => Ok(r),
@@ -135,12 +146,17 @@ impl Worker {
 
     /// The worker is gone: collect its status, LIGGGHTS's error line and the log tail.
     fn died(&mut self) -> GritError {
-        let status = self.child.wait().map(|s| s.to_string()).unwrap_or_else(|e| format!("unknown status ({e})"));
+        let status = self
+            .child
+            .wait()
+            .map(|s| s.to_string())
+            .unwrap_or_else(|e| format!("unknown status ({e})"));
         if let Some(t) = self.stderr_thread.take() {
             let _ = t.join();
         }
         let stderr: Vec<String> = self.stderr_tail.lock().unwrap().iter().cloned().collect();
-        let log = String::from_utf8_lossy(&std::fs::read(&self.log_path).unwrap_or_default()).into_owned();
+        let log = String::from_utf8_lossy(&std::fs::read(&self.log_path).unwrap_or_default())
+            .into_owned();
         let log_tail: Vec<&str> = {
             let lines: Vec<&str> = log.lines().collect();
             lines[lines.len().saturating_sub(TAIL_LINES)..].to_vec()
@@ -169,9 +185,14 @@ impl Worker {
     pub fn commands(&mut self, cmds: &[String]) -> Result<()> {
         let what = match cmds {
             [one] => format!("`{one}`"),
-            _ => format!("{} commands ending with `{}`", cmds.len(), cmds.last().map(|s| s.as_str()).unwrap_or("")),
+            _ => format!(
+                "{} commands ending with `{}`",
+                cmds.len(),
+                cmds.last().map(|s| s.as_str()).unwrap_or("")
+            ),
         };
-        self.request(Writer::new(op::COMMANDS).strs(cmds), &what).map(|_| ())
+        self.request(Writer::new(op::COMMANDS).strs(cmds), &what)
+            .map(|_| ())
     }
 
     pub fn command(&mut self, cmd: &str) -> Result<()> {
@@ -179,7 +200,10 @@ impl Worker {
     }
 
     pub fn global(&mut self, name: &str) -> Result<f64> {
-        let mut r = self.request(Writer::new(op::GLOBAL).str(name), &format!("reading global {name}"))?;
+        let mut r = self.request(
+            Writer::new(op::GLOBAL).str(name),
+            &format!("reading global {name}"),
+        )?;
         r.f64().map_err(|e| backend_err(e.to_string()))
     }
 
@@ -201,36 +225,62 @@ impl Worker {
     pub fn fix_vector(&mut self, elements: &[(&str, i32)]) -> Result<Vec<f64>> {
         let ids: Vec<String> = elements.iter().map(|e| e.0.to_string()).collect();
         let idx: Vec<i32> = elements.iter().map(|e| e.1).collect();
-        let mut r = self.request(Writer::new(op::FIX_VECTOR).strs(&ids).i32s(&idx), "reading fix vectors")?;
+        let mut r = self.request(
+            Writer::new(op::FIX_VECTOR).strs(&ids).i32s(&idx),
+            "reading fix vectors",
+        )?;
         r.f64s().map_err(|e| backend_err(e.to_string()))
     }
 
     /// Lowest and highest node height of a mesh fix [m].
     pub fn mesh_z_range(&mut self, fix_id: &str) -> Result<(f64, f64)> {
-        let mut r = self.request(Writer::new(op::MESH_Z).str(fix_id), "reading a mesh position")?;
+        let mut r = self.request(
+            Writer::new(op::MESH_Z).str(fix_id),
+            "reading a mesh position",
+        )?;
         let e = |e: std::io::Error| backend_err(e.to_string());
         Ok((r.f64().map_err(e)?, r.f64().map_err(e)?))
     }
 
-    pub fn set_external_forces(&mut self, fix_id: &str, tags: &[i32], forces: &[f64]) -> Result<()> {
-        let w = Writer::new(op::EXTERNAL_FORCES).str(fix_id).i32s(tags).f64s(forces);
+    pub fn set_external_forces(
+        &mut self,
+        fix_id: &str,
+        tags: &[i32],
+        forces: &[f64],
+    ) -> Result<()> {
+        let w = Writer::new(op::EXTERNAL_FORCES)
+            .str(fix_id)
+            .i32s(tags)
+            .f64s(forces);
         self.request(w, "setting external forces").map(|_| ())
     }
 
     pub fn cement(&mut self, walls: bool) -> Result<()> {
-        self.request(Writer::new(op::CEMENT).u8(walls as u8), "cementation").map(|_| ())
+        self.request(Writer::new(op::CEMENT).u8(walls as u8), "cementation")
+            .map(|_| ())
     }
 
     /// (n_b, n_c) indexed by tag (len = max tag + 1), and the pair totals (bonds, contacts).
     pub fn counts(&mut self, len: usize) -> Result<(Vec<i32>, Vec<i32>, i64, i64)> {
-        let mut r = self.request(Writer::new(op::COUNTS).i64(len as i64), "counting bonds and contacts")?;
+        let mut r = self.request(
+            Writer::new(op::COUNTS).i64(len as i64),
+            "counting bonds and contacts",
+        )?;
         let e = |e: std::io::Error| backend_err(e.to_string());
-        Ok((r.i32s().map_err(e)?, r.i32s().map_err(e)?, r.i64().map_err(e)?, r.i64().map_err(e)?))
+        Ok((
+            r.i32s().map_err(e)?,
+            r.i32s().map_err(e)?,
+            r.i64().map_err(e)?,
+            r.i64().map_err(e)?,
+        ))
     }
 
     /// State (0 none, 1 JKR, 2 bond, 3 Hertz; -1 no entry) and contact radius of a pair.
     pub fn pair_state(&mut self, ti: i32, tj: i32) -> Result<(i64, f64)> {
-        let mut r = self.request(Writer::new(op::PAIR_STATE).i64(ti as i64).i64(tj as i64), "reading a pair state")?;
+        let mut r = self.request(
+            Writer::new(op::PAIR_STATE).i64(ti as i64).i64(tj as i64),
+            "reading a pair state",
+        )?;
         let e = |e: std::io::Error| backend_err(e.to_string());
         Ok((r.i64().map_err(e)?, r.f64().map_err(e)?))
     }
@@ -245,10 +295,19 @@ impl Worker {
         record: &[i32],
         wall_fix: &str,
     ) -> Result<(Vec<f64>, Vec<f64>, Vec<i32>)> {
-        let w = Writer::new(op::TRACE).i64(move_tag as i64).f64s(xs).f64s(vs).i32s(record).str(wall_fix);
+        let w = Writer::new(op::TRACE)
+            .i64(move_tag as i64)
+            .f64s(xs)
+            .f64s(vs)
+            .i32s(record)
+            .str(wall_fix);
         let mut r = self.request(w, "a prescribed-motion trace")?;
         let e = |e: std::io::Error| backend_err(e.to_string());
-        Ok((r.f64s().map_err(e)?, r.f64s().map_err(e)?, r.i32s().map_err(e)?))
+        Ok((
+            r.f64s().map_err(e)?,
+            r.f64s().map_err(e)?,
+            r.i32s().map_err(e)?,
+        ))
     }
 
     /// Closes LIGGGHTS and waits for the worker.

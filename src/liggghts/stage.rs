@@ -22,14 +22,22 @@ pub const CHUNK: u64 = 50;
 /// Run a case on LIGGGHTS; LIGGGHTS's files and log go to `<out>/liggghts/`.
 pub fn run(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary> {
     translate::check(case)?;
-    std::fs::create_dir_all(&opts.out).map_err(|e| GritError::io(format!("When creating {}", opts.out.display()), e))?;
-    let out = std::path::absolute(&opts.out).map_err(|e| GritError::io(format!("When resolving {}", opts.out.display()), e))?;
+    std::fs::create_dir_all(&opts.out)
+        .map_err(|e| GritError::io(format!("When creating {}", opts.out.display()), e))?;
+    let out = std::path::absolute(&opts.out)
+        .map_err(|e| GritError::io(format!("When resolving {}", opts.out.display()), e))?;
     let dir = out.join("liggghts");
     let stage = LiggghtsStage::start(case, &dir)?;
     let t = &stage.tr.ts;
-    let ts = crate::dem::params::TimeStep { dt: t.dt, rayleigh: t.rayleigh, warning: t.warning.clone() };
+    let ts = crate::dem::params::TimeStep {
+        dt: t.dt,
+        rayleigh: t.rayleigh,
+        warning: t.warning.clone(),
+    };
     let sample = stage.tr.sample;
-    Driver::new(case, origin, opts, 1, stage, ts, sample)?.run_all(case.stages.len()).map(|(s, _)| s)
+    Driver::new(case, origin, opts, 1, stage, ts, sample)?
+        .run_all(case.stages.len())
+        .map(|(s, _)| s)
 }
 
 pub struct LiggghtsStage {
@@ -62,7 +70,13 @@ impl LiggghtsStage {
         tr.write_files(dir)?;
         let mut dem = LiggghtsDem::start(&dir.join("log.liggghts"), &tr.setup)?;
         dem.auto_counts = false;
-        let class_of = tr.particles.id.iter().copied().zip(tr.particles.class.iter().copied()).collect();
+        let class_of = tr
+            .particles
+            .id
+            .iter()
+            .copied()
+            .zip(tr.particles.class.iter().copied())
+            .collect();
         let (walls, _) = walls_from_case(case);
         let mut s = LiggghtsStage {
             dem,
@@ -98,7 +112,11 @@ impl LiggghtsStage {
     /// After new atom arrays came in.
     fn pulled(&mut self) {
         self.ids = self.dem.ids().iter().map(|&t| t - 1).collect();
-        self.classes = self.ids.iter().map(|i| self.class_of.get(i).copied().unwrap_or(u16::MAX)).collect();
+        self.classes = self
+            .ids
+            .iter()
+            .map(|i| self.class_of.get(i).copied().unwrap_or(u16::MAX))
+            .collect();
         self.counts = None;
         self.overlap = None;
     }
@@ -114,7 +132,12 @@ impl LiggghtsStage {
         if self.walls.top.is_none() || !self.meshes.has_top() {
             return Ok(());
         }
-        let want: Vec<(&str, i32)> = self.meshes.top_meshes().into_iter().map(|m| (m, 2)).collect();
+        let want: Vec<(&str, i32)> = self
+            .meshes
+            .top_meshes()
+            .into_iter()
+            .map(|m| (m, 2))
+            .collect();
         let v = self.dem.worker().fix_vector(&want)?;
         self.top_force = v.iter().sum();
         if self.servo {
@@ -134,7 +157,13 @@ pub fn max_overlap_ratio(x: &[Vec3], r: &[f64]) -> f64 {
         return 0.0;
     }
     let cell = 2.0 * r_max;
-    let key = |p: &Vec3| ((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64, (p[2] / cell).floor() as i64);
+    let key = |p: &Vec3| {
+        (
+            (p[0] / cell).floor() as i64,
+            (p[1] / cell).floor() as i64,
+            (p[2] / cell).floor() as i64,
+        )
+    };
     let mut grid: FxHashMap<(i64, i64, i64), Vec<usize>> = FxHashMap::default();
     for (i, p) in x.iter().enumerate() {
         if p.iter().all(|c| c.is_finite()) {
@@ -229,7 +258,10 @@ impl StageBackend for LiggghtsStage {
         self.overlap.expect("set above")
     }
     fn outside(&self) -> Option<usize> {
-        self.dem.positions().iter().position(|x| self.walls.outside(*x))
+        self.dem
+            .positions()
+            .iter()
+            .position(|x| self.walls.outside(*x))
     }
     fn top_z(&self) -> Option<f64> {
         self.walls.top.as_ref().map(|t| t.z)
@@ -259,7 +291,9 @@ impl StageBackend for LiggghtsStage {
         if let Some(t) = &mut self.walls.top {
             t.hole_radius = hole_radius;
         }
-        let c = self.meshes.penetrometer_insert(&num(geometry.apex_z), geometry.v);
+        let c = self
+            .meshes
+            .penetrometer_insert(&num(geometry.apex_z), geometry.v);
         self.commands(c)?;
         self.pen = Some((geometry.apex_z, geometry.v));
         Ok(())
@@ -290,8 +324,13 @@ impl StageBackend for LiggghtsStage {
         if state < 0 {
             return Ok(None);
         }
-        let (ia, ib) = (self.ids.iter().position(|&q| q == a), self.ids.iter().position(|&q| q == b));
-        let (Some(i), Some(j)) = (ia, ib) else { return Ok(None) };
+        let (ia, ib) = (
+            self.ids.iter().position(|&q| q == a),
+            self.ids.iter().position(|&q| q == b),
+        );
+        let (Some(i), Some(j)) = (ia, ib) else {
+            return Ok(None);
+        };
         let (x, r) = (self.dem.positions(), self.dem.radii());
         let d = [x[j][0] - x[i][0], x[j][1] - x[i][1], x[j][2] - x[i][2]];
         let delta = r[i] + r[j] - (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();

@@ -104,7 +104,12 @@ impl Translation {
     /// The same with a given particle state (ids, positions, velocities, radii) instead of
     /// the case's initial one, and the top wall at `top` (default: the container height): the
     /// bench runs LIGGGHTS on the native kernel's sample.
-    pub fn with_particles(case: &Case, dir: &str, particles: ParticleSet, top: Option<f64>) -> Result<Translation> {
+    pub fn with_particles(
+        case: &Case,
+        dir: &str,
+        particles: ParticleSet,
+        top: Option<f64>,
+    ) -> Result<Translation> {
         Translation::check_dir(dir)?;
         let ts = time_step(case)?;
         if particles.fixed.iter().any(|&x| x) {
@@ -117,7 +122,11 @@ impl Translation {
         let (_, sample) = walls_from_case(case);
         let r_max = particles.r.iter().cloned().fold(0.0, f64::max);
         let m = &case.material;
-        let wall_w = if case.dem.wall_adhesion { m.surface_energy } else { 0.0 };
+        let wall_w = if case.dem.wall_adhesion {
+            m.surface_energy
+        } else {
+            0.0
+        };
         let margin = 2.0 * r_max;
         let top_z = match &case.container {
             Container::None => None,
@@ -139,11 +148,22 @@ impl Translation {
                     hi = [e, e, height + margin];
                 }
                 Container::Box { min, max } => {
-                    lo = [min[0] - 2.0 * margin, min[1] - 2.0 * margin, min[2] - margin];
-                    hi = [max[0] + 2.0 * margin, max[1] + 2.0 * margin, max[2] + margin];
+                    lo = [
+                        min[0] - 2.0 * margin,
+                        min[1] - 2.0 * margin,
+                        min[2] - margin,
+                    ];
+                    hi = [
+                        max[0] + 2.0 * margin,
+                        max[1] + 2.0 * margin,
+                        max[2] + margin,
+                    ];
                 }
                 Container::None => {
-                    let e = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(hi[2] - lo[2]).max(1e-9);
+                    let e = (hi[0] - lo[0])
+                        .max(hi[1] - lo[1])
+                        .max(hi[2] - lo[2])
+                        .max(1e-9);
                     for d in 0..3 {
                         lo[d] -= e;
                         hi[d] += e;
@@ -157,9 +177,19 @@ impl Translation {
         };
 
         let mut files = vec![(DATA_FILE.to_string(), data_file(case, &particles, lo, hi))];
-        let path = |name: &str| if dir.is_empty() { name.to_string() } else { format!("{dir}/{name}") };
+        let path = |name: &str| {
+            if dir.is_empty() {
+                name.to_string()
+            } else {
+                format!("{dir}/{name}")
+            }
+        };
         let mut c: Vec<String> = vec![
-            format!("# grit case '{}': {} particles", case.case.name, particles.len()),
+            format!(
+                "# grit case '{}': {} particles",
+                case.case.name,
+                particles.len()
+            ),
             "atom_style granular".into(),
             "atom_modify map array".into(),
             "boundary f f f".into(),
@@ -171,40 +201,83 @@ impl Translation {
             c.push("hard_particles yes".into());
         }
         c.push(format!("read_data {}", path(DATA_FILE)));
-        c.push(format!("neighbor {} bin", f(case.dem.skin * case.min_radius())));
+        c.push(format!(
+            "neighbor {} bin",
+            f(case.dem.skin * case.min_radius())
+        ));
         c.push("neigh_modify delay 0".into());
         c.push("# material (thesis Table 5-2); atom type 2 = walls".into());
-        c.push(format!("fix m1 all property/global youngsModulus peratomtype {} {}", f(m.youngs_modulus), f(m.youngs_modulus)));
-        c.push(format!("fix m2 all property/global poissonsRatio peratomtype {} {}", m.poisson_ratio, m.poisson_ratio));
+        c.push(format!(
+            "fix m1 all property/global youngsModulus peratomtype {} {}",
+            f(m.youngs_modulus),
+            f(m.youngs_modulus)
+        ));
+        c.push(format!(
+            "fix m2 all property/global poissonsRatio peratomtype {} {}",
+            m.poisson_ratio, m.poisson_ratio
+        ));
         let e = m.restitution;
-        c.push(format!("fix m3 all property/global coefficientRestitution peratomtypepair 2 {e} {e} {e} {e}"));
+        c.push(format!(
+            "fix m3 all property/global coefficientRestitution peratomtypepair 2 {e} {e} {e} {e}"
+        ));
         let mu = m.friction;
-        c.push(format!("fix m4 all property/global coefficientFriction peratomtypepair 2 {mu} {mu} {mu} {mu}"));
+        c.push(format!(
+            "fix m4 all property/global coefficientFriction peratomtypepair 2 {mu} {mu} {mu} {mu}"
+        ));
         c.push(format!(
             "fix m5 all property/global surfaceEnergy peratomtypepair 2 {} {} {} 0",
             m.surface_energy, wall_w, wall_w
         ));
-        c.push("# weak cement model (liggghts-ext): JKR, bonds after cementation, Hertz after".into());
+        c.push(
+            "# weak cement model (liggghts-ext): JKR, bonds after cementation, Hertz after".into(),
+        );
         c.push("pair_style gran model wcm tangential wcm".into());
         c.push("pair_coeff * *".into());
         c.push(format!("timestep {}", f(ts.dt)));
         let g = case.dem.gravity;
         let gm = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
         if gm > 0.0 {
-            c.push(format!("fix gravi all gravity {} vector {} {} {}", f(gm), f(g[0] / gm), f(g[1] / gm), f(g[2] / gm)));
+            c.push(format!(
+                "fix gravi all gravity {} vector {} {} {}",
+                f(gm),
+                f(g[0] / gm),
+                f(g[1] / gm),
+                f(g[2] / gm)
+            ));
         }
         let wall = "wall/gran model wcm tangential wcm";
         match &case.container {
             Container::Cylinder { diameter, .. } => {
-                c.push(format!("fix w_bottom all {wall} primitive type 2 zplane {}", f(sample.z_bottom)));
-                c.push(format!("fix w_side all {wall} primitive type 2 zcylinder {} 0 0", f(0.5 * diameter)));
+                c.push(format!(
+                    "fix w_bottom all {wall} primitive type 2 zplane {}",
+                    f(sample.z_bottom)
+                ));
+                c.push(format!(
+                    "fix w_side all {wall} primitive type 2 zcylinder {} 0 0",
+                    f(0.5 * diameter)
+                ));
             }
             Container::Box { min, max } => {
-                c.push(format!("fix w_bottom all {wall} primitive type 2 zplane {}", f(min[2])));
-                c.push(format!("fix w_xlo all {wall} primitive type 2 xplane {}", f(min[0])));
-                c.push(format!("fix w_xhi all {wall} primitive type 2 xplane {}", f(max[0])));
-                c.push(format!("fix w_ylo all {wall} primitive type 2 yplane {}", f(min[1])));
-                c.push(format!("fix w_yhi all {wall} primitive type 2 yplane {}", f(max[1])));
+                c.push(format!(
+                    "fix w_bottom all {wall} primitive type 2 zplane {}",
+                    f(min[2])
+                ));
+                c.push(format!(
+                    "fix w_xlo all {wall} primitive type 2 xplane {}",
+                    f(min[0])
+                ));
+                c.push(format!(
+                    "fix w_xhi all {wall} primitive type 2 xplane {}",
+                    f(max[0])
+                ));
+                c.push(format!(
+                    "fix w_ylo all {wall} primitive type 2 yplane {}",
+                    f(min[1])
+                ));
+                c.push(format!(
+                    "fix w_yhi all {wall} primitive type 2 yplane {}",
+                    f(max[1])
+                ));
             }
             Container::None => {}
         }
@@ -215,7 +288,12 @@ impl Translation {
             ..MeshWalls::default()
         };
         if let Some(z) = top_z {
-            let (x0, x1, y0, y1) = (lo[0] + margin, hi[0] - margin, lo[1] + margin, hi[1] - margin);
+            let (x0, x1, y0, y1) = (
+                lo[0] + margin,
+                hi[0] - margin,
+                lo[1] + margin,
+                hi[1] - margin,
+            );
             match &case.penetrometer {
                 Some(p) => {
                     let outer = (x1 - x0).min(y1 - y0) * 0.5;
@@ -231,7 +309,10 @@ impl Translation {
             }
         }
         if let Some(p) = &case.penetrometer {
-            files.push((PENETROMETER_STL.into(), penetrometer_stl(p.inradius, p.tip_length, p.length)));
+            files.push((
+                PENETROMETER_STL.into(),
+                penetrometer_stl(p.inradius, p.tip_length, p.length),
+            ));
         }
         c.push("fix integr all nve/sphere".into());
         c.push(format!("fix {EXTERNAL_FIX} all external pf/callback 1 1"));
@@ -254,10 +335,12 @@ impl Translation {
 
     /// Writes the files the commands read into `dir`.
     pub fn write_files(&self, dir: &Path) -> Result<()> {
-        std::fs::create_dir_all(dir).map_err(|e| GritError::io(format!("When creating {}", dir.display()), e))?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| GritError::io(format!("When creating {}", dir.display()), e))?;
         for (name, text) in &self.files {
             let p = dir.join(name);
-            std::fs::write(&p, text).map_err(|e| GritError::io(format!("When writing {}", p.display()), e))?;
+            std::fs::write(&p, text)
+                .map_err(|e| GritError::io(format!("When writing {}", p.display()), e))?;
         }
         Ok(())
     }
@@ -301,7 +384,9 @@ impl MeshWalls {
     fn setup(&mut self, plate: &str, plug: Option<&str>, z: &str) -> Vec<String> {
         let mut c = vec![format!("variable {} equal 0", id::TOP_SPEED)];
         let mesh = |c: &mut Vec<String>, mesh: &str, mover: &str, file: &str| {
-            c.push(format!("fix {mesh} all mesh/surface/stress file {file} type 2 move 0 0 {z}"));
+            c.push(format!(
+                "fix {mesh} all mesh/surface/stress file {file} type 2 move 0 0 {z}"
+            ));
             c.push(format!("fix {mover} all move/mesh mesh {mesh} linear/variable v_grit_zero v_grit_zero v_{}", id::TOP_SPEED));
         };
         mesh(&mut c, id::TOP_MESH, id::TOP_MOVE, plate);
@@ -332,8 +417,17 @@ impl MeshWalls {
     }
 
     fn stress_variable(&self) -> String {
-        let forces: Vec<String> = self.top_meshes().iter().map(|m| format!("f_{m}[3]")).collect();
-        format!("variable {} equal ({})/{}", id::STRESS, forces.join("+"), f(self.area))
+        let forces: Vec<String> = self
+            .top_meshes()
+            .iter()
+            .map(|m| format!("f_{m}[3]"))
+            .collect();
+        format!(
+            "variable {} equal ({})/{}",
+            id::STRESS,
+            forces.join("+"),
+            f(self.area)
+        )
     }
 
     fn unwall(&mut self, c: &mut Vec<String>) {
@@ -344,11 +438,15 @@ impl MeshWalls {
     }
 
     fn rewall(&mut self, c: &mut Vec<String>) {
-        let meshes: Vec<&str> = [(self.top, id::TOP_MESH), (self.plug, id::PLUG_MESH), (self.pen, id::PEN_MESH)]
-            .iter()
-            .filter(|m| m.0)
-            .map(|m| m.1)
-            .collect();
+        let meshes: Vec<&str> = [
+            (self.top, id::TOP_MESH),
+            (self.plug, id::PLUG_MESH),
+            (self.pen, id::PEN_MESH),
+        ]
+        .iter()
+        .filter(|m| m.0)
+        .map(|m| m.1)
+        .collect();
         if !meshes.is_empty() {
             c.push(format!(
                 "fix {} all wall/gran model wcm tangential wcm mesh n_meshes {} meshes {}",
@@ -392,7 +490,11 @@ impl MeshWalls {
             c.push(self.stress_variable());
         }
         c.push(format!("variable {} equal {}", id::PEN_SPEED, f(v)));
-        c.push(format!("fix {} all mesh/surface file {} type 2 move 0 0 {apex_z}", id::PEN_MESH, self.pen_stl));
+        c.push(format!(
+            "fix {} all mesh/surface file {} type 2 move 0 0 {apex_z}",
+            id::PEN_MESH,
+            self.pen_stl
+        ));
         c.push(format!(
             "fix {} all move/mesh mesh {} linear/variable v_grit_zero v_grit_zero v_{}",
             id::PEN_MOVE,
@@ -436,14 +538,36 @@ fn data_file(case: &Case, p: &ParticleSet, lo: [f64; 3], hi: [f64; 3]) -> String
     let rho = case.material.density;
     for i in 0..p.len() {
         let x = p.x[i];
-        let _ = writeln!(s, "{} 1 {} {} {} {} {}", p.id[i] + 1, f(2.0 * p.r[i]), rho, f(x[0]), f(x[1]), f(x[2]));
+        let _ = writeln!(
+            s,
+            "{} 1 {} {} {} {} {}",
+            p.id[i] + 1,
+            f(2.0 * p.r[i]),
+            rho,
+            f(x[0]),
+            f(x[1]),
+            f(x[2])
+        );
     }
-    let moving = p.v.iter().chain(&p.omega).any(|v| v.iter().any(|&c| c != 0.0));
+    let moving =
+        p.v.iter()
+            .chain(&p.omega)
+            .any(|v| v.iter().any(|&c| c != 0.0));
     if moving {
         s += "\nVelocities\n\n";
         for i in 0..p.len() {
             let (v, w) = (p.v[i], p.omega[i]);
-            let _ = writeln!(s, "{} {} {} {} {} {} {}", p.id[i] + 1, f(v[0]), f(v[1]), f(v[2]), f(w[0]), f(w[1]), f(w[2]));
+            let _ = writeln!(
+                s,
+                "{} {} {} {} {} {} {}",
+                p.id[i] + 1,
+                f(v[0]),
+                f(v[1]),
+                f(v[2]),
+                f(w[0]),
+                f(w[1]),
+                f(w[2])
+            );
         }
     }
     s
@@ -456,12 +580,20 @@ fn stl(name: &str, tris: &[[P3; 3]]) -> String {
     for t in tris {
         let u = [t[1][0] - t[0][0], t[1][1] - t[0][1], t[1][2] - t[0][2]];
         let v = [t[2][0] - t[0][0], t[2][1] - t[0][1], t[2][2] - t[0][2]];
-        let mut n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+        let mut n = [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ];
         let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
         if l > 0.0 {
             n = [n[0] / l, n[1] / l, n[2] / l];
         }
-        let _ = writeln!(s, "facet normal {:e} {:e} {:e}\nouter loop", n[0], n[1], n[2]);
+        let _ = writeln!(
+            s,
+            "facet normal {:e} {:e} {:e}\nouter loop",
+            n[0], n[1], n[2]
+        );
         for p in t {
             let _ = writeln!(s, "vertex {} {} {}", f(p[0]), f(p[1]), f(p[2]));
         }
@@ -513,7 +645,9 @@ fn plug_stl(hole: f64) -> String {
         let a = 2.0 * PI * (i % n) as f64 / n as f64;
         [hole * a.cos(), hole * a.sin(), 0.0]
     };
-    let tris: Vec<[P3; 3]> = (0..n).map(|i| [[0.0, 0.0, 0.0], pt(i), pt(i + 1)]).collect();
+    let tris: Vec<[P3; 3]> = (0..n)
+        .map(|i| [[0.0, 0.0, 0.0], pt(i), pt(i + 1)])
+        .collect();
     stl("top_plug", &tris)
 }
 
@@ -535,7 +669,10 @@ pub fn penetrometer_stl(inradius: f64, tip: f64, length: f64) -> String {
     }
     let segments = ((length / side).ceil() as usize).max(1);
     for s in 0..segments {
-        let (z0, z1) = (tip + length * s as f64 / segments as f64, tip + length * (s + 1) as f64 / segments as f64);
+        let (z0, z1) = (
+            tip + length * s as f64 / segments as f64,
+            tip + length * (s + 1) as f64 / segments as f64,
+        );
         for k in 0..8 {
             tris.push([v(k, z0), v(k + 1, z0), v(k + 1, z1)]);
             tris.push([v(k, z0), v(k + 1, z1), v(k, z1)]);
@@ -554,7 +691,11 @@ pub fn check(case: &Case) -> Result<()> {
     for (i, s) in case.stages.iter().enumerate() {
         if let Stage::Generate { .. } = s {
             if i != 0 {
-                return Err(GritError::invalid(format!("stages[{i}].kind"), "generate", "generate must be the first stage"));
+                return Err(GritError::invalid(
+                    format!("stages[{i}].kind"),
+                    "generate",
+                    "generate must be the first stage",
+                ));
             }
         }
     }
@@ -583,17 +724,32 @@ mod tests {
     #[test]
     fn penetrometer_mesh_is_the_native_solid() {
         let (r, tip, len) = (0.25e-3, 0.357e-3, 10e-3);
-        let native = Penetrometer { inradius: r, tip_length: tip, apex_z: 0.0, v: 0.0 };
+        let native = Penetrometer {
+            inradius: r,
+            tip_length: tip,
+            apex_z: 0.0,
+            v: 0.0,
+        };
         let tris = parse_stl(&penetrometer_stl(r, tip, len));
-        assert_eq!(tris.len(), 8 + 8 * 2 * ((len / (2.0 * r * (PI / 8.0).tan())).ceil() as usize) + 8);
+        assert_eq!(
+            tris.len(),
+            8 + 8 * 2 * ((len / (2.0 * r * (PI / 8.0).tan())).ceil() as usize) + 8
+        );
         for t in &tris {
-            let c = [(t[0][0] + t[1][0] + t[2][0]) / 3.0, (t[0][1] + t[1][1] + t[2][1]) / 3.0, (t[0][2] + t[1][2] + t[2][2]) / 3.0];
+            let c = [
+                (t[0][0] + t[1][0] + t[2][0]) / 3.0,
+                (t[0][1] + t[1][1] + t[2][1]) / 3.0,
+                (t[0][2] + t[1][2] + t[2][2]) / 3.0,
+            ];
             if c[2] > tip + len - 1e-9 {
                 continue; // the cap: the native prism has no top
             }
             for p in t.iter().chain(std::iter::once(&c)) {
                 let (d, _) = native.signed_distance(*p);
-                assert!(d.abs() < 1e-15, "point {p:?} is {d:e} off the native surface");
+                assert!(
+                    d.abs() < 1e-15,
+                    "point {p:?} is {d:e} off the native surface"
+                );
             }
         }
     }

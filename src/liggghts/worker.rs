@@ -205,7 +205,12 @@ fn handle(req: &mut Reader, inst: &mut Option<Instance>) -> Result<Option<Writer
             let i = need(inst)?;
             let c = std::ffi::CString::new(id).map_err(|e| e.to_string())?;
             let (mut lo, mut hi) = (0.0, 0.0);
-            if unsafe { i.lib.wcm.grit_wcm_mesh_z_range(i.handle, c.as_ptr(), &mut lo, &mut hi) } != 0 {
+            if unsafe {
+                i.lib
+                    .wcm
+                    .grit_wcm_mesh_z_range(i.handle, c.as_ptr(), &mut lo, &mut hi)
+            } != 0
+            {
                 return Err(i.last_ext_error());
             }
             Ok(Some(Writer::new(OK).f64(lo).f64(hi)))

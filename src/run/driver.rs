@@ -15,6 +15,10 @@ use std::f64::consts::PI;
 use std::path::PathBuf;
 use std::time::Instant;
 
+/// The produce stage (sand production, fluid coupling): src/run/produce.rs.
+#[path = "produce.rs"]
+pub mod produce;
+
 #[derive(Clone, Debug)]
 pub struct RunOptions {
     pub out: PathBuf,
@@ -66,13 +70,30 @@ fn run_native(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary
             backend: "native".into(),
             message: format!("cannot start {threads} threads: {e}"),
         })?;
-    pool.install(|| native_driver(case, origin, opts, pool.current_num_threads())?.run_all(case.stages.len()).map(|(s, _)| s))
+    pool.install(|| {
+        native_driver(case, origin, opts, pool.current_num_threads())?
+            .run_all(case.stages.len())
+            .map(|(s, _)| s)
+    })
 }
 
-fn native_driver<'a>(case: &'a Case, origin: &str, opts: &RunOptions, threads: usize) -> Result<Driver<'a, NativeStage>> {
+fn native_driver<'a>(
+    case: &'a Case,
+    origin: &str,
+    opts: &RunOptions,
+    threads: usize,
+) -> Result<Driver<'a, NativeStage>> {
     let (mut dem, ts, sample) = native_from_case(case)?;
     crate::dem::DemBackend::advance(&mut dem, 0)?;
-    Driver::new(case, origin, opts, threads, NativeStage::new(dem), ts, sample)
+    Driver::new(
+        case,
+        origin,
+        opts,
+        threads,
+        NativeStage::new(dem),
+        ts,
+        sample,
+    )
 }
 
 /// Run the first `stages` stages of a case (outputs to `opts.out`) and hand back the native
@@ -90,7 +111,7 @@ pub fn prepare(
 
 /// The stage loop over any [`StageBackend`]: the native kernel, or LIGGGHTS (feature
 /// `liggghts`), with the same criteria, guards, watchdogs and outputs.
-pub(crate) struct Driver<'a, B: StageBackend> {
+pub struct Driver<'a, B: StageBackend> {
     case: &'a Case,
     pub(crate) dem: B,
     out: OutputDir,
@@ -288,10 +309,10 @@ impl<'a, B: StageBackend> Driver<'a, B> {
             }
         }
         for &[a, b] in &h.contacts {
-            let (overlap, state, force) = self
-                .dem
-                .contact(a, b)?
-                .unwrap_or((f64::NAN, "far".to_string(), 0.0));
+            let (overlap, state, force) =
+                self.dem
+                    .contact(a, b)?
+                    .unwrap_or((f64::NAN, "far".to_string(), 0.0));
             self.out.contact_row(t, a, b, overlap, force, &state)?;
         }
         Ok(())
@@ -422,7 +443,13 @@ impl<'a, B: StageBackend> Driver<'a, B> {
             }
             // As many steps as the backend likes, up to the next event, output or watchdog.
             let s0 = self.dem.step();
-            let to_next = |every: u64, at: u64| if every > 0 { every - at % every } else { u64::MAX };
+            let to_next = |every: u64, at: u64| {
+                if every > 0 {
+                    every - at % every
+                } else {
+                    u64::MAX
+                }
+            };
             let k = self
                 .dem
                 .chunk()
@@ -564,6 +591,7 @@ impl<'a, B: StageBackend> Driver<'a, B> {
                 relax_steps,
                 max_steps,
             } => self.perforate(index, *depth, *relax_steps, *max_steps, &mut notes)?,
+            Stage::Produce(p) => B::produce(self, index, p, &mut notes)?,
             Stage::Run { steps } => {
                 let n = *steps;
                 self.run_steps(index, name, n, n, move |_, step| {
@@ -616,7 +644,8 @@ impl<'a, B: StageBackend> Driver<'a, B> {
             apex_z: start_z,
             v: -pen.speed,
         };
-        self.dem.insert_penetrometer(&geometry, geometry.circumradius())?;
+        self.dem
+            .insert_penetrometer(&geometry, geometry.circumradius())?;
         let counts0 = self.dem.counts()?;
         let nb0 = class_bonds(self.dem.classes(), self.n_classes, &counts0);
         self.write_rings("perforate", "start")?;

@@ -38,7 +38,21 @@ impl Servo {
 /// A contact for the contact-history output: overlap [m], state, elastic normal force [N].
 pub type ContactRow = (f64, String, f64);
 
-pub trait StageBackend {
+pub trait StageBackend: Sized {
+    /// The produce stage (fluid coupling); only the native kernel couples to a fluid so far.
+    fn produce(
+        d: &mut super::driver::Driver<'_, Self>,
+        _index: usize,
+        _stage: &crate::case::ProduceStage,
+        _notes: &mut Vec<String>,
+    ) -> Result<u64> {
+        Err(crate::error::GritError::Backend {
+            backend: d.dem.backend_name().into(),
+            message: "the produce stage (fluid coupling) runs on backend.dem = \"native\" only"
+                .into(),
+        })
+    }
+
     /// "native" or "liggghts" (for the summary).
     fn backend_name(&self) -> &'static str;
     /// Steps the backend likes to run per call (the driver runs fewer to hit an event).
@@ -65,7 +79,11 @@ pub trait StageBackend {
         if v.is_empty() {
             return 0.0;
         }
-        (v.iter().map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sum::<f64>() / v.len() as f64).sqrt()
+        (v.iter()
+            .map(|v| v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+            .sum::<f64>()
+            / v.len() as f64)
+            .sqrt()
     }
     /// Largest particle-pair overlap over the smaller radius.
     fn max_overlap_ratio(&mut self) -> f64;
@@ -108,6 +126,15 @@ impl NativeStage {
 }
 
 impl StageBackend for NativeStage {
+    fn produce(
+        d: &mut super::driver::Driver<'_, Self>,
+        index: usize,
+        stage: &crate::case::ProduceStage,
+        notes: &mut Vec<String>,
+    ) -> Result<u64> {
+        d.produce(index, stage, notes)
+    }
+
     fn backend_name(&self) -> &'static str {
         "native"
     }
@@ -117,7 +144,11 @@ impl StageBackend for NativeStage {
     fn run(&mut self, n: u64) -> Result<()> {
         for _ in 0..n {
             if let (Some((s, area)), Some(t)) = (self.servo, self.dem.walls.top.as_mut()) {
-                let stress = if area > 0.0 { self.dem.top_force / area } else { 0.0 };
+                let stress = if area > 0.0 {
+                    self.dem.top_force / area
+                } else {
+                    0.0
+                };
                 t.v = s.speed(stress);
             }
             self.dem.advance_one();
@@ -161,7 +192,11 @@ impl StageBackend for NativeStage {
         self.dem.max_overlap_ratio
     }
     fn outside(&self) -> Option<usize> {
-        self.dem.particles.x.iter().position(|x| self.dem.walls.outside(*x))
+        self.dem
+            .particles
+            .x
+            .iter()
+            .position(|x| self.dem.walls.outside(*x))
     }
     fn top_z(&self) -> Option<f64> {
         self.dem.walls.top.as_ref().map(|t| t.z)
@@ -193,7 +228,12 @@ impl StageBackend for NativeStage {
         self.dem.walls.penetrometer.as_ref().map(|p| p.apex_z)
     }
     fn penetrometer_speed(&self) -> f64 {
-        self.dem.walls.penetrometer.as_ref().map(|p| p.v).unwrap_or(0.0)
+        self.dem
+            .walls
+            .penetrometer
+            .as_ref()
+            .map(|p| p.v)
+            .unwrap_or(0.0)
     }
     fn set_penetrometer_speed(&mut self, v: f64) -> Result<()> {
         if let Some(p) = &mut self.dem.walls.penetrometer {
@@ -209,7 +249,10 @@ impl StageBackend for NativeStage {
         let dem = &self.dem;
         let p = &dem.particles;
         Ok(dem.pair_state(a, b).map(|(delta, hist)| {
-            let (ia, ib) = (p.id.iter().position(|&q| q == a), p.id.iter().position(|&q| q == b));
+            let (ia, ib) = (
+                p.id.iter().position(|&q| q == a),
+                p.id.iter().position(|&q| q == b),
+            );
             let r_eff = match (ia, ib) {
                 (Some(i), Some(j)) => p.r[i] * p.r[j] / (p.r[i] + p.r[j]),
                 _ => 0.0,
@@ -218,7 +261,10 @@ impl StageBackend for NativeStage {
             let f = if hist.state == ContactState::Open {
                 0.0
             } else {
-                dem.law.normal(&mut copy, delta, r_eff, 1.0 / r_eff).map(|n| n.0).unwrap_or(0.0)
+                dem.law
+                    .normal(&mut copy, delta, r_eff, 1.0 / r_eff)
+                    .map(|n| n.0)
+                    .unwrap_or(0.0)
             };
             (delta, format!("{:?}", hist.state), f)
         }))
