@@ -10,4 +10,5 @@ pub mod fluid;
 pub mod mesh;
 pub mod post;
 pub mod run;
+pub mod sweep;
 pub mod validate;

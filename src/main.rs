@@ -21,6 +21,8 @@ enum Command {
     Validate(cli::validate::ValidateArgs),
     /// Benchmarks: seconds per particle-step, time shares.
     Bench(cli::bench::BenchArgs),
+    /// Parameter sweep: each run its own process, K at a time, MPI ranks or a Slurm array.
+    Sweep(cli::sweep::SweepArgs),
 }
 
 fn main() {
@@ -30,6 +32,7 @@ fn main() {
         Command::Cases => cli::cases::main(),
         Command::Validate(a) => cli::validate::main(a),
         Command::Bench(a) => cli::bench::main(a),
+        Command::Sweep(a) => cli::sweep::main(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

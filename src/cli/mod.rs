@@ -3,4 +3,5 @@
 pub mod bench;
 pub mod cases;
 pub mod run;
+pub mod sweep;
 pub mod validate;
