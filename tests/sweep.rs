@@ -523,3 +523,52 @@ fn under_mpirun_without_the_mpi_feature_the_sweep_refuses() {
         "{err}"
     );
 }
+
+#[test]
+fn a_run_past_its_timeout_is_killed_and_recorded_failed() {
+    let d = tempfile::tempdir().unwrap();
+    let sweep = d.path().join("t.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            "[sweep]\nname = \"t\"\nbase = \"{}\"\n[[axes]]\nkey = \"stages[0].steps\"\nvalues = [1000, 1000000000]\n",
+            cases().join("two_grains.toml").display()
+        ),
+    )
+    .unwrap();
+    let out = d.path().join("sw");
+    let t0 = Instant::now();
+    ok(grit()
+        .args([
+            "sweep",
+            "--quiet",
+            "--jobs",
+            "2",
+            "--run-timeout",
+            "1",
+            "--out",
+        ])
+        .arg(&out)
+        .arg(&sweep)
+        .output()
+        .unwrap());
+    assert!(t0.elapsed() < Duration::from_secs(30));
+    let m = Manifest::load(&out).unwrap();
+    assert_eq!(m.runs[0].status, Status::Done);
+    assert_eq!(m.runs[1].status, Status::Failed);
+    assert!(
+        m.runs[1].reason.starts_with("timed out: killed after 1 s"),
+        "{}",
+        m.runs[1].reason
+    );
+    // --collect reads the same from the run directories.
+    ok(grit()
+        .args(["sweep", "--collect", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap());
+    let c = Manifest::load(&out).unwrap();
+    assert_eq!(c.runs[1].status, Status::Failed);
+    assert_eq!(c.runs[1].reason, m.runs[1].reason);
+    assert_eq!(c.runs[0].results, m.runs[0].results);
+}
