@@ -192,7 +192,7 @@ fn mutate(rng: &mut ChaCha8Rng, text: &str) -> String {
                 let j = rng.gen_range(0..lines.len());
                 lines.swap(i, j);
             }
-            3 | 4 | 5 => lines[i] = replace_value(rng, &lines[i]),
+            3..=5 => lines[i] = replace_value(rng, &lines[i]),
             6 => {
                 // Cut the line at a random character.
                 let cut = rng.gen_range(0..=lines[i].chars().count());

@@ -80,11 +80,10 @@ fn report(m: &Manifest, out: &Path, png: Option<PathBuf>) {
     eprintln!("  manifest.json, manifest.csv, summary.csv");
     match png {
         Some(p) => {
-            let (x, y) = m
-                .plot
-                .as_ref()
-                .map(|p| (p.x.as_str(), p.y.as_str()))
-                .unwrap_or(("first axis", "final.porosity"));
+            let (x, y) = match &m.plot {
+                Some(p) => (p.x.clone(), p.y.clone()),
+                None => ("the first axis".into(), grit::sweep::plot::default_y(m)),
+            };
             eprintln!("  {} ({y} against {x})", p.display())
         }
         None => eprintln!("  no plot: no finished run has the plotted result"),
@@ -276,7 +275,13 @@ fn mpi_main(a: &SweepArgs, sweep: &Sweep, out: &Path, exe: PathBuf, _ranks: usiz
         world.size()
     );
     if rep.interrupted {
-        bail!("sweep interrupted; finish it with --resume");
+        // Said here too: mpirun may stop forwarding output once the ranks finalise.
+        let hint = format!(
+            "sweep interrupted ({} runs interrupted); finish it with --resume (same mpirun line, or without mpirun)",
+            rep.manifest.count(Status::Interrupted)
+        );
+        eprintln!("grit sweep: {hint}");
+        bail!(hint);
     }
     Ok(())
 }

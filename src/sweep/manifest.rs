@@ -99,6 +99,7 @@ pub fn csv_field(s: &str) -> String {
 pub fn json_cell(v: &serde_json::Value) -> String {
     match v {
         serde_json::Value::String(s) => s.clone(),
+        serde_json::Value::Number(n) if n.is_f64() => n.as_f64().map(num).unwrap_or_default(),
         other => other.to_string(),
     }
 }

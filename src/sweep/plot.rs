@@ -2,7 +2,7 @@
 //!
 //! plotters draws on its bitmap backend with no font features (no fontconfig or freetype);
 //! every label is drawn pixel by pixel from the public-domain 8x8 bitmap font of `font8x8`.
-use super::manifest::{json_cell, Manifest, Status};
+use super::manifest::{json_cell, Manifest, Status, STAGE_FIELDS};
 use super::spec::{Axis, Mode};
 use crate::error::{GritError, Result};
 use plotters::coord::Shift;
@@ -92,6 +92,36 @@ pub fn ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
     (first..=last).map(|k| k as f64 * step).collect()
 }
 
+/// Ticks of a log axis, as log10 values in [lo, hi]: decades, or 1-2-5, or 1..9 per decade,
+/// whichever first gives three ticks or more.
+pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let mut best = Vec::new();
+    for mantissas in [
+        &[1.0][..],
+        &[1.0, 2.0, 5.0],
+        &[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0],
+    ] {
+        let mut t = Vec::new();
+        for d in (lo.floor() as i64)..=(hi.ceil() as i64) {
+            for m in mantissas {
+                let v = (m * 10f64.powi(d as i32)).log10();
+                if v >= lo && v <= hi {
+                    t.push(v);
+                }
+            }
+        }
+        if t.len() >= 3 {
+            return t;
+        }
+        best = t;
+    }
+    if best.len() >= 2 {
+        best
+    } else {
+        ticks(lo, hi, 4)
+    }
+}
+
 /// A tick label: short, in the style of %g.
 pub fn label(x: f64) -> String {
     if x == 0.0 {
@@ -118,7 +148,9 @@ pub fn series(m: &Manifest, x: &str, y: &str) -> Vec<(String, Vec<(f64, f64)>)> 
         Mode::Zip => Vec::new(),
         Mode::Grid => m.axes.iter().filter(|a| a.key != x).collect(),
     };
-    let mut out: BTreeMap<Vec<usize>, (String, Vec<(f64, f64)>)> = BTreeMap::new();
+    type Line = (String, Vec<(f64, f64)>);
+    // Keyed by the other axes' value indices, so the lines come out in axis order.
+    let mut out: BTreeMap<Vec<usize>, Line> = BTreeMap::new();
     for r in m.runs.iter().filter(|r| r.status == Status::Done) {
         let (Some(px), Some(py)) = (
             r.params.get(x).and_then(|v| v.as_f64()),
@@ -154,8 +186,36 @@ pub fn series(m: &Manifest, x: &str, y: &str) -> Vec<(String, Vec<(f64, f64)>)> 
     out
 }
 
+/// The default result to plot: `final.porosity` when the finished runs have it, else the
+/// first `final.*` result (in summary.json's order) that differs between finished runs, else
+/// the first one they have.
+pub fn default_y(m: &Manifest) -> String {
+    let done: Vec<_> = m.runs.iter().filter(|r| r.status == Status::Done).collect();
+    let has = |k: &str| done.iter().any(|r| r.results.contains_key(k));
+    if has("final.porosity") || done.is_empty() {
+        return "final.porosity".into();
+    }
+    let keys: Vec<String> = STAGE_FIELDS
+        .iter()
+        .map(|f| format!("final.{f}"))
+        .filter(|k| has(k))
+        .collect();
+    let varies = |k: &String| {
+        let v: Vec<f64> = done
+            .iter()
+            .filter_map(|r| r.results.get(k).copied())
+            .collect();
+        v.iter().any(|x| *x != v[0])
+    };
+    keys.iter()
+        .find(|k| varies(k))
+        .or(keys.first())
+        .cloned()
+        .unwrap_or_else(|| "final.porosity".into())
+}
+
 /// Draw sweep.png from the manifest: `plot.x` against `plot.y` (default: the first numeric
-/// axis against `final.porosity`). None when there is nothing to draw (no finished run has
+/// axis against [`default_y`]). None when there is nothing to draw (no finished run has
 /// both numbers); a stale plot is then removed.
 pub fn plot_manifest(m: &Manifest, path: &Path) -> Result<Option<PathBuf>> {
     let (x, y) = match &m.plot {
@@ -165,7 +225,7 @@ pub fn plot_manifest(m: &Manifest, path: &Path) -> Result<Option<PathBuf>> {
             .iter()
             .find(|a| a.values.iter().all(|v| v.is_number()))
         {
-            Some(a) => (a.key.clone(), "final.porosity".to_string()),
+            Some(a) => (a.key.clone(), default_y(m)),
             None => return Ok(None),
         },
     };
@@ -249,14 +309,7 @@ fn draw(
 
     // Grid and ticks.
     let xt: Vec<f64> = if log_x {
-        let t: Vec<f64> = ((x0.ceil() as i64)..=(x1.floor() as i64))
-            .map(|k| k as f64)
-            .collect();
-        if t.len() >= 2 {
-            t
-        } else {
-            ticks(x0, x1, 6)
-        }
+        log_ticks(x0, x1)
     } else {
         ticks(x0, x1, 6)
     };
@@ -308,7 +361,12 @@ fn draw(
 
     // Labels: title with the y quantity, x axis name under the axis, legend at the top right.
     let title = format!("{y} against {x}{}", if log_x { " (log)" } else { "" });
-    text(&root, left, 16, &title, 2, &black);
+    let scale = if text_width(&title, 2) <= W as i32 - left - 10 {
+        2
+    } else {
+        1
+    };
+    text(&root, left, 16, &title, scale, &black);
     text(
         &root,
         (left + right) / 2 - text_width(x, 2) / 2,
