@@ -90,6 +90,26 @@ fn report(m: &Manifest, out: &Path, png: Option<PathBuf>) {
     }
 }
 
+/// The sweep file, read, with the plot choice of the command line applied.
+fn load(a: &SweepArgs) -> Result<(PathBuf, Sweep)> {
+    let file = a
+        .sweep
+        .clone()
+        .ok_or_else(|| anyhow!("give a sweep file (grit sweep SWEEP.toml)"))?;
+    let mut sweep = Sweep::load(&file)?;
+    let axes: Vec<String> = sweep.axes.iter().map(|x| x.key.clone()).collect();
+    apply_plot_args(a, &axes, &mut sweep.plot)?;
+    Ok((file, sweep))
+}
+
+fn out_dir(a: &SweepArgs, sweep: &Sweep) -> Result<PathBuf> {
+    absolute(
+        &a.out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("sweeps").join(&sweep.name)),
+    )
+}
+
 pub fn main(a: SweepArgs) -> Result<()> {
     if a.jobs == Some(0) {
         bail!("--jobs 0: must be >= 1");
@@ -113,13 +133,11 @@ pub fn main(a: SweepArgs) -> Result<()> {
         report(&m, &out, png);
         return Ok(());
     }
-    let file = a
-        .sweep
-        .as_ref()
-        .ok_or_else(|| anyhow!("give a sweep file (grit sweep SWEEP.toml)"))?;
-    let mut sweep = Sweep::load(file)?;
-    let axes: Vec<String> = sweep.axes.iter().map(|x| x.key.clone()).collect();
-    apply_plot_args(&a, &axes, &mut sweep.plot)?;
+    let ranks = grit::sweep::launcher_size();
+    if ranks > 1 && !a.slurm && !a.dry_run {
+        return mpi_main(&a, ranks);
+    }
+    let (file, sweep) = load(&a)?;
 
     if a.dry_run {
         println!(
@@ -139,17 +157,8 @@ pub fn main(a: SweepArgs) -> Result<()> {
         }
         return Ok(());
     }
-    let out = absolute(
-        &a.out
-            .clone()
-            .unwrap_or_else(|| PathBuf::from("sweeps").join(&sweep.name)),
-    )?;
+    let out = out_dir(&a, &sweep)?;
     let exe = std::env::current_exe().context("When finding the grit executable")?;
-
-    let ranks = grit::sweep::launcher_size();
-    if ranks > 1 && !a.slurm {
-        return mpi_main(&a, &sweep, &out, exe, ranks);
-    }
 
     if a.slurm {
         let mut m = open_manifest(&sweep, &out, a.resume)?;
@@ -213,14 +222,14 @@ pub fn main(a: SweepArgs) -> Result<()> {
 }
 
 #[cfg(not(feature = "mpi"))]
-fn mpi_main(_a: &SweepArgs, _s: &Sweep, _out: &Path, _exe: PathBuf, ranks: usize) -> Result<()> {
+fn mpi_main(_a: &SweepArgs, ranks: usize) -> Result<()> {
     bail!(
         "started by an MPI launcher with {ranks} ranks, but this grit was built without MPI: every rank would run the whole sweep. Build with `cargo build --release --features mpi` (needs libopenmpi-dev), or run `grit sweep` without mpirun"
     )
 }
 
 #[cfg(feature = "mpi")]
-fn mpi_main(a: &SweepArgs, sweep: &Sweep, out: &Path, exe: PathBuf, _ranks: usize) -> Result<()> {
+fn mpi_main(a: &SweepArgs, _ranks: usize) -> Result<()> {
     use grit::sweep::mpi::{local_ranks, worker, WorkerRanks};
     use mpi::traits::*;
     let universe = mpi::initialize().ok_or_else(|| anyhow!("MPI was initialised twice"))?;
@@ -231,27 +240,36 @@ fn mpi_main(a: &SweepArgs, sweep: &Sweep, out: &Path, exe: PathBuf, _ranks: usiz
         .threads
         .unwrap_or((cores() / (jobs * local_ranks())).max(1));
     install_signal_handlers();
+    let exe = std::env::current_exe().context("When finding the grit executable")?;
     let pool = LocalPool::new(exe, jobs, Some(rank));
     if rank != 0 {
+        // A worker needs neither the sweep file nor the sweep directory: rank 0 sends each
+        // run's case and directory, and the worker sends the outcome back.
         worker(&world, pool);
         return Ok(());
     }
     let mut pool = pool;
+    // Rank 0 reads the sweep; if that fails, it lets the workers go before failing.
+    let setup = || -> Result<_> {
+        let (file, sweep) = load(a)?;
+        let out = out_dir(a, &sweep)?;
+        let manifest = open_manifest(&sweep, &out, a.resume)?;
+        Ok((file, sweep, out, manifest))
+    };
+    let (_file, sweep, out, manifest) = match setup() {
+        Ok(x) => x,
+        Err(e) => {
+            WorkerRanks::new(&world).shutdown();
+            return Err(e);
+        }
+    };
+    let (sweep, out) = (&sweep, out.as_path());
     let opts = SweepOptions {
         out: out.to_path_buf(),
         resume: a.resume,
         threads,
         timeout_s: a.run_timeout,
         quiet: a.quiet,
-    };
-    let manifest = match open_manifest(sweep, out, a.resume) {
-        Ok(m) => m,
-        Err(e) => {
-            // Let the workers go before failing.
-            let mut w = WorkerRanks::new(&world);
-            w.shutdown();
-            return Err(e.into());
-        }
     };
     if !a.quiet {
         eprintln!(
