@@ -12,4 +12,5 @@ pub mod liggghts;
 pub mod mesh;
 pub mod post;
 pub mod run;
+pub mod sweep;
 pub mod validate;

@@ -23,6 +23,8 @@ enum Command {
     Bench(cli::bench::BenchArgs),
     /// Export a case for another program (LIGGGHTS: a standalone input deck).
     Export(cli::export::ExportArgs),
+    /// Parameter sweep: each run its own process, K at a time, MPI ranks or a Slurm array.
+    Sweep(cli::sweep::SweepArgs),
 }
 
 fn main() {
@@ -33,6 +35,7 @@ fn main() {
         Command::Validate(a) => cli::validate::main(a),
         Command::Bench(a) => cli::bench::main(a),
         Command::Export(a) => cli::export::main(a),
+        Command::Sweep(a) => cli::sweep::main(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -4,4 +4,5 @@ pub mod bench;
 pub mod cases;
 pub mod export;
 pub mod run;
+pub mod sweep;
 pub mod validate;
