@@ -6,7 +6,6 @@
 //! headers (-DNoRepository). The library's path is handed to the crate as
 //! GRIT_OPENFOAM_PLUGIN_BUILT; at run time GRIT_OPENFOAM_PLUGIN overrides it.
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 const VERSION: &str = "1912.200626-1";
 const APT: &str = "apt-get install -y openfoam=1912.200626-1+b1 libopenfoam=1912.200626-1+b1 bzip2";

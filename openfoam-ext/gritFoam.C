@@ -64,6 +64,8 @@ struct GritOf
     label nNonOrth = 1;
     scalar pRef = 0;
     vector g = Zero;
+    // Reference point of the hydrostatic split: gh = g.(x - hRefPoint).
+    vector hRefPoint = Zero;
     // One-phase properties.
     scalar rho0 = 1000;
     scalar nu0 = 1e-6;
@@ -399,6 +401,7 @@ GritOf* grit_of_create(const char* case_dir, char* err, int err_len)
         s.twoPhase = gritDict.get<bool>("twoPhase");
         s.pRef = gritDict.get<scalar>("pRef");
         s.ddtCorr = gritDict.get<bool>("ddtCorr");
+        s.hRefPoint = gritDict.get<vector>("hRefPoint");
 
         const dictionary& piso = mesh.solutionDict().subDict("PISO");
         s.nCorr = piso.get<label>("nCorrectors");
@@ -460,11 +463,12 @@ GritOf* grit_of_create(const char* case_dir, char* err, int err_len)
         ));
         setBoundaryFlux(s);
 
-        s.gh.reset(new volScalarField("gh", dimensionedVector("g", dimAcceleration, s.g) & mesh.C()));
-        s.ghf.reset
-        (
-            new surfaceScalarField("ghf", dimensionedVector("g", dimAcceleration, s.g) & mesh.Cf())
-        );
+        {
+            const dimensionedVector g("g", dimAcceleration, s.g);
+            const dimensionedVector x0("hRefPoint", dimLength, s.hRefPoint);
+            s.gh.reset(new volScalarField("gh", g & (mesh.C() - x0)));
+            s.ghf.reset(new surfaceScalarField("ghf", g & (mesh.Cf() - x0)));
+        }
 
         if (s.twoPhase)
         {
@@ -656,7 +660,7 @@ int grit_of_pre_solve
         }
         else
         {
-            *s.rhoPhi = s.rho0*(*s.phi);
+            *s.rhoPhi = dimensionedScalar("rho", dimDensity, s.rho0)*(*s.phi);
         }
         *s.epsRho == (*s.eps)*(*s.rho);
         s.first = false;

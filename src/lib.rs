@@ -8,6 +8,8 @@ pub mod dem;
 pub mod error;
 pub mod fluid;
 pub mod mesh;
+#[cfg(feature = "openfoam")]
+pub mod openfoam;
 pub mod post;
 pub mod run;
 pub mod validate;

@@ -5,6 +5,8 @@ pub mod backend;
 pub mod matrix;
 pub mod piso;
 pub mod validate;
+pub mod vof;
+pub mod vof_setup;
 
 pub use backend::{CouplingFields, FluidBackend, StepReport};
 pub use matrix::{SolveStats, SolverControls};

@@ -1,0 +1,1490 @@
+//! Native two-phase model-A fluid: VOF with void fraction (thesis Eqs. 3.40-3.45), the same
+//! algorithm as the OpenFOAM plugin's two-phase path (openfoam-ext/gritFoam.C), term by term,
+//! so that both backends agree on one mesh to solver tolerance.
+//!
+//! ```text
+//! alpha: (ε α₁ - ε⁰ α₁⁰)/Δt V + Σ_f αφ_f = Sp α₁ V            (MULES, explicit, bounded)
+//!        αφ = φ α₁,f(vanLeer) + φ_r α₁,f α₂,f,  φ_r = C_α |φ|/|S| n̂_f·S   (Eqs. 3.43-3.45)
+//!        Sp = (ε - ε⁰)/Δt + Σφ/V (the flux's continuity defect; 0 for a static bed)
+//! ρ = α₁ρ₁ + α₂ρ₂,  μ = α₁μ₁ + α₂μ₂                             (Eqs. 3.41-3.42)
+//! UEqn:  ddt(ερ, U) + div(ρφ, U) - laplacian(εμ, U) - div(εμ dev2(∇Uᵀ)) + Sp(K_sl, U)
+//!            == K_sl U_s + f_explicit  [+ ε reconstruct((-gh_f snGrad ρ - snGrad p_rgh)|S|)]
+//! rAU = V/A, HbyA = H/A (fixed-velocity patches: HbyA_b = U_b), D_p = interp(ε² rAU)
+//! φHbyA = interp(ε) (HbyA_f·S + interp(ρ rAU) ddtCorr) + φ_g,  φ_g = -D_p gh_f snGrad(ρ) |S|
+//! pEqn:  laplacian(D_p, p_rgh) == div(φHbyA) + ddt(ε)
+//! φ = φHbyA - pEqn.flux();  U = HbyA + rAU ε reconstruct((φ_g - pEqn.flux())/D_p)
+//! ```
+//!
+//! φ is the superficial volumetric flux, U the interstitial velocity, p = p_rgh + ρ g·(x - x₀)
+//! + p_ref with x₀ the outlet centroid ([`FluidSetup::h_ref_point`]). With ε = 1 this is
+//! interFoam's algorithm (explicit MULES, one alpha corrector, no surface tension).
+//! Each phase's volume Σ ε α V changes only through boundary fluxes (to round-off when ε is
+//! static in time) and MULES keeps 0 ≤ α ≤ 1.
+//!
+//! A one-phase [`NativeVof`] is the native one-phase PISO ([`NativeFluid`]): no alpha.
+use super::backend::{CouplingFields, FluidBackend, StepReport};
+use super::matrix::{bicgstab, pcg, LduAddr, LduMatrix, SolveStats};
+use super::piso::{Convection, FluidBc, NativeFluid, PisoControls};
+use super::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
+use crate::dem::Vec3;
+use crate::error::{GritError, Result};
+use crate::mesh::vec3::*;
+use crate::mesh::PolyMesh;
+
+const SMALL: f64 = 1e-15;
+const ROOTVSMALL: f64 = 1e-150;
+
+/// Boundary face kinds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum BKind {
+    Inlet,
+    Wall,
+    Outlet,
+    Empty,
+}
+
+impl BKind {
+    /// Velocity fixed on this face (inlet, wall).
+    fn fixes_u(self) -> bool {
+        matches!(self, BKind::Inlet | BKind::Wall)
+    }
+}
+
+type Tensor = [Vec3; 3];
+
+fn det3(m: &Tensor) -> f64 {
+    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+}
+
+/// OpenFOAM's inv(tensor): cofactor transpose over the determinant.
+fn inv3(m: &Tensor) -> Tensor {
+    let d = det3(m);
+    let c = |a: usize, b: usize, cc: usize, dd: usize| m[a][b] * m[cc][dd] - m[a][dd] * m[cc][b];
+    [
+        [c(1, 1, 2, 2) / d, -c(0, 1, 2, 2) / d, c(0, 1, 1, 2) / d],
+        [-c(1, 0, 2, 2) / d, c(0, 0, 2, 2) / d, -c(0, 0, 1, 2) / d],
+        [c(1, 0, 2, 1) / d, -c(0, 0, 2, 1) / d, c(0, 0, 1, 1) / d],
+    ]
+}
+
+/// Boundary values of p_rgh: fixed on outlets, p_c + gradient/δ on fixedGradient faces.
+fn p_boundary(m: &PolyMesh, bk: &[BKind], p_out: &[f64], p_grad_b: &[f64], p: &[f64], pb: &mut [f64]) {
+    let nif = m.n_internal_faces();
+    for b in 0..pb.len() {
+        let f = nif + b;
+        pb[b] = match bk[b] {
+            BKind::Outlet => p_out[b],
+            BKind::Inlet | BKind::Wall => p[m.owner[f]] + p_grad_b[b] / m.delta_coeffs[f],
+            BKind::Empty => 0.0,
+        };
+    }
+}
+
+/// Momentum matrix for the three velocity components (shared off-diagonals).
+struct MomentumEqn {
+    m: LduMatrix,
+    source: Vec<Vec3>,
+    int_coeffs: Vec<Vec3>,
+    bnd_coeffs: Vec<Vec3>,
+}
+
+/// The native two-phase solver.
+pub struct VofSolver {
+    mesh: PolyMesh,
+    phases: Phases,
+    tp: TwoPhaseProps,
+    ctl: PisoControls,
+    bk: Vec<BKind>,
+    u_in: Vec<Vec3>,
+    p_out: Vec<f64>,
+    p_ref: f64,
+    gh: Vec<f64>,
+    ghf: Vec<f64>,
+    delta_n: f64,
+    time: f64,
+    step: u64,
+    first: bool,
+    u: Vec<Vec3>,
+    u_b: Vec<Vec3>,
+    u_old: Vec<Vec3>,
+    u_b_old: Vec<Vec3>,
+    p_rgh: Vec<f64>,
+    p_rgh_b: Vec<f64>,
+    /// fixedGradient value of p_rgh on inlet/wall faces.
+    p_grad_b: Vec<f64>,
+    alpha: Vec<f64>,
+    alpha_b: Vec<f64>,
+    eps: Vec<f64>,
+    eps_old: Vec<f64>,
+    rho: Vec<f64>,
+    rho_b: Vec<f64>,
+    mu: Vec<f64>,
+    mu_b: Vec<f64>,
+    eps_rho: Vec<f64>,
+    eps_rho_old: Vec<f64>,
+    phi: Vec<f64>,
+    phi_old: Vec<f64>,
+    alpha_phi: Vec<f64>,
+    rho_phi: Vec<f64>,
+    nhatf: Vec<f64>,
+    ksl: Vec<f64>,
+    us: Vec<Vec3>,
+    f_explicit: Vec<Vec3>,
+    p_full: Vec<f64>,
+    grad_p: Vec<Vec3>,
+    div_tau: Vec<Vec3>,
+    ueqn: Option<MomentumEqn>,
+    report: StepReport,
+}
+
+impl VofSolver {
+    pub fn new(setup: &FluidSetup) -> Result<Self> {
+        setup.check()?;
+        let tp = match &setup.phases {
+            Phases::Two(t) => t.clone(),
+            Phases::One(_) => {
+                return Err(GritError::invalid("fluid.phases", "one", "VofSolver needs two phases"))
+            }
+        };
+        let mesh = setup.mesh.clone();
+        let nc = mesh.n_cells();
+        let nf = mesh.n_faces();
+        let nif = mesh.n_internal_faces();
+        let nb = mesh.n_boundary_faces();
+        let (p_ref, p_out_by_patch) = setup.outlet_p_rgh();
+        let mut bk = vec![BKind::Wall; nb];
+        let mut u_in = vec![ZERO; nb];
+        let mut p_out = vec![0.0; nb];
+        for (pi, p) in mesh.patches.iter().enumerate() {
+            for (k, f) in p.faces().enumerate() {
+                let b = f - nif;
+                bk[b] = if setup.is_empty_patch(pi) {
+                    BKind::Empty
+                } else {
+                    match &setup.bcs[pi] {
+                        FluidBc::Inlet(v) => {
+                            u_in[b] = v[k];
+                            BKind::Inlet
+                        }
+                        FluidBc::Wall => BKind::Wall,
+                        FluidBc::Outlet(_) => {
+                            p_out[b] = p_out_by_patch[pi].as_ref().expect("outlet values")[k];
+                            BKind::Outlet
+                        }
+                        FluidBc::Slip => {
+                            return Err(GritError::invalid(
+                                format!("fluid.boundary.{}", p.name),
+                                "slip",
+                                "the two-phase solver supports inlet, wall and outlet conditions (and empty patches)",
+                            ))
+                        }
+                    }
+                };
+            }
+        }
+        let x0 = setup.h_ref_point();
+        let g = setup.ctl.gravity;
+        let gh = (0..nc).map(|c| dot(g, sub(mesh.cell_centres[c], x0))).collect();
+        let ghf = (0..nf).map(|f| dot(g, sub(mesh.face_centres[f], x0))).collect();
+        let delta_n = 1e-8 / (mesh.cell_volumes.iter().sum::<f64>() / nc as f64).cbrt();
+        let alpha = setup.alpha0.clone().unwrap_or_else(|| vec![0.0; nc]);
+        let u = setup.u0.clone().unwrap_or_else(|| vec![ZERO; nc]);
+        let mut s = VofSolver {
+            mesh,
+            phases: setup.phases.clone(),
+            tp,
+            ctl: setup.ctl,
+            bk,
+            u_in,
+            p_out,
+            p_ref,
+            gh,
+            ghf,
+            delta_n,
+            time: 0.0,
+            step: 0,
+            first: true,
+            u,
+            u_b: vec![ZERO; nb],
+            u_old: vec![ZERO; nc],
+            u_b_old: vec![ZERO; nb],
+            p_rgh: vec![0.0; nc],
+            p_rgh_b: vec![0.0; nb],
+            p_grad_b: vec![0.0; nb],
+            alpha,
+            alpha_b: vec![0.0; nb],
+            eps: vec![1.0; nc],
+            eps_old: vec![1.0; nc],
+            rho: vec![0.0; nc],
+            rho_b: vec![0.0; nb],
+            mu: vec![0.0; nc],
+            mu_b: vec![0.0; nb],
+            eps_rho: vec![0.0; nc],
+            eps_rho_old: vec![0.0; nc],
+            phi: vec![0.0; nf],
+            phi_old: vec![0.0; nf],
+            alpha_phi: vec![0.0; nf],
+            rho_phi: vec![0.0; nf],
+            nhatf: vec![0.0; nf],
+            ksl: vec![0.0; nc],
+            us: vec![ZERO; nc],
+            f_explicit: vec![ZERO; nc],
+            p_full: vec![0.0; nc],
+            grad_p: vec![ZERO; nc],
+            div_tau: vec![ZERO; nc],
+            ueqn: None,
+            report: StepReport::default(),
+        };
+        s.correct_u_boundary();
+        s.correct_p_boundary();
+        s.correct_alpha_boundary();
+        s.update_mixture();
+        // φ = interp(ε) U_f·S (ε = 1 before the first step), boundary ε_b U_b·S.
+        s.phi = s.flux_of_u();
+        s.set_boundary_flux();
+        s.alpha_phi = s.alpha_flux_vanleer();
+        s.rho_phi = (0..nf)
+            .map(|f| s.interp_or_b(&s.rho, &s.rho_b, f) * s.phi[f])
+            .collect();
+        s.eps_rho = s.rho.clone();
+        s.update_outputs();
+        Ok(s)
+    }
+
+    fn nif(&self) -> usize {
+        self.mesh.n_internal_faces()
+    }
+
+    // ------------------------------------------------------------ boundary values
+    fn correct_u_boundary(&mut self) {
+        let nif = self.nif();
+        for b in 0..self.u_b.len() {
+            let c = self.mesh.owner[nif + b];
+            self.u_b[b] = match self.bk[b] {
+                BKind::Inlet => self.u_in[b],
+                BKind::Wall => ZERO,
+                BKind::Outlet => self.u[c],
+                BKind::Empty => ZERO,
+            };
+        }
+    }
+    fn correct_p_boundary(&mut self) {
+        p_boundary(&self.mesh, &self.bk, &self.p_out, &self.p_grad_b, &self.p_rgh, &mut self.p_rgh_b);
+    }
+    fn correct_alpha_boundary(&mut self) {
+        let nif = self.nif();
+        for b in 0..self.alpha_b.len() {
+            let c = self.mesh.owner[nif + b];
+            self.alpha_b[b] = match self.bk[b] {
+                BKind::Inlet => self.tp.inlet_alpha,
+                _ => self.alpha[c],
+            };
+        }
+    }
+    /// ρ, μ per cell and boundary face, and the interface normal flux n̂_f·S
+    /// (OpenFOAM's mixture.correct()).
+    fn update_mixture(&mut self) {
+        for c in 0..self.alpha.len() {
+            self.rho[c] = self.tp.rho(self.alpha[c]);
+            self.mu[c] = self.tp.mu(self.alpha[c]);
+        }
+        for b in 0..self.alpha_b.len() {
+            self.rho_b[b] = self.tp.rho(self.alpha_b[b]);
+            self.mu_b[b] = self.tp.mu(self.alpha_b[b]);
+        }
+        let ga = self.grad_scalar(&self.alpha, &self.alpha_b);
+        let m = &self.mesh;
+        for f in 0..m.n_internal_faces() {
+            let gf = self.interp_vec(&ga, f);
+            let n = scale(gf, 1.0 / (norm(gf) + self.delta_n));
+            self.nhatf[f] = dot(n, m.face_areas[f]);
+        }
+        // Boundary faces: unused (no compression on boundary faces).
+    }
+    /// Fixed-velocity patches: φ_b = ε_b U_b·S.
+    fn set_boundary_flux(&mut self) {
+        let nif = self.nif();
+        for b in 0..self.u_b.len() {
+            if self.bk[b].fixes_u() {
+                let f = nif + b;
+                let c = self.mesh.owner[f];
+                self.phi[f] = self.eps[c] * dot(self.u_b[b], self.mesh.face_areas[f]);
+            }
+        }
+    }
+    fn flux_of_u(&self) -> Vec<f64> {
+        let m = &self.mesh;
+        let nif = m.n_internal_faces();
+        (0..m.n_faces())
+            .map(|f| {
+                if f < nif {
+                    let w = m.weights[f];
+                    let ef = w * self.eps[m.owner[f]] + (1.0 - w) * self.eps[m.neighbour[f]];
+                    ef * dot(self.interp_vec(&self.u, f), m.face_areas[f])
+                } else if self.bk[f - nif] == BKind::Empty {
+                    0.0
+                } else {
+                    self.eps[m.owner[f]] * dot(self.u_b[f - nif], m.face_areas[f])
+                }
+            })
+            .collect()
+    }
+
+    // ------------------------------------------------------------ fvc operators
+    #[inline]
+    fn interp(&self, v: &[f64], f: usize) -> f64 {
+        let w = self.mesh.weights[f];
+        w * v[self.mesh.owner[f]] + (1.0 - w) * v[self.mesh.neighbour[f]]
+    }
+    #[inline]
+    fn interp_vec(&self, v: &[Vec3], f: usize) -> Vec3 {
+        let w = self.mesh.weights[f];
+        add(scale(v[self.mesh.owner[f]], w), scale(v[self.mesh.neighbour[f]], 1.0 - w))
+    }
+    /// Face value: linear interpolation inside, the boundary value on boundary faces.
+    #[inline]
+    fn interp_or_b(&self, v: &[f64], vb: &[f64], f: usize) -> f64 {
+        let nif = self.nif();
+        if f < nif {
+            self.interp(v, f)
+        } else {
+            vb[f - nif]
+        }
+    }
+    fn live(&self, b: usize) -> bool {
+        self.bk[b] != BKind::Empty
+    }
+    /// Gauss linear gradient of a scalar with boundary values `vb` (empty faces skipped).
+    fn grad_scalar(&self, v: &[f64], vb: &[f64]) -> Vec<Vec3> {
+        let m = &self.mesh;
+        let nif = m.n_internal_faces();
+        let mut g = vec![ZERO; m.n_cells()];
+        for f in 0..nif {
+            let vf = self.interp(v, f);
+            axpy(&mut g[m.owner[f]], vf, m.face_areas[f]);
+            axpy(&mut g[m.neighbour[f]], -vf, m.face_areas[f]);
+        }
+        for b in 0..vb.len() {
+            if self.live(b) {
+                axpy(&mut g[m.owner[nif + b]], vb[b], m.face_areas[nif + b]);
+            }
+        }
+        for c in 0..m.n_cells() {
+            g[c] = scale(g[c], 1.0 / m.cell_volumes[c]);
+        }
+        g
+    }
+    /// Gauss linear gradient of a vector: g[c][i][j] = ∂U_j/∂x_i.
+    fn grad_vec(&self, u: &[Vec3], ub: &[Vec3]) -> Vec<Tensor> {
+        let m = &self.mesh;
+        let nif = m.n_internal_faces();
+        let mut g = vec![[ZERO; 3]; m.n_cells()];
+        let add_outer = |g: &mut Tensor, s: Vec3, v: Vec3, sign: f64| {
+            for i in 0..3 {
+                axpy(&mut g[i], sign * s[i], v);
+            }
+        };
+        for f in 0..nif {
+            let uf = self.interp_vec(u, f);
+            add_outer(&mut g[m.owner[f]], m.face_areas[f], uf, 1.0);
+            add_outer(&mut g[m.neighbour[f]], m.face_areas[f], uf, -1.0);
+        }
+        for b in 0..ub.len() {
+            if self.live(b) {
+                add_outer(&mut g[m.owner[nif + b]], m.face_areas[nif + b], ub[b], 1.0);
+            }
+        }
+        for c in 0..m.n_cells() {
+            let iv = 1.0 / m.cell_volumes[c];
+            for i in 0..3 {
+                g[c][i] = scale(g[c][i], iv);
+            }
+        }
+        g
+    }
+    /// Boundary values of grad(U) as OpenFOAM's gaussGrad corrects them:
+    /// G_b = G_c + n ⊗ (snGrad(U)_b - n·G_c).
+    fn grad_u_boundary(&self, g: &[Tensor]) -> Vec<Tensor> {
+        let m = &self.mesh;
+        let nif = m.n_internal_faces();
+        (0..self.u_b.len())
+            .map(|b| {
+                let f = nif + b;
+                let c = m.owner[f];
+                let n = scale(m.face_areas[f], 1.0 / m.mag_sf[f]);
+                let gc = g[c];
+                let sn = match self.bk[b] {
+                    BKind::Inlet | BKind::Wall => {
+                        scale(sub(self.u_b[b], self.u[c]), m.delta_coeffs[f])
+                    }
+                    _ => ZERO,
+                };
+                // n·G: component j = Σ_i n_i G_ij.
+                let ng = [
+                    n[0] * gc[0][0] + n[1] * gc[1][0] + n[2] * gc[2][0],
+                    n[0] * gc[0][1] + n[1] * gc[1][1] + n[2] * gc[2][1],
+                    n[0] * gc[0][2] + n[1] * gc[1][2] + n[2] * gc[2][2],
+                ];
+                let d = sub(sn, ng);
+                let mut gb = gc;
+                for i in 0..3 {
+                    axpy(&mut gb[i], n[i], d);
+                }
+                gb
+            })
+            .collect()
+    }
+    /// S·(k dev2(Gᵀ)) = k (Σ_i S_i G_ji - 2/3 tr(G) S_j), component j.
+    fn s_dot_dev2_gt(s: Vec3, g: &Tensor, k: f64) -> Vec3 {
+        let tr = g[0][0] + g[1][1] + g[2][2];
+        let mut out = ZERO;
+        for j in 0..3 {
+            let mut v = 0.0;
+            for i in 0..3 {
+                v += s[i] * g[j][i];
+            }
+            out[j] = k * (v - 2.0 / 3.0 * tr * s[j]);
+        }
+        out
+    }
+    /// Σ_f S_f · interp(k dev2(∇Uᵀ)) per cell (not divided by V); `k_c`, `k_b` the cell and
+    /// boundary coefficient (εμ or μ).
+    fn div_dev2_grad_ut(&self, g: &[Tensor], gb: &[Tensor], k_c: &[f64], k_b: &[f64]) -> Vec<Vec3> {
+        let m = &self.mesh;
+        let nif = m.n_internal_faces();
+        let mut d = vec![ZERO; m.n_cells()];
+        for f in 0..nif {
+            let (o, n) = (m.owner[f], m.neighbour[f]);
+            let w = m.weights[f];
+            let s = m.face_areas[f];
+            // interp of the tensor field X = k dev2(Gᵀ), linear: w X_o + (1-w) X_n.
+            let x = add(
+                Self::s_dot_dev2_gt(s, &g[o], w * k_c[o]),
+                Self::s_dot_dev2_gt(s, &g[n], (1.0 - w) * k_c[n]),
+            );
+            d[o] = add(d[o], x);
+            d[n] = sub(d[n], x);
+        }
+        for b in 0..gb.len() {
+            if self.live(b) {
+                let f = nif + b;
+                let c = m.owner[f];
+                d[c] = add(d[c], Self::s_dot_dev2_gt(m.face_areas[f], &gb[b], k_b[b]));
+            }
+        }
+        d
+    }
+    /// fvc::reconstruct of a face field (given on every face; empty faces ignored).
+    fn reconstruct(&self, ssf: &[f64]) -> Vec<Vec3> {
+        let m = &self.mesh;
+        let nc = m.n_cells();
+        let nif = m.n_internal_faces();
+        let mut t = vec![[ZERO; 3]; nc];
+        let mut v = vec![ZERO; nc];
+        let mut add_face = |c: usize, f: usize| {
+            let s = m.face_areas[f];
+            let ms = m.mag_sf[f];
+            for i in 0..3 {
+                for j in 0..3 {
+                    t[c][i][j] += s[i] * s[j] / ms;
+                }
+            }
+            axpy(&mut v[c], ssf[f] / ms, s);
+        };
+        for f in 0..nif {
+            add_face(m.owner[f], f);
+            add_face(m.neighbour[f], f);
+        }
+        for b in 0..m.n_boundary_faces() {
+            if self.live(b) {
+                add_face(m.owner[nif + b], nif + b);
+            }
+        }
+        // OpenFOAM's inv(tensorField): components missing in the first cell (2-D) are
+        // regularised with 1 and removed again.
+        let t0 = t[0];
+        let scale0: f64 = t0.iter().flat_map(|r| r.iter()).map(|x| x * x).sum();
+        let remove: [bool; 3] = [0, 1, 2].map(|i| t0[i][i] * t0[i][i] / scale0 < SMALL);
+        (0..nc)
+            .map(|c| {
+                let mut tc = t[c];
+                for i in 0..3 {
+                    if remove[i] {
+                        tc[i][i] += 1.0;
+                    }
+                }
+                let mut ti = inv3(&tc);
+                for i in 0..3 {
+                    if remove[i] {
+                        ti[i][i] -= 1.0;
+                    }
+                }
+                [dot(ti[0], v[c]), dot(ti[1], v[c]), dot(ti[2], v[c])]
+            })
+            .collect()
+    }
+    fn corrected(&self) -> bool {
+        self.ctl.n_non_orth > 0
+    }
+    /// snGrad of a cell field on internal faces (OpenFOAM `corrected` when the mesh needs it)
+    /// and on boundary faces from the boundary values (calculated / fixedValue patches).
+    fn sn_grad(&self, v: &[f64], vb: &[f64]) -> Vec<f64> {
+        let m = &self.mesh;
+        let nif = m.n_internal_faces();
+        let g = if self.corrected() {
+            Some(self.grad_scalar(v, vb))
+        } else {
+            None
+        };
+        (0..m.n_faces())
+            .map(|f| {
+                if f < nif {
+                    let mut s = m.delta_coeffs[f] * (v[m.neighbour[f]] - v[m.owner[f]]);
+                    if let Some(g) = &g {
+                        s += dot(m.non_orth_corr[f], self.interp_vec(g, f));
+                    }
+                    s
+                } else {
+                    let b = f - nif;
+                    if self.live(b) {
+                        m.delta_coeffs[f] * (vb[b] - v[m.owner[f]])
+                    } else {
+                        0.0
+                    }
+                }
+            })
+            .collect()
+    }
+    /// snGrad of p_rgh: fixedGradient faces give their gradient.
+    fn sn_grad_p(&self) -> Vec<f64> {
+        let mut s = self.sn_grad(&self.p_rgh, &self.p_rgh_b);
+        let nif = self.nif();
+        for b in 0..self.bk.len() {
+            if self.bk[b].fixes_u() {
+                s[nif + b] = self.p_grad_b[b];
+            }
+        }
+        s
+    }
+
+    // ------------------------------------------------------------ alpha (MULES)
+    /// OpenFOAM's Gauss vanLeer face value of α₁ times φ (boundary: φ_b α_b).
+    fn alpha_flux_vanleer(&self) -> Vec<f64> {
+        let m = &self.mesh;
+        let nif = m.n_internal_faces();
+        let ga = self.grad_scalar(&self.alpha, &self.alpha_b);
+        (0..m.n_faces())
+            .map(|f| {
+                if f < nif {
+                    let (o, n) = (m.owner[f], m.neighbour[f]);
+                    let phi = self.phi[f];
+                    let d = sub(m.cell_centres[n], m.cell_centres[o]);
+                    let (pp, pn) = (self.alpha[o], self.alpha[n]);
+                    let gradf = pn - pp;
+                    let gradcf = if phi > 0.0 { dot(d, ga[o]) } else { dot(d, ga[n]) };
+                    let sign = |x: f64| if x >= 0.0 { 1.0 } else { -1.0 };
+                    let r = if gradcf.abs() >= 1000.0 * gradf.abs() {
+                        2.0 * 1000.0 * sign(gradcf) * sign(gradf) - 1.0
+                    } else {
+                        2.0 * (gradcf / gradf) - 1.0
+                    };
+                    let lim = (r + r.abs()) / (1.0 + r.abs());
+                    let w = m.weights[f];
+                    let pos0 = if phi >= 0.0 { 1.0 } else { 0.0 };
+                    let wl = lim * w + (1.0 - lim) * pos0;
+                    phi * (wl * pp + (1.0 - wl) * pn)
+                } else if self.live(f - nif) {
+                    self.phi[f] * self.alpha_b[f - nif]
+                } else {
+                    0.0
+                }
+            })
+            .collect()
+    }
+
+    /// One explicit MULES step for α₁ with ε as the "density" (OpenFOAM's
+    /// MULES::explicitSolve(rho, psi, phi, phiPsi, Sp, Su = 0, psiMax = 1, psiMin = 0)).
+    fn solve_alpha(&mut self) {
+        let m = &self.mesh;
+        let nc = m.n_cells();
+        let nif = m.n_internal_faces();
+        let nf = m.n_faces();
+        let dt = self.ctl.dt;
+        let rdt = 1.0 / dt;
+        // Compression flux φ_r α₁,f α₂,f (linear), zero on boundary faces.
+        let mut phi_psi = self.alpha_flux_vanleer();
+        for f in 0..nif {
+            let phic = self.tp.c_alpha * (self.phi[f] / m.mag_sf[f]).abs();
+            let phir = phic * self.nhatf[f];
+            let a1 = self.interp(&self.alpha, f);
+            let a2f = {
+                let w = m.weights[f];
+                w * (1.0 - self.alpha[m.owner[f]]) + (1.0 - w) * (1.0 - self.alpha[m.neighbour[f]])
+            };
+            phi_psi[f] += phir * a2f * a1;
+        }
+        // Continuity defect Sp = ddt(ε) + div(φ).
+        let mut div_phi = vec![0.0; nc];
+        for f in 0..nf {
+            if f < nif {
+                div_phi[m.owner[f]] += self.phi[f];
+                div_phi[m.neighbour[f]] -= self.phi[f];
+            } else if self.live(f - nif) {
+                div_phi[m.owner[f]] += self.phi[f];
+            }
+        }
+        let sp: Vec<f64> = (0..nc)
+            .map(|c| (self.eps[c] - self.eps_old[c]) * rdt + div_phi[c] / m.cell_volumes[c])
+            .collect();
+        let psi0 = self.alpha.clone();
+        let psi = &self.alpha;
+        // ---- MULES::limit
+        let mut phi_bd = vec![0.0; nf];
+        for f in 0..nif {
+            let phi = self.phi[f];
+            phi_bd[f] = phi * if phi >= 0.0 { psi[m.owner[f]] } else { psi[m.neighbour[f]] };
+        }
+        for f in nif..nf {
+            phi_bd[f] = phi_psi[f];
+        }
+        let phi_corr: Vec<f64> = (0..nf).map(|f| phi_psi[f] - phi_bd[f]).collect();
+        let mut lambda = vec![1.0; nf];
+        // ---- MULES::limiter
+        let (psi_max, psi_min) = (1.0f64, 0.0f64);
+        let mut psi_maxn = vec![psi_min; nc];
+        let mut psi_minn = vec![psi_max; nc];
+        let mut sum_phi_bd = vec![0.0; nc];
+        let mut sum_phip = vec![0.0; nc];
+        let mut m_sum_phim = vec![0.0; nc];
+        for f in 0..nif {
+            let (o, n) = (m.owner[f], m.neighbour[f]);
+            psi_maxn[o] = psi_maxn[o].max(psi[n]);
+            psi_minn[o] = psi_minn[o].min(psi[n]);
+            psi_maxn[n] = psi_maxn[n].max(psi[o]);
+            psi_minn[n] = psi_minn[n].min(psi[o]);
+            sum_phi_bd[o] += phi_bd[f];
+            sum_phi_bd[n] -= phi_bd[f];
+            let pc = phi_corr[f];
+            if pc > 0.0 {
+                sum_phip[o] += pc;
+                m_sum_phim[n] += pc;
+            } else {
+                m_sum_phim[o] -= pc;
+                sum_phip[n] -= pc;
+            }
+        }
+        for b in 0..m.n_boundary_faces() {
+            if !self.live(b) {
+                continue;
+            }
+            let f = nif + b;
+            let c = m.owner[f];
+            if self.bk[b] == BKind::Inlet {
+                // fixesValue patch
+                psi_maxn[c] = psi_maxn[c].max(self.alpha_b[b]);
+                psi_minn[c] = psi_minn[c].min(self.alpha_b[b]);
+            }
+            sum_phi_bd[c] += phi_bd[f];
+            let pc = phi_corr[f];
+            if pc > 0.0 {
+                sum_phip[c] += pc;
+            } else {
+                m_sum_phim[c] -= pc;
+            }
+        }
+        for c in 0..nc {
+            psi_maxn[c] = psi_maxn[c].min(psi_max);
+            psi_minn[c] = psi_minn[c].max(psi_min);
+            let v = m.cell_volumes[c];
+            let a = self.eps[c] * rdt - sp[c];
+            let r0 = self.eps_old[c] * rdt * psi0[c];
+            let mx = v * (a * psi_maxn[c] - r0) + sum_phi_bd[c];
+            let mn = v * (-a * psi_minn[c] + r0) - sum_phi_bd[c];
+            psi_maxn[c] = mx;
+            psi_minn[c] = mn;
+        }
+        let mut suml_phip = vec![0.0; nc];
+        let mut m_suml_phim = vec![0.0; nc];
+        for _ in 0..self.tp.n_limiter_iter {
+            suml_phip.iter_mut().for_each(|x| *x = 0.0);
+            m_suml_phim.iter_mut().for_each(|x| *x = 0.0);
+            for f in 0..nif {
+                let (o, n) = (m.owner[f], m.neighbour[f]);
+                let lp = lambda[f] * phi_corr[f];
+                if lp > 0.0 {
+                    suml_phip[o] += lp;
+                    m_suml_phim[n] += lp;
+                } else {
+                    m_suml_phim[o] -= lp;
+                    suml_phip[n] -= lp;
+                }
+            }
+            for b in 0..m.n_boundary_faces() {
+                if !self.live(b) {
+                    continue;
+                }
+                let f = nif + b;
+                let c = m.owner[f];
+                let lp = lambda[f] * phi_corr[f];
+                if lp > 0.0 {
+                    suml_phip[c] += lp;
+                } else {
+                    m_suml_phim[c] -= lp;
+                }
+            }
+            for c in 0..nc {
+                suml_phip[c] = ((suml_phip[c] + psi_maxn[c]) / (m_sum_phim[c] + ROOTVSMALL))
+                    .min(1.0)
+                    .max(0.0);
+                m_suml_phim[c] = ((m_suml_phim[c] + psi_minn[c]) / (sum_phip[c] + ROOTVSMALL))
+                    .min(1.0)
+                    .max(0.0);
+            }
+            let lambdam = &suml_phip;
+            let lambdap = &m_suml_phim;
+            for f in 0..nif {
+                let (o, n) = (m.owner[f], m.neighbour[f]);
+                lambda[f] = if phi_corr[f] > 0.0 {
+                    lambda[f].min(lambdap[o].min(lambdam[n]))
+                } else {
+                    lambda[f].min(lambdam[o].min(lambdap[n]))
+                };
+            }
+        }
+        for f in 0..nf {
+            phi_psi[f] = phi_bd[f] + lambda[f] * phi_corr[f];
+        }
+        // ---- explicitSolve
+        let mut psi_if = vec![0.0; nc];
+        for f in 0..nf {
+            if f < nif {
+                psi_if[m.owner[f]] += phi_psi[f];
+                psi_if[m.neighbour[f]] -= phi_psi[f];
+            } else if self.live(f - nif) {
+                psi_if[m.owner[f]] += phi_psi[f];
+            }
+        }
+        for c in 0..nc {
+            let div = psi_if[c] / m.cell_volumes[c];
+            self.alpha[c] = (self.eps_old[c] * psi0[c] * rdt - div) / (self.eps[c] * rdt - sp[c]);
+        }
+        self.alpha_phi = phi_psi;
+        self.correct_alpha_boundary();
+        self.update_mixture();
+        let (r1, r2) = (self.tp.phase1.rho, self.tp.phase2.rho);
+        for f in 0..nf {
+            self.rho_phi[f] = self.alpha_phi[f] * (r1 - r2) + self.phi[f] * r2;
+        }
+    }
+
+    // ------------------------------------------------------------ momentum
+    fn assemble_momentum(&self) -> MomentumEqn {
+        let m = &self.mesh;
+        let nc = m.n_cells();
+        let nif = m.n_internal_faces();
+        let nb = m.n_boundary_faces();
+        let dt = self.ctl.dt;
+        let mut eq = MomentumEqn {
+            m: LduMatrix::new(nc, nif),
+            source: vec![ZERO; nc],
+            int_coeffs: vec![ZERO; nb],
+            bnd_coeffs: vec![ZERO; nb],
+        };
+        let eps_mu: Vec<f64> = (0..nc).map(|c| self.eps[c] * self.mu[c]).collect();
+        let eps_mu_b: Vec<f64> = (0..nb)
+            .map(|b| self.eps[m.owner[nif + b]] * self.mu_b[b])
+            .collect();
+        let grad_u = self.grad_vec(&self.u, &self.u_b);
+        let corrected = self.corrected();
+        for f in 0..nif {
+            let (o, n) = (m.owner[f], m.neighbour[f]);
+            let w = m.weights[f];
+            let phi = self.rho_phi[f];
+            let wc = match self.ctl.convection {
+                Convection::Linear => w,
+                Convection::Upwind => {
+                    if phi >= 0.0 {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                }
+            };
+            eq.m.diag[o] += phi * wc;
+            eq.m.upper[f] += phi * (1.0 - wc);
+            eq.m.lower[f] -= phi * wc;
+            eq.m.diag[n] -= phi * (1.0 - wc);
+            let gamma = w * eps_mu[o] + (1.0 - w) * eps_mu[n];
+            let c = gamma * m.mag_sf[f] * m.delta_coeffs[f];
+            eq.m.diag[o] += c;
+            eq.m.diag[n] += c;
+            eq.m.upper[f] -= c;
+            eq.m.lower[f] -= c;
+            if corrected {
+                let k = m.non_orth_corr[f];
+                let mut corr = ZERO;
+                for i in 0..3 {
+                    let gf = add(scale(grad_u[o][i], w), scale(grad_u[n][i], 1.0 - w));
+                    axpy(&mut corr, k[i], gf);
+                }
+                let corr = scale(corr, gamma * m.mag_sf[f]);
+                eq.source[o] = add(eq.source[o], corr);
+                eq.source[n] = sub(eq.source[n], corr);
+            }
+        }
+        for b in 0..nb {
+            let f = nif + b;
+            match self.bk[b] {
+                BKind::Empty => {}
+                BKind::Inlet | BKind::Wall => {
+                    let cb = eps_mu_b[b] * m.mag_sf[f] * m.delta_coeffs[f];
+                    let ub = self.u_b[b];
+                    eq.int_coeffs[b] = [cb; 3];
+                    eq.bnd_coeffs[b] = sub(scale(ub, cb), scale(ub, self.rho_phi[f]));
+                }
+                BKind::Outlet => {
+                    eq.int_coeffs[b] = [self.rho_phi[f]; 3];
+                }
+            }
+        }
+        // -div(εμ dev2(∇Uᵀ)) on the left: its integral goes to the source.
+        let gb = self.grad_u_boundary(&grad_u);
+        let d = self.div_dev2_grad_ut(&grad_u, &gb, &eps_mu, &eps_mu_b);
+        for c in 0..nc {
+            let v = m.cell_volumes[c];
+            eq.source[c] = add(eq.source[c], d[c]);
+            eq.m.diag[c] += self.eps_rho[c] * v / dt;
+            axpy(&mut eq.source[c], self.eps_rho_old[c] * v / dt, self.u_old[c]);
+            eq.m.diag[c] += self.ksl[c] * v;
+            axpy(&mut eq.source[c], self.ksl[c] * v, self.us[c]);
+            axpy(&mut eq.source[c], v, self.f_explicit[c]);
+        }
+        eq
+    }
+
+    fn component_diag(&self, eq: &MomentumEqn, i: usize) -> Vec<f64> {
+        let nif = self.nif();
+        let mut d = eq.m.diag.clone();
+        for b in 0..eq.int_coeffs.len() {
+            d[self.mesh.owner[nif + b]] += eq.int_coeffs[b][i];
+        }
+        d
+    }
+
+    fn a_and_h(&self, eq: &MomentumEqn) -> (Vec<f64>, Vec<Vec3>) {
+        let m = &self.mesh;
+        let nc = m.n_cells();
+        let nif = m.n_internal_faces();
+        let diags: Vec<Vec<f64>> = (0..3).map(|i| self.component_diag(eq, i)).collect();
+        let a: Vec<f64> = (0..nc)
+            .map(|c| (diags[0][c] + diags[1][c] + diags[2][c]) / 3.0)
+            .collect();
+        let mut h = eq.source.clone();
+        for b in 0..eq.bnd_coeffs.len() {
+            let c = m.owner[nif + b];
+            h[c] = add(h[c], eq.bnd_coeffs[b]);
+        }
+        for f in 0..nif {
+            let (o, n) = (m.owner[f], m.neighbour[f]);
+            axpy(&mut h[o], -eq.m.upper[f], self.u[n]);
+            axpy(&mut h[n], -eq.m.lower[f], self.u[o]);
+        }
+        for c in 0..nc {
+            for i in 0..3 {
+                h[c][i] -= (diags[i][c] - a[c]) * self.u[c][i];
+            }
+        }
+        (a, h)
+    }
+
+    /// (-gh_f snGrad ρ - snGrad p_rgh) |S| on every face.
+    fn gravity_pressure_face(&self) -> Vec<f64> {
+        let m = &self.mesh;
+        let sr = self.sn_grad(&self.rho, &self.rho_b);
+        let sp = self.sn_grad_p();
+        (0..m.n_faces())
+            .map(|f| (-self.ghf[f] * sr[f] - sp[f]) * m.mag_sf[f])
+            .collect()
+    }
+
+    fn check_finite(&self, what: &str) -> Result<()> {
+        let bad_u = self
+            .u
+            .iter()
+            .position(|u| !(u[0].is_finite() && u[1].is_finite() && u[2].is_finite()));
+        let bad_p = self.p_rgh.iter().position(|p| !p.is_finite());
+        let bad_a = self.alpha.iter().position(|a| !a.is_finite());
+        if let Some(c) = bad_u.or(bad_p).or(bad_a) {
+            return Err(GritError::Unstable {
+                stage: "fluid (native VOF)".into(),
+                step: self.step,
+                sign: format!("non-finite velocity, pressure or alpha in cell {c} after {what}"),
+                cause: "CFD time step too large (alpha Courant number > 1?), or inconsistent coupling fields"
+                    .into(),
+                fix: "reduce fluid dt or check eps/ksl from the coupling".into(),
+            });
+        }
+        Ok(())
+    }
+
+    fn update_outputs(&mut self) {
+        let m = &self.mesh;
+        let nc = m.n_cells();
+        let nif = m.n_internal_faces();
+        let nb = m.n_boundary_faces();
+        self.p_full = (0..nc)
+            .map(|c| self.p_rgh[c] + self.rho[c] * self.gh[c] + self.p_ref)
+            .collect();
+        let p_b: Vec<f64> = (0..nb)
+            .map(|b| self.p_rgh_b[b] + self.rho_b[b] * self.ghf[nif + b] + self.p_ref)
+            .collect();
+        self.grad_p = self.grad_scalar(&self.p_full, &p_b);
+        // ∇·τ = laplacian(μ, U) + div(μ dev2(∇Uᵀ)).
+        let g = self.grad_vec(&self.u, &self.u_b);
+        let gb = self.grad_u_boundary(&g);
+        let mut d = self.div_dev2_grad_ut(&g, &gb, &self.mu, &self.mu_b);
+        let corrected = self.corrected();
+        for f in 0..nif {
+            let (o, n) = (m.owner[f], m.neighbour[f]);
+            let w = m.weights[f];
+            let gamma = w * self.mu[o] + (1.0 - w) * self.mu[n];
+            let mut flux = scale(sub(self.u[n], self.u[o]), m.delta_coeffs[f]);
+            if corrected {
+                let k = m.non_orth_corr[f];
+                for i in 0..3 {
+                    let gf = add(scale(g[o][i], w), scale(g[n][i], 1.0 - w));
+                    axpy(&mut flux, k[i], gf);
+                }
+            }
+            let flux = scale(flux, gamma * m.mag_sf[f]);
+            d[o] = add(d[o], flux);
+            d[n] = sub(d[n], flux);
+        }
+        for b in 0..nb {
+            if self.bk[b].fixes_u() {
+                let f = nif + b;
+                let c = m.owner[f];
+                let flux = scale(
+                    sub(self.u_b[b], self.u[c]),
+                    self.mu_b[b] * m.delta_coeffs[f] * m.mag_sf[f],
+                );
+                d[c] = add(d[c], flux);
+            }
+        }
+        for c in 0..nc {
+            d[c] = scale(d[c], 1.0 / m.cell_volumes[c]);
+        }
+        self.div_tau = d;
+    }
+
+    pub fn alpha(&self) -> &[f64] {
+        &self.alpha
+    }
+    pub fn phi(&self) -> &[f64] {
+        &self.phi
+    }
+    pub fn alpha_phi(&self) -> &[f64] {
+        &self.alpha_phi
+    }
+    pub fn p_ref(&self) -> f64 {
+        self.p_ref
+    }
+    pub fn props(&self) -> &TwoPhaseProps {
+        &self.tp
+    }
+}
+
+impl FluidBackend for VofSolver {
+    fn mesh(&self) -> &PolyMesh {
+        &self.mesh
+    }
+    fn time(&self) -> f64 {
+        self.time
+    }
+    fn dt(&self) -> f64 {
+        self.ctl.dt
+    }
+    fn set_dt(&mut self, dt: f64) {
+        self.ctl.dt = dt;
+    }
+    fn rho(&self) -> f64 {
+        volume_mean(&self.mesh, &self.rho)
+    }
+    fn mu(&self) -> f64 {
+        volume_mean(&self.mesh, &self.mu)
+    }
+
+    fn pre_solve(&mut self, c: &CouplingFields) -> Result<()> {
+        let nc = self.mesh.n_cells();
+        c.check(nc)?;
+        self.time += self.ctl.dt;
+        self.step += 1;
+        self.report = StepReport {
+            time: self.time,
+            step: self.step,
+            dt: self.ctl.dt,
+            ..Default::default()
+        };
+        self.eps_old.copy_from_slice(&self.eps);
+        self.eps.copy_from_slice(&c.eps);
+        if self.first {
+            self.eps_old.copy_from_slice(&c.eps);
+        }
+        self.ksl.copy_from_slice(&c.ksl);
+        self.f_explicit.copy_from_slice(&c.f_explicit);
+        self.us.copy_from_slice(&c.u_p_avg);
+        self.u_old.copy_from_slice(&self.u);
+        self.u_b_old.copy_from_slice(&self.u_b);
+        self.phi_old.copy_from_slice(&self.phi);
+        self.set_boundary_flux();
+        if self.first {
+            self.eps_rho_old = (0..nc).map(|i| self.eps[i] * self.rho[i]).collect();
+        } else {
+            self.eps_rho_old.copy_from_slice(&self.eps_rho);
+        }
+        self.solve_alpha();
+        self.eps_rho = (0..nc).map(|i| self.eps[i] * self.rho[i]).collect();
+        self.first = false;
+        self.check_finite("the alpha equation")
+    }
+
+    fn momentum_predictor(&mut self) -> Result<()> {
+        let eq = self.assemble_momentum();
+        if self.ctl.momentum_predictor {
+            let m = &self.mesh;
+            let rhs = self.reconstruct(&self.gravity_pressure_face());
+            let addr = LduAddr {
+                l: &m.owner[..m.n_internal_faces()],
+                u: &m.neighbour,
+            };
+            let nif = m.n_internal_faces();
+            let mut worst = SolveStats::default();
+            let mut unew = self.u.clone();
+            for i in 0..3 {
+                let mut mat = eq.m.clone();
+                mat.diag = self.component_diag(&eq, i);
+                let mut b: Vec<f64> = (0..m.n_cells())
+                    .map(|c| eq.source[c][i] + self.eps[c] * rhs[c][i] * m.cell_volumes[c])
+                    .collect();
+                for bf in 0..eq.bnd_coeffs.len() {
+                    b[m.owner[nif + bf]] += eq.bnd_coeffs[bf][i];
+                }
+                let mut x: Vec<f64> = self.u.iter().map(|u| u[i]).collect();
+                let s = bicgstab(&mat, addr, &b, &mut x, &self.ctl.u_solver);
+                worst.initial_residual = worst.initial_residual.max(s.initial_residual);
+                worst.final_residual = worst.final_residual.max(s.final_residual);
+                worst.iterations = worst.iterations.max(s.iterations);
+                for c in 0..m.n_cells() {
+                    unew[c][i] = x[c];
+                }
+            }
+            self.u = unew;
+            self.correct_u_boundary();
+            self.report.u_solve = worst;
+            self.check_finite("the momentum predictor")?;
+        }
+        self.ueqn = Some(eq);
+        Ok(())
+    }
+
+    fn pressure_corrector(&mut self) -> Result<()> {
+        let eq = self.ueqn.take().ok_or_else(|| GritError::Backend {
+            backend: "native VOF".into(),
+            message: "pressure_corrector called before momentum_predictor".into(),
+        })?;
+        let nc = self.mesh.n_cells();
+        let nif = self.nif();
+        let nb = self.mesh.n_boundary_faces();
+        let nf = self.mesh.n_faces();
+        let dt = self.ctl.dt;
+        let mut first_solve = true;
+        for _corr in 0..self.ctl.n_correctors {
+            let (a, h) = self.a_and_h(&eq);
+            let m = &self.mesh;
+            let rau: Vec<f64> = (0..nc).map(|c| m.cell_volumes[c] / a[c]).collect();
+            let hbya: Vec<Vec3> = (0..nc).map(|c| scale(h[c], 1.0 / a[c])).collect();
+            // constrainHbyA: fixed-velocity patches carry U_b.
+            let hbya_b: Vec<Vec3> = (0..nb)
+                .map(|b| {
+                    if self.bk[b].fixes_u() {
+                        self.u_b[b]
+                    } else {
+                        hbya[m.owner[nif + b]]
+                    }
+                })
+                .collect();
+            let eps2rau: Vec<f64> = (0..nc).map(|c| self.eps[c] * self.eps[c] * rau[c]).collect();
+            let dp: Vec<f64> = (0..nf)
+                .map(|f| if f < nif { self.interp(&eps2rau, f) } else { eps2rau[m.owner[f]] })
+                .collect();
+            let epsf = |f: usize| -> f64 {
+                if f < nif {
+                    self.interp(&self.eps, f)
+                } else {
+                    self.eps[m.owner[f]]
+                }
+            };
+            let rho_rau: Vec<f64> = (0..nc).map(|c| self.rho[c] * rau[c]).collect();
+            let sr = self.sn_grad(&self.rho, &self.rho_b);
+            let mut phi_hbya = vec![0.0; nf];
+            let mut phig = vec![0.0; nf];
+            for f in 0..nf {
+                let b = f.checked_sub(nif);
+                if let Some(b) = b {
+                    if !self.live(b) {
+                        continue;
+                    }
+                }
+                let s = m.face_areas[f];
+                let hf = match b {
+                    None => self.interp_vec(&hbya, f),
+                    Some(b) => hbya_b[b],
+                };
+                let mut ph = epsf(f) * dot(hf, s);
+                if self.ctl.ddt_corr && b.map_or(true, |b| !self.bk[b].fixes_u()) {
+                    let (eu0, rr) = match b {
+                        None => {
+                            let w = m.weights[f];
+                            let (o, n) = (m.owner[f], m.neighbour[f]);
+                            (
+                                add(
+                                    scale(self.u_old[o], w * self.eps_old[o]),
+                                    scale(self.u_old[n], (1.0 - w) * self.eps_old[n]),
+                                ),
+                                self.interp(&rho_rau, f),
+                            )
+                        }
+                        Some(b) => {
+                            let c = m.owner[f];
+                            (
+                                scale(self.u_b_old[b], self.eps_old[c]),
+                                self.rho_b[b] * rau[c],
+                            )
+                        }
+                    };
+                    let dphi = self.phi_old[f] - dot(eu0, s);
+                    let coeff = 1.0 - (dphi.abs() / (self.phi_old[f].abs() + SMALL)).min(1.0);
+                    ph += epsf(f) * rr * coeff * dphi / dt;
+                }
+                phig[f] = -dp[f] * self.ghf[f] * sr[f] * m.mag_sf[f];
+                phi_hbya[f] = ph + phig[f];
+            }
+            // fixedGradient of p_rgh on flux-specified patches.
+            for b in 0..nb {
+                if self.bk[b].fixes_u() {
+                    let f = nif + b;
+                    let c = m.owner[f];
+                    let phib = self.eps[c] * dot(self.u_b[b], m.face_areas[f]);
+                    let k = dp[f] * m.mag_sf[f];
+                    self.p_grad_b[b] = if k > 0.0 { (phi_hbya[f] - phib) / k } else { 0.0 };
+                }
+            }
+            let m = &self.mesh;
+            let mut pm = LduMatrix::new(nc, nif);
+            for f in 0..nif {
+                let c = dp[f] * m.mag_sf[f] * m.delta_coeffs[f];
+                pm.diag[m.owner[f]] += c;
+                pm.diag[m.neighbour[f]] += c;
+                pm.upper[f] = -c;
+                pm.lower[f] = -c;
+            }
+            let mut src0 = vec![0.0; nc];
+            for c in 0..nc {
+                src0[c] = -m.cell_volumes[c] * (self.eps[c] - self.eps_old[c]) / dt;
+            }
+            for f in 0..nf {
+                if f < nif {
+                    src0[m.owner[f]] -= phi_hbya[f];
+                    src0[m.neighbour[f]] += phi_hbya[f];
+                } else {
+                    src0[m.owner[f]] -= phi_hbya[f];
+                }
+            }
+            for b in 0..nb {
+                let f = nif + b;
+                let c = m.owner[f];
+                match self.bk[b] {
+                    BKind::Outlet => {
+                        let cb = dp[f] * m.mag_sf[f] * m.delta_coeffs[f];
+                        pm.diag[c] += cb;
+                        src0[c] += cb * self.p_rgh_b[b];
+                    }
+                    BKind::Inlet | BKind::Wall => {
+                        src0[c] += dp[f] * m.mag_sf[f] * self.p_grad_b[b];
+                    }
+                    BKind::Empty => {}
+                }
+            }
+            let addr = LduAddr {
+                l: &m.owner[..nif],
+                u: &m.neighbour,
+            };
+            let corrected = self.corrected();
+            let mut corr_flux = vec![0.0; nif];
+            for _k in 0..=self.ctl.n_non_orth {
+                let mut src = src0.clone();
+                if corrected {
+                    let g = self.grad_scalar(&self.p_rgh, &self.p_rgh_b);
+                    let m = &self.mesh;
+                    for f in 0..nif {
+                        let cf = dp[f] * m.mag_sf[f] * dot(m.non_orth_corr[f], self.interp_vec(&g, f));
+                        corr_flux[f] = cf;
+                        src[m.owner[f]] += cf;
+                        src[m.neighbour[f]] -= cf;
+                    }
+                }
+                let m = &self.mesh;
+                let mut p = self.p_rgh.clone();
+                let s = pcg(&pm, addr, &src, &mut p, &self.ctl.p_solver, m.upper_triangular);
+                if first_solve {
+                    self.report.p_solve_first = s;
+                    first_solve = false;
+                }
+                self.report.p_solve_last = s;
+                self.report.p_iterations += s.iterations;
+                self.p_rgh = p;
+                p_boundary(m, &self.bk, &self.p_out, &self.p_grad_b, &self.p_rgh, &mut self.p_rgh_b);
+            }
+            // pEqn.flux() on every face; φ and U.
+            let m = &self.mesh;
+            let mut pflux = vec![0.0; nf];
+            for f in 0..nif {
+                let (o, n) = (m.owner[f], m.neighbour[f]);
+                pflux[f] = dp[f] * m.mag_sf[f] * m.delta_coeffs[f] * (self.p_rgh[n] - self.p_rgh[o])
+                    + corr_flux[f];
+            }
+            for b in 0..nb {
+                let f = nif + b;
+                let c = m.owner[f];
+                pflux[f] = match self.bk[b] {
+                    BKind::Outlet => {
+                        dp[f] * m.mag_sf[f] * m.delta_coeffs[f] * (self.p_rgh_b[b] - self.p_rgh[c])
+                    }
+                    BKind::Inlet | BKind::Wall => dp[f] * m.mag_sf[f] * self.p_grad_b[b],
+                    BKind::Empty => 0.0,
+                };
+            }
+            let mut corr_face = vec![0.0; nf];
+            for f in 0..nf {
+                self.phi[f] = phi_hbya[f] - pflux[f];
+                corr_face[f] = if dp[f] > 0.0 { (phig[f] - pflux[f]) / dp[f] } else { 0.0 };
+            }
+            let rec = self.reconstruct(&corr_face);
+            for c in 0..nc {
+                self.u[c] = add(hbya[c], scale(rec[c], rau[c] * self.eps[c]));
+            }
+            self.correct_u_boundary();
+            self.check_finite("the pressure corrector")?;
+        }
+        Ok(())
+    }
+
+    fn post_solve(&mut self) -> Result<StepReport> {
+        self.update_outputs();
+        let m = &self.mesh;
+        let dt = self.ctl.dt;
+        let nif = m.n_internal_faces();
+        let nc = m.n_cells();
+        let mut div = vec![0.0; nc];
+        let mut sum_mag = vec![0.0; nc];
+        for f in 0..m.n_faces() {
+            if f < nif {
+                div[m.owner[f]] += self.phi[f];
+                div[m.neighbour[f]] -= self.phi[f];
+                sum_mag[m.owner[f]] += self.phi[f].abs();
+                sum_mag[m.neighbour[f]] += self.phi[f].abs();
+            } else if self.live(f - nif) {
+                div[m.owner[f]] += self.phi[f];
+                sum_mag[m.owner[f]] += self.phi[f].abs();
+            }
+        }
+        let (mut cont, mut cof, mut cmax, mut csum) = (0.0f64, 0.0f64, 0.0f64, 0.0);
+        for c in 0..nc {
+            let v = m.cell_volumes[c];
+            cont = cont.max(((div[c] / v + (self.eps[c] - self.eps_old[c]) / dt) * dt).abs());
+            cof = cof.max(0.5 * sum_mag[c] / v * dt);
+            let co = norm(self.u[c]) * dt / m.cell_length(c);
+            cmax = cmax.max(co);
+            csum += co;
+        }
+        self.report.continuity_error = cont;
+        self.report.courant_flux_max = cof;
+        self.report.courant_max = cmax;
+        self.report.courant_mean = csum / nc as f64;
+        Ok(self.report)
+    }
+
+    fn u(&self) -> &[Vec3] {
+        &self.u
+    }
+    fn p(&self) -> &[f64] {
+        &self.p_full
+    }
+    fn grad_p(&self) -> &[Vec3] {
+        &self.grad_p
+    }
+    fn div_tau(&self) -> &[Vec3] {
+        &self.div_tau
+    }
+    fn last_report(&self) -> StepReport {
+        self.report
+    }
+}
+
+fn volume_mean(m: &PolyMesh, v: &[f64]) -> f64 {
+    let mut s = 0.0;
+    let mut w = 0.0;
+    for c in 0..m.n_cells() {
+        s += v[c] * m.cell_volumes[c];
+        w += m.cell_volumes[c];
+    }
+    s / w
+}
+
+/// The native fluid for one or two phases behind one type.
+pub enum NativeVof {
+    /// One phase: the native one-phase PISO (no alpha equation).
+    One {
+        fluid: Box<NativeFluid>,
+        phases: Phases,
+        rho: Vec<f64>,
+        mu: Vec<f64>,
+    },
+    Two(Box<VofSolver>),
+}
+
+impl NativeVof {
+    /// Build from a setup. One phase: patches of kind `empty` become slip walls, which is
+    /// the same thing on a mesh one cell thick.
+    pub fn new(setup: &FluidSetup) -> Result<Self> {
+        setup.check()?;
+        match &setup.phases {
+            Phases::Two(_) => Ok(NativeVof::Two(Box::new(VofSolver::new(setup)?))),
+            Phases::One(p) => {
+                let bcs = setup
+                    .bcs
+                    .iter()
+                    .enumerate()
+                    .map(|(i, b)| if setup.is_empty_patch(i) { FluidBc::Slip } else { b.clone() })
+                    .collect();
+                let mut f = NativeFluid::new(setup.mesh.clone(), *p, bcs, setup.ctl)?;
+                if let Some(u0) = &setup.u0 {
+                    f.set_u(u0);
+                }
+                let n = setup.mesh.n_cells();
+                Ok(NativeVof::One {
+                    fluid: Box::new(f),
+                    phases: setup.phases.clone(),
+                    rho: vec![p.rho; n],
+                    mu: vec![p.mu(); n],
+                })
+            }
+        }
+    }
+    fn inner(&self) -> &dyn FluidBackend {
+        match self {
+            NativeVof::One { fluid, .. } => fluid.as_ref(),
+            NativeVof::Two(s) => s.as_ref(),
+        }
+    }
+    fn inner_mut(&mut self) -> &mut dyn FluidBackend {
+        match self {
+            NativeVof::One { fluid, .. } => fluid.as_mut(),
+            NativeVof::Two(s) => s.as_mut(),
+        }
+    }
+}
+
+impl FluidBackend for NativeVof {
+    fn mesh(&self) -> &PolyMesh {
+        self.inner().mesh()
+    }
+    fn time(&self) -> f64 {
+        self.inner().time()
+    }
+    fn dt(&self) -> f64 {
+        self.inner().dt()
+    }
+    fn set_dt(&mut self, dt: f64) {
+        self.inner_mut().set_dt(dt)
+    }
+    fn rho(&self) -> f64 {
+        self.inner().rho()
+    }
+    fn mu(&self) -> f64 {
+        self.inner().mu()
+    }
+    fn pre_solve(&mut self, c: &CouplingFields) -> Result<()> {
+        self.inner_mut().pre_solve(c)
+    }
+    fn momentum_predictor(&mut self) -> Result<()> {
+        self.inner_mut().momentum_predictor()
+    }
+    fn pressure_corrector(&mut self) -> Result<()> {
+        self.inner_mut().pressure_corrector()
+    }
+    fn post_solve(&mut self) -> Result<StepReport> {
+        self.inner_mut().post_solve()
+    }
+    fn u(&self) -> &[Vec3] {
+        self.inner().u()
+    }
+    fn p(&self) -> &[f64] {
+        self.inner().p()
+    }
+    fn grad_p(&self) -> &[Vec3] {
+        self.inner().grad_p()
+    }
+    fn div_tau(&self) -> &[Vec3] {
+        self.inner().div_tau()
+    }
+    fn last_report(&self) -> StepReport {
+        self.inner().last_report()
+    }
+}
+
+impl VofBackend for NativeVof {
+    fn phases(&self) -> &Phases {
+        match self {
+            NativeVof::One { phases, .. } => phases,
+            NativeVof::Two(s) => &s.phases,
+        }
+    }
+    fn alpha(&self) -> Option<&[f64]> {
+        match self {
+            NativeVof::One { .. } => None,
+            NativeVof::Two(s) => Some(&s.alpha),
+        }
+    }
+    fn phi(&self) -> &[f64] {
+        match self {
+            NativeVof::One { fluid, .. } => fluid.phi(),
+            NativeVof::Two(s) => &s.phi,
+        }
+    }
+    fn alpha_phi(&self) -> Option<&[f64]> {
+        match self {
+            NativeVof::One { .. } => None,
+            NativeVof::Two(s) => Some(&s.alpha_phi),
+        }
+    }
+    fn rho_cells(&self) -> &[f64] {
+        match self {
+            NativeVof::One { rho, .. } => rho,
+            NativeVof::Two(s) => &s.rho,
+        }
+    }
+    fn mu_cells(&self) -> &[f64] {
+        match self {
+            NativeVof::One { mu, .. } => mu,
+            NativeVof::Two(s) => &s.mu,
+        }
+    }
+    fn eps(&self) -> &[f64] {
+        match self {
+            NativeVof::One { fluid, .. } => fluid.eps(),
+            NativeVof::Two(s) => &s.eps,
+        }
+    }
+}

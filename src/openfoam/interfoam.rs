@@ -1,0 +1,102 @@
+//! Running Debian's stock `interFoam` (package `openfoam`) on a [`FluidSetup`], the reference
+//! of the particle-free VOF validation: the same mesh, fields, schemes and solver settings
+//! as the plugin's case, in interFoam's own case format (PIMPLE dictionary,
+//! fixedFluxPressure, hRef).
+use super::case::{self, Flavour};
+use super::ffi;
+use crate::error::{GritError, Result};
+use crate::fluid::vof_setup::FluidSetup;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+/// Fields interFoam wrote at its last time.
+#[derive(Clone, Debug)]
+pub struct InterFoamResult {
+    pub case_dir: PathBuf,
+    pub time: f64,
+    pub steps: usize,
+    pub alpha: Vec<f64>,
+    /// 3 values per cell.
+    pub u: Vec<f64>,
+    pub p_rgh: Vec<f64>,
+    /// interFoam's p = p_rgh + ρ gh (no p_ref).
+    pub p: Vec<f64>,
+    pub wall_s: f64,
+}
+
+/// Path of Debian's interFoam, or why it is not there.
+pub fn interfoam_binary() -> std::result::Result<PathBuf, String> {
+    for d in std::env::var("PATH").unwrap_or_default().split(':').chain(["/usr/bin"]) {
+        let p = Path::new(d).join("interFoam");
+        if p.is_file() {
+            return Ok(p);
+        }
+    }
+    Err("interFoam not found (apt-get install openfoam)".into())
+}
+
+/// Run interFoam for `n_steps` fixed steps of `setup.ctl.dt` in `dir` (created).
+pub fn run_interfoam(setup: &FluidSetup, n_steps: usize, dir: &Path) -> Result<InterFoamResult> {
+    let bin = interfoam_binary().map_err(|m| GritError::Backend {
+        backend: "interFoam".into(),
+        message: m,
+    })?;
+    let alpha_name = case::alpha_name(setup).ok_or_else(|| {
+        GritError::invalid("fluid.phases", "one", "interFoam needs two phases")
+    })?;
+    let _ = std::fs::remove_dir_all(dir);
+    case::write_case(setup, dir, Flavour::InterFoam { n_steps })?;
+    let t0 = Instant::now();
+    let out = Command::new(&bin)
+        .arg("-case")
+        .arg(dir)
+        .envs(ffi::foam_env())
+        .output()
+        .map_err(|e| GritError::io(format!("When running {}", bin.display()), e))?;
+    let wall_s = t0.elapsed().as_secs_f64();
+    std::fs::write(dir.join("log.interFoam"), [&out.stdout[..], &out.stderr[..]].concat())
+        .map_err(|e| GritError::io("When writing log.interFoam", e))?;
+    if !out.status.success() {
+        let tail: String = String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .chain(String::from_utf8_lossy(&out.stderr).lines())
+            .collect::<Vec<_>>()
+            .iter()
+            .rev()
+            .take(30)
+            .rev()
+            .cloned()
+            .collect::<Vec<_>>()
+            .join("\n");
+        return Err(GritError::Backend {
+            backend: "interFoam".into(),
+            message: format!("failed ({}) in {}:\n{tail}", out.status, dir.display()),
+        });
+    }
+    // The last time directory.
+    let mut best: Option<(f64, PathBuf)> = None;
+    for e in std::fs::read_dir(dir).map_err(|e| GritError::io("When listing the case", e))? {
+        let e = e.map_err(|e| GritError::io("When listing the case", e))?;
+        if let Ok(t) = e.file_name().to_string_lossy().parse::<f64>() {
+            if t > 0.0 && best.as_ref().map_or(true, |(b, _)| t > *b) {
+                best = Some((t, e.path()));
+            }
+        }
+    }
+    let (time, tdir) = best.ok_or_else(|| GritError::Backend {
+        backend: "interFoam".into(),
+        message: format!("no time directory written in {}", dir.display()),
+    })?;
+    let n = setup.mesh.n_cells();
+    Ok(InterFoamResult {
+        case_dir: dir.to_path_buf(),
+        time,
+        steps: n_steps,
+        alpha: case::read_internal_field(&tdir.join(&alpha_name), n)?,
+        u: case::read_internal_field(&tdir.join("U"), n)?,
+        p_rgh: case::read_internal_field(&tdir.join("p_rgh"), n)?,
+        p: case::read_internal_field(&tdir.join("p"), n)?,
+        wall_s,
+    })
+}
