@@ -61,3 +61,67 @@ fn one_phase_plugin_matches_native_piso() {
     assert!(du <= 1e-6 * umax, "U differs by {du:e} (max {umax:e})");
     assert!(dp <= 1e-6 * pmax, "p differs by {dp:e} (max {pmax:e})");
 }
+
+#[test]
+fn dam_break_plugin_matches_native_vof() {
+    use grit::fluid::vof::NativeVof;
+    use grit::fluid::vof_cases::{dam_break, dam_break_front};
+    use grit::fluid::vof_setup::VofBackend;
+    let setup = dam_break(24, 1e-3).unwrap();
+    let n = setup.mesh.n_cells();
+    let mut nat = NativeVof::new(&setup).unwrap();
+    let mut of = OpenFoamFluid::new(&setup, None).unwrap();
+    let cf = CouplingFields::clear(n);
+    let t0 = std::time::Instant::now();
+    for _ in 0..20 {
+        nat.step(&cf).unwrap();
+    }
+    let tn = t0.elapsed().as_secs_f64();
+    let t0 = std::time::Instant::now();
+    for _ in 0..20 {
+        of.step(&cf).unwrap();
+    }
+    let to = t0.elapsed().as_secs_f64();
+    let an = nat.alpha().unwrap();
+    let ao = of.alpha().unwrap();
+    let da = an.iter().zip(ao).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let du = max_abs_diff3(nat.u(), of.u());
+    let umax = nat.u().iter().map(|u| (u[0] * u[0] + u[1] * u[1]).sqrt()).fold(0.0, f64::max);
+    let dp = nat.p().iter().zip(of.p()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    eprintln!(
+        "dam break 24x24, 20 steps: native {tn:.3} s, plugin {to:.3} s; d alpha {da:.3e}; dU {du:.3e} (max {umax:.3e}); dp {dp:.3e}; front {:.5} / {:.5}",
+        dam_break_front(&setup, an),
+        dam_break_front(&setup, ao)
+    );
+    assert!(da < 1e-6);
+}
+
+#[test]
+fn dam_break_against_stock_interfoam() {
+    use grit::fluid::vof::NativeVof;
+    use grit::fluid::vof_cases::{dam_break, dam_break_front};
+    use grit::fluid::vof_setup::VofBackend;
+    use grit::openfoam::interfoam::run_interfoam;
+    let n_steps = 100;
+    let setup = dam_break(24, 1e-3).unwrap();
+    let n = setup.mesh.n_cells();
+    let dir = tempfile::tempdir().unwrap();
+    let r = run_interfoam(&setup, n_steps, &dir.path().join("interFoam")).unwrap();
+    let mut of = OpenFoamFluid::new(&setup, None).unwrap();
+    let mut nat = NativeVof::new(&setup).unwrap();
+    let cf = CouplingFields::clear(n);
+    for _ in 0..n_steps {
+        of.step(&cf).unwrap();
+        nat.step(&cf).unwrap();
+    }
+    let ao = of.alpha().unwrap();
+    let an = nat.alpha().unwrap();
+    let d_of = ao.iter().zip(&r.alpha).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let d_nat = an.iter().zip(&r.alpha).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let fi = dam_break_front(&setup, &r.alpha);
+    let fo = dam_break_front(&setup, ao);
+    let fnat = dam_break_front(&setup, an);
+    let dprgh = of.p().iter().zip(&r.p).map(|(a, b)| (a - of.p_ref() - b).abs()).fold(0.0, f64::max);
+    eprintln!("t = {} ({} s wall interFoam): alpha max diff plugin {d_of:.3e} native {d_nat:.3e}; front interFoam {fi:.5} plugin {fo:.5} native {fnat:.5}; p diff {dprgh:.3e}", r.time, r.wall_s);
+    assert!(d_of < 1e-3);
+}

@@ -6,6 +6,7 @@ pub mod matrix;
 pub mod piso;
 pub mod validate;
 pub mod vof;
+pub mod vof_cases;
 pub mod vof_setup;
 
 pub use backend::{CouplingFields, FluidBackend, StepReport};

@@ -199,7 +199,8 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
          p_rghFinal\n    {{\n        $p_rgh;\n    }}\n    \
          U\n    {{\n        solver          PBiCGStab;\n        preconditioner  DILU;\n        \
          tolerance       {:e};\n        relTol          {:e};\n        maxIter         {};\n    }}\n    \
-         UFinal\n    {{\n        $U;\n    }}",
+         UFinal\n    {{\n        $U;\n    }}\n    \
+         \"pcorr.*\"\n    {{\n        $p_rgh;\n    }}",
         ps.tolerance, ps.rel_tol, ps.max_iter, us.tolerance, us.rel_tol, us.max_iter
     );
     if let Phases::Two(t) = &setup.phases {
@@ -215,7 +216,7 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
     let _ = writeln!(
         s,
         "PISO\n{{\n    momentumPredictor {mp};\n    nCorrectors     {};\n    nNonOrthogonalCorrectors {};\n}}\n\n\
-         PIMPLE\n{{\n    momentumPredictor {mp};\n    nOuterCorrectors 1;\n    nCorrectors     {};\n    \
+         PIMPLE\n{{\n    momentumPredictor {mp};\n    correctPhi      no;\n    nOuterCorrectors 1;\n    nCorrectors     {};\n    \
          nNonOrthogonalCorrectors {};\n}}",
         ctl.n_correctors, ctl.n_non_orth, ctl.n_correctors, ctl.n_non_orth
     );
