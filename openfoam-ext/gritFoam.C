@@ -36,6 +36,8 @@
 #include "immiscibleIncompressibleTwoPhaseMixture.H"
 #include "MULES.H"
 #include "fixedGradientFvPatchFields.H"
+#include "emptyFvPatch.H"
+#include "emptyFvPatchFields.H"
 #include "constrainHbyA.H"
 #include "uniformDimensionedFields.H"
 
@@ -58,6 +60,7 @@ struct GritOf
     std::unique_ptr<fvMesh> mesh;
 
     bool twoPhase = false;
+    bool correctPhi = true;
     bool momentumPredictor = true;
     bool ddtCorr = true;
     label nCorr = 2;
@@ -79,6 +82,8 @@ struct GritOf
     std::unique_ptr<volVectorField> fExpl;
     std::unique_ptr<immiscibleIncompressibleTwoPhaseMixture> mixture;
     std::unique_ptr<surfaceScalarField> alphaPhi;
+    // The volumetric flux the alpha equation used this step (phase 2: phiAlpha - alphaPhi).
+    std::unique_ptr<surfaceScalarField> phiAlpha;
     std::unique_ptr<surfaceScalarField> rhoPhi;
     std::unique_ptr<volScalarField> rho;
     std::unique_ptr<volScalarField> mu;
@@ -285,6 +290,59 @@ void updateDerived(GritOf& s)
     }
 }
 
+// Continuity defect max |div(phi) + ddt(eps)| dt / V of the current flux.
+scalar continuityDefect(const GritOf& s)
+{
+    const fvMesh& mesh = *s.mesh;
+    const scalar dt = mesh.time().deltaTValue();
+    const scalarField divPhi(fvc::surfaceIntegrate(*s.phi)().primitiveField());
+    const scalarField& e = s.eps->primitiveField();
+    const scalarField& e0 = s.eps->oldTime().primitiveField();
+    scalar d = 0;
+    forAll(divPhi, i)
+    {
+        d = max(d, mag((divPhi[i] + (e[i] - e0[i])/dt)*dt));
+    }
+    return d;
+}
+
+// correctPhi: project phi onto div(phi) = -ddt(eps), keeping the fixed boundary fluxes
+// (pcorr zero-gradient there) and pcorr = 0 on the fixed-pressure patches.
+void correctPhi(GritOf& s)
+{
+    fvMesh& mesh = *s.mesh;
+    bool hasFixed = false;
+    wordList types(s.p_rgh->boundaryField().size(), zeroGradientFvPatchScalarField::typeName);
+    forAll(types, patchi)
+    {
+        const fvPatchScalarField& pp = s.p_rgh->boundaryField()[patchi];
+        if (isA<emptyFvPatch>(mesh.boundary()[patchi]))
+        {
+            types[patchi] = emptyFvPatchScalarField::typeName;
+        }
+        else if (pp.fixesValue())
+        {
+            types[patchi] = fixedValueFvPatchScalarField::typeName;
+            hasFixed = true;
+        }
+    }
+    if (!hasFixed) return;  // closed domain: no reference, nothing to correct against
+    volScalarField pcorr
+    (
+        IOobject("pcorr", mesh.time().timeName(), mesh),
+        mesh,
+        dimensionedScalar(dimArea/dimTime, Zero),
+        types
+    );
+    mesh.setFluxRequired(pcorr.name());
+    fvScalarMatrix pcorrEqn
+    (
+        fvm::laplacian(pcorr, "laplacian(pcorr)") == fvc::div(*s.phi) + fvc::ddt(*s.eps)
+    );
+    pcorrEqn.solve(mesh.solverDict("pcorr"));
+    *s.phi -= pcorrEqn.flux();
+}
+
 // The alpha equation, explicit MULES with the void fraction as the "density".
 void solveAlpha(GritOf& s)
 {
@@ -325,6 +383,7 @@ void solveAlpha(GritOf& s)
     }
 
     *s.alphaPhi = alphaPhiUn;
+    *s.phiAlpha = phi;
     MULES::explicitSolve(eps, alpha1, phi, *s.alphaPhi, Sp, zeroField(), oneField(), zeroField());
 
     alpha2 = scalar(1) - alpha1;
@@ -399,6 +458,7 @@ GritOf* grit_of_create(const char* case_dir, char* err, int err_len)
                 IOobject::NO_WRITE, false)
         );
         s.twoPhase = gritDict.get<bool>("twoPhase");
+        s.correctPhi = gritDict.get<bool>("correctPhi");
         s.pRef = gritDict.get<scalar>("pRef");
         s.ddtCorr = gritDict.get<bool>("ddtCorr");
         s.hRefPoint = gritDict.get<vector>("hRefPoint");
@@ -486,6 +546,11 @@ GritOf* grit_of_create(const char* case_dir, char* err, int err_len)
             (
                 IOobject("alphaPhi", runTime.timeName(), mesh),
                 fvc::flux(*s.phi, alpha1, "div(phi,alpha)")
+            ));
+            s.phiAlpha.reset(new surfaceScalarField
+            (
+                IOobject("phiAlpha", runTime.timeName(), mesh),
+                *s.phi
             ));
             mesh.setFluxRequired(alpha1.name());
         }
@@ -656,6 +721,10 @@ int grit_of_pre_solve
         }
         if (s.twoPhase)
         {
+            if (s.correctPhi && continuityDefect(s) > 1e-10)
+            {
+                correctPhi(s);
+            }
             solveAlpha(s);
         }
         else
@@ -938,6 +1007,11 @@ int grit_of_get_face_flux(const GritOf* hc, const char* name, double* out, int n
         {
             if (!s.twoPhase) FatalErrorInFunction << "a one-phase run has no alphaPhi" << exit(FatalError);
             f = s.alphaPhi.get();
+        }
+        else if (nm == "phiAlpha")
+        {
+            if (!s.twoPhase) FatalErrorInFunction << "a one-phase run has no phiAlpha" << exit(FatalError);
+            f = s.phiAlpha.get();
         }
         else FatalErrorInFunction << "unknown face flux " << nm << exit(FatalError);
         for (label i = 0; i < mesh.nFaces(); i++) out[i] = 0;

@@ -53,7 +53,8 @@ int grit_of_post_solve(GritOf* h, double* report, int n);
 int grit_of_get_cell_field(const GritOf* h, const char* name, double* out, int n_values);
 /* Initial conditions before the first step: "U" (3n), "alpha" (n). */
 int grit_of_set_cell_field(GritOf* h, const char* name, const double* values, int n_values);
-/* Face fluxes [m^3/s]: "phi" (superficial volumetric), "alphaPhi" (phase 1). */
+/* Face fluxes [m^3/s]: "phi" (superficial volumetric), "alphaPhi" (phase 1), "phiAlpha" (the
+ * volumetric flux the alpha equation of this step used; phase 2 moved phiAlpha - alphaPhi). */
 int grit_of_get_face_flux(const GritOf* h, const char* name, double* out, int n_values);
 
 #ifdef __cplusplus

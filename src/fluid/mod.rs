@@ -8,6 +8,7 @@ pub mod validate;
 pub mod vof;
 pub mod vof_cases;
 pub mod vof_setup;
+pub mod vof_validate;
 
 pub use backend::{CouplingFields, FluidBackend, StepReport};
 pub use matrix::{SolveStats, SolverControls};

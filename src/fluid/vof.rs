@@ -126,6 +126,7 @@ pub struct VofSolver {
     phi: Vec<f64>,
     phi_old: Vec<f64>,
     alpha_phi: Vec<f64>,
+    phi_alpha: Vec<f64>,
     rho_phi: Vec<f64>,
     nhatf: Vec<f64>,
     ksl: Vec<f64>,
@@ -225,6 +226,7 @@ impl VofSolver {
             phi: vec![0.0; nf],
             phi_old: vec![0.0; nf],
             alpha_phi: vec![0.0; nf],
+            phi_alpha: vec![0.0; nf],
             rho_phi: vec![0.0; nf],
             nhatf: vec![0.0; nf],
             ksl: vec![0.0; nc],
@@ -244,6 +246,7 @@ impl VofSolver {
         s.phi = s.flux_of_u();
         s.set_boundary_flux();
         s.alpha_phi = s.alpha_flux_vanleer();
+        s.phi_alpha = s.phi.clone();
         s.rho_phi = (0..nf)
             .map(|f| s.interp_or_b(&s.rho, &s.rho_b, f) * s.phi[f])
             .collect();
@@ -568,6 +571,77 @@ impl VofSolver {
         s
     }
 
+    /// max over cells |div φ + (ε - ε⁰)/Δt| Δt / V of the current flux.
+    fn continuity_defect(&self) -> f64 {
+        let m = &self.mesh;
+        let nif = m.n_internal_faces();
+        let mut div = vec![0.0; m.n_cells()];
+        for f in 0..m.n_faces() {
+            if f < nif {
+                div[m.owner[f]] += self.phi[f];
+                div[m.neighbour[f]] -= self.phi[f];
+            } else if self.live(f - nif) {
+                div[m.owner[f]] += self.phi[f];
+            }
+        }
+        let dt = self.ctl.dt;
+        (0..m.n_cells())
+            .map(|c| ((div[c] / m.cell_volumes[c] + (self.eps[c] - self.eps_old[c]) / dt) * dt).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// OpenFOAM's correctPhi: laplacian(pcorr) == div(φ) + ddt(ε), φ -= pcorrEqn.flux(),
+    /// pcorr = 0 on outlets, zero-gradient on the fixed-flux patches.
+    fn correct_phi(&mut self) {
+        let m = &self.mesh;
+        if !self.bk.contains(&BKind::Outlet) {
+            return;
+        }
+        let nc = m.n_cells();
+        let nif = m.n_internal_faces();
+        let dt = self.ctl.dt;
+        let mut pm = LduMatrix::new(nc, nif);
+        for f in 0..nif {
+            let c = m.mag_sf[f] * m.delta_coeffs[f];
+            pm.diag[m.owner[f]] += c;
+            pm.diag[m.neighbour[f]] += c;
+            pm.upper[f] = -c;
+            pm.lower[f] = -c;
+        }
+        let mut src: Vec<f64> = (0..nc)
+            .map(|c| -m.cell_volumes[c] * (self.eps[c] - self.eps_old[c]) / dt)
+            .collect();
+        for f in 0..m.n_faces() {
+            if f < nif {
+                src[m.owner[f]] -= self.phi[f];
+                src[m.neighbour[f]] += self.phi[f];
+            } else if self.live(f - nif) {
+                src[m.owner[f]] -= self.phi[f];
+            }
+        }
+        for b in 0..self.bk.len() {
+            if self.bk[b] == BKind::Outlet {
+                let f = nif + b;
+                pm.diag[m.owner[f]] += m.mag_sf[f] * m.delta_coeffs[f];
+            }
+        }
+        let addr = LduAddr {
+            l: &m.owner[..nif],
+            u: &m.neighbour,
+        };
+        let mut pc = vec![0.0; nc];
+        pcg(&pm, addr, &src, &mut pc, &self.ctl.p_solver, m.upper_triangular);
+        for f in 0..nif {
+            self.phi[f] -= m.mag_sf[f] * m.delta_coeffs[f] * (pc[m.neighbour[f]] - pc[m.owner[f]]);
+        }
+        for b in 0..self.bk.len() {
+            if self.bk[b] == BKind::Outlet {
+                let f = nif + b;
+                self.phi[f] -= m.mag_sf[f] * m.delta_coeffs[f] * (0.0 - pc[m.owner[f]]);
+            }
+        }
+    }
+
     // ------------------------------------------------------------ alpha (MULES)
     /// OpenFOAM's Gauss vanLeer face value of α₁ times φ (boundary: φ_b α_b).
     fn alpha_flux_vanleer(&self) -> Vec<f64> {
@@ -770,6 +844,7 @@ impl VofSolver {
             self.alpha[c] = (self.eps_old[c] * psi0[c] * rdt - div) / (self.eps[c] * rdt - sp[c]);
         }
         self.alpha_phi = phi_psi;
+        self.phi_alpha.copy_from_slice(&self.phi);
         self.correct_alpha_boundary();
         self.update_mixture();
         let (r1, r2) = (self.tp.phase1.rho, self.tp.phase2.rho);
@@ -1042,6 +1117,9 @@ impl FluidBackend for VofSolver {
             self.eps_rho_old = (0..nc).map(|i| self.eps[i] * self.rho[i]).collect();
         } else {
             self.eps_rho_old.copy_from_slice(&self.eps_rho);
+        }
+        if self.tp.correct_phi && self.continuity_defect() > 1e-10 {
+            self.correct_phi();
         }
         self.solve_alpha();
         self.eps_rho = (0..nc).map(|i| self.eps[i] * self.rho[i]).collect();
@@ -1467,6 +1545,12 @@ impl VofBackend for NativeVof {
         match self {
             NativeVof::One { .. } => None,
             NativeVof::Two(s) => Some(&s.alpha_phi),
+        }
+    }
+    fn alpha_step_phi(&self) -> Option<&[f64]> {
+        match self {
+            NativeVof::One { .. } => None,
+            NativeVof::Two(s) => Some(&s.phi_alpha),
         }
     }
     fn rho_cells(&self) -> &[f64] {

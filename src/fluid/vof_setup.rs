@@ -21,6 +21,14 @@ pub struct TwoPhaseProps {
     pub n_limiter_iter: usize,
     /// α₁ of the fluid entering through every inlet patch.
     pub inlet_alpha: f64,
+    /// Before the alpha equation, make the flux consistent with this step's void fraction
+    /// (div φ = -∂ε/∂t) when its continuity defect exceeds 1e-10 (OpenFOAM's correctPhi:
+    /// `laplacian(pcorr) == div(φ) + ddt(ε)`, φ -= pcorrEqn.flux(), pcorr = 0 on outlets).
+    /// It acts on the first step (an initial flux that does not satisfy continuity, e.g. an
+    /// inflow into fluid at rest) and on every step of a bed whose ε changes in time; then
+    /// both phases are conserved exactly and α stays bounded. Without it the alpha equation
+    /// carries the defect as a source (bounded, not conservative).
+    pub correct_phi: bool,
 }
 
 impl TwoPhaseProps {
@@ -32,6 +40,7 @@ impl TwoPhaseProps {
             c_alpha: 1.0,
             n_limiter_iter: 3,
             inlet_alpha: 1.0,
+            correct_phi: true,
         }
     }
     /// Mixture density (Eq. 3.41) at α₁ = a.
@@ -263,6 +272,9 @@ pub trait VofBackend: super::FluidBackend {
     fn phi(&self) -> &[f64];
     /// Phase-1 flux per face [m³/s]; None for a one-phase run.
     fn alpha_phi(&self) -> Option<&[f64]>;
+    /// The volumetric flux the alpha equation of the last step used (phase 2 moved
+    /// `alpha_step_phi - alpha_phi`); None for a one-phase run.
+    fn alpha_step_phi(&self) -> Option<&[f64]>;
     /// Mixture density per cell [kg/m³].
     fn rho_cells(&self) -> &[f64];
     /// Mixture dynamic viscosity per cell [Pa s].

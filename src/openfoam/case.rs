@@ -121,8 +121,12 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
     let mut s = header("dictionary", "constant", "gritProperties");
     let _ = writeln!(
         s,
-        "twoPhase        {};\npRef            {p_ref:e};\nddtCorr         {};\nhRefPoint       {};",
+        "twoPhase        {};\ncorrectPhi      {};\npRef            {p_ref:e};\nddtCorr         {};\nhRefPoint       {};",
         if two { "yes" } else { "no" },
+        match &setup.phases {
+            Phases::Two(t) if t.correct_phi => "yes",
+            _ => "no",
+        },
         if ctl.ddt_corr { "yes" } else { "no" },
         vec3(x0)
     );

@@ -10,6 +10,7 @@
 pub mod case;
 pub mod ffi;
 pub mod interfoam;
+pub mod validate;
 
 use crate::dem::Vec3;
 use crate::error::{GritError, Result};
@@ -57,6 +58,7 @@ pub struct OpenFoamFluid {
     eps: Vec<f64>,
     phi: Vec<f64>,
     alpha_phi: Option<Vec<f64>>,
+    phi_alpha: Option<Vec<f64>>,
     raw: [f64; ffi::REPORT_LEN],
     report: StepReport,
     stage: Stage,
@@ -138,6 +140,7 @@ impl OpenFoamFluid {
             eps: vec![1.0; nc],
             phi: vec![0.0; nf],
             alpha_phi: None,
+            phi_alpha: None,
             raw: [0.0; ffi::REPORT_LEN],
             report: StepReport::default(),
             stage: Stage::Idle,
@@ -251,6 +254,7 @@ impl OpenFoamFluid {
         if self.phases.is_two_phase() {
             self.alpha = Some(self.cell_field("alpha", 1)?);
             self.alpha_phi = Some(self.face_flux("alphaPhi")?);
+            self.phi_alpha = Some(self.face_flux("phiAlpha")?);
         }
         // SAFETY: live handle.
         self.time = {
@@ -421,6 +425,9 @@ impl VofBackend for OpenFoamFluid {
     }
     fn alpha_phi(&self) -> Option<&[f64]> {
         self.alpha_phi.as_deref()
+    }
+    fn alpha_step_phi(&self) -> Option<&[f64]> {
+        self.phi_alpha.as_deref()
     }
     fn rho_cells(&self) -> &[f64] {
         &self.rho

@@ -1,0 +1,470 @@
+//! `grit validate vof` with the OpenFOAM backend (issue 5 item 4):
+//!
+//! (a) dam break without particles: the plugin and the native VOF against Debian's stock
+//!     `interFoam` on the same mesh, fields, schemes and solver settings: α (max over cells),
+//!     surge-front position, p and U after the same number of fixed steps.
+//! (b) water flood of a fixed porous bed saturated with heavy oil (ε = 0.42, K_sl in the bed):
+//!     plugin against native, α, U, p, ∇p, ∇·τ; on a box and on the thesis's O-grid sample
+//!     mesh (non-orthogonal, one non-orthogonal corrector).
+//! (c) each phase's volume conserved per step and 0 ≤ α ≤ 1, plugin and native
+//!     ([`crate::fluid::vof_validate`]).
+//! (d) one-phase runs through the plugin against the native one-phase PISO (box channel with
+//!     a porous bed, O-grid sample with radial inflow).
+//!
+//! Tolerances are on differences relative to the field's scale (max |U|, max |p - p_out|,
+//! ρ_w g H); the two implementations share the discretisation, so the expected differences are
+//! of the order of the linear-solver tolerance (1e-10 to 1e-12), and the tolerances (1e-6)
+//! leave room only for round-off growth, not for a different scheme.
+use super::interfoam::run_interfoam;
+use super::OpenFoamFluid;
+use crate::dem::Vec3;
+use crate::error::Result;
+use crate::fluid::validate::{Check, Report};
+use crate::fluid::vof::NativeVof;
+use crate::fluid::vof_cases::{dam_break, dam_break_front, porous_flood, PorousFlood};
+use crate::fluid::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
+use crate::fluid::vof_validate::{
+    conservation_checks, info, judged, run_native, run_tracked, VofValidationSize,
+};
+use crate::fluid::{sample_bcs, CouplingFields, FluidBackend, FluidProps, NativeFluid, PisoControls};
+use crate::mesh::{box_mesh, OGridParams};
+use std::time::Instant;
+
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+}
+fn max_diff3(a: &[Vec3], b: &[Vec3]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (0..3).map(|k| (x[k] - y[k]).abs()).fold(0.0, f64::max))
+        .fold(0.0, f64::max)
+}
+fn max_norm3(a: &[Vec3]) -> f64 {
+    a.iter()
+        .map(|x| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt())
+        .fold(0.0, f64::max)
+}
+fn flat3(a: &[f64]) -> Vec<Vec3> {
+    a.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
+}
+
+/// Field-by-field comparison rows of two backends after the same steps.
+fn compare_fields(
+    label: &str,
+    kind: &'static str,
+    a: &dyn VofBackend,
+    b: &dyn VofBackend,
+    p_scale: f64,
+    tol: f64,
+) -> Vec<Check> {
+    let mut v = Vec::new();
+    let us = max_norm3(a.u()).max(1e-300);
+    let du = max_diff3(a.u(), b.u());
+    v.push(judged(
+        format!("{label}: U"),
+        kind,
+        du,
+        us,
+        du / us,
+        tol,
+        "max |dU| / max |U|",
+    ));
+    let dp = max_diff(a.p(), b.p());
+    v.push(judged(
+        format!("{label}: p"),
+        kind,
+        dp,
+        p_scale,
+        dp / p_scale,
+        tol,
+        "max |dp| / p scale",
+    ));
+    let gs = max_norm3(a.grad_p()).max(1e-300);
+    let dg = max_diff3(a.grad_p(), b.grad_p());
+    v.push(judged(
+        format!("{label}: grad p"),
+        kind,
+        dg,
+        gs,
+        dg / gs,
+        tol,
+        "max |d grad p| / max |grad p|",
+    ));
+    let ts = max_norm3(a.div_tau()).max(1e-300);
+    let dt = max_diff3(a.div_tau(), b.div_tau());
+    if a.alpha().is_some() || b.alpha().is_some() {
+        v.push(judged(
+            format!("{label}: div tau"),
+            kind,
+            dt,
+            ts,
+            dt / ts,
+            tol,
+            "max |d div tau| / max |div tau|",
+        ));
+    } else {
+        // One phase: the native PISO's transposed-stress term div(mu (grad U)^T) takes the
+        // cell gradient on boundary faces, OpenFOAM's fvc::div the boundary-corrected one
+        // (gaussGrad::correctBoundaryConditions); cells with a boundary face differ.
+        let m = a.mesh();
+        let mut wall = vec![false; m.n_cells()];
+        for f in m.n_internal_faces()..m.n_faces() {
+            wall[m.owner[f]] = true;
+        }
+        let di = a
+            .div_tau()
+            .iter()
+            .zip(b.div_tau())
+            .zip(&wall)
+            .filter(|(_, &w)| !w)
+            .map(|((x, y), _)| (0..3).map(|k| (x[k] - y[k]).abs()).fold(0.0, f64::max))
+            .fold(0.0, f64::max);
+        v.push(judged(
+            format!("{label}: div tau, interior cells"),
+            kind,
+            di,
+            ts,
+            di / ts,
+            tol,
+            "max |d div tau| / max |div tau| over cells without boundary faces",
+        ));
+        v.push(info(
+            format!("{label}: div tau, all cells"),
+            kind,
+            dt / ts,
+            0.0,
+            "boundary cells: native uses the uncorrected cell gradient in the (grad U)^T term",
+        ));
+    }
+    if let (Some(x), Some(y)) = (a.alpha(), b.alpha()) {
+        let da = max_diff(x, y);
+        v.push(judged(format!("{label}: alpha"), kind, da, 1.0, da, tol, "max |d alpha|"));
+    }
+    v
+}
+
+fn timed_steps(f: &mut dyn FluidBackend, n: usize, c: impl Fn(usize) -> CouplingFields) -> Result<f64> {
+    let t0 = Instant::now();
+    for k in 0..n {
+        f.step(&c(k))?;
+    }
+    Ok(t0.elapsed().as_secs_f64() / n.max(1) as f64)
+}
+
+/// (a): the dam break against interFoam.
+pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
+    let mut v = Vec::new();
+    let setup = dam_break(size.dam_n, 1e-3)?;
+    let n = setup.mesh.n_cells();
+    let dir = tempfile::Builder::new()
+        .prefix("grit-interfoam-")
+        .tempdir()
+        .map_err(|e| crate::error::GritError::io("When creating a temporary case", e))?;
+    let r = run_interfoam(&setup, size.dam_steps, &dir.path().join("damBreak"))?;
+    let clear = |_| CouplingFields::clear(n);
+    let mut of = OpenFoamFluid::new(&setup, None)?;
+    let st_of = run_tracked(&mut of, size.dam_steps, clear)?;
+    let mut nat = NativeVof::new(&setup)?;
+    let st_nat = run_tracked(&mut nat, size.dam_steps, clear)?;
+    let p_scale = FluidProps::WATER.rho * 9.81 * 0.292;
+    let front_ref = dam_break_front(&setup, &r.alpha);
+    let t = r.time;
+    let note = format!("{n} cells, {} steps of 1 ms, t = {t} s", size.dam_steps);
+    v.push(info(
+        "dam break: interFoam front x",
+        "interFoam",
+        front_ref,
+        0.1461,
+        format!("initial column width 0.1461 m; {note}"),
+    ));
+    let u_ref = flat3(&r.u);
+    let u_scale = max_norm3(&u_ref);
+    for (name, f) in [("plugin", &of as &dyn VofBackend), ("native", &nat as &dyn VofBackend)] {
+        let a = f.alpha().expect("two-phase");
+        let da = max_diff(a, &r.alpha);
+        v.push(judged(
+            format!("dam break: {name} alpha vs interFoam"),
+            "interFoam",
+            da,
+            0.0,
+            da,
+            1e-6,
+            "max over cells |d alpha|",
+        ));
+        let fr = dam_break_front(&setup, a);
+        v.push(judged(
+            format!("dam break: {name} front vs interFoam"),
+            "interFoam",
+            fr,
+            front_ref,
+            (fr - front_ref).abs(),
+            1e-6,
+            "surge front x [m] (alpha = 0.5 on the bottom row); error in m",
+        ));
+        let p: Vec<f64> = f.p().iter().map(|x| x - of.p_ref()).collect();
+        let dp = max_diff(&p, &r.p);
+        v.push(judged(
+            format!("dam break: {name} p vs interFoam"),
+            "interFoam",
+            dp,
+            p_scale,
+            dp / p_scale,
+            1e-6,
+            "max |dp| / (rho_w g 0.292 m)",
+        ));
+        let du = max_diff3(f.u(), &u_ref);
+        v.push(judged(
+            format!("dam break: {name} U vs interFoam"),
+            "interFoam",
+            du,
+            u_scale,
+            du / u_scale,
+            1e-6,
+            "max |dU| / max |U| (U max is in the air)",
+        ));
+    }
+    v.extend(conservation_checks("plugin dam break", &st_of));
+    v.push(info(
+        "dam break: interFoam ms / step",
+        "timing",
+        r.wall_s / size.dam_steps as f64 * 1e3,
+        f64::NAN,
+        "whole process incl. start-up and writing",
+    ));
+    v.push(info("dam break: plugin ms / step", "timing", st_of.wall_per_step * 1e3, f64::NAN, n.to_string() + " cells"));
+    v.push(info("dam break: native ms / step", "timing", st_nat.wall_per_step * 1e3, f64::NAN, n.to_string() + " cells"));
+    Ok(v)
+}
+
+/// The thesis's sample O-grid (Set III/IV: D = 15.12 mm, H = 5.826 mm, about 2344 cells)
+/// scaled down to about `target` cells.
+pub fn sample_mesh(target: usize) -> Result<crate::mesh::PolyMesh> {
+    OGridParams::with_target_cells(15.12e-3, 5.826e-3, 0.7e-3, target).build()
+}
+
+/// (b) and (c) for the plugin: the porous flood, box and O-grid.
+pub fn porous_checks(size: VofValidationSize) -> Result<Vec<Check>> {
+    let mut v = Vec::new();
+    let pf = PorousFlood {
+        cells: size.flood_cells,
+        ..Default::default()
+    };
+    let (setup, cf) = porous_flood(&pf)?;
+    let p_scale = pressure_scale(&setup, &cf)?;
+    let mut of = OpenFoamFluid::new(&setup, None)?;
+    let st_of = run_tracked(&mut of, size.flood_steps, |_| cf.clone())?;
+    let mut nat = NativeVof::new(&setup)?;
+    let st_nat = run_tracked(&mut nat, size.flood_steps, |_| cf.clone())?;
+    let label = format!("porous flood box ({} cells)", setup.mesh.n_cells());
+    v.extend(compare_fields(&label, "native VOF", &of, &nat, p_scale, 1e-6));
+    v.extend(conservation_checks("plugin porous flood", &st_of));
+    v.push(info(format!("{label}: plugin ms / step"), "timing", st_of.wall_per_step * 1e3, f64::NAN, ""));
+    v.push(info(format!("{label}: native ms / step"), "timing", st_nat.wall_per_step * 1e3, f64::NAN, ""));
+
+    // O-grid sample, CO2 (1 MPa) displacing water, Set III inflow, fixed bed.
+    let mesh = sample_mesh(if size == VofValidationSize::FULL { 2344 } else { 600 })?;
+    let bcs = sample_bcs(&mesh, 1.39e-2, 1e6)?;
+    let n = mesh.n_cells();
+    let mut tp = TwoPhaseProps::new("co2", CO2_1MPA, "water", FluidProps::WATER);
+    tp.inlet_alpha = 1.0;
+    let ctl = PisoControls {
+        dt: 2e-6,
+        n_non_orth: 1,
+        ..Default::default()
+    };
+    let mut setup = FluidSetup::new(mesh, Phases::Two(tp), bcs, ctl);
+    setup.alpha0 = Some(vec![0.0; n]);
+    let cf = CouplingFields::uniform(n, 0.42, 5e6);
+    let steps = if size == VofValidationSize::FULL { 100 } else { 40 };
+    let mut of = OpenFoamFluid::new(&setup, None)?;
+    let st_of = run_tracked(&mut of, steps, |_| cf.clone())?;
+    let mut nat = NativeVof::new(&setup)?;
+    let st_nat = run_tracked(&mut nat, steps, |_| cf.clone())?;
+    let p_scale = max_diff(nat.p(), &vec![1e6; n]).max(1.0);
+    let label = format!("CO2-W O-grid ({n} cells, non-orth)");
+    v.extend(compare_fields(&label, "native VOF", &of, &nat, p_scale, 1e-6));
+    v.extend(conservation_checks("plugin CO2-W O-grid", &st_of));
+    v.extend(conservation_checks("native CO2-W O-grid", &st_nat));
+    v.push(info(format!("{label}: plugin ms / step"), "timing", st_of.wall_per_step * 1e3, f64::NAN, ""));
+    v.push(info(format!("{label}: native ms / step"), "timing", st_nat.wall_per_step * 1e3, f64::NAN, ""));
+    Ok(v)
+}
+
+/// CO2 at 1 MPa, 20 °C (thesis Table 7-1): ν = 8.36e-6 m²/s, ρ = 1.836 kg/m³.
+pub const CO2_1MPA: FluidProps = FluidProps {
+    rho: 1.836,
+    nu: 8.36e-6,
+};
+
+/// max |p - p_out| of a short native run (the pressure scale of the comparisons).
+fn pressure_scale(setup: &FluidSetup, cf: &CouplingFields) -> Result<f64> {
+    let mut f = NativeVof::new(setup)?;
+    for _ in 0..5 {
+        f.step(cf)?;
+    }
+    let p_out = setup
+        .bcs
+        .iter()
+        .find_map(|b| match b {
+            crate::fluid::FluidBc::Outlet(p) => Some(*p),
+            _ => None,
+        })
+        .unwrap_or(0.0);
+    Ok(f.p().iter().map(|p| (p - p_out).abs()).fold(0.0, f64::max).max(1e-300))
+}
+
+/// (d): one-phase plugin vs the native PISO.
+pub fn one_phase_checks(size: VofValidationSize) -> Result<Vec<Check>> {
+    let mut v = Vec::new();
+    // Box channel with a porous bed, water.
+    let cells = size.flood_cells;
+    let mesh = box_mesh([0.0, 0.0, 0.0], [4e-3, 1e-3, 1e-3], cells)?;
+    let bcs = mesh
+        .patches
+        .iter()
+        .map(|p| match p.name.as_str() {
+            "xmin" => crate::fluid::FluidBc::uniform_inlet(&mesh, "xmin", [1e-2, 0.0, 0.0]),
+            "xmax" => Ok(crate::fluid::FluidBc::Outlet(1e5)),
+            _ => Ok(crate::fluid::FluidBc::Wall),
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let n = mesh.n_cells();
+    let mut cf = CouplingFields::clear(n);
+    for (c, x) in mesh.cell_centres.iter().enumerate() {
+        if x[0] > 1e-3 && x[0] < 3e-3 {
+            cf.eps[c] = 0.42;
+            cf.ksl[c] = 5e6;
+        }
+    }
+    let ctl = PisoControls {
+        dt: 1e-5,
+        n_non_orth: 0,
+        ..Default::default()
+    };
+    let setup = FluidSetup::new(mesh, Phases::One(FluidProps::WATER), bcs, ctl);
+    v.extend(one_phase_pair("one-phase box", &setup, &cf, 50)?);
+    // O-grid sample, radial inflow (Set I water), non-orthogonal.
+    let mesh = sample_mesh(if size == VofValidationSize::FULL { 3920 } else { 600 })?;
+    let bcs = sample_bcs(&mesh, 1e-5, 1e6)?;
+    let n = mesh.n_cells();
+    let setup = FluidSetup::new(mesh, Phases::One(FluidProps::WATER), bcs, PisoControls::default());
+    let cf = CouplingFields::uniform(n, 0.4, 8e6);
+    v.extend(one_phase_pair("one-phase O-grid", &setup, &cf, 20)?);
+    Ok(v)
+}
+
+fn one_phase_pair(label: &str, setup: &FluidSetup, cf: &CouplingFields, steps: usize) -> Result<Vec<Check>> {
+    let Phases::One(props) = setup.phases else {
+        unreachable!()
+    };
+    let mut nat = NativeFluid::new(setup.mesh.clone(), props, setup.bcs.clone(), setup.ctl)?;
+    let mut of = OpenFoamFluid::new(setup, None)?;
+    let tn = timed_steps(&mut nat, steps, |_| cf.clone())?;
+    let to = timed_steps(&mut of, steps, |_| cf.clone())?;
+    let p_out = setup
+        .bcs
+        .iter()
+        .find_map(|b| match b {
+            crate::fluid::FluidBc::Outlet(p) => Some(*p),
+            _ => None,
+        })
+        .unwrap_or(0.0);
+    let p_scale = nat.p().iter().map(|p| (p - p_out).abs()).fold(0.0, f64::max).max(1e-300);
+    let nat_v = NativeOnePhaseView(&nat);
+    let mut v = compare_fields(
+        &format!("{label} ({} cells)", setup.mesh.n_cells()),
+        "native PISO",
+        &of,
+        &nat_v,
+        p_scale,
+        1e-6,
+    );
+    v.push(info(format!("{label}: plugin ms / step"), "timing", to * 1e3, f64::NAN, ""));
+    v.push(info(format!("{label}: native ms / step"), "timing", tn * 1e3, f64::NAN, ""));
+    Ok(v)
+}
+
+/// A NativeFluid seen as a (one-phase) VofBackend, for [`compare_fields`].
+struct NativeOnePhaseView<'a>(&'a NativeFluid);
+
+impl FluidBackend for NativeOnePhaseView<'_> {
+    fn mesh(&self) -> &crate::mesh::PolyMesh {
+        self.0.mesh()
+    }
+    fn time(&self) -> f64 {
+        self.0.time()
+    }
+    fn dt(&self) -> f64 {
+        self.0.dt()
+    }
+    fn set_dt(&mut self, _dt: f64) {}
+    fn rho(&self) -> f64 {
+        self.0.rho()
+    }
+    fn mu(&self) -> f64 {
+        self.0.mu()
+    }
+    fn pre_solve(&mut self, _c: &CouplingFields) -> Result<()> {
+        unreachable!("read-only view")
+    }
+    fn momentum_predictor(&mut self) -> Result<()> {
+        unreachable!("read-only view")
+    }
+    fn pressure_corrector(&mut self) -> Result<()> {
+        unreachable!("read-only view")
+    }
+    fn post_solve(&mut self) -> Result<crate::fluid::StepReport> {
+        unreachable!("read-only view")
+    }
+    fn u(&self) -> &[Vec3] {
+        self.0.u()
+    }
+    fn p(&self) -> &[f64] {
+        self.0.p()
+    }
+    fn grad_p(&self) -> &[Vec3] {
+        self.0.grad_p()
+    }
+    fn div_tau(&self) -> &[Vec3] {
+        self.0.div_tau()
+    }
+    fn last_report(&self) -> crate::fluid::StepReport {
+        self.0.last_report()
+    }
+}
+
+impl VofBackend for NativeOnePhaseView<'_> {
+    fn phases(&self) -> &Phases {
+        unreachable!("not used by compare_fields")
+    }
+    fn alpha(&self) -> Option<&[f64]> {
+        None
+    }
+    fn phi(&self) -> &[f64] {
+        self.0.phi()
+    }
+    fn alpha_phi(&self) -> Option<&[f64]> {
+        None
+    }
+    fn alpha_step_phi(&self) -> Option<&[f64]> {
+        None
+    }
+    fn rho_cells(&self) -> &[f64] {
+        &[]
+    }
+    fn mu_cells(&self) -> &[f64] {
+        &[]
+    }
+    fn eps(&self) -> &[f64] {
+        self.0.eps()
+    }
+}
+
+/// Every check (a)-(d), native and OpenFOAM.
+pub fn run_all(size: VofValidationSize) -> Result<Report> {
+    let mut r = run_native(size)?;
+    r.extend(dam_break_checks(size)?);
+    r.extend(porous_checks(size)?);
+    r.extend(one_phase_checks(size)?);
+    Ok(r)
+}
