@@ -17,7 +17,9 @@ pub struct TwoPhaseProps {
     pub phase2: FluidProps,
     /// Interface compression coefficient C_α (Eq. 3.44; the thesis uses 1).
     pub c_alpha: f64,
-    /// MULES limiter iterations (OpenFOAM nLimiterIter, default 3).
+    /// MULES limiter iterations (OpenFOAM nLimiterIter; OpenFOAM's default is 3, grit's 5 as
+    /// in the damBreak tutorial: with 3, a porosity jump of the W-HO flood overshot α = 1 by
+    /// 2.7e-8, with 5 it stays within round-off).
     pub n_limiter_iter: usize,
     /// α₁ of the fluid entering through every inlet patch.
     pub inlet_alpha: f64,
@@ -38,7 +40,7 @@ impl TwoPhaseProps {
             phase1,
             phase2,
             c_alpha: 1.0,
-            n_limiter_iter: 3,
+            n_limiter_iter: 5,
             inlet_alpha: 1.0,
             correct_phi: true,
         }
