@@ -61,7 +61,12 @@ fn header_cache() -> PathBuf {
 }
 
 pub fn run() {
-    for v in ["GRIT_OPENFOAM_SRC", "XDG_CACHE_HOME", "HOME", "GRIT_OPENFOAM_CXXFLAGS"] {
+    for v in [
+        "GRIT_OPENFOAM_SRC",
+        "XDG_CACHE_HOME",
+        "HOME",
+        "GRIT_OPENFOAM_CXXFLAGS",
+    ] {
         println!("cargo:rerun-if-env-changed={v}");
     }
     let ext = Path::new(env!("CARGO_MANIFEST_DIR")).join("openfoam-ext");
@@ -79,9 +84,15 @@ pub fn run() {
             stamp.file_name().unwrap().to_string_lossy()
         ));
     }
-    for l in ["OpenFOAM", "finiteVolume", "immiscibleIncompressibleTwoPhaseMixture"] {
+    for l in [
+        "OpenFOAM",
+        "finiteVolume",
+        "immiscibleIncompressibleTwoPhaseMixture",
+    ] {
         if !Path::new(&format!("/usr/lib/lib{l}.so")).exists() {
-            missing(&format!("/usr/lib/lib{l}.so not found (package libopenfoam)"));
+            missing(&format!(
+                "/usr/lib/lib{l}.so not found (package libopenfoam)"
+            ));
         }
     }
 
@@ -97,7 +108,13 @@ pub fn run() {
         .cargo_metadata(false)
         .get_compiler();
     let mut cmd = tool.to_command();
-    cmd.args(["-std=c++14", "-O2", "-pthread", "-fPIC", "-ftemplate-depth-100"]);
+    cmd.args([
+        "-std=c++14",
+        "-O2",
+        "-pthread",
+        "-fPIC",
+        "-ftemplate-depth-100",
+    ]);
     cmd.args([
         "-Wall",
         "-Wno-unused-parameter",
@@ -114,19 +131,31 @@ pub fn run() {
     for l in INCLUDE_LIBS {
         let d = cache.join("src").join(l).join("lnInclude");
         if !d.is_dir() {
-            missing(&format!("{} missing (rerun the header script)", d.display()));
+            missing(&format!(
+                "{} missing (rerun the header script)",
+                d.display()
+            ));
         }
         cmd.arg(format!("-I{}", d.display()));
     }
     // Headers that include "incompressible/..." relative to src/transportModels.
-    cmd.arg(format!("-I{}", cache.join("src").join("transportModels").display()));
+    cmd.arg(format!(
+        "-I{}",
+        cache.join("src").join("transportModels").display()
+    ));
     if let Some(extra) = std::env::var_os("GRIT_OPENFOAM_CXXFLAGS") {
         for a in extra.to_string_lossy().split_whitespace() {
             cmd.arg(a);
         }
     }
     cmd.arg("-shared").arg("-o").arg(&so).arg(&src);
-    cmd.args(["-Xlinker", "--add-needed", "-Xlinker", "--no-as-needed", "-L/usr/lib"]);
+    cmd.args([
+        "-Xlinker",
+        "--add-needed",
+        "-Xlinker",
+        "--no-as-needed",
+        "-L/usr/lib",
+    ]);
     for l in LIBS {
         cmd.arg(format!("-l{l}"));
     }
@@ -147,9 +176,15 @@ pub fn run() {
         );
     }
     let warnings = String::from_utf8_lossy(&output.stderr);
-    for line in warnings.lines().filter(|l| l.contains("gritFoam.C") && l.contains("warning")) {
+    for line in warnings
+        .lines()
+        .filter(|l| l.contains("gritFoam.C") && l.contains("warning"))
+    {
         println!("cargo:warning={line}");
     }
     eprintln!("openfoam-ext built in {:.1} s", t0.elapsed().as_secs_f64());
-    println!("cargo:rustc-env=GRIT_OPENFOAM_PLUGIN_BUILT={}", so.display());
+    println!(
+        "cargo:rustc-env=GRIT_OPENFOAM_PLUGIN_BUILT={}",
+        so.display()
+    );
 }

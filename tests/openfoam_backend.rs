@@ -1,10 +1,43 @@
-//! The OpenFOAM plugin against the native solvers (feature `openfoam`; needs Debian's
-//! openfoam/libopenfoam and the headers of scripts/fetch-openfoam-headers.sh).
+//! The OpenFOAM plugin against the native solvers and Debian's interFoam (issue 5 item 4,
+//! reduced sizes). Feature `openfoam`; needs Debian's openfoam/libopenfoam
+//! (1912.200626-1+b1) and the headers of scripts/fetch-openfoam-headers.sh.
 #![cfg(feature = "openfoam")]
+use grit::fluid::validate::{Check, Report};
 use grit::fluid::vof_setup::{FluidSetup, Phases};
+use grit::fluid::vof_validate::VofValidationSize;
 use grit::fluid::{CouplingFields, FluidBackend, FluidBc, FluidProps, NativeFluid, PisoControls};
 use grit::mesh::box_mesh;
-use grit::openfoam::OpenFoamFluid;
+use grit::openfoam::{validate, OpenFoamFluid};
+
+fn assert_all_pass(name: &str, checks: Vec<Check>) {
+    let r = Report { checks };
+    eprintln!("{name}:\n{r}");
+    assert!(r.passed(), "{name}: a judged check failed:\n{r}");
+}
+
+#[test]
+fn a_dam_break_plugin_and_native_match_stock_interfoam() {
+    assert_all_pass(
+        "dam break",
+        validate::dam_break_checks(VofValidationSize::REDUCED).unwrap(),
+    );
+}
+
+#[test]
+fn b_c_porous_flood_plugin_matches_native_and_conserves() {
+    assert_all_pass(
+        "porous flood",
+        validate::porous_checks(VofValidationSize::REDUCED).unwrap(),
+    );
+}
+
+#[test]
+fn d_one_phase_plugin_matches_native_piso() {
+    assert_all_pass(
+        "one phase",
+        validate::one_phase_checks(VofValidationSize::REDUCED).unwrap(),
+    );
+}
 
 fn channel_setup() -> FluidSetup {
     let mesh = box_mesh([0.0, 0.0, 0.0], [4e-3, 1e-3, 1e-3], [16, 4, 4]).unwrap();
@@ -24,104 +57,95 @@ fn channel_setup() -> FluidSetup {
     FluidSetup::new(mesh, Phases::One(FluidProps::WATER), bcs, ctl)
 }
 
-fn max_abs_diff3(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (0..3).map(|k| (x[k] - y[k]).abs()).fold(0.0, f64::max))
-        .fold(0.0, f64::max)
-}
-
+/// Stage by stage through the trait, with a void fraction that changes every step (a bed
+/// being eroded): the plugin tracks the native PISO to round-off.
 #[test]
-fn one_phase_plugin_matches_native_piso() {
+fn one_phase_stages_with_moving_void_fraction() {
     let setup = channel_setup();
     let n = setup.mesh.n_cells();
-    let mut nat = NativeFluid::new(setup.mesh.clone(), FluidProps::WATER, setup.bcs.clone(), setup.ctl).unwrap();
+    let mut nat = NativeFluid::new(
+        setup.mesh.clone(),
+        FluidProps::WATER,
+        setup.bcs.clone(),
+        setup.ctl,
+    )
+    .unwrap();
     let mut of = OpenFoamFluid::new(&setup, None).unwrap();
-    let mut cf = CouplingFields::uniform(n, 0.6, 2e6);
-    for (c, x) in setup.mesh.cell_centres.iter().enumerate() {
-        if x[0] > 2e-3 {
-            cf.eps[c] = 0.45;
-            cf.ksl[c] = 8e6;
-        }
-    }
     for step in 0..20 {
-        let rn = nat.step(&cf).unwrap();
-        let ro = of.step(&cf).unwrap();
-        if step == 0 || step == 19 {
-            eprintln!("native  {rn}\nopenfoam {ro}");
+        let mut cf = CouplingFields::uniform(n, 0.6, 2e6);
+        for (c, x) in setup.mesh.cell_centres.iter().enumerate() {
+            if x[0] > 2e-3 {
+                cf.eps[c] = 0.45 + 0.002 * step as f64;
+                cf.ksl[c] = 8e6;
+                cf.u_p_avg[c] = [1e-4, 0.0, 0.0];
+            }
+        }
+        for f in [&mut nat as &mut dyn FluidBackend, &mut of] {
+            f.pre_solve(&cf).unwrap();
+            f.momentum_predictor().unwrap();
+            f.pressure_corrector().unwrap();
+            f.post_solve().unwrap();
         }
     }
     let umax = nat.u().iter().map(|u| u[0].abs()).fold(0.0, f64::max);
-    let du = max_abs_diff3(nat.u(), of.u());
+    let du = nat
+        .u()
+        .iter()
+        .zip(of.u())
+        .map(|(a, b)| (0..3).map(|k| (a[k] - b[k]).abs()).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    let dp = nat
+        .p()
+        .iter()
+        .zip(of.p())
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
     let pmax = nat.p().iter().map(|p| (p - 1e5).abs()).fold(0.0, f64::max);
-    let dp = nat.p().iter().zip(of.p()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    let dg = max_abs_diff3(nat.grad_p(), of.grad_p());
-    let gmax = nat.grad_p().iter().map(|g| g[0].abs()).fold(0.0, f64::max);
-    eprintln!("|U| max {umax:.4e} dU {du:.3e}; p-p_out max {pmax:.4e} dp {dp:.3e}; gradp max {gmax:.3e} d {dg:.3e}");
-    assert!(du <= 1e-6 * umax, "U differs by {du:e} (max {umax:e})");
-    assert!(dp <= 1e-6 * pmax, "p differs by {dp:e} (max {pmax:e})");
-}
-
-#[test]
-fn dam_break_plugin_matches_native_vof() {
-    use grit::fluid::vof::NativeVof;
-    use grit::fluid::vof_cases::{dam_break, dam_break_front};
-    use grit::fluid::vof_setup::VofBackend;
-    let setup = dam_break(24, 1e-3).unwrap();
-    let n = setup.mesh.n_cells();
-    let mut nat = NativeVof::new(&setup).unwrap();
-    let mut of = OpenFoamFluid::new(&setup, None).unwrap();
-    let cf = CouplingFields::clear(n);
-    let t0 = std::time::Instant::now();
-    for _ in 0..20 {
-        nat.step(&cf).unwrap();
-    }
-    let tn = t0.elapsed().as_secs_f64();
-    let t0 = std::time::Instant::now();
-    for _ in 0..20 {
-        of.step(&cf).unwrap();
-    }
-    let to = t0.elapsed().as_secs_f64();
-    let an = nat.alpha().unwrap();
-    let ao = of.alpha().unwrap();
-    let da = an.iter().zip(ao).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    let du = max_abs_diff3(nat.u(), of.u());
-    let umax = nat.u().iter().map(|u| (u[0] * u[0] + u[1] * u[1]).sqrt()).fold(0.0, f64::max);
-    let dp = nat.p().iter().zip(of.p()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     eprintln!(
-        "dam break 24x24, 20 steps: native {tn:.3} s, plugin {to:.3} s; d alpha {da:.3e}; dU {du:.3e} (max {umax:.3e}); dp {dp:.3e}; front {:.5} / {:.5}",
-        dam_break_front(&setup, an),
-        dam_break_front(&setup, ao)
+        "dU {du:.3e} of {umax:.3e}, dp {dp:.3e} of {pmax:.3e}; continuity {:.2e} / {:.2e}",
+        nat.last_report().continuity_error,
+        of.last_report().continuity_error
     );
-    assert!(da < 1e-6);
+    assert!(du <= 1e-9 * umax);
+    assert!(dp <= 1e-9 * pmax);
+    assert!(of.last_report().continuity_error < 1e-10);
 }
 
+/// Errors come back as strings and the host process (and other open cases) survive.
 #[test]
-fn dam_break_against_stock_interfoam() {
-    use grit::fluid::vof::NativeVof;
-    use grit::fluid::vof_cases::{dam_break, dam_break_front};
-    use grit::fluid::vof_setup::VofBackend;
-    use grit::openfoam::interfoam::run_interfoam;
-    let n_steps = 100;
-    let setup = dam_break(24, 1e-3).unwrap();
+fn plugin_errors_are_reported_not_fatal() {
+    let setup = channel_setup();
     let n = setup.mesh.n_cells();
-    let dir = tempfile::tempdir().unwrap();
-    let r = run_interfoam(&setup, n_steps, &dir.path().join("interFoam")).unwrap();
     let mut of = OpenFoamFluid::new(&setup, None).unwrap();
-    let mut nat = NativeVof::new(&setup).unwrap();
-    let cf = CouplingFields::clear(n);
-    for _ in 0..n_steps {
-        of.step(&cf).unwrap();
-        nat.step(&cf).unwrap();
-    }
-    let ao = of.alpha().unwrap();
-    let an = nat.alpha().unwrap();
-    let d_of = ao.iter().zip(&r.alpha).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    let d_nat = an.iter().zip(&r.alpha).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    let fi = dam_break_front(&setup, &r.alpha);
-    let fo = dam_break_front(&setup, ao);
-    let fnat = dam_break_front(&setup, an);
-    let dprgh = of.p().iter().zip(&r.p).map(|(a, b)| (a - of.p_ref() - b).abs()).fold(0.0, f64::max);
-    eprintln!("t = {} ({} s wall interFoam): alpha max diff plugin {d_of:.3e} native {d_nat:.3e}; front interFoam {fi:.5} plugin {fo:.5} native {fnat:.5}; p diff {dprgh:.3e}", r.time, r.wall_s);
-    assert!(d_of < 1e-3);
+    // Out-of-order stage: refused on the Rust side.
+    assert!(of.pressure_corrector().is_err());
+    // A wrong-length coupling field.
+    assert!(of.pre_solve(&CouplingFields::clear(3)).is_err());
+    // A case with a dictionary OpenFOAM cannot use: its FatalIOError comes back as a message.
+    let dir = tempfile::tempdir().unwrap();
+    let broken = dir.path().join("broken");
+    drop(OpenFoamFluid::new(&setup, Some(&broken)).unwrap());
+    std::fs::write(
+        broken.join("constant/gritProperties"),
+        "FoamFile { version 2.0; format ascii; class dictionary; object gritProperties; }\n",
+    )
+    .unwrap();
+    let api = grit::openfoam::ffi::api().unwrap();
+    let c = grit::openfoam::ffi::cstring(&broken.to_string_lossy());
+    let mut err = vec![0 as std::ffi::c_char; 1024];
+    let h = {
+        let _g = grit::openfoam::ffi::lock();
+        // SAFETY: valid path and buffer.
+        unsafe { (api.create)(c.as_ptr(), err.as_mut_ptr(), err.len() as i32) }
+    };
+    assert!(h.is_null());
+    // SAFETY: NUL-terminated by the plugin.
+    let msg = unsafe { std::ffi::CStr::from_ptr(err.as_ptr()) }
+        .to_string_lossy()
+        .into_owned();
+    eprintln!("error from OpenFOAM: {msg}");
+    assert!(msg.contains("twoPhase"), "{msg}");
+    // The first case still runs.
+    of.step(&CouplingFields::uniform(n, 0.6, 1e6)).unwrap();
+    assert!(of.u().iter().all(|u| u[0].is_finite()));
 }

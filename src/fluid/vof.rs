@@ -16,10 +16,11 @@
 //! ```
 //!
 //! φ is the superficial volumetric flux, U the interstitial velocity, p = p_rgh + ρ g·(x - x₀)
-//! + p_ref with x₀ the outlet centroid ([`FluidSetup::h_ref_point`]). With ε = 1 this is
+//! \+ p_ref with x₀ the outlet centroid ([`FluidSetup::h_ref_point`]). With ε = 1 this is
 //! interFoam's algorithm (explicit MULES, one alpha corrector, no surface tension).
-//! Each phase's volume Σ ε α V changes only through boundary fluxes (to round-off when ε is
-//! static in time) and MULES keeps 0 ≤ α ≤ 1.
+//! Each phase's volume Σ ε α V changes only through boundary fluxes (to round-off, the flux
+//! being made consistent with each step's ε first, see [`TwoPhaseProps::correct_phi`]) and
+//! MULES keeps 0 ≤ α ≤ 1.
 //!
 //! A one-phase [`NativeVof`] is the native one-phase PISO ([`NativeFluid`]): no alpha.
 use super::backend::{CouplingFields, FluidBackend, StepReport};
@@ -53,7 +54,8 @@ impl BKind {
 type Tensor = [Vec3; 3];
 
 fn det3(m: &Tensor) -> f64 {
-    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
         + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
 }
 
@@ -69,7 +71,14 @@ fn inv3(m: &Tensor) -> Tensor {
 }
 
 /// Boundary values of p_rgh: fixed on outlets, p_c + gradient/δ on fixedGradient faces.
-fn p_boundary(m: &PolyMesh, bk: &[BKind], p_out: &[f64], p_grad_b: &[f64], p: &[f64], pb: &mut [f64]) {
+fn p_boundary(
+    m: &PolyMesh,
+    bk: &[BKind],
+    p_out: &[f64],
+    p_grad_b: &[f64],
+    p: &[f64],
+    pb: &mut [f64],
+) {
     let nif = m.n_internal_faces();
     for b in 0..pb.len() {
         let f = nif + b;
@@ -145,7 +154,11 @@ impl VofSolver {
         let tp = match &setup.phases {
             Phases::Two(t) => t.clone(),
             Phases::One(_) => {
-                return Err(GritError::invalid("fluid.phases", "one", "VofSolver needs two phases"))
+                return Err(GritError::invalid(
+                    "fluid.phases",
+                    "one",
+                    "VofSolver needs two phases",
+                ))
             }
         };
         let mesh = setup.mesh.clone();
@@ -186,8 +199,12 @@ impl VofSolver {
         }
         let x0 = setup.h_ref_point();
         let g = setup.ctl.gravity;
-        let gh = (0..nc).map(|c| dot(g, sub(mesh.cell_centres[c], x0))).collect();
-        let ghf = (0..nf).map(|f| dot(g, sub(mesh.face_centres[f], x0))).collect();
+        let gh = (0..nc)
+            .map(|c| dot(g, sub(mesh.cell_centres[c], x0)))
+            .collect();
+        let ghf = (0..nf)
+            .map(|f| dot(g, sub(mesh.face_centres[f], x0)))
+            .collect();
         let delta_n = 1e-8 / (mesh.cell_volumes.iter().sum::<f64>() / nc as f64).cbrt();
         let alpha = setup.alpha0.clone().unwrap_or_else(|| vec![0.0; nc]);
         let u = setup.u0.clone().unwrap_or_else(|| vec![ZERO; nc]);
@@ -273,7 +290,14 @@ impl VofSolver {
         }
     }
     fn correct_p_boundary(&mut self) {
-        p_boundary(&self.mesh, &self.bk, &self.p_out, &self.p_grad_b, &self.p_rgh, &mut self.p_rgh_b);
+        p_boundary(
+            &self.mesh,
+            &self.bk,
+            &self.p_out,
+            &self.p_grad_b,
+            &self.p_rgh,
+            &mut self.p_rgh_b,
+        );
     }
     fn correct_alpha_boundary(&mut self) {
         let nif = self.nif();
@@ -343,7 +367,10 @@ impl VofSolver {
     #[inline]
     fn interp_vec(&self, v: &[Vec3], f: usize) -> Vec3 {
         let w = self.mesh.weights[f];
-        add(scale(v[self.mesh.owner[f]], w), scale(v[self.mesh.neighbour[f]], 1.0 - w))
+        add(
+            scale(v[self.mesh.owner[f]], w),
+            scale(v[self.mesh.neighbour[f]], 1.0 - w),
+        )
     }
     /// Face value: linear interpolation inside, the boundary value on boundary faces.
     #[inline]
@@ -586,7 +613,9 @@ impl VofSolver {
         }
         let dt = self.ctl.dt;
         (0..m.n_cells())
-            .map(|c| ((div[c] / m.cell_volumes[c] + (self.eps[c] - self.eps_old[c]) / dt) * dt).abs())
+            .map(|c| {
+                ((div[c] / m.cell_volumes[c] + (self.eps[c] - self.eps_old[c]) / dt) * dt).abs()
+            })
             .fold(0.0, f64::max)
     }
 
@@ -630,7 +659,14 @@ impl VofSolver {
             u: &m.neighbour,
         };
         let mut pc = vec![0.0; nc];
-        pcg(&pm, addr, &src, &mut pc, &self.ctl.p_solver, m.upper_triangular);
+        pcg(
+            &pm,
+            addr,
+            &src,
+            &mut pc,
+            &self.ctl.p_solver,
+            m.upper_triangular,
+        );
         for f in 0..nif {
             self.phi[f] -= m.mag_sf[f] * m.delta_coeffs[f] * (pc[m.neighbour[f]] - pc[m.owner[f]]);
         }
@@ -656,7 +692,11 @@ impl VofSolver {
                     let d = sub(m.cell_centres[n], m.cell_centres[o]);
                     let (pp, pn) = (self.alpha[o], self.alpha[n]);
                     let gradf = pn - pp;
-                    let gradcf = if phi > 0.0 { dot(d, ga[o]) } else { dot(d, ga[n]) };
+                    let gradcf = if phi > 0.0 {
+                        dot(d, ga[o])
+                    } else {
+                        dot(d, ga[n])
+                    };
                     let sign = |x: f64| if x >= 0.0 { 1.0 } else { -1.0 };
                     let r = if gradcf.abs() >= 1000.0 * gradf.abs() {
                         2.0 * 1000.0 * sign(gradcf) * sign(gradf) - 1.0
@@ -717,11 +757,14 @@ impl VofSolver {
         let mut phi_bd = vec![0.0; nf];
         for f in 0..nif {
             let phi = self.phi[f];
-            phi_bd[f] = phi * if phi >= 0.0 { psi[m.owner[f]] } else { psi[m.neighbour[f]] };
+            phi_bd[f] = phi
+                * if phi >= 0.0 {
+                    psi[m.owner[f]]
+                } else {
+                    psi[m.neighbour[f]]
+                };
         }
-        for f in nif..nf {
-            phi_bd[f] = phi_psi[f];
-        }
+        phi_bd[nif..nf].copy_from_slice(&phi_psi[nif..nf]);
         let phi_corr: Vec<f64> = (0..nf).map(|f| phi_psi[f] - phi_bd[f]).collect();
         let mut lambda = vec![1.0; nf];
         // ---- MULES::limiter
@@ -808,12 +851,16 @@ impl VofSolver {
                 }
             }
             for c in 0..nc {
-                suml_phip[c] = ((suml_phip[c] + psi_maxn[c]) / (m_sum_phim[c] + ROOTVSMALL))
-                    .min(1.0)
-                    .max(0.0);
-                m_suml_phim[c] = ((m_suml_phim[c] + psi_minn[c]) / (sum_phip[c] + ROOTVSMALL))
-                    .min(1.0)
-                    .max(0.0);
+                // max(min(x, 1), 0) as OpenFOAM writes it (also maps NaN to 0, unlike clamp).
+                #[allow(clippy::manual_clamp)]
+                {
+                    suml_phip[c] = ((suml_phip[c] + psi_maxn[c]) / (m_sum_phim[c] + ROOTVSMALL))
+                        .min(1.0)
+                        .max(0.0);
+                    m_suml_phim[c] = ((m_suml_phim[c] + psi_minn[c]) / (sum_phip[c] + ROOTVSMALL))
+                        .min(1.0)
+                        .max(0.0);
+                }
             }
             let lambdam = &suml_phip;
             let lambdap = &m_suml_phim;
@@ -930,7 +977,11 @@ impl VofSolver {
             let v = m.cell_volumes[c];
             eq.source[c] = add(eq.source[c], d[c]);
             eq.m.diag[c] += self.eps_rho[c] * v / dt;
-            axpy(&mut eq.source[c], self.eps_rho_old[c] * v / dt, self.u_old[c]);
+            axpy(
+                &mut eq.source[c],
+                self.eps_rho_old[c] * v / dt,
+                self.u_old[c],
+            );
             eq.m.diag[c] += self.ksl[c] * v;
             axpy(&mut eq.source[c], self.ksl[c] * v, self.us[c]);
             axpy(&mut eq.source[c], v, self.f_explicit[c]);
@@ -1192,9 +1243,17 @@ impl FluidBackend for VofSolver {
                     }
                 })
                 .collect();
-            let eps2rau: Vec<f64> = (0..nc).map(|c| self.eps[c] * self.eps[c] * rau[c]).collect();
+            let eps2rau: Vec<f64> = (0..nc)
+                .map(|c| self.eps[c] * self.eps[c] * rau[c])
+                .collect();
             let dp: Vec<f64> = (0..nf)
-                .map(|f| if f < nif { self.interp(&eps2rau, f) } else { eps2rau[m.owner[f]] })
+                .map(|f| {
+                    if f < nif {
+                        self.interp(&eps2rau, f)
+                    } else {
+                        eps2rau[m.owner[f]]
+                    }
+                })
                 .collect();
             let epsf = |f: usize| -> f64 {
                 if f < nif {
@@ -1220,7 +1279,7 @@ impl FluidBackend for VofSolver {
                     Some(b) => hbya_b[b],
                 };
                 let mut ph = epsf(f) * dot(hf, s);
-                if self.ctl.ddt_corr && b.map_or(true, |b| !self.bk[b].fixes_u()) {
+                if self.ctl.ddt_corr && b.is_none_or(|b| !self.bk[b].fixes_u()) {
                     let (eu0, rr) = match b {
                         None => {
                             let w = m.weights[f];
@@ -1255,7 +1314,11 @@ impl FluidBackend for VofSolver {
                     let c = m.owner[f];
                     let phib = self.eps[c] * dot(self.u_b[b], m.face_areas[f]);
                     let k = dp[f] * m.mag_sf[f];
-                    self.p_grad_b[b] = if k > 0.0 { (phi_hbya[f] - phib) / k } else { 0.0 };
+                    self.p_grad_b[b] = if k > 0.0 {
+                        (phi_hbya[f] - phib) / k
+                    } else {
+                        0.0
+                    };
                 }
             }
             let m = &self.mesh;
@@ -1306,7 +1369,8 @@ impl FluidBackend for VofSolver {
                     let g = self.grad_scalar(&self.p_rgh, &self.p_rgh_b);
                     let m = &self.mesh;
                     for f in 0..nif {
-                        let cf = dp[f] * m.mag_sf[f] * dot(m.non_orth_corr[f], self.interp_vec(&g, f));
+                        let cf =
+                            dp[f] * m.mag_sf[f] * dot(m.non_orth_corr[f], self.interp_vec(&g, f));
                         corr_flux[f] = cf;
                         src[m.owner[f]] += cf;
                         src[m.neighbour[f]] -= cf;
@@ -1314,7 +1378,14 @@ impl FluidBackend for VofSolver {
                 }
                 let m = &self.mesh;
                 let mut p = self.p_rgh.clone();
-                let s = pcg(&pm, addr, &src, &mut p, &self.ctl.p_solver, m.upper_triangular);
+                let s = pcg(
+                    &pm,
+                    addr,
+                    &src,
+                    &mut p,
+                    &self.ctl.p_solver,
+                    m.upper_triangular,
+                );
                 if first_solve {
                     self.report.p_solve_first = s;
                     first_solve = false;
@@ -1322,15 +1393,23 @@ impl FluidBackend for VofSolver {
                 self.report.p_solve_last = s;
                 self.report.p_iterations += s.iterations;
                 self.p_rgh = p;
-                p_boundary(m, &self.bk, &self.p_out, &self.p_grad_b, &self.p_rgh, &mut self.p_rgh_b);
+                p_boundary(
+                    m,
+                    &self.bk,
+                    &self.p_out,
+                    &self.p_grad_b,
+                    &self.p_rgh,
+                    &mut self.p_rgh_b,
+                );
             }
             // pEqn.flux() on every face; φ and U.
             let m = &self.mesh;
             let mut pflux = vec![0.0; nf];
             for f in 0..nif {
                 let (o, n) = (m.owner[f], m.neighbour[f]);
-                pflux[f] = dp[f] * m.mag_sf[f] * m.delta_coeffs[f] * (self.p_rgh[n] - self.p_rgh[o])
-                    + corr_flux[f];
+                pflux[f] =
+                    dp[f] * m.mag_sf[f] * m.delta_coeffs[f] * (self.p_rgh[n] - self.p_rgh[o])
+                        + corr_flux[f];
             }
             for b in 0..nb {
                 let f = nif + b;
@@ -1346,7 +1425,11 @@ impl FluidBackend for VofSolver {
             let mut corr_face = vec![0.0; nf];
             for f in 0..nf {
                 self.phi[f] = phi_hbya[f] - pflux[f];
-                corr_face[f] = if dp[f] > 0.0 { (phig[f] - pflux[f]) / dp[f] } else { 0.0 };
+                corr_face[f] = if dp[f] > 0.0 {
+                    (phig[f] - pflux[f]) / dp[f]
+                } else {
+                    0.0
+                };
             }
             let rec = self.reconstruct(&corr_face);
             for c in 0..nc {
@@ -1444,7 +1527,13 @@ impl NativeVof {
                     .bcs
                     .iter()
                     .enumerate()
-                    .map(|(i, b)| if setup.is_empty_patch(i) { FluidBc::Slip } else { b.clone() })
+                    .map(|(i, b)| {
+                        if setup.is_empty_patch(i) {
+                            FluidBc::Slip
+                        } else {
+                            b.clone()
+                        }
+                    })
                     .collect();
                 let mut f = NativeFluid::new(setup.mesh.clone(), *p, bcs, setup.ctl)?;
                 if let Some(u0) = &setup.u0 {

@@ -38,7 +38,13 @@ pub fn dam_break(n: usize, dt: f64) -> Result<FluidSetup> {
     let alpha0 = mesh
         .cell_centres
         .iter()
-        .map(|c| if c[0] < 0.1461 && c[1] < 0.292 { 1.0 } else { 0.0 })
+        .map(|c| {
+            if c[0] < 0.1461 && c[1] < 0.292 {
+                1.0
+            } else {
+                0.0
+            }
+        })
         .collect();
     let mut tp = TwoPhaseProps::new("water", FluidProps::WATER, "air", AIR);
     tp.inlet_alpha = 0.0;

@@ -102,7 +102,10 @@ impl FluidSetup {
             return Err(GritError::invalid(
                 "fluid.boundary",
                 self.bcs.len(),
-                format!("one condition per patch needed ({} patches)", m.patches.len()),
+                format!(
+                    "one condition per patch needed ({} patches)",
+                    m.patches.len()
+                ),
             ));
         }
         for (i, bc) in self.bcs.iter().enumerate() {
@@ -133,7 +136,11 @@ impl FluidSetup {
                 check_props(&t.names[0], &t.phase1)?;
                 check_props(&t.names[1], &t.phase2)?;
                 if !(t.c_alpha >= 0.0) {
-                    return Err(GritError::invalid("fluid.c_alpha", t.c_alpha, "must be >= 0"));
+                    return Err(GritError::invalid(
+                        "fluid.c_alpha",
+                        t.c_alpha,
+                        "must be >= 0",
+                    ));
                 }
                 if !(0.0..=1.0).contains(&t.inlet_alpha) {
                     return Err(GritError::invalid(
@@ -155,7 +162,11 @@ impl FluidSetup {
         }
         if let Some(a) = &self.alpha0 {
             if a.len() != m.n_cells() {
-                return Err(GritError::invalid("fluid.alpha0", a.len(), "one value per cell"));
+                return Err(GritError::invalid(
+                    "fluid.alpha0",
+                    a.len(),
+                    "one value per cell",
+                ));
             }
             if let Some(c) = a.iter().position(|&v| !(0.0..=1.0).contains(&v)) {
                 return Err(GritError::invalid(
@@ -167,7 +178,11 @@ impl FluidSetup {
         }
         if let Some(u) = &self.u0 {
             if u.len() != m.n_cells() {
-                return Err(GritError::invalid("fluid.u0", u.len(), "one value per cell"));
+                return Err(GritError::invalid(
+                    "fluid.u0",
+                    u.len(),
+                    "one value per cell",
+                ));
             }
         }
         if !(self.ctl.dt > 0.0) {

@@ -254,7 +254,10 @@ pub fn run_native(size: VofValidationSize) -> Result<Report> {
     // The bed's void fraction oscillating in time (as moving particles make it).
     let mut f = NativeVof::new(&setup)?;
     let st = run_tracked(&mut f, size.flood_steps, |k| flood_coupling(&cf, 0.02, k))?;
-    r.extend(conservation_checks("native flood, bed eps(t) = 0.42 +- 0.02", &st));
+    r.extend(conservation_checks(
+        "native flood, bed eps(t) = 0.42 +- 0.02",
+        &st,
+    ));
     // The same without correctPhi: alpha stays bounded, the phases drift (info).
     let mut s2 = setup.clone();
     if let super::vof_setup::Phases::Two(t) = &mut s2.phases {

@@ -104,7 +104,11 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
 
     // constant/g, constant/hRef (interFoam: gh = g·x - ghRef, ghRef = -|g| hRef along g).
     let mut s = header("uniformDimensionedVectorField", "constant", "g");
-    let _ = writeln!(s, "dimensions      [0 1 -2 0 0 0 0];\nvalue           {};", vec3(g));
+    let _ = writeln!(
+        s,
+        "dimensions      [0 1 -2 0 0 0 0];\nvalue           {};",
+        vec3(g)
+    );
     write(dir, "constant/g", &s)?;
     // interFoam: ghRef = (g · cmptMag(g)/|g|) hRef; we want ghRef = g·x₀.
     let gmag = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
@@ -115,7 +119,10 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
         0.0
     };
     let mut s = header("uniformDimensionedScalarField", "constant", "hRef");
-    let _ = writeln!(s, "dimensions      [0 1 0 0 0 0 0];\nvalue           {h_ref:e};");
+    let _ = writeln!(
+        s,
+        "dimensions      [0 1 0 0 0 0 0];\nvalue           {h_ref:e};"
+    );
     write(dir, "constant/hRef", &s)?;
 
     let mut s = header("dictionary", "constant", "gritProperties");
@@ -135,7 +142,11 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
     let mut s = header("dictionary", "constant", "transportProperties");
     match &setup.phases {
         Phases::One(p) => {
-            let _ = writeln!(s, "transportModel  Newtonian;\nrho             {:e};\nnu              {:e};", p.rho, p.nu);
+            let _ = writeln!(
+                s,
+                "transportModel  Newtonian;\nrho             {:e};\nnu              {:e};",
+                p.rho, p.nu
+            );
         }
         Phases::Two(t) => {
             let _ = writeln!(s, "phases ({} {});\n", t.names[0], t.names[1]);
@@ -241,8 +252,13 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
             "type            empty;".to_string()
         } else {
             match &setup.bcs[i] {
-                FluidBc::Inlet(v) => format!("type            fixedValue;\n        value           {};", vector_list(v)),
-                FluidBc::Wall | FluidBc::Slip => "type            fixedValue;\n        value           uniform (0 0 0);".into(),
+                FluidBc::Inlet(v) => format!(
+                    "type            fixedValue;\n        value           {};",
+                    vector_list(v)
+                ),
+                FluidBc::Wall | FluidBc::Slip => {
+                    "type            fixedValue;\n        value           uniform (0 0 0);".into()
+                }
                 FluidBc::Outlet(_) => "type            zeroGradient;".into(),
             }
         };
@@ -253,7 +269,9 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
 
     // 0/p_rgh
     let mut s = header("volScalarField", "0", "p_rgh");
-    s.push_str("dimensions      [1 -1 -2 0 0 0 0];\n\ninternalField   uniform 0;\n\nboundaryField\n{\n");
+    s.push_str(
+        "dimensions      [1 -1 -2 0 0 0 0];\n\ninternalField   uniform 0;\n\nboundaryField\n{\n",
+    );
     for (i, p) in mesh.patches.iter().enumerate() {
         let body = if setup.is_empty_patch(i) {
             "type            empty;".to_string()
@@ -264,8 +282,13 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
                     scalar_list(p_out[i].as_ref().expect("outlet values"))
                 ),
                 _ => match flavour {
-                    Flavour::Plugin => "type            fixedGradient;\n        gradient        uniform 0;".into(),
-                    Flavour::InterFoam { .. } => "type            fixedFluxPressure;\n        value           uniform 0;".into(),
+                    Flavour::Plugin => {
+                        "type            fixedGradient;\n        gradient        uniform 0;".into()
+                    }
+                    Flavour::InterFoam { .. } => {
+                        "type            fixedFluxPressure;\n        value           uniform 0;"
+                            .into()
+                    }
                 },
             }
         };
@@ -316,13 +339,18 @@ pub fn read_internal_field(path: &Path, n_cells: usize) -> Result<Vec<f64>> {
         backend: "openfoam".into(),
         message: format!("{}: {m}", path.display()),
     };
-    let start = text.find("internalField").ok_or_else(|| bad("no internalField"))?;
+    let start = text
+        .find("internalField")
+        .ok_or_else(|| bad("no internalField"))?;
     let rest = &text[start + "internalField".len()..];
     let rest = rest.trim_start();
     let num_list = |s: &str| -> Result<Vec<f64>> {
         s.split(|c: char| c.is_whitespace() || c == '(' || c == ')')
             .filter(|t| !t.is_empty())
-            .map(|t| t.parse::<f64>().map_err(|_| bad(&format!("bad number {t}"))))
+            .map(|t| {
+                t.parse::<f64>()
+                    .map_err(|_| bad(&format!("bad number {t}")))
+            })
             .collect()
     };
     if let Some(r) = rest.strip_prefix("uniform") {
@@ -334,7 +362,9 @@ pub fn read_internal_field(path: &Path, n_cells: usize) -> Result<Vec<f64>> {
         }
         return Ok(out);
     }
-    let r = rest.strip_prefix("nonuniform").ok_or_else(|| bad("neither uniform nor nonuniform"))?;
+    let r = rest
+        .strip_prefix("nonuniform")
+        .ok_or_else(|| bad("neither uniform nor nonuniform"))?;
     let r = r.trim_start();
     let (ncomp, r) = if let Some(r) = r.strip_prefix("List<scalar>") {
         (1, r)

@@ -139,10 +139,12 @@ fn load() -> std::result::Result<Api, String> {
 
 /// The loaded plugin (loaded once per process).
 pub fn api() -> Result<&'static Api> {
-    API.get_or_init(load).as_ref().map_err(|m| GritError::Backend {
-        backend: "openfoam".into(),
-        message: m.clone(),
-    })
+    API.get_or_init(load)
+        .as_ref()
+        .map_err(|m| GritError::Backend {
+            backend: "openfoam".into(),
+            message: m.clone(),
+        })
 }
 
 /// Whether the plugin can be loaded (for tests and `grit doctor`).
@@ -155,7 +157,7 @@ pub fn cstring(s: &str) -> CString {
 }
 
 /// The plugin's last error on `h`.
-pub fn last_error(api: &Api, h: Handle) -> String {
+pub(super) fn last_error(api: &Api, h: Handle) -> String {
     // SAFETY: h is a live handle; the string lives until the next call on h.
     unsafe { CStr::from_ptr((api.last_error)(h)) }
         .to_string_lossy()

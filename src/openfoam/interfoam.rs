@@ -27,7 +27,11 @@ pub struct InterFoamResult {
 
 /// Path of Debian's interFoam, or why it is not there.
 pub fn interfoam_binary() -> std::result::Result<PathBuf, String> {
-    for d in std::env::var("PATH").unwrap_or_default().split(':').chain(["/usr/bin"]) {
+    for d in std::env::var("PATH")
+        .unwrap_or_default()
+        .split(':')
+        .chain(["/usr/bin"])
+    {
         let p = Path::new(d).join("interFoam");
         if p.is_file() {
             return Ok(p);
@@ -42,9 +46,8 @@ pub fn run_interfoam(setup: &FluidSetup, n_steps: usize, dir: &Path) -> Result<I
         backend: "interFoam".into(),
         message: m,
     })?;
-    let alpha_name = case::alpha_name(setup).ok_or_else(|| {
-        GritError::invalid("fluid.phases", "one", "interFoam needs two phases")
-    })?;
+    let alpha_name = case::alpha_name(setup)
+        .ok_or_else(|| GritError::invalid("fluid.phases", "one", "interFoam needs two phases"))?;
     let _ = std::fs::remove_dir_all(dir);
     case::write_case(setup, dir, Flavour::InterFoam { n_steps })?;
     let t0 = Instant::now();
@@ -55,8 +58,11 @@ pub fn run_interfoam(setup: &FluidSetup, n_steps: usize, dir: &Path) -> Result<I
         .output()
         .map_err(|e| GritError::io(format!("When running {}", bin.display()), e))?;
     let wall_s = t0.elapsed().as_secs_f64();
-    std::fs::write(dir.join("log.interFoam"), [&out.stdout[..], &out.stderr[..]].concat())
-        .map_err(|e| GritError::io("When writing log.interFoam", e))?;
+    std::fs::write(
+        dir.join("log.interFoam"),
+        [&out.stdout[..], &out.stderr[..]].concat(),
+    )
+    .map_err(|e| GritError::io("When writing log.interFoam", e))?;
     if !out.status.success() {
         let tail: String = String::from_utf8_lossy(&out.stdout)
             .lines()
@@ -79,7 +85,7 @@ pub fn run_interfoam(setup: &FluidSetup, n_steps: usize, dir: &Path) -> Result<I
     for e in std::fs::read_dir(dir).map_err(|e| GritError::io("When listing the case", e))? {
         let e = e.map_err(|e| GritError::io("When listing the case", e))?;
         if let Ok(t) = e.file_name().to_string_lossy().parse::<f64>() {
-            if t > 0.0 && best.as_ref().map_or(true, |(b, _)| t > *b) {
+            if t > 0.0 && best.as_ref().is_none_or(|(b, _)| t > *b) {
                 best = Some((t, e.path()));
             }
         }

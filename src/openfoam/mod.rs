@@ -147,7 +147,10 @@ impl OpenFoamFluid {
         };
         let mut sizes = [0 as c_int; 4];
         s.call("sizes", |a, h| unsafe { (a.sizes)(h, sizes.as_mut_ptr()) })?;
-        if sizes[0] as usize != nc || sizes[1] as usize != nf || sizes[2] as usize != s.mesh.n_internal_faces() {
+        if sizes[0] as usize != nc
+            || sizes[1] as usize != nf
+            || sizes[2] as usize != s.mesh.n_internal_faces()
+        {
             return Err(GritError::Backend {
                 backend: "openfoam".into(),
                 message: format!(
@@ -173,7 +176,9 @@ impl OpenFoamFluid {
         if worst > 1e-8 {
             return Err(GritError::Backend {
                 backend: "openfoam".into(),
-                message: format!("cell centres/volumes differ from grit's by {worst:.2e} (relative)"),
+                message: format!(
+                    "cell centres/volumes differ from grit's by {worst:.2e} (relative)"
+                ),
             });
         }
         s.set_dt(setup.ctl.dt);
@@ -334,13 +339,17 @@ impl FluidBackend for OpenFoamFluid {
     }
     fn momentum_predictor(&mut self) -> Result<()> {
         self.check_stage(Stage::PreSolved, "momentum_predictor")?;
-        self.call("momentum_predictor", |a, h| unsafe { (a.momentum_predictor)(h) })?;
+        self.call("momentum_predictor", |a, h| unsafe {
+            (a.momentum_predictor)(h)
+        })?;
         self.stage = Stage::Predicted;
         Ok(())
     }
     fn pressure_corrector(&mut self) -> Result<()> {
         self.check_stage(Stage::Predicted, "pressure_corrector")?;
-        self.call("pressure_corrector", |a, h| unsafe { (a.pressure_corrector)(h) })?;
+        self.call("pressure_corrector", |a, h| unsafe {
+            (a.pressure_corrector)(h)
+        })?;
         self.stage = Stage::Corrected;
         Ok(())
     }

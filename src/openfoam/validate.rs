@@ -26,12 +26,17 @@ use crate::fluid::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
 use crate::fluid::vof_validate::{
     conservation_checks, info, judged, run_native, run_tracked, VofValidationSize,
 };
-use crate::fluid::{sample_bcs, CouplingFields, FluidBackend, FluidProps, NativeFluid, PisoControls};
+use crate::fluid::{
+    sample_bcs, CouplingFields, FluidBackend, FluidProps, NativeFluid, PisoControls,
+};
 use crate::mesh::{box_mesh, OGridParams};
 use std::time::Instant;
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
 }
 fn max_diff3(a: &[Vec3], b: &[Vec3]) -> f64 {
     a.iter()
@@ -138,12 +143,24 @@ fn compare_fields(
     }
     if let (Some(x), Some(y)) = (a.alpha(), b.alpha()) {
         let da = max_diff(x, y);
-        v.push(judged(format!("{label}: alpha"), kind, da, 1.0, da, tol, "max |d alpha|"));
+        v.push(judged(
+            format!("{label}: alpha"),
+            kind,
+            da,
+            1.0,
+            da,
+            tol,
+            "max |d alpha|",
+        ));
     }
     v
 }
 
-fn timed_steps(f: &mut dyn FluidBackend, n: usize, c: impl Fn(usize) -> CouplingFields) -> Result<f64> {
+fn timed_steps(
+    f: &mut dyn FluidBackend,
+    n: usize,
+    c: impl Fn(usize) -> CouplingFields,
+) -> Result<f64> {
     let t0 = Instant::now();
     for k in 0..n {
         f.step(&c(k))?;
@@ -179,7 +196,10 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     ));
     let u_ref = flat3(&r.u);
     let u_scale = max_norm3(&u_ref);
-    for (name, f) in [("plugin", &of as &dyn VofBackend), ("native", &nat as &dyn VofBackend)] {
+    for (name, f) in [
+        ("plugin", &of as &dyn VofBackend),
+        ("native", &nat as &dyn VofBackend),
+    ] {
         let a = f.alpha().expect("two-phase");
         let da = max_diff(a, &r.alpha);
         v.push(judged(
@@ -231,8 +251,20 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         f64::NAN,
         "whole process incl. start-up and writing",
     ));
-    v.push(info("dam break: plugin ms / step", "timing", st_of.wall_per_step * 1e3, f64::NAN, n.to_string() + " cells"));
-    v.push(info("dam break: native ms / step", "timing", st_nat.wall_per_step * 1e3, f64::NAN, n.to_string() + " cells"));
+    v.push(info(
+        "dam break: plugin ms / step",
+        "timing",
+        st_of.wall_per_step * 1e3,
+        f64::NAN,
+        n.to_string() + " cells",
+    ));
+    v.push(info(
+        "dam break: native ms / step",
+        "timing",
+        st_nat.wall_per_step * 1e3,
+        f64::NAN,
+        n.to_string() + " cells",
+    ));
     Ok(v)
 }
 
@@ -256,13 +288,36 @@ pub fn porous_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     let mut nat = NativeVof::new(&setup)?;
     let st_nat = run_tracked(&mut nat, size.flood_steps, |_| cf.clone())?;
     let label = format!("porous flood box ({} cells)", setup.mesh.n_cells());
-    v.extend(compare_fields(&label, "native VOF", &of, &nat, p_scale, 1e-6));
+    v.extend(compare_fields(
+        &label,
+        "native VOF",
+        &of,
+        &nat,
+        p_scale,
+        1e-6,
+    ));
     v.extend(conservation_checks("plugin porous flood", &st_of));
-    v.push(info(format!("{label}: plugin ms / step"), "timing", st_of.wall_per_step * 1e3, f64::NAN, ""));
-    v.push(info(format!("{label}: native ms / step"), "timing", st_nat.wall_per_step * 1e3, f64::NAN, ""));
+    v.push(info(
+        format!("{label}: plugin ms / step"),
+        "timing",
+        st_of.wall_per_step * 1e3,
+        f64::NAN,
+        "",
+    ));
+    v.push(info(
+        format!("{label}: native ms / step"),
+        "timing",
+        st_nat.wall_per_step * 1e3,
+        f64::NAN,
+        "",
+    ));
 
     // O-grid sample, CO2 (1 MPa) displacing water, Set III inflow, fixed bed.
-    let mesh = sample_mesh(if size == VofValidationSize::FULL { 2344 } else { 600 })?;
+    let mesh = sample_mesh(if size == VofValidationSize::FULL {
+        2344
+    } else {
+        600
+    })?;
     let bcs = sample_bcs(&mesh, 1.39e-2, 1e6)?;
     let n = mesh.n_cells();
     let mut tp = TwoPhaseProps::new("co2", CO2_1MPA, "water", FluidProps::WATER);
@@ -275,18 +330,41 @@ pub fn porous_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     let mut setup = FluidSetup::new(mesh, Phases::Two(tp), bcs, ctl);
     setup.alpha0 = Some(vec![0.0; n]);
     let cf = CouplingFields::uniform(n, 0.42, 5e6);
-    let steps = if size == VofValidationSize::FULL { 100 } else { 40 };
+    let steps = if size == VofValidationSize::FULL {
+        100
+    } else {
+        40
+    };
     let mut of = OpenFoamFluid::new(&setup, None)?;
     let st_of = run_tracked(&mut of, steps, |_| cf.clone())?;
     let mut nat = NativeVof::new(&setup)?;
     let st_nat = run_tracked(&mut nat, steps, |_| cf.clone())?;
     let p_scale = max_diff(nat.p(), &vec![1e6; n]).max(1.0);
     let label = format!("CO2-W O-grid ({n} cells, non-orth)");
-    v.extend(compare_fields(&label, "native VOF", &of, &nat, p_scale, 1e-6));
+    v.extend(compare_fields(
+        &label,
+        "native VOF",
+        &of,
+        &nat,
+        p_scale,
+        1e-6,
+    ));
     v.extend(conservation_checks("plugin CO2-W O-grid", &st_of));
     v.extend(conservation_checks("native CO2-W O-grid", &st_nat));
-    v.push(info(format!("{label}: plugin ms / step"), "timing", st_of.wall_per_step * 1e3, f64::NAN, ""));
-    v.push(info(format!("{label}: native ms / step"), "timing", st_nat.wall_per_step * 1e3, f64::NAN, ""));
+    v.push(info(
+        format!("{label}: plugin ms / step"),
+        "timing",
+        st_of.wall_per_step * 1e3,
+        f64::NAN,
+        "",
+    ));
+    v.push(info(
+        format!("{label}: native ms / step"),
+        "timing",
+        st_nat.wall_per_step * 1e3,
+        f64::NAN,
+        "",
+    ));
     Ok(v)
 }
 
@@ -310,7 +388,11 @@ fn pressure_scale(setup: &FluidSetup, cf: &CouplingFields) -> Result<f64> {
             _ => None,
         })
         .unwrap_or(0.0);
-    Ok(f.p().iter().map(|p| (p - p_out).abs()).fold(0.0, f64::max).max(1e-300))
+    Ok(f.p()
+        .iter()
+        .map(|p| (p - p_out).abs())
+        .fold(0.0, f64::max)
+        .max(1e-300))
 }
 
 /// (d): one-phase plugin vs the native PISO.
@@ -344,16 +426,30 @@ pub fn one_phase_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     let setup = FluidSetup::new(mesh, Phases::One(FluidProps::WATER), bcs, ctl);
     v.extend(one_phase_pair("one-phase box", &setup, &cf, 50)?);
     // O-grid sample, radial inflow (Set I water), non-orthogonal.
-    let mesh = sample_mesh(if size == VofValidationSize::FULL { 3920 } else { 600 })?;
+    let mesh = sample_mesh(if size == VofValidationSize::FULL {
+        3920
+    } else {
+        600
+    })?;
     let bcs = sample_bcs(&mesh, 1e-5, 1e6)?;
     let n = mesh.n_cells();
-    let setup = FluidSetup::new(mesh, Phases::One(FluidProps::WATER), bcs, PisoControls::default());
+    let setup = FluidSetup::new(
+        mesh,
+        Phases::One(FluidProps::WATER),
+        bcs,
+        PisoControls::default(),
+    );
     let cf = CouplingFields::uniform(n, 0.4, 8e6);
     v.extend(one_phase_pair("one-phase O-grid", &setup, &cf, 20)?);
     Ok(v)
 }
 
-fn one_phase_pair(label: &str, setup: &FluidSetup, cf: &CouplingFields, steps: usize) -> Result<Vec<Check>> {
+fn one_phase_pair(
+    label: &str,
+    setup: &FluidSetup,
+    cf: &CouplingFields,
+    steps: usize,
+) -> Result<Vec<Check>> {
     let Phases::One(props) = setup.phases else {
         unreachable!()
     };
@@ -369,7 +465,12 @@ fn one_phase_pair(label: &str, setup: &FluidSetup, cf: &CouplingFields, steps: u
             _ => None,
         })
         .unwrap_or(0.0);
-    let p_scale = nat.p().iter().map(|p| (p - p_out).abs()).fold(0.0, f64::max).max(1e-300);
+    let p_scale = nat
+        .p()
+        .iter()
+        .map(|p| (p - p_out).abs())
+        .fold(0.0, f64::max)
+        .max(1e-300);
     let nat_v = NativeOnePhaseView(&nat);
     let mut v = compare_fields(
         &format!("{label} ({} cells)", setup.mesh.n_cells()),
@@ -379,8 +480,20 @@ fn one_phase_pair(label: &str, setup: &FluidSetup, cf: &CouplingFields, steps: u
         p_scale,
         1e-6,
     );
-    v.push(info(format!("{label}: plugin ms / step"), "timing", to * 1e3, f64::NAN, ""));
-    v.push(info(format!("{label}: native ms / step"), "timing", tn * 1e3, f64::NAN, ""));
+    v.push(info(
+        format!("{label}: plugin ms / step"),
+        "timing",
+        to * 1e3,
+        f64::NAN,
+        "",
+    ));
+    v.push(info(
+        format!("{label}: native ms / step"),
+        "timing",
+        tn * 1e3,
+        f64::NAN,
+        "",
+    ));
     Ok(v)
 }
 
