@@ -7,6 +7,7 @@ pub mod piso;
 pub mod validate;
 pub mod vof;
 pub mod vof_cases;
+pub mod vof_cuts;
 pub mod vof_setup;
 pub mod vof_validate;
 
