@@ -41,7 +41,11 @@ fn main() -> anyhow::Result<()> {
         .position(|a| a == "--csv")
         .and_then(|i| args.get(i + 1).cloned());
     // Heights of Sec. 7.2.1: 5.826 mm at 3 MPa, 5.727 mm at 5.9 MPa.
-    let h = if case.overburden < 4e6 { 5.826e-3 } else { 5.727e-3 };
+    let h = if case.overburden < 4e6 {
+        5.826e-3
+    } else {
+        5.727e-3
+    };
     let mesh = OGridParams::with_target_cells(15.12e-3, h, 0.7e-3, cells).build()?;
     let bcs = sample_bcs(&mesh, case.u_in, case.p_reservoir)?;
     let n = mesh.n_cells();
@@ -96,14 +100,21 @@ fn main() -> anyhow::Result<()> {
     let wall = t0.elapsed().as_secs_f64();
     let s = last.expect("at least one step");
     let (wc, oc) = water_and_oil_cut([&names[0], &names[1]], &s);
-    println!("case {} ({backend}, {n} cells, dt {dt:e}, eps {eps}): t = {:.4} s", case.name, f.time());
+    println!(
+        "case {} ({backend}, {n} cells, dt {dt:e}, eps {eps}): t = {:.4} s",
+        case.name,
+        f.time()
+    );
     println!(
         "  M (thesis, nu_d/nu_i) = {:.4}; mu_d/mu_i = {:.4}",
         case.mobility_ratio(),
         mobility_ratio_dynamic(case.injected.1, case.reservoir.1)
     );
     match cuts.breakthrough(0.01) {
-        Some(t) => println!("  breakthrough of {} (1 % of the produced fluid): {t:.5} s", names[0]),
+        Some(t) => println!(
+            "  breakthrough of {} (1 % of the produced fluid): {t:.5} s",
+            names[0]
+        ),
         None => println!("  no breakthrough of {} by t = {:.4} s", names[0], f.time()),
     }
     let (tot, p1) = cuts.cumulative();

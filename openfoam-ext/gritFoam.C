@@ -290,20 +290,16 @@ void updateDerived(GritOf& s)
     }
 }
 
-// Continuity defect max |div(phi) + ddt(eps)| dt / V of the current flux.
-scalar continuityDefect(const GritOf& s)
+// Whether this step's void fraction differs from the last one anywhere.
+bool epsChanged(const GritOf& s)
 {
-    const fvMesh& mesh = *s.mesh;
-    const scalar dt = mesh.time().deltaTValue();
-    const scalarField divPhi(fvc::surfaceIntegrate(*s.phi)().primitiveField());
     const scalarField& e = s.eps->primitiveField();
     const scalarField& e0 = s.eps->oldTime().primitiveField();
-    scalar d = 0;
-    forAll(divPhi, i)
+    forAll(e, i)
     {
-        d = max(d, mag((divPhi[i] + (e[i] - e0[i])/dt)*dt));
+        if (e[i] != e0[i]) return true;
     }
-    return d;
+    return false;
 }
 
 // correctPhi: project phi onto div(phi) = -ddt(eps), keeping the fixed boundary fluxes
@@ -721,7 +717,9 @@ int grit_of_pre_solve
         }
         if (s.twoPhase)
         {
-            if (s.correctPhi && continuityDefect(s) > 1e-10)
+            // First step (the initial flux need not satisfy continuity) and whenever the
+            // void fraction changed: an exact, input-only decision, the same in both backends.
+            if (s.correctPhi && (s.first || epsChanged(s)))
             {
                 correctPhi(s);
             }

@@ -64,7 +64,13 @@ fn one_phase_native_vof_is_the_native_piso() {
 fn mobility_ratios_of_table_7_2_are_the_thesis_values() {
     use grit::fluid::vof_cuts::table_7_2;
     let cases = table_7_2();
-    let m = |name: &str| cases.iter().find(|c| c.name == name).unwrap().mobility_ratio();
+    let m = |name: &str| {
+        cases
+            .iter()
+            .find(|c| c.name == name)
+            .unwrap()
+            .mobility_ratio()
+    };
     // Thesis Sec. 7.3: CO2-W 0.12, W-HO 161.8, CO2-HO 1100 (as printed, rounded).
     assert!((m("CO2-W") - 0.12).abs() < 0.005, "{}", m("CO2-W"));
     assert!((m("W-HO") - 161.8).abs() < 0.05, "{}", m("W-HO"));
@@ -86,7 +92,9 @@ fn water_flood_breakthrough_and_cuts() {
     let mut f = NativeVof::new(&setup).unwrap();
     let mut cuts = OutletCuts::new("xmax");
     // Pore volume over the injection rate.
-    let pv: f64 = (0..setup.mesh.n_cells()).map(|c| cf.eps[c] * setup.mesh.cell_volumes[c]).sum();
+    let pv: f64 = (0..setup.mesh.n_cells())
+        .map(|c| cf.eps[c] * setup.mesh.cell_volumes[c])
+        .sum();
     let q = pf.u_in * pf.size[1] * pf.size[2];
     let t_pv = pv / q;
     let mut last = None;
@@ -94,7 +102,9 @@ fn water_flood_breakthrough_and_cuts() {
         f.step(&cf).unwrap();
         last = Some(cuts.sample(&f).unwrap());
     }
-    let bt = cuts.breakthrough(0.01).expect("water breaks through within 1.5 pore volumes");
+    let bt = cuts
+        .breakthrough(0.01)
+        .expect("water breaks through within 1.5 pore volumes");
     let (total, water) = cuts.cumulative();
     let s = last.unwrap();
     let (wc, oc) = water_and_oil_cut(["water", "oil"], &s);
@@ -104,5 +114,9 @@ fn water_flood_breakthrough_and_cuts() {
     assert!((wc + oc - 1.0).abs() < 1e-9);
     assert!(wc > 0.5 && wc <= 1.0 + 1e-9);
     // Produced volume = injected volume (incompressible, static bed).
-    assert!((total - q * f.time()).abs() < 1e-9 * total, "{total} vs {}", q * f.time());
+    assert!(
+        (total - q * f.time()).abs() < 1e-9 * total,
+        "{total} vs {}",
+        q * f.time()
+    );
 }

@@ -598,27 +598,6 @@ impl VofSolver {
         s
     }
 
-    /// max over cells |div φ + (ε - ε⁰)/Δt| Δt / V of the current flux.
-    fn continuity_defect(&self) -> f64 {
-        let m = &self.mesh;
-        let nif = m.n_internal_faces();
-        let mut div = vec![0.0; m.n_cells()];
-        for f in 0..m.n_faces() {
-            if f < nif {
-                div[m.owner[f]] += self.phi[f];
-                div[m.neighbour[f]] -= self.phi[f];
-            } else if self.live(f - nif) {
-                div[m.owner[f]] += self.phi[f];
-            }
-        }
-        let dt = self.ctl.dt;
-        (0..m.n_cells())
-            .map(|c| {
-                ((div[c] / m.cell_volumes[c] + (self.eps[c] - self.eps_old[c]) / dt) * dt).abs()
-            })
-            .fold(0.0, f64::max)
-    }
-
     /// OpenFOAM's correctPhi: laplacian(pcorr) == div(φ) + ddt(ε), φ -= pcorrEqn.flux(),
     /// pcorr = 0 on outlets, zero-gradient on the fixed-flux patches.
     fn correct_phi(&mut self) {
@@ -1169,7 +1148,9 @@ impl FluidBackend for VofSolver {
         } else {
             self.eps_rho_old.copy_from_slice(&self.eps_rho);
         }
-        if self.tp.correct_phi && self.continuity_defect() > 1e-10 {
+        // First step (the initial flux need not satisfy continuity) and whenever the void
+        // fraction changed: an exact, input-only decision, the same in both backends.
+        if self.tp.correct_phi && (self.first || self.eps != self.eps_old) {
             self.correct_phi();
         }
         self.solve_alpha();

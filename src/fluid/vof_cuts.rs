@@ -94,7 +94,12 @@ impl Table72Case {
         if self.injected.1 == self.reservoir.1 {
             Phases::One(self.injected.1)
         } else {
-            let mut t = TwoPhaseProps::new(self.injected.0, self.injected.1, self.reservoir.0, self.reservoir.1);
+            let mut t = TwoPhaseProps::new(
+                self.injected.0,
+                self.injected.1,
+                self.reservoir.0,
+                self.reservoir.1,
+            );
             t.inlet_alpha = 1.0;
             Phases::Two(t)
         }
@@ -184,7 +189,11 @@ impl OutletCuts {
             time: f.time(),
             produced,
             produced1,
-            cut1: if produced != 0.0 { produced1 / produced } else { 0.0 },
+            cut1: if produced != 0.0 {
+                produced1 / produced
+            } else {
+                0.0
+            },
             cut1_cumulative: if self.total != 0.0 {
                 self.total1 / self.total
             } else {

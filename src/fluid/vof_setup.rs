@@ -24,12 +24,12 @@ pub struct TwoPhaseProps {
     /// α₁ of the fluid entering through every inlet patch.
     pub inlet_alpha: f64,
     /// Before the alpha equation, make the flux consistent with this step's void fraction
-    /// (div φ = -∂ε/∂t) when its continuity defect exceeds 1e-10 (OpenFOAM's correctPhi:
-    /// `laplacian(pcorr) == div(φ) + ddt(ε)`, φ -= pcorrEqn.flux(), pcorr = 0 on outlets).
-    /// It acts on the first step (an initial flux that does not satisfy continuity, e.g. an
-    /// inflow into fluid at rest) and on every step of a bed whose ε changes in time; then
-    /// both phases are conserved exactly and α stays bounded. Without it the alpha equation
-    /// carries the defect as a source (bounded, not conservative).
+    /// (div φ = -∂ε/∂t; OpenFOAM's correctPhi: `laplacian(pcorr) == div(φ) + ddt(ε)`,
+    /// φ -= pcorrEqn.flux(), pcorr = 0 on outlets) on the first step (an initial flux that
+    /// need not satisfy continuity, e.g. an inflow into fluid at rest) and on every step whose
+    /// ε differs from the last (moving particles); then both phases are conserved exactly
+    /// and α stays bounded. Without it the alpha equation carries the continuity defect as a
+    /// source (bounded, not conservative).
     pub correct_phi: bool,
 }
 
