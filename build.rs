@@ -6,7 +6,13 @@ fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     #[cfg(feature = "liggghts")]
     liggghts_build::run();
+    #[cfg(feature = "openfoam")]
+    openfoam_build::run();
 }
+
+#[cfg(feature = "openfoam")]
+#[path = "build/openfoam.rs"]
+mod openfoam_build;
 
 #[cfg(feature = "liggghts")]
 mod liggghts_build {

@@ -10,6 +10,8 @@ pub mod fluid;
 #[cfg(feature = "liggghts")]
 pub mod liggghts;
 pub mod mesh;
+#[cfg(feature = "openfoam")]
+pub mod openfoam;
 pub mod post;
 pub mod run;
 pub mod sweep;

@@ -5,6 +5,11 @@ pub mod backend;
 pub mod matrix;
 pub mod piso;
 pub mod validate;
+pub mod vof;
+pub mod vof_cases;
+pub mod vof_cuts;
+pub mod vof_setup;
+pub mod vof_validate;
 
 pub use backend::{CouplingFields, FluidBackend, StepReport};
 pub use matrix::{SolveStats, SolverControls};
