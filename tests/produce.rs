@@ -20,8 +20,8 @@ fn case_text(phase: &str, n: u64, steps: u64, extra_fluid: &str) -> String {
             for j in -7..=7 {
                 let (x, y, z) = (i as f64 * s, j as f64 * s, 0.15e-3 + k as f64 * s);
                 // Outside the tunnel (r > 0.45 mm) and inside the wall (r < 1.85 mm).
-                let rho = (x * x + y * y as f64).sqrt();
-                if rho < 0.45e-3 || rho > 1.85e-3 {
+                let rho = (x * x + y * y).sqrt();
+                if !(0.45e-3..=1.85e-3).contains(&rho) {
                     continue;
                 }
                 list.push_str(&format!(

@@ -172,7 +172,11 @@ fn run_in_pool(opts: &Options) -> Result<Report> {
             "give intervals >= 1",
         ));
     }
-    if let Some(&n) = opts.intervals.iter().find(|&&n| SAMPLE_EVERY % n != 0) {
+    if let Some(&n) = opts
+        .intervals
+        .iter()
+        .find(|&&n| !SAMPLE_EVERY.is_multiple_of(n))
+    {
         return Err(GritError::invalid(
             "bench coupling interval",
             n,

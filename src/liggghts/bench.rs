@@ -153,8 +153,7 @@ pub fn liggghts_seconds_per_particle_step(
     // "Loop time of T on P procs for N steps with A atoms" of the last run
     let line = text
         .lines()
-        .filter(|l| l.starts_with("Loop time of"))
-        .last()
+        .rfind(|l| l.starts_with("Loop time of"))
         .ok_or_else(|| GritError::Backend {
             backend: "liggghts".into(),
             message: format!(

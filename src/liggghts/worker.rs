@@ -138,13 +138,7 @@ fn handle(req: &mut Reader, inst: &mut Option<Instance>) -> Result<Option<Writer
             if rc != 0 {
                 return Err(i.last_ext_error());
             }
-            Ok(Some(
-                Writer::new(OK)
-                    .i32s(&nb)
-                    .i32s(&nc)
-                    .i64(tb as i64)
-                    .i64(tc as i64),
-            ))
+            Ok(Some(Writer::new(OK).i32s(&nb).i32s(&nc).i64(tb).i64(tc)))
         }
         op::PAIR_STATE => {
             let ti = req.i64().map_err(io_err)? as i32;
@@ -236,7 +230,7 @@ fn trace(
     record: &[i32],
     wall_fix: &str,
 ) -> Result<Writer, String> {
-    if xs.len() != vs.len() || xs.len() % 3 != 0 {
+    if xs.len() != vs.len() || !xs.len().is_multiple_of(3) {
         return Err("trace: xs and vs need 3 values per step".into());
     }
     let steps = xs.len() / 3;
