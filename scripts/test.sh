@@ -5,7 +5,7 @@ cd "$(dirname "$0")/.."
 SUDO=""
 if [ "$(id -u)" != 0 ]; then SUDO="sudo"; fi
 # Debian packages the external-solver tests use (LIGGGHTS backend).
-PKGS="liggghts libliggghts-dev libopenmpi-dev libclang-dev clang"
+PKGS="liggghts libliggghts-dev libopenmpi-dev openmpi-bin libclang-dev clang"
 missing=""
 for p in $PKGS; do dpkg -s "$p" >/dev/null 2>&1 || missing="$missing $p"; done
 if [ -n "$missing" ]; then
@@ -14,7 +14,8 @@ if [ -n "$missing" ]; then
 fi
 # The embedded-default build (no external solver) must stay warning-free too.
 cargo build --release
-# Everything, with the LIGGGHTS backend: its tests run Debian's LIGGGHTS for real.
-cargo build --release --features liggghts --all-targets
-cargo test --release --features liggghts
+# Everything, with the LIGGGHTS backend (its tests run Debian's LIGGGHTS for real) and the
+# MPI sweep (its test runs mpirun -np 2 on loopback).
+cargo build --release --features liggghts,mpi --all-targets
+cargo test --release --features liggghts,mpi
 ./target/release/grit validate dem
