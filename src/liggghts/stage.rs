@@ -241,9 +241,10 @@ impl StageBackend for LiggghtsStage {
         if self.top_z().is_none() {
             return Ok(());
         }
-        // a variable fix move/mesh evaluates every step: no new set-up
+        // LIGGGHTS 3.8's move/mesh keeps evaluating a redefined formula variable the old way
+        // until the next set-up: `commands` makes the next run do one
         let c = self.meshes.servo(servo.as_ref());
-        self.dem.worker().commands(&c)?;
+        self.commands(c)?;
         if servo.is_none() {
             self.read_top()?; // where the servo left the wall
         }
@@ -271,9 +272,10 @@ impl StageBackend for LiggghtsStage {
         self.pen.map(|p| p.1).unwrap_or(0.0)
     }
     fn set_penetrometer_speed(&mut self, v: f64) -> Result<()> {
-        // an equal-style variable read by fix move/mesh every step: no new set-up needed
+        // an equal-style variable read by fix move/mesh every step (a set-up follows, see
+        // `set_servo`)
         let c = MeshWalls::penetrometer_speed(v);
-        self.dem.worker().commands(&c)?;
+        self.commands(c)?;
         if let Some(p) = &mut self.pen {
             p.1 = v;
         }
