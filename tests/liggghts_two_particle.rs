@@ -15,6 +15,11 @@ fn two_particle_histories_match_the_contact_law() {
     let d = dir();
     let mut failures = Vec::new();
     for case in TwoParticleCase::standard_set() {
+        // the independent law here assumes a plane; at the apex the contact normal turns as the
+        // body slides (tests/liggghts_validate.rs checks the apex against the native penetrometer)
+        if case.geometry == Geometry::ParticlePenetrometer(PenSpot::Apex) {
+            continue;
+        }
         let lig = case.run_liggghts(d.path()).unwrap_or_else(|e| panic!("{}: {e}", case.name));
         let reference = case.reference();
         let c = compare(&case.name, &lig, &reference);
@@ -55,9 +60,7 @@ fn two_particle_histories_match_the_contact_law() {
                 assert!(f < 0.0 && (f - f_a).abs() < 0.2 * f_a.abs(), "{}: snap-in {f} vs {f_a}", case.name);
             }
         }
-        // the independent law assumes a plane; at the apex the contact normal turns as the
-        // body slides (tests/liggghts_validate.rs checks it against the native penetrometer)
-        if case.geometry != Geometry::ParticlePenetrometer(PenSpot::Apex) && !c.passes(1e-9) {
+        if !c.passes(1e-9) {
             failures.push(format!("{c:?}"));
         }
     }

@@ -32,8 +32,9 @@ fn ci_sample_statistics_within_the_native_seed_spread() {
     assert_eq!(summary["status"], "done");
     let stages: Vec<&str> = summary["stages"].as_array().unwrap().iter().map(|s| s["stage"].as_str().unwrap()).collect();
     assert_eq!(stages, ["generate", "settle", "consolidate", "cement", "perforate"]);
-    // same initial state on both backends
-    assert_eq!(native[0].summary.stages[0].porosity, lig.summary.stages[0].porosity);
+    // same initial state on both backends (the sums run in another particle order)
+    let (p0, p1) = (native[0].summary.stages[0].porosity, lig.summary.stages[0].porosity);
+    assert!((p0 - p1).abs() < 1e-12, "{p0} vs {p1}");
     let stats = sample_statistics(&native, &lig);
     assert_eq!(stats.len(), 3 * 4 * 2);
     let (report, table) = sample_report(&stats, &native, &lig);

@@ -114,7 +114,8 @@ pub fn case_deck(case: &Case, tr: &Translation) -> Result<String> {
     if has_top && area > 0.0 {
         line(&mut d, &format!("variable stress equal v_{}", id::STRESS));
         line(&mut d, "# the top plate's height, from the grains it rests on (within their overlap)");
-        line(&mut d, "variable grain_top atom z+radius");
+        line(&mut d, "compute grain_r all property/atom radius");
+        line(&mut d, "variable grain_top atom z+c_grain_r");
         line(&mut d, "compute ztop all reduce max v_grain_top");
         line(&mut d, "variable ztop_now equal c_ztop");
         line(&mut d, "thermo_style custom step atoms ke v_rms v_stress c_ztop");
@@ -143,8 +144,9 @@ pub fn case_deck(case: &Case, tr: &Translation) -> Result<String> {
             }
             Stage::Settle { rest_speed, min_steps, max_steps } => {
                 line(&mut d, "variable n equal 0");
+                line(&mut d, "run 0 post no");
                 line(&mut d, &format!("label settle_{i}"));
-                line(&mut d, &format!("run {chunk}"));
+                line(&mut d, &format!("run {chunk} pre no post no"));
                 line(&mut d, &format!("variable n equal ${{n}}+{chunk}"));
                 line(&mut d, &format!("if \"${{n}} >= {min_steps} && ${{rms}} < {}\" then \"jump SELF settle_{i}_done\"", num(*rest_speed)));
                 guard(&mut d, name, i, &format!("${{n}} >= {max_steps}"));
@@ -170,8 +172,10 @@ pub fn case_deck(case: &Case, tr: &Translation) -> Result<String> {
                 line(&mut d, &format!("variable err equal abs(({}-v_stress)/{})", num(*target_stress), num(*target_stress)));
                 line(&mut d, "variable n equal 0");
                 line(&mut d, "variable held equal 0");
+                line(&mut d, "# set-up: move/mesh reads the redefined servo formula from here on");
+                line(&mut d, "run 0 post no");
                 line(&mut d, &format!("label consolidate_{i}"));
-                line(&mut d, &format!("run {chunk}"));
+                line(&mut d, &format!("run {chunk} pre no post no"));
                 line(&mut d, &format!("variable n equal ${{n}}+{chunk}"));
                 line(
                     &mut d,

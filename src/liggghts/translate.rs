@@ -155,6 +155,25 @@ impl Translation {
             }
             (lo, hi)
         };
+        // The holed top plate is a 32-gon round the z axis (the penetrometer's axis) that
+        // covers the container and a margin; the box holds it.
+        let plate_inradius = match &case.container {
+            Container::Cylinder { diameter, .. } => 0.5 * diameter + margin,
+            Container::Box { min, max } => {
+                [(min[0], min[1]), (min[0], max[1]), (max[0], min[1]), (max[0], max[1])]
+                    .iter()
+                    .map(|(x, y)| (x * x + y * y).sqrt())
+                    .fold(0.0, f64::max)
+                    + margin
+            }
+            Container::None => 0.0,
+        };
+        let (lo, hi) = if case.penetrometer.is_some() && top_z.is_some() {
+            let e = plate_inradius / (PI / HOLE_SIDES as f64).cos() + margin;
+            ([lo[0].min(-e), lo[1].min(-e), lo[2]], [hi[0].max(e), hi[1].max(e), hi[2]])
+        } else {
+            (lo, hi)
+        };
 
         let mut files = vec![(DATA_FILE.to_string(), data_file(case, &particles, lo, hi))];
         let path = |name: &str| if dir.is_empty() { name.to_string() } else { format!("{dir}/{name}") };
@@ -218,7 +237,7 @@ impl Translation {
             let (x0, x1, y0, y1) = (lo[0] + margin, hi[0] - margin, lo[1] + margin, hi[1] - margin);
             match &case.penetrometer {
                 Some(p) => {
-                    let outer = (x1 - x0).min(y1 - y0) * 0.5;
+                    let outer = plate_inradius;
                     let hole = p.inradius / (PI / 8.0).cos();
                     files.push((TOP_HOLE_STL.into(), holed_plate_stl(hole, outer)));
                     files.push((TOP_PLUG_STL.into(), plug_stl(hole)));

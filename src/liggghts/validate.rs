@@ -19,6 +19,12 @@
 //!       carried to the particle-weighted (volume-weighted for porosity) mean over rings, as
 //!       if rings were independent.
 //!     Sharing the initial state only brings the two backends closer than two seeds.
+//!     The ring values are means over a few dozen particles, so they move in steps: one
+//!     contact more in ring k (both ends in it) changes its N_b, N_c or N_t by 2/n_k, one grain
+//!     more its porosity by about (1 - phi_k)/n_k. Where a statistic counts rare events (the
+//!     few contacts made in the cement stage's relaxation: 0 to 2 per run) the seeds' spread
+//!     says nothing about that step, so s is combined in quadrature with it:
+//!     s_eff = sqrt(s^2 + RMS_k(step_k)^2) (and step = 2/N or (1 - phi)/N over the sample).
 use super::two_particle::{compare, Comparison, TwoParticleCase};
 use crate::case::{Case, Container, Stage};
 use crate::error::{GritError, Result};
@@ -203,7 +209,8 @@ pub struct Statistic {
     pub liggghts: f64,
     /// |LIGGGHTS - native A| (sample) or RMS over rings of it.
     pub diff: f64,
-    /// Native seed spread s (ring RMS of pairwise differences), and the tolerance.
+    /// Native seed spread s_eff (ring RMS of pairwise differences, with the count step), and
+    /// the tolerance 3 s_eff.
     pub spread: f64,
     pub tolerance: f64,
 }
@@ -249,6 +256,17 @@ pub fn sample_statistics(native: &[SampleRun], lig: &SampleRun) -> Vec<Statistic
                 }
             }
             let spread = (sum / n.max(1) as f64).sqrt();
+            // the step of one contact (one grain for porosity) per ring, seed A's counts
+            let step = |r: &Ring| {
+                let n = r.count.max(1.0);
+                if kind == "porosity" {
+                    (1.0 - r.porosity).max(0.0) / n
+                } else {
+                    2.0 / n
+                }
+            };
+            let step_rms = (nat[0][..nr].iter().map(|r| step(r).powi(2)).sum::<f64>() / nr.max(1) as f64).sqrt();
+            let ring_spread = (spread * spread + step_rms * step_rms).sqrt();
             let rms = |x: &[Ring], y: &[Ring]| ((0..nr).map(|k| (v(x, k) - v(y, k)).powi(2)).sum::<f64>() / nr.max(1) as f64).sqrt();
             let ring_rms = |x: &[Ring]| ((0..nr).map(|k| v(x, k).powi(2)).sum::<f64>() / nr.max(1) as f64).sqrt();
             out.push(Statistic {
@@ -258,8 +276,8 @@ pub fn sample_statistics(native: &[SampleRun], lig: &SampleRun) -> Vec<Statistic
                 native: nat.iter().map(|n| ring_rms(n)).collect(),
                 liggghts: ring_rms(&l),
                 diff: rms(&l, &nat[0]),
-                spread,
-                tolerance: SPREAD_FACTOR * spread,
+                spread: ring_spread,
+                tolerance: SPREAD_FACTOR * ring_spread,
             });
             // the sample mean over the rings, weights from native A's rings
             let w: Vec<f64> = if kind == "porosity" {
@@ -270,6 +288,9 @@ pub fn sample_statistics(native: &[SampleRun], lig: &SampleRun) -> Vec<Statistic
             };
             let mean = |x: &[Ring]| (0..nr).map(|k| w[k] * v(x, k)).sum::<f64>();
             let carry = w.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let total: f64 = nat[0][..nr].iter().map(|r| r.count).sum::<f64>().max(1.0);
+            let sample_step = if kind == "porosity" { (1.0 - mean(&nat[0])).max(0.0) / total } else { 2.0 / total };
+            let sample_spread = ((spread * carry).powi(2) + sample_step * sample_step).sqrt();
             out.push(Statistic {
                 kind,
                 stage: stage.into(),
@@ -277,8 +298,8 @@ pub fn sample_statistics(native: &[SampleRun], lig: &SampleRun) -> Vec<Statistic
                 native: nat.iter().map(|n| mean(n)).collect(),
                 liggghts: mean(&l),
                 diff: (mean(&l) - mean(&nat[0])).abs(),
-                spread: spread * carry,
-                tolerance: SPREAD_FACTOR * spread * carry,
+                spread: sample_spread,
+                tolerance: SPREAD_FACTOR * sample_spread,
             });
         }
     }
