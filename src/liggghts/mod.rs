@@ -7,7 +7,13 @@
 //!   to it through [`client::Worker`], so a LIGGGHTS error (exit(1), MPI_Abort) is reported
 //!   with its message, the stage and the log tail instead of killing grit.
 //! - [`dem::LiggghtsDem`] implements [`crate::dem::DemBackend`].
-//! - [`two_particle`]: loading, unloading and pull-off histories for `grit validate liggghts`.
+//! - [`translate`]: a case as LIGGGHTS commands (data file with the native generate positions,
+//!   walls, servo, penetrometer STL); [`stage::LiggghtsStage`] runs it under the shared stage
+//!   driver (`grit run` with `backend.dem = "liggghts"`), same outputs as native.
+//! - [`export`]: `grit export liggghts`, the case as a standalone deck for stock `liggghts`.
+//! - [`two_particle`], [`validate`]: `grit validate liggghts`, (a) two-body histories against
+//!   the native kernel, (b) sample statistics against the native seed spread.
+//! - [`bench`]: LIGGGHTS's seconds per particle-step on a given (native) sample.
 pub mod bench;
 pub mod client;
 pub mod dem;
