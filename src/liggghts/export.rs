@@ -122,7 +122,8 @@ pub fn case_deck(case: &Case, tr: &Translation) -> Result<String> {
             &mut d,
             "# the top plate's height, from the grains it rests on (within their overlap)",
         );
-        line(&mut d, "variable grain_top atom z+radius");
+        line(&mut d, "compute grain_r all property/atom radius");
+        line(&mut d, "variable grain_top atom z+c_grain_r");
         line(&mut d, "compute ztop all reduce max v_grain_top");
         line(&mut d, "variable ztop_now equal c_ztop");
         line(
@@ -161,8 +162,9 @@ pub fn case_deck(case: &Case, tr: &Translation) -> Result<String> {
                 max_steps,
             } => {
                 line(&mut d, "variable n equal 0");
+                line(&mut d, "run 0 post no");
                 line(&mut d, &format!("label settle_{i}"));
-                line(&mut d, &format!("run {chunk}"));
+                line(&mut d, &format!("run {chunk} pre no post no"));
                 line(&mut d, &format!("variable n equal ${{n}}+{chunk}"));
                 line(&mut d, &format!("if \"${{n}} >= {min_steps} && ${{rms}} < {}\" then \"jump SELF settle_{i}_done\"", num(*rest_speed)));
                 guard(&mut d, name, i, &format!("${{n}} >= {max_steps}"));
@@ -211,8 +213,13 @@ pub fn case_deck(case: &Case, tr: &Translation) -> Result<String> {
                 );
                 line(&mut d, "variable n equal 0");
                 line(&mut d, "variable held equal 0");
+                line(
+                    &mut d,
+                    "# set-up: move/mesh reads the redefined servo formula from here on",
+                );
+                line(&mut d, "run 0 post no");
                 line(&mut d, &format!("label consolidate_{i}"));
-                line(&mut d, &format!("run {chunk}"));
+                line(&mut d, &format!("run {chunk} pre no post no"));
                 line(&mut d, &format!("variable n equal ${{n}}+{chunk}"));
                 line(
                     &mut d,
