@@ -1,4 +1,5 @@
-//! Small 3-vector helpers on `[f64; 3]`.
+//! Small helpers on `[f64; 3]` vectors (the crate-wide `Vec3`), used by the DEM, the mesh and
+//! the fluid.
 use super::Vec3;
 
 #[inline]
@@ -29,3 +30,11 @@ pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
 pub fn norm(a: Vec3) -> f64 {
     dot(a, a).sqrt()
 }
+/// `a += s * b`
+#[inline]
+pub fn axpy(a: &mut Vec3, s: f64, b: Vec3) {
+    a[0] += s * b[0];
+    a[1] += s * b[1];
+    a[2] += s * b[2];
+}
+pub const ZERO: Vec3 = [0.0; 3];
