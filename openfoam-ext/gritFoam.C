@@ -96,6 +96,9 @@ struct GritOf
     std::unique_ptr<fvVectorMatrix> UEqn;
 
     bool first = true;
+    // Whether the void fraction changed in the previous step (its flux then satisfied that
+    // step's ddt(eps), not a zero one).
+    bool epsChangedLast = false;
     double report[GRIT_OF_REPORT_LEN];
 
     GritOf()
@@ -718,11 +721,14 @@ int grit_of_pre_solve
         if (s.twoPhase)
         {
             // First step (the initial flux need not satisfy continuity) and whenever the
-            // void fraction changed: an exact, input-only decision, the same in both backends.
-            if (s.correctPhi && (s.first || epsChanged(s)))
+            // void fraction changed in this step or the last: an exact, input-only decision,
+            // the same in both backends.
+            const bool changed = epsChanged(s);
+            if (s.correctPhi && (s.first || changed || s.epsChangedLast))
             {
                 correctPhi(s);
             }
+            s.epsChangedLast = changed;
             solveAlpha(s);
         }
         else

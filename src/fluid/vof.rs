@@ -114,6 +114,7 @@ pub struct VofSolver {
     time: f64,
     step: u64,
     first: bool,
+    eps_changed_last: bool,
     u: Vec<Vec3>,
     u_b: Vec<Vec3>,
     u_old: Vec<Vec3>,
@@ -223,6 +224,7 @@ impl VofSolver {
             time: 0.0,
             step: 0,
             first: true,
+            eps_changed_last: false,
             u,
             u_b: vec![ZERO; nb],
             u_old: vec![ZERO; nc],
@@ -1149,10 +1151,13 @@ impl FluidBackend for VofSolver {
             self.eps_rho_old.copy_from_slice(&self.eps_rho);
         }
         // First step (the initial flux need not satisfy continuity) and whenever the void
-        // fraction changed: an exact, input-only decision, the same in both backends.
-        if self.tp.correct_phi && (self.first || self.eps != self.eps_old) {
+        // fraction changed in this step or the last (the last step's flux satisfied its own
+        // ddt(ε)): an exact, input-only decision, the same in both backends.
+        let changed = self.eps != self.eps_old;
+        if self.tp.correct_phi && (self.first || changed || self.eps_changed_last) {
             self.correct_phi();
         }
+        self.eps_changed_last = changed;
         self.solve_alpha();
         self.eps_rho = (0..nc).map(|i| self.eps[i] * self.rho[i]).collect();
         self.first = false;

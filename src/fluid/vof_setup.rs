@@ -27,7 +27,7 @@ pub struct TwoPhaseProps {
     /// (div φ = -∂ε/∂t; OpenFOAM's correctPhi: `laplacian(pcorr) == div(φ) + ddt(ε)`,
     /// φ -= pcorrEqn.flux(), pcorr = 0 on outlets) on the first step (an initial flux that
     /// need not satisfy continuity, e.g. an inflow into fluid at rest) and on every step whose
-    /// ε differs from the last (moving particles); then both phases are conserved exactly
+    /// ε differs from the last or followed one that did (moving particles); then both phases are conserved exactly
     /// and α stays bounded. Without it the alpha equation carries the continuity defect as a
     /// source (bounded, not conservative).
     pub correct_phi: bool,

@@ -24,7 +24,7 @@ use crate::fluid::vof::NativeVof;
 use crate::fluid::vof_cases::{dam_break, dam_break_front, porous_flood, PorousFlood};
 use crate::fluid::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
 use crate::fluid::vof_validate::{
-    conservation_checks, info, judged, run_native, run_tracked, VofValidationSize,
+    conservation_checks, flood_coupling, info, judged, run_native, run_tracked, VofValidationSize,
 };
 use crate::fluid::{
     sample_bcs, CouplingFields, FluidBackend, FluidProps, NativeFluid, PisoControls,
@@ -311,6 +311,22 @@ pub fn porous_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         f64::NAN,
         "",
     ));
+
+    // The same bed with its void fraction changing in time (correctPhi every step).
+    let mut of = OpenFoamFluid::new(&setup, None)?;
+    let st_of = run_tracked(&mut of, size.flood_steps, |k| flood_coupling(&cf, 0.02, k))?;
+    let mut nat = NativeVof::new(&setup)?;
+    run_tracked(&mut nat, size.flood_steps, |k| flood_coupling(&cf, 0.02, k))?;
+    let label = format!("porous flood box, eps(t) ({} cells)", setup.mesh.n_cells());
+    v.extend(compare_fields(
+        &label,
+        "native VOF",
+        &of,
+        &nat,
+        p_scale,
+        1e-6,
+    ));
+    v.extend(conservation_checks("plugin porous flood, eps(t)", &st_of));
 
     // O-grid sample, CO2 (1 MPa) displacing water, Set III inflow, fixed bed.
     let mesh = sample_mesh(if size == VofValidationSize::FULL {
