@@ -132,6 +132,40 @@ fn describe(m: &Manifest, index: usize) -> String {
         .join(", ")
 }
 
+/// Rewrites the manifest whenever a run starts or ends, but spends at most about a tenth of
+/// the time writing: a write that took 0.1 ms may follow the last at once, one of a 100 000
+/// run manifest that took 0.5 s waits 5 s. What waits is written at the next chance, on an
+/// interrupt and at the end; a SIGKILL meanwhile loses only "running" marks, and --resume
+/// reruns what is not recorded done either way.
+#[derive(Default)]
+struct Writer {
+    last: Option<Instant>,
+    cost: Duration,
+    dirty: bool,
+}
+
+impl Writer {
+    fn write(&mut self, m: &mut Manifest, out: &Path, force: bool) -> Result<()> {
+        let due = self.last.is_none_or(|t| t.elapsed() >= self.cost * 10);
+        if force || due {
+            let t = Instant::now();
+            m.write(out)?;
+            self.cost = t.elapsed();
+            self.last = Some(Instant::now());
+            self.dirty = false;
+        } else {
+            self.dirty = true;
+        }
+        Ok(())
+    }
+    fn flush(&mut self, m: &mut Manifest, out: &Path) -> Result<()> {
+        if self.dirty {
+            self.write(m, out, false)?;
+        }
+        Ok(())
+    }
+}
+
 /// Run every run of the manifest that is not done, on the given executors.
 pub fn run_sweep(
     sweep: &Sweep,
@@ -161,7 +195,8 @@ pub fn run_sweep(
             }
         );
     }
-    manifest.write(out)?;
+    let mut writer = Writer::default();
+    writer.write(&mut manifest, out, true)?;
     let mut finished = 0;
     let mut started = 0;
     let mut was_interrupted = false;
@@ -200,7 +235,7 @@ pub fn run_sweep(
             }
         }
         if changed {
-            manifest.write(out)?;
+            writer.write(&mut manifest, out, false)?;
         }
         let mut got = Vec::new();
         for ex in executors.iter_mut() {
@@ -224,8 +259,9 @@ pub fn run_sweep(
                 );
             }
             record(&mut manifest, o);
-            manifest.write(out)?;
+            writer.write(&mut manifest, out, false)?;
         }
+        writer.flush(&mut manifest, out)?;
         let busy: usize = executors.iter().map(|e| e.busy()).sum();
         if queue.is_empty() && busy == 0 {
             break;
