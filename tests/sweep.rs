@@ -572,3 +572,39 @@ fn a_run_past_its_timeout_is_killed_and_recorded_failed() {
     assert_eq!(c.runs[1].reason, m.runs[1].reason);
     assert_eq!(c.runs[0].results, m.runs[0].results);
 }
+
+#[test]
+fn a_run_stopped_by_its_stage_guard_is_recorded_with_the_summary_reason_and_partial_results() {
+    // The 300-grain servo sample with a consolidation guard far too short for 1 MPa: the run
+    // generates, then fails in the solver loop; summary.json carries the reason.
+    let d = tempfile::tempdir().unwrap();
+    let sweep = d.path().join("guard.toml");
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cases/good/servo.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            "[sweep]\nname = \"guard\"\nbase = \"{}\"\n[[axes]]\nkey = \"stages[1].max_steps\"\nvalues = [50]\n",
+            base.display()
+        ),
+    )
+    .unwrap();
+    let out = d.path().join("sw");
+    ok(grit()
+        .args(["sweep", "--quiet", "--out"])
+        .arg(&out)
+        .arg(&sweep)
+        .output()
+        .unwrap());
+    let m = Manifest::load(&out).unwrap();
+    let r = &m.runs[0];
+    assert_eq!(r.status, Status::Failed);
+    assert!(
+        r.reason.starts_with("failed: ") && r.reason.contains("max_steps guard"),
+        "{}",
+        r.reason
+    );
+    assert_ne!(r.exit_code, Some(0));
+    // What ran before the failure is kept: the generated sample's numbers.
+    assert_eq!(r.results["generate.particles"], 300.0, "{:?}", r.results);
+    assert!(r.results["generate.porosity"] > 0.3 && r.results["generate.porosity"] < 0.9);
+}
