@@ -414,23 +414,50 @@ fn resume_with_another_sweep_file_is_refused() {
         .arg(cases().join("restitution.toml"))
         .output()
         .unwrap());
+    let refused = |sweep: &Path| {
+        let res = grit()
+            .args(["sweep", "--quiet", "--resume", "--out"])
+            .arg(&out)
+            .arg(sweep)
+            .output()
+            .unwrap();
+        assert!(!res.status.success());
+        String::from_utf8_lossy(&res.stderr).into_owned()
+    };
+    // Same parameters, but every run changed by [set]: not the same runs.
     let other = long_sweep(d.path(), 100);
-    let text = std::fs::read_to_string(&other)
+    let err = refused(&other);
+    assert!(
+        err.contains("written for a different sweep (run-0000: the resolved case differs"),
+        "{err}"
+    );
+    // Another value on an axis.
+    let text = std::fs::read_to_string(cases().join("restitution.toml"))
         .unwrap()
+        .replace(
+            "base = \"two_grains.toml\"",
+            &format!("base = \"{}\"", cases().join("two_grains.toml").display()),
+        )
         .replace("0.9]", "0.95]");
     std::fs::write(&other, text).unwrap();
-    let res = grit()
-        .args(["sweep", "--quiet", "--resume", "--out"])
-        .arg(&out)
-        .arg(&other)
-        .output()
-        .unwrap();
-    assert!(!res.status.success());
-    let err = String::from_utf8_lossy(&res.stderr);
+    let err = refused(&other);
     assert!(
         err.contains("written for a different sweep (run-0005 has other parameters)"),
         "{err}"
     );
+    // The same sweep file moved elsewhere is the same sweep: only the two failed runs rerun.
+    let text = std::fs::read_to_string(&other)
+        .unwrap()
+        .replace("0.95]", "0.9]");
+    std::fs::write(&other, text).unwrap();
+    let res = ok(grit()
+        .args(["sweep", "--resume", "--out"])
+        .arg(&out)
+        .arg(&other)
+        .output()
+        .unwrap());
+    let err = String::from_utf8_lossy(&res.stderr);
+    assert!(err.contains("(4 done before, 2 to run)"), "{err}");
 }
 
 #[test]

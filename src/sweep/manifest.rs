@@ -56,6 +56,10 @@ pub struct RunRecord {
     /// The stages that ran, by the labels the per-stage results use.
     #[serde(default)]
     pub stages: Vec<String>,
+    /// FNV-1a hash of the run's resolved case.toml: `--resume` refuses a sweep whose base
+    /// case or `[set]` changed since (same parameters, different runs).
+    #[serde(default)]
+    pub case_hash: String,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -73,6 +77,16 @@ pub struct Manifest {
 
 fn io(ctx: String) -> impl FnOnce(std::io::Error) -> GritError {
     move |e| GritError::io(ctx, e)
+}
+
+/// FNV-1a (64 bit) of a text, as 16 hex digits.
+pub fn case_hash(text: &str) -> String {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for b in text.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    format!("{h:016x}")
 }
 
 /// Write `text` to `path` atomically: a reader sees the old file or the new one, never half.
@@ -147,6 +161,7 @@ impl Manifest {
                 rank: None,
                 results: BTreeMap::new(),
                 stages: Vec::new(),
+                case_hash: case_hash(&r.case_text),
             })
             .collect();
         Manifest {
@@ -193,6 +208,12 @@ impl Manifest {
         for (a, b) in self.runs.iter().zip(&fresh.runs) {
             if a.id != b.id || a.params != b.params {
                 return Err(differ(format!("{} has other parameters", a.id)));
+            }
+            if !a.case_hash.is_empty() && a.case_hash != b.case_hash {
+                return Err(differ(format!(
+                    "{}: the resolved case differs (base case or [set] changed)",
+                    a.id
+                )));
             }
         }
         Ok(())
