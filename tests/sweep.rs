@@ -414,23 +414,50 @@ fn resume_with_another_sweep_file_is_refused() {
         .arg(cases().join("restitution.toml"))
         .output()
         .unwrap());
+    let refused = |sweep: &Path| {
+        let res = grit()
+            .args(["sweep", "--quiet", "--resume", "--out"])
+            .arg(&out)
+            .arg(sweep)
+            .output()
+            .unwrap();
+        assert!(!res.status.success());
+        String::from_utf8_lossy(&res.stderr).into_owned()
+    };
+    // Same parameters, but every run changed by [set]: not the same runs.
     let other = long_sweep(d.path(), 100);
-    let text = std::fs::read_to_string(&other)
+    let err = refused(&other);
+    assert!(
+        err.contains("written for a different sweep (run-0000: the resolved case differs"),
+        "{err}"
+    );
+    // Another value on an axis.
+    let text = std::fs::read_to_string(cases().join("restitution.toml"))
         .unwrap()
+        .replace(
+            "base = \"two_grains.toml\"",
+            &format!("base = \"{}\"", cases().join("two_grains.toml").display()),
+        )
         .replace("0.9]", "0.95]");
     std::fs::write(&other, text).unwrap();
-    let res = grit()
-        .args(["sweep", "--quiet", "--resume", "--out"])
-        .arg(&out)
-        .arg(&other)
-        .output()
-        .unwrap();
-    assert!(!res.status.success());
-    let err = String::from_utf8_lossy(&res.stderr);
+    let err = refused(&other);
     assert!(
         err.contains("written for a different sweep (run-0005 has other parameters)"),
         "{err}"
     );
+    // The same sweep file moved elsewhere is the same sweep: only the two failed runs rerun.
+    let text = std::fs::read_to_string(&other)
+        .unwrap()
+        .replace("0.95]", "0.9]");
+    std::fs::write(&other, text).unwrap();
+    let res = ok(grit()
+        .args(["sweep", "--resume", "--out"])
+        .arg(&out)
+        .arg(&other)
+        .output()
+        .unwrap());
+    let err = String::from_utf8_lossy(&res.stderr);
+    assert!(err.contains("(4 done before, 2 to run)"), "{err}");
 }
 
 #[test]
@@ -571,4 +598,40 @@ fn a_run_past_its_timeout_is_killed_and_recorded_failed() {
     assert_eq!(c.runs[1].status, Status::Failed);
     assert_eq!(c.runs[1].reason, m.runs[1].reason);
     assert_eq!(c.runs[0].results, m.runs[0].results);
+}
+
+#[test]
+fn a_run_stopped_by_its_stage_guard_is_recorded_with_the_summary_reason_and_partial_results() {
+    // The 300-grain servo sample with a consolidation guard far too short for 1 MPa: the run
+    // generates, then fails in the solver loop; summary.json carries the reason.
+    let d = tempfile::tempdir().unwrap();
+    let sweep = d.path().join("guard.toml");
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cases/good/servo.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            "[sweep]\nname = \"guard\"\nbase = \"{}\"\n[[axes]]\nkey = \"stages[1].max_steps\"\nvalues = [50]\n",
+            base.display()
+        ),
+    )
+    .unwrap();
+    let out = d.path().join("sw");
+    ok(grit()
+        .args(["sweep", "--quiet", "--out"])
+        .arg(&out)
+        .arg(&sweep)
+        .output()
+        .unwrap());
+    let m = Manifest::load(&out).unwrap();
+    let r = &m.runs[0];
+    assert_eq!(r.status, Status::Failed);
+    assert!(
+        r.reason.starts_with("failed: ") && r.reason.contains("max_steps guard"),
+        "{}",
+        r.reason
+    );
+    assert_ne!(r.exit_code, Some(0));
+    // What ran before the failure is kept: the generated sample's numbers.
+    assert_eq!(r.results["generate.particles"], 300.0, "{:?}", r.results);
+    assert!(r.results["generate.porosity"] > 0.3 && r.results["generate.porosity"] < 0.9);
 }
