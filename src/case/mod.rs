@@ -306,9 +306,16 @@ pub struct Output {
     /// Per-particle and per-contact time histories (small cases).
     #[serde(default)]
     pub history: History,
+    /// A checkpoint (`checkpoint.bin`, for `grit run --resume DIR`) every this many DEM
+    /// steps (0: none).
+    #[serde(default = "default_checkpoint_every")]
+    pub checkpoint_every: u64,
 }
 fn default_ring_width() -> f64 {
     1.0
+}
+fn default_checkpoint_every() -> u64 {
+    100_000
 }
 impl Default for Output {
     fn default() -> Self {
@@ -318,6 +325,7 @@ impl Default for Output {
             ring_width_r: default_ring_width(),
             ring_width: None,
             history: History::default(),
+            checkpoint_every: default_checkpoint_every(),
         }
     }
 }

@@ -17,9 +17,18 @@ pub struct RunArgs {
     /// No progress bar or progress lines.
     #[arg(long)]
     pub quiet: bool,
+    /// Continue the run whose output directory (with its checkpoint.bin) this is.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["case", "out"])]
+    pub resume: Option<PathBuf>,
 }
 
 pub fn main(a: RunArgs) -> Result<()> {
+    let progress = std::io::stderr().is_terminal();
+    if let Some(dir) = &a.resume {
+        let s = grit::run::resume(dir, a.threads, progress, a.quiet)?;
+        done(&s, dir);
+        return Ok(());
+    }
     let (case, origin) = match &a.case {
         Some(p) => (Case::load(p)?, p.display().to_string()),
         None => (Case::embedded_default(), DEFAULT_CASE_NAME.to_string()),
@@ -31,15 +40,19 @@ pub fn main(a: RunArgs) -> Result<()> {
     let opts = grit::run::RunOptions {
         out: out.clone(),
         threads: a.threads,
-        progress: std::io::stderr().is_terminal(),
+        progress,
         quiet: a.quiet,
     };
     let s = grit::run::run(&case, &origin, &opts)?;
+    done(&s, &out);
+    Ok(())
+}
+
+fn done(s: &grit::run::RunSummary, out: &std::path::Path) {
     eprintln!(
         "grit: done in {:.1} s ({:.3e} s per particle-step); summary.json, rings.csv and vtk/ in {}",
         s.stages.iter().map(|s| s.wall_clock_s).sum::<f64>(),
         s.seconds_per_particle_step,
         out.display()
     );
-    Ok(())
 }

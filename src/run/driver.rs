@@ -1,6 +1,7 @@
 //! The stage loop: generate → settle → consolidate → cement → perforate (→ produce, later),
 //! each stage ending on its criterion or on its max-steps guard, with the watchdogs that stop
 //! an unstable run and the outputs written as the run goes.
+use super::checkpoint::{self, Checkpoint, ControlState, Cursor, Perforation, PerforationPhase};
 use super::output::{OutputDir, RunSummary, StageSummary};
 use super::progress::Progress;
 use super::setup::{native_from_case, Sample};
@@ -12,7 +13,7 @@ use crate::dem::NativeDem;
 use crate::error::{GritError, Result};
 use crate::post::{class_bonds, coordination_number, ring_stats, RingGeometry};
 use std::f64::consts::PI;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// The produce stage (sand production, fluid coupling): src/run/produce.rs.
@@ -77,6 +78,39 @@ fn run_native(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary
     })
 }
 
+/// Continue the native run whose checkpoint is in `dir` (`grit run --resume DIR`); `threads`
+/// as in [`RunOptions`]. Its output is bit-identical to an uninterrupted run's.
+pub fn resume(dir: &Path, threads: usize, progress: bool, quiet: bool) -> Result<RunSummary> {
+    let c = checkpoint::load(dir)?;
+    let case = Case::from_toml(&c.case_toml, &c.origin)?;
+    let threads = if threads > 0 {
+        threads
+    } else {
+        case.dem.threads
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| GritError::Backend {
+            backend: "native".into(),
+            message: format!("cannot start {threads} threads: {e}"),
+        })?;
+    let opts = RunOptions {
+        out: dir.to_path_buf(),
+        threads,
+        progress,
+        quiet,
+    };
+    pool.install(|| {
+        let (_, ts, sample) = native_from_case(&case)?;
+        let dem = NativeStage::from_state(&c.backend)?;
+        let stages = case.stages.len();
+        Driver::resumed(&case, &opts, dem, ts, sample, c)?
+            .run_all(stages)
+            .map(|(s, _)| s)
+    })
+}
+
 fn native_driver<'a>(
     case: &'a Case,
     origin: &str,
@@ -124,7 +158,12 @@ pub struct Driver<'a, B: StageBackend> {
     progress: bool,
     quiet: bool,
     start: Instant,
+    /// Wall-clock seconds of the run before it was resumed.
+    elapsed_before: f64,
     particle_steps: f64,
+    origin: String,
+    cursor: Cursor,
+    stage_start: Instant,
 }
 
 impl<'a, B: StageBackend> Driver<'a, B> {
@@ -136,6 +175,26 @@ impl<'a, B: StageBackend> Driver<'a, B> {
         dem: B,
         ts: TimeStep,
         sample: Sample,
+    ) -> Result<Self> {
+        let h = &case.output.history;
+        let out = OutputDir::create(
+            &opts.out,
+            h.every > 0 && !h.particles.is_empty(),
+            h.every > 0 && !h.contacts.is_empty(),
+        )?;
+        Self::with_output(case, origin, opts, threads, dem, ts, sample, out)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn with_output(
+        case: &'a Case,
+        origin: &str,
+        opts: &RunOptions,
+        threads: usize,
+        dem: B,
+        ts: TimeStep,
+        sample: Sample,
+        out: OutputDir,
     ) -> Result<Self> {
         let mut warnings = Vec::new();
         if let Some(w) = &ts.warning {
@@ -152,12 +211,6 @@ impl<'a, B: StageBackend> Driver<'a, B> {
             (Some(p), None) => case.output.ring_width_r * p.inradius,
             (None, None) => (geo_radius / 10.0).max(f64::MIN_POSITIVE),
         };
-        let h = &case.output.history;
-        let out = OutputDir::create(
-            &opts.out,
-            h.every > 0 && !h.particles.is_empty(),
-            h.every > 0 && !h.contacts.is_empty(),
-        )?;
         let summary = RunSummary {
             case: format!("{} ({origin})", case.case.name),
             backend: dem.backend_name().into(),
@@ -193,25 +246,92 @@ impl<'a, B: StageBackend> Driver<'a, B> {
             progress: opts.progress,
             quiet: opts.quiet,
             start: Instant::now(),
+            elapsed_before: 0.0,
             particle_steps: 0.0,
+            origin: origin.to_string(),
+            cursor: Cursor::default(),
+            stage_start: Instant::now(),
         })
+    }
+
+    /// The driver of a checkpoint: the output directory's CSV files cut back to it.
+    fn resumed(
+        case: &'a Case,
+        opts: &RunOptions,
+        dem: B,
+        ts: TimeStep,
+        sample: Sample,
+        c: Checkpoint,
+    ) -> Result<Self> {
+        checkpoint::truncate_files(&opts.out, &c.files)?;
+        let summary = c.summary()?;
+        let h = &case.output.history;
+        let out = OutputDir::reopen(
+            &opts.out,
+            h.every > 0 && !h.particles.is_empty(),
+            h.every > 0 && !h.contacts.is_empty(),
+        )?;
+        let threads = summary.threads;
+        let mut d = Driver::with_output(case, &c.origin, opts, threads, dem, ts, sample, out)?;
+        d.summary = summary;
+        d.particle_steps = c.particle_steps;
+        d.elapsed_before = c.elapsed_s;
+        eprintln!(
+            "grit: resumed at stage {} ({}), step {} of the stage, t = {:.6e} s",
+            c.cursor.stage + 1,
+            case.stages[c.cursor.stage].name(),
+            c.cursor.step,
+            d.dem.time()
+        );
+        d.cursor = c.cursor;
+        Ok(d)
+    }
+
+    /// Write a checkpoint of the run as it stands (nothing for a backend that cannot).
+    fn checkpoint(&mut self) -> Result<()> {
+        let Some(state) = self.dem.save_state() else {
+            return Ok(());
+        };
+        self.out.flush()?;
+        let mut cursor = self.cursor.clone();
+        cursor.stage_wall_s += self.stage_start.elapsed().as_secs_f64();
+        checkpoint::save(
+            &self.out.dir,
+            &Checkpoint {
+                case_toml: toml::to_string(self.case).expect("a case serialises"),
+                origin: self.origin.clone(),
+                cursor,
+                summary_json: serde_json::to_string(&self.summary).expect("a summary serialises"),
+                particle_steps: self.particle_steps,
+                elapsed_s: self.elapsed_s(),
+                files: checkpoint::csv_lengths(&self.out.dir)?,
+                backend: state?,
+            },
+        )
+    }
+
+    fn elapsed_s(&self) -> f64 {
+        self.elapsed_before + self.start.elapsed().as_secs_f64()
     }
 
     /// Run the first `stages` stages; the summary and the backend in its final state.
     pub(crate) fn run_all(mut self, stages: usize) -> Result<(RunSummary, B)> {
         let result = (|| {
-            for (index, stage) in self.case.stages.iter().enumerate().take(stages) {
-                self.run_stage(index, stage)?;
+            let case = self.case;
+            for (index, stage) in case.stages.iter().enumerate().take(stages) {
+                if index >= self.cursor.stage {
+                    self.run_stage(index, stage)?;
+                }
             }
             Ok(())
         })();
-        self.summary.seconds_per_particle_step =
-            self.start.elapsed().as_secs_f64() / self.particle_steps.max(1.0);
+        self.summary.seconds_per_particle_step = self.elapsed_s() / self.particle_steps.max(1.0);
         match result {
             Ok(()) => {
                 self.summary.status = "done".into();
                 self.out.summary(&self.summary)?;
                 self.out.flush()?;
+                checkpoint::remove(&self.out.dir);
                 Ok((self.summary, self.dem))
             }
             Err(e) => {
@@ -416,8 +536,13 @@ impl<'a, B: StageBackend> Driver<'a, B> {
         let bar = Progress::new(self.progress, self.quiet, name, expected.max(1));
         let o = &self.case.output;
         let (rings_every, vtk_every, hist_every) = (o.rings_every, o.vtk_every, o.history.every);
+        // The produce stage's coupled state is not in a checkpoint: none inside it.
+        let checkpoint_every = match self.case.stages[index] {
+            Stage::Produce(_) => 0,
+            _ => o.checkpoint_every,
+        };
         let n = self.dem.ids().len() as f64;
-        let mut step = 0u64;
+        let mut step = self.cursor.step;
         loop {
             let hint = match control(self, step)? {
                 Control::Done(note) => {
@@ -459,6 +584,7 @@ impl<'a, B: StageBackend> Driver<'a, B> {
                 .min(to_next(rings_every, s0))
                 .min(to_next(vtk_every, s0))
                 .min(to_next(hist_every, s0))
+                .min(to_next(checkpoint_every, s0))
                 .max(1);
             self.dem.run(k)?;
             let before = step;
@@ -477,6 +603,10 @@ impl<'a, B: StageBackend> Driver<'a, B> {
             if hist_every > 0 && s.is_multiple_of(hist_every) {
                 self.write_histories()?;
             }
+            self.cursor.step = step;
+            if checkpoint_every > 0 && s.is_multiple_of(checkpoint_every) {
+                self.checkpoint()?;
+            }
             if step / 200 != before / 200 {
                 bar.update(
                     step,
@@ -491,9 +621,19 @@ impl<'a, B: StageBackend> Driver<'a, B> {
         }
     }
 
+    /// Run one stage, or finish it where a resumed run stands in it.
     fn run_stage(&mut self, index: usize, stage: &Stage) -> Result<()> {
         let name = stage.name();
-        let t0 = Instant::now();
+        self.stage_start = Instant::now();
+        if self.cursor.stage != index {
+            self.cursor = Cursor {
+                stage: index,
+                ..Cursor::default()
+            };
+        }
+        // The stage's opening actions, once (a resumed run has them in its checkpoint).
+        let opening = !self.cursor.started;
+        self.cursor.started = true;
         let mut notes = Vec::new();
         let steps = match stage {
             Stage::Generate { .. } => {
@@ -536,25 +676,25 @@ impl<'a, B: StageBackend> Driver<'a, B> {
                 let (st, tol, rest, hold) = (*target_stress, *tolerance, *rest_speed, *hold_steps);
                 // The wall follows the servo every step (inside the backend); the criterion is
                 // checked at every control call, counting the steps since the last one.
-                let servo = Servo {
-                    target_stress: st,
-                    max_wall_speed: *max_wall_speed,
-                    gain: *gain,
-                    approach_fraction: *approach_fraction,
-                };
-                self.dem.set_servo(Some(servo), self.area)?;
-                let mut held = 0u64;
-                let mut last = 0u64;
+                if opening {
+                    let servo = Servo {
+                        target_stress: st,
+                        max_wall_speed: *max_wall_speed,
+                        gain: *gain,
+                        approach_fraction: *approach_fraction,
+                    };
+                    self.dem.set_servo(Some(servo), self.area)?;
+                    self.cursor.control = ControlState::Consolidate { held: 0, last: 0 };
+                }
                 let (s, note) = self.run_steps(index, name, *max_steps, *max_steps, move |d, step| {
                     let sigma = d.stress();
-                    let err = (st - sigma) / st;
-                    if err.abs() < tol && d.dem.rms_speed() < rest {
-                        held += (step - last).max(1);
-                    } else {
-                        held = 0;
-                    }
-                    last = step;
-                    Ok(if held >= hold {
+                    let steady = ((st - sigma) / st).abs() < tol && d.dem.rms_speed() < rest;
+                    let ControlState::Consolidate { held, last } = &mut d.cursor.control else {
+                        unreachable!("set when the stage opened");
+                    };
+                    *held = if steady { *held + (step - *last).max(1) } else { 0 };
+                    *last = step;
+                    Ok(if *held >= hold {
                         Control::Done(format!("stress {sigma:.4e} Pa within {:.1} % of {st:.3e} Pa for {hold} steps", tol * 100.0))
                     } else {
                         Control::Continue
@@ -565,12 +705,14 @@ impl<'a, B: StageBackend> Driver<'a, B> {
                 s
             }
             Stage::Cement { relax_steps } => {
-                self.dem.cement()?;
-                let c = self.dem.counts()?;
-                notes.push(format!(
-                    "{} contacts became bonds",
-                    c.n_b.iter().map(|&b| b as u64).sum::<u64>() / 2
-                ));
+                if opening {
+                    self.dem.cement()?;
+                    let c = self.dem.counts()?;
+                    self.cursor.notes.push(format!(
+                        "{} contacts became bonds",
+                        c.n_b.iter().map(|&b| b as u64).sum::<u64>() / 2
+                    ));
+                }
                 let relax = *relax_steps;
                 let (s, _) = self.run_steps(index, name, relax, relax, move |_, step| {
                     Ok(if step >= relax {
@@ -590,7 +732,7 @@ impl<'a, B: StageBackend> Driver<'a, B> {
                 depth,
                 relax_steps,
                 max_steps,
-            } => self.perforate(index, *depth, *relax_steps, *max_steps, &mut notes)?,
+            } => self.perforate(index, opening, *depth, *relax_steps, *max_steps, &mut notes)?,
             Stage::Produce(p) => B::produce(self, index, p, &mut notes)?,
             Stage::Run { steps } => {
                 let n = *steps;
@@ -606,18 +748,26 @@ impl<'a, B: StageBackend> Driver<'a, B> {
         };
         self.write_rings(name, "end")?;
         self.write_vtk(name)?;
-        let s = self.stage_summary(index, name, steps, t0.elapsed().as_secs_f64(), notes)?;
+        let mut all_notes = std::mem::take(&mut self.cursor.notes);
+        all_notes.append(&mut notes);
+        let wall = self.cursor.stage_wall_s + self.stage_start.elapsed().as_secs_f64();
+        let s = self.stage_summary(index, name, steps, wall, all_notes)?;
         eprintln!(
             "  {name}: {steps} steps, t = {:.4e} s, {:.1} s wall, stress {:.4e} Pa, porosity {:.4}, {} bonds, {} contacts, coordination {:.3}",
             s.end_time, s.wall_clock_s, s.stress, s.porosity, s.bonds, s.contacts, s.coordination_number
         );
         self.summary.stages.push(s);
+        self.cursor = Cursor {
+            stage: index + 1,
+            ..Cursor::default()
+        };
         self.out.summary(&self.summary)
     }
 
     fn perforate(
         &mut self,
         index: usize,
+        opening: bool,
         depth: Option<f64>,
         relax: u64,
         max_steps: u64,
@@ -628,39 +778,43 @@ impl<'a, B: StageBackend> Driver<'a, B> {
             .penetrometer
             .as_ref()
             .expect("validated: perforate needs a penetrometer");
-        let top = self.dem.top_z().unwrap_or(self.z_bottom);
-        let height = top - self.z_bottom;
-        let r_max = self.dem.radii().iter().cloned().fold(0.0, f64::max);
-        // Default: the tip stops one largest diameter above the bottom wall (a grain caught
-        // between the tip and the rigid bottom would be crushed).
-        let depth = depth
-            .unwrap_or(height - 2.0 * r_max)
-            .min(height - 2.0 * r_max);
-        let start_z = top + r_max;
-        let end_z = top - depth;
-        let geometry = Penetrometer {
-            inradius: pen.inradius,
-            tip_length: pen.tip_length,
-            apex_z: start_z,
-            v: -pen.speed,
+        if opening {
+            let top = self.dem.top_z().unwrap_or(self.z_bottom);
+            let height = top - self.z_bottom;
+            let r_max = self.dem.radii().iter().cloned().fold(0.0, f64::max);
+            // Default: the tip stops one largest diameter above the bottom wall (a grain caught
+            // between the tip and the rigid bottom would be crushed).
+            let depth = depth
+                .unwrap_or(height - 2.0 * r_max)
+                .min(height - 2.0 * r_max);
+            let start_z = top + r_max;
+            let geometry = Penetrometer {
+                inradius: pen.inradius,
+                tip_length: pen.tip_length,
+                apex_z: start_z,
+                v: -pen.speed,
+            };
+            self.dem
+                .insert_penetrometer(&geometry, geometry.circumradius())?;
+            let counts0 = self.dem.counts()?;
+            self.cursor.control = ControlState::Perforate(Perforation {
+                phase: PerforationPhase::In,
+                full_at: None,
+                n_b_before: class_bonds(self.dem.classes(), self.n_classes, &counts0),
+                start_z,
+                end_z: top - depth,
+                depth,
+            });
+            self.write_rings("perforate", "start")?;
+        }
+        let ControlState::Perforate(p) = &self.cursor.control else {
+            unreachable!("set when the stage opened");
         };
-        self.dem
-            .insert_penetrometer(&geometry, geometry.circumradius())?;
-        let counts0 = self.dem.counts()?;
-        let nb0 = class_bonds(self.dem.classes(), self.n_classes, &counts0);
-        self.write_rings("perforate", "start")?;
+        let (start_z, end_z, depth) = (p.start_z, p.end_z, p.depth);
         let dt = self.dem.dt();
         let travel = (start_z - end_z) / (pen.speed * dt);
         let expected = (2.0 * travel) as u64 + relax;
-        #[derive(PartialEq)]
-        enum Phase {
-            In,
-            Out,
-            Relax(u64),
-        }
-        let mut phase = Phase::In;
         let speed = pen.speed;
-        let mut full_at = None;
         // Steps (at most `cap`) until the apex, moving as the kernel moves it, satisfies `done`.
         let steps_until = |z0: f64, v: f64, cap: u64, done: &dyn Fn(f64) -> bool| {
             let mut z = z0;
@@ -674,42 +828,50 @@ impl<'a, B: StageBackend> Driver<'a, B> {
         };
         let (steps, _) = self.run_steps(index, "perforate", max_steps, expected, |d, step| {
             let cap = d.dem.chunk();
+            let apex = d.dem.penetrometer_apex();
+            let ControlState::Perforate(p) = &mut d.cursor.control else {
+                unreachable!("set when the stage opened");
+            };
             let hint;
-            match phase {
-                Phase::In => {
-                    let apex = d.dem.penetrometer_apex().expect("inserted above");
+            match p.phase {
+                PerforationPhase::In => {
+                    let apex = apex.expect("inserted above");
                     if apex <= end_z {
-                        d.dem.set_penetrometer_speed(speed)?;
-                        phase = Phase::Out;
-                        full_at = Some(step);
+                        p.phase = PerforationPhase::Out;
+                        p.full_at = Some(step);
                         hint = steps_until(apex, speed, cap, &|z| z >= start_z);
+                        d.dem.set_penetrometer_speed(speed)?;
                     } else {
                         hint = steps_until(apex, -speed, cap, &|z| z <= end_z);
                     }
                 }
-                Phase::Out => {
-                    let apex = d.dem.penetrometer_apex().expect("inserted above");
+                PerforationPhase::Out => {
+                    let apex = apex.expect("inserted above");
                     if apex >= start_z {
-                        d.dem.remove_penetrometer()?;
-                        phase = Phase::Relax(step);
+                        p.phase = PerforationPhase::Relax(step);
                         hint = relax.max(1);
+                        d.dem.remove_penetrometer()?;
                     } else {
                         hint = steps_until(apex, speed, cap, &|z| z >= start_z);
                     }
                 }
-                Phase::Relax(s0) => {
+                PerforationPhase::Relax(s0) => {
                     if step >= s0 + relax {
                         return Ok(Control::Done(String::new()));
                     }
                     hint = s0 + relax - step;
                 }
             }
-            if full_at == Some(step) {
+            if p.full_at == Some(step) {
                 let _ = d.write_rings("perforate", "full_penetration");
                 let _ = d.write_vtk("full_penetration");
             }
             Ok(Control::Within(hint))
         })?;
+        let ControlState::Perforate(p) = &self.cursor.control else {
+            unreachable!("set when the stage opened");
+        };
+        let (nb0, full_at) = (p.n_b_before.clone(), p.full_at);
         let counts1 = self.dem.counts()?;
         let nb1 = class_bonds(self.dem.classes(), self.n_classes, &counts1);
         // Eq. (5.4): Delta N_b = (N_b(t) - N_b(t0)) / N_b(t0) * 100 %

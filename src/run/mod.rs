@@ -1,9 +1,10 @@
 //! Running a case: the stage driver, its outputs and the progress bar.
+pub mod checkpoint;
 pub mod driver;
 pub mod output;
 pub mod progress;
 pub mod setup;
 pub mod stage;
 
-pub use driver::{prepare, run, RunOptions};
+pub use driver::{prepare, resume, run, RunOptions};
 pub use output::{RunSummary, StageSummary};

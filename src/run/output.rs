@@ -2,12 +2,12 @@
 //! it survives a failure), rings.csv, VTK particle files and the time histories.
 use crate::error::{GritError, Result};
 use crate::post::RingRow;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct StageSummary {
     pub stage: String,
     pub index: usize,
@@ -33,7 +33,7 @@ pub struct StageSummary {
     pub notes: Vec<String>,
 }
 
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct RunSummary {
     pub case: String,
     pub backend: String,
@@ -61,10 +61,20 @@ pub struct OutputDir {
     contacts: Option<BufWriter<File>>,
 }
 
-fn create(path: &Path) -> Result<BufWriter<File>> {
-    File::create(path)
+/// A CSV file with its header (`fresh`), or the one there opened for appending (a resumed run).
+fn csv(path: &Path, header: &str, fresh: bool) -> Result<BufWriter<File>> {
+    let f = if fresh {
+        File::create(path)
+    } else {
+        std::fs::OpenOptions::new().append(true).open(path)
+    };
+    let mut w = f
         .map(BufWriter::new)
-        .map_err(|e| GritError::io(format!("When creating {}", path.display()), e))
+        .map_err(|e| GritError::io(format!("When opening {}", path.display()), e))?;
+    if fresh {
+        writeln!(w, "{header}").map_err(io(path))?;
+    }
+    Ok(w)
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> GritError + '_ {
@@ -72,29 +82,48 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> GritError + '_ {
 }
 
 impl OutputDir {
+    /// A new output directory.
     pub fn create(dir: &Path, particle_history: bool, contact_history: bool) -> Result<OutputDir> {
         std::fs::create_dir_all(dir.join("vtk"))
             .map_err(|e| GritError::io(format!("When creating {}", dir.display()), e))?;
-        let mut rings = create(&dir.join("rings.csv"))?;
-        writeln!(
-            rings,
-            "time,stage,label,ring,r_inner,r_outer,count,porosity,n_b,n_c,n_t"
-        )
-        .map_err(io(dir))?;
-        let histories = if particle_history {
-            let mut w = create(&dir.join("particle_history.csv"))?;
-            writeln!(w, "time,id,x,y,z,vx,vy,vz,fx,fy,fz").map_err(io(dir))?;
-            Some(w)
-        } else {
-            None
-        };
-        let contacts = if contact_history {
-            let mut w = create(&dir.join("contact_history.csv"))?;
-            writeln!(w, "time,id_a,id_b,overlap,normal_force,state").map_err(io(dir))?;
-            Some(w)
-        } else {
-            None
-        };
+        Self::open(dir, particle_history, contact_history, true)
+    }
+
+    /// The output directory of a resumed run (its CSV files already cut back to the
+    /// checkpoint): the writers append.
+    pub fn reopen(dir: &Path, particle_history: bool, contact_history: bool) -> Result<OutputDir> {
+        Self::open(dir, particle_history, contact_history, false)
+    }
+
+    fn open(
+        dir: &Path,
+        particle_history: bool,
+        contact_history: bool,
+        fresh: bool,
+    ) -> Result<OutputDir> {
+        let rings = csv(
+            &dir.join("rings.csv"),
+            "time,stage,label,ring,r_inner,r_outer,count,porosity,n_b,n_c,n_t",
+            fresh,
+        )?;
+        let histories = particle_history
+            .then(|| {
+                csv(
+                    &dir.join("particle_history.csv"),
+                    "time,id,x,y,z,vx,vy,vz,fx,fy,fz",
+                    fresh,
+                )
+            })
+            .transpose()?;
+        let contacts = contact_history
+            .then(|| {
+                csv(
+                    &dir.join("contact_history.csv"),
+                    "time,id_a,id_b,overlap,normal_force,state",
+                    fresh,
+                )
+            })
+            .transpose()?;
         Ok(OutputDir {
             dir: dir.to_path_buf(),
             rings,
@@ -153,9 +182,13 @@ impl OutputDir {
 
     pub fn flush(&mut self) -> Result<()> {
         let dir = self.dir.clone();
-        for w in [self.histories.as_mut(), self.contacts.as_mut()]
-            .into_iter()
-            .flatten()
+        for w in [
+            Some(&mut self.rings),
+            self.histories.as_mut(),
+            self.contacts.as_mut(),
+        ]
+        .into_iter()
+        .flatten()
         {
             w.flush().map_err(io(&dir))?;
         }

@@ -36,7 +36,7 @@ use crate::post::plot::{line_plot, Series};
 use crate::post::{ring_stats, RingRow};
 use crate::run::stage::NativeStage;
 use rustc_hash::FxHashSet;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -89,7 +89,7 @@ pub struct Removed {
 }
 
 /// One row of sand.csv.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct SandRow {
     pub time: f64,
     /// In the produced zone now, plus deleted.
@@ -115,7 +115,7 @@ pub struct StageTimers {
 }
 
 /// What summary.json gets for a produce stage.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct ProductionSummary {
     pub fluid: String,
     pub rho_f: f64,

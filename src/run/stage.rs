@@ -6,12 +6,12 @@
 use crate::dem::contact::ContactState;
 use crate::dem::walls::Penetrometer;
 use crate::dem::{ContactCounts, DemBackend, NativeDem, Vec3};
-use crate::error::Result;
+use crate::error::{GritError, Result};
 
 /// The stress servo of the top wall (thesis Ch. 4), every step: down at `max_wall_speed`
 /// while the stress is below `approach_fraction` of the target, then
 /// `v = -clamp(gain * (target - stress) / target, -vmax, vmax)` (gain in m/s).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Servo {
     /// Target vertical stress [Pa].
     pub target_stress: f64,
@@ -55,6 +55,10 @@ pub trait StageBackend: Sized {
 
     /// "native" or "liggghts" (for the summary).
     fn backend_name(&self) -> &'static str;
+    /// The backend's whole state for a checkpoint; `None`: this backend does not checkpoint.
+    fn save_state(&self) -> Option<Result<Vec<u8>>> {
+        None
+    }
     /// Steps the backend likes to run per call (the driver runs fewer to hit an event).
     fn chunk(&self) -> u64;
     /// Advance `n` steps; the top wall follows its servo (if on) every step.
@@ -123,6 +127,15 @@ impl NativeStage {
     pub fn new(dem: NativeDem) -> Self {
         NativeStage { dem, servo: None }
     }
+
+    /// The state [`StageBackend::save_state`] wrote.
+    pub fn from_state(bytes: &[u8]) -> Result<Self> {
+        let (dem, servo) = bincode::deserialize(bytes).map_err(|e| GritError::Backend {
+            backend: "native".into(),
+            message: format!("the checkpoint's DEM state does not read back: {e}"),
+        })?;
+        Ok(NativeStage { dem, servo })
+    }
 }
 
 impl StageBackend for NativeStage {
@@ -137,6 +150,14 @@ impl StageBackend for NativeStage {
 
     fn backend_name(&self) -> &'static str {
         "native"
+    }
+    fn save_state(&self) -> Option<Result<Vec<u8>>> {
+        Some(
+            bincode::serialize(&(&self.dem, &self.servo)).map_err(|e| GritError::Backend {
+                backend: "native".into(),
+                message: format!("cannot serialise the DEM state: {e}"),
+            }),
+        )
     }
     fn chunk(&self) -> u64 {
         1

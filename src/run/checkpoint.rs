@@ -1,0 +1,174 @@
+//! Checkpoints of a native run (`DIR/checkpoint.bin`, for `grit run --resume DIR`): the case,
+//! the driver's place in the stage list (stage, step, the stage control's own state), the
+//! summary so far, the lengths of the CSV files written so far and the backend's full state
+//! (the native DEM with its contact histories, bonds, walls and servo). Written atomically
+//! (write, fsync, rename), so a run killed at any moment leaves the previous checkpoint or the
+//! new one, never half of one. A resumed run truncates the CSV files to the recorded lengths
+//! and continues; its output is bit-identical to an uninterrupted run's (tests/resume.rs), but
+//! for the wall-clock fields of summary.json.
+use super::output::RunSummary;
+use crate::error::{GritError, Result};
+use serde::{Deserialize, Serialize};
+use std::io::{BufReader, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Format tag: bump when the layout of [`Checkpoint`] or of a backend state changes.
+const MAGIC: &str = "grit-checkpoint-v1";
+pub const FILE: &str = "checkpoint.bin";
+
+/// Where the stage loop stands.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Cursor {
+    /// The stage under way (index into the case's stage list).
+    pub stage: usize,
+    /// Steps done in that stage.
+    pub step: u64,
+    /// The stage's opening actions (servo on, cementation, penetrometer in) are done.
+    pub started: bool,
+    /// Notes of the stage so far.
+    pub notes: Vec<String>,
+    /// Wall-clock seconds spent in the stage so far (before a resume).
+    pub stage_wall_s: f64,
+    pub control: ControlState,
+}
+
+/// The state a stage's control carries from one call to the next.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub enum ControlState {
+    #[default]
+    None,
+    /// Steps the stress has been held within tolerance; the step of the last control call.
+    Consolidate {
+        held: u64,
+        last: u64,
+    },
+    Perforate(Perforation),
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum PerforationPhase {
+    In,
+    Out,
+    /// Relaxing since this stage step.
+    Relax(u64),
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Perforation {
+    pub phase: PerforationPhase,
+    pub full_at: Option<u64>,
+    /// Mean N_b per class before the penetrometer went in (Eq. 5.4).
+    pub n_b_before: Vec<f64>,
+    pub start_z: f64,
+    pub end_z: f64,
+    pub depth: f64,
+}
+
+#[derive(Serialize, Deserialize)]
+pub struct Checkpoint {
+    /// The case as resolved TOML (parsed and validated again on resume).
+    pub case_toml: String,
+    pub origin: String,
+    pub cursor: Cursor,
+    /// The summary so far, as JSON (it skips empty fields, which bincode cannot read back).
+    pub summary_json: String,
+    pub particle_steps: f64,
+    /// Wall-clock seconds of the run before this checkpoint.
+    pub elapsed_s: f64,
+    /// Every CSV file of the output directory and its length in bytes.
+    pub files: Vec<(String, u64)>,
+    /// The backend's state ([`super::stage::StageBackend::save_state`]).
+    pub backend: Vec<u8>,
+}
+
+fn io<'a>(what: &str, path: &'a Path) -> impl Fn(std::io::Error) -> GritError + 'a {
+    let what = what.to_string();
+    move |e| GritError::io(format!("When {what} {}", path.display()), e)
+}
+
+/// The CSV files directly in `dir` and their lengths (after the writers were flushed).
+pub fn csv_lengths(dir: &Path) -> Result<Vec<(String, u64)>> {
+    let mut files = Vec::new();
+    for e in std::fs::read_dir(dir).map_err(io("listing", dir))? {
+        let e = e.map_err(io("listing", dir))?;
+        let name = e.file_name().to_string_lossy().to_string();
+        if name.ends_with(".csv") {
+            let len = e.metadata().map_err(io("reading", &e.path()))?.len();
+            files.push((name, len));
+        }
+    }
+    files.sort();
+    Ok(files)
+}
+
+/// Cut the CSV files back to the lengths of the checkpoint (rows written after it are
+/// written again by the resumed run).
+pub fn truncate_files(dir: &Path, files: &[(String, u64)]) -> Result<()> {
+    for (name, len) in files {
+        let path = dir.join(name);
+        let f = std::fs::OpenOptions::new()
+            .write(true)
+            .open(&path)
+            .map_err(io("reopening", &path))?;
+        f.set_len(*len).map_err(io("truncating", &path))?;
+    }
+    Ok(())
+}
+
+pub fn path(dir: &Path) -> PathBuf {
+    dir.join(FILE)
+}
+
+pub fn save(dir: &Path, c: &Checkpoint) -> Result<()> {
+    let path = path(dir);
+    let tmp = dir.join(format!("{FILE}.tmp"));
+    let err = io("writing checkpoint", &path);
+    {
+        let mut w = BufWriter::new(std::fs::File::create(&tmp).map_err(&err)?);
+        bincode::serialize_into(&mut w, &(MAGIC, c))
+            .map_err(|e| err(std::io::Error::other(e.to_string())))?;
+        w.flush().map_err(&err)?;
+        w.get_ref().sync_all().map_err(&err)?;
+    }
+    std::fs::rename(&tmp, &path).map_err(err)
+}
+
+pub fn load(dir: &Path) -> Result<Checkpoint> {
+    let path = path(dir);
+    let bad = |m: String| GritError::CaseFile {
+        path: path.display().to_string(),
+        message: m,
+    };
+    let f = std::fs::File::open(&path).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::NotFound {
+            bad(format!(
+                "no checkpoint in {}: the run finished (see summary.json), never reached its first checkpoint (output.checkpoint_every steps), or ran in a produce stage or on a backend that does not checkpoint; run the case again with --out",
+                dir.display()
+            ))
+        } else {
+            GritError::io(format!("When reading {}", path.display()), e)
+        }
+    })?;
+    let (magic, c): (String, Checkpoint) = bincode::deserialize_from(BufReader::new(f))
+        .map_err(|e| bad(format!("not a grit checkpoint ({e})")))?;
+    if magic != MAGIC {
+        return Err(bad(format!(
+            "checkpoint format {magic}, this grit reads {MAGIC}: resume it with the grit that wrote it"
+        )));
+    }
+    Ok(c)
+}
+
+impl Checkpoint {
+    pub fn summary(&self) -> Result<RunSummary> {
+        serde_json::from_str(&self.summary_json).map_err(|e| GritError::CaseFile {
+            path: FILE.into(),
+            message: format!("the run summary does not read back: {e}"),
+        })
+    }
+}
+
+/// Remove the checkpoint of a finished run.
+pub fn remove(dir: &Path) {
+    let _ = std::fs::remove_file(path(dir));
+}
