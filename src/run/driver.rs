@@ -631,6 +631,11 @@ impl<'a, B: StageBackend> Driver<'a, B> {
                 ..Cursor::default()
             };
         }
+        // A checkpoint before each stage (a run killed in a stage that writes none, produce,
+        // resumes from its start).
+        if !self.cursor.started && index > 0 && self.case.output.checkpoint_every > 0 {
+            self.checkpoint()?;
+        }
         // The stage's opening actions, once (a resumed run has them in its checkpoint).
         let opening = !self.cursor.started;
         self.cursor.started = true;
