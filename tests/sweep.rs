@@ -48,7 +48,7 @@ pub fn long_sweep(dir: &Path, steps: u64) -> PathBuf {
         )
         .replace(
             "mode = \"zip\"\n",
-            &format!("mode = \"zip\"\n\n[set]\n\"stages[0].steps\" = {steps}\n"),
+            &format!("mode = \"zip\"\n\n[set]\n\"stages[0].steps\" = {steps}\n\"output.checkpoint_every\" = {}\n", steps / 8),
         );
     assert!(text.contains("[set]"));
     let p = dir.join("long.toml");
@@ -263,10 +263,14 @@ fn sigkill_mid_sweep_then_resume_finishes_with_the_right_manifest() {
         .spawn()
         .unwrap();
     let t0 = Instant::now();
-    // Kill while run-0003 (a good one, runs 0.1-0.5 s) is going: 0 and 1 done, 2 failed.
+    // Kill while run-0003 (a good one, runs 0.1-0.5 s) is going, after its first checkpoint:
+    // 0 and 1 done, 2 failed.
     let before = wait_for(
         &out,
-        |m| m.runs[3].status == Status::Running,
+        |m| {
+            m.runs[3].status == Status::Running
+                && grit::run::checkpoint::path(&out.join(&m.runs[3].dir)).exists()
+        },
         Duration::from_secs(120),
     );
     child.kill().unwrap(); // SIGKILL: no handler, no last manifest write.
@@ -299,6 +303,15 @@ fn sigkill_mid_sweep_then_resume_finishes_with_the_right_manifest() {
         );
         assert!(!out.join(&r.dir).join("exit.txt").exists());
     }
+    // Cut-off runs that had reached a checkpoint go on from it.
+    let checkpointed: Vec<usize> = killed
+        .runs
+        .iter()
+        .filter(|r| r.status == Status::Running)
+        .filter(|r| grit::run::checkpoint::path(&out.join(&r.dir)).exists())
+        .map(|r| r.index)
+        .collect();
+    assert!(!checkpointed.is_empty(), "{}", killed.tally());
     let done_before: Vec<(usize, SystemTime)> = killed
         .runs
         .iter()
@@ -327,6 +340,10 @@ fn sigkill_mid_sweep_then_resume_finishes_with_the_right_manifest() {
                 k.status.as_str()
             ),
         }
+    }
+    for &i in &checkpointed {
+        let log = std::fs::read_to_string(out.join(&m.runs[i].dir).join("run.log")).unwrap();
+        assert!(log.contains("grit: resumed at"), "{log}");
     }
     for (i, t) in done_before {
         assert_eq!(mtime(&out.join(&m.runs[i].dir).join("summary.json")), t);

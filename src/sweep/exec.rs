@@ -5,6 +5,10 @@
 //! exit code, wall time and host (the Slurm array script writes the same file), so that the
 //! manifest can be rebuilt from the run directories alone (`grit sweep --collect`).
 //!
+//! A run restarted by `--resume` whose directory holds a checkpoint of the same case goes on
+//! from it (`grit run --resume`), so a killed sweep loses at most `output.checkpoint_every`
+//! steps of each run under way.
+//!
 //! Children die with the sweep: each is started with `PR_SET_PDEATHSIG = SIGKILL`, so a sweep
 //! killed with SIGKILL leaves no run writing into a directory that `--resume` will redo.
 use super::manifest::{results_from_summary, Status};
@@ -86,6 +90,12 @@ pub fn prepare_dir(dir: &Path, case_text: &str) -> std::io::Result<()> {
     }
     std::fs::create_dir_all(dir)?;
     std::fs::write(dir.join("case.toml"), case_text)
+}
+
+/// The run directory holds a checkpoint of this very case (`grit run --resume` can go on).
+fn resumable(dir: &Path, case_text: &str) -> bool {
+    crate::run::checkpoint::path(dir).exists()
+        && std::fs::read_to_string(dir.join("case.toml")).is_ok_and(|t| t == case_text)
 }
 
 /// exit.txt: `exit_code=N` (or `signal=N`), `wall_ms=N`, `host=NAME`, one per line.
@@ -310,14 +320,25 @@ impl LocalPool {
     }
 
     fn spawn(&self, job: &Job) -> std::io::Result<Child> {
-        prepare_dir(&job.dir, &job.case_text)?;
-        let log = std::fs::File::create(job.dir.join("run.log"))?;
         let mut cmd = Command::new(&self.exe);
-        cmd.arg("run")
-            .arg(job.dir.join("case.toml"))
-            .arg("--out")
-            .arg(&job.dir)
-            .arg("--quiet")
+        cmd.arg("run");
+        let log = if resumable(&job.dir, &job.case_text) {
+            // An interrupted run of the same case: on from its checkpoint (bit-identical to a
+            // fresh run, and the work done is kept).
+            cmd.arg("--resume").arg(&job.dir);
+            let _ = std::fs::remove_file(job.dir.join("exit.txt"));
+            std::fs::OpenOptions::new()
+                .append(true)
+                .create(true)
+                .open(job.dir.join("run.log"))?
+        } else {
+            prepare_dir(&job.dir, &job.case_text)?;
+            cmd.arg(job.dir.join("case.toml"))
+                .arg("--out")
+                .arg(&job.dir);
+            std::fs::File::create(job.dir.join("run.log"))?
+        };
+        cmd.arg("--quiet")
             .arg("--threads")
             .arg(job.threads.max(1).to_string())
             .stdin(Stdio::null())
