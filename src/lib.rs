@@ -14,5 +14,6 @@ pub mod mesh;
 pub mod openfoam;
 pub mod post;
 pub mod run;
+pub mod stress;
 pub mod sweep;
 pub mod validate;

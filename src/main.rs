@@ -25,6 +25,8 @@ enum Command {
     Export(cli::export::ExportArgs),
     /// Parameter sweep: each run its own process, K at a time, MPI ranks or a Slurm array.
     Sweep(cli::sweep::SweepArgs),
+    /// Stability map of a stage: dt / Rayleigh time, penetrometer speed, inlet velocity, N.
+    Stress(cli::stress::StressArgs),
 }
 
 fn main() {
@@ -36,6 +38,7 @@ fn main() {
         Command::Bench(a) => cli::bench::main(a),
         Command::Export(a) => cli::export::main(a),
         Command::Sweep(a) => cli::sweep::main(a),
+        Command::Stress(a) => cli::stress::main(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

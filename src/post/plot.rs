@@ -12,6 +12,8 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Draw a square at each point (for sparse data such as a benchmark table).
     pub markers: bool,
+    /// Join the points with a line.
+    pub line: bool,
 }
 
 impl Series {
@@ -20,11 +22,19 @@ impl Series {
             name: name.into(),
             points,
             markers: false,
+            line: true,
         }
     }
     pub fn with_markers(mut self) -> Self {
         self.markers = true;
         self
+    }
+    /// Squares at the points, no line (a scatter, such as a stability map).
+    pub fn scatter(name: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        Series {
+            line: false,
+            ..Series::line(name, points).with_markers()
+        }
     }
 }
 
@@ -237,9 +247,11 @@ pub fn line_plot(
             .copied()
             .filter(|p| p.0.is_finite() && p.1.is_finite())
             .collect();
-        chart
-            .draw_series(LineSeries::new(pts.clone(), style))
-            .map_err(|e| err(path, e))?;
+        if s.line {
+            chart
+                .draw_series(LineSeries::new(pts.clone(), style))
+                .map_err(|e| err(path, e))?;
+        }
         if s.markers {
             for &(x, y) in &pts {
                 let (cx, cy) = (mx(x) as i32, my(y) as i32);

@@ -29,6 +29,10 @@ pub struct Cursor {
     pub notes: Vec<String>,
     /// Wall-clock seconds spent in the stage so far (before a resume).
     pub stage_wall_s: f64,
+    /// Largest particle kinetic energy the watchdog saw in the stage so far [J].
+    pub max_kinetic_energy: f64,
+    /// Largest overlap over the smaller radius the watchdog saw in the stage so far.
+    pub max_overlap_ratio: f64,
     pub control: ControlState,
 }
 

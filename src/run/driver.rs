@@ -111,6 +111,31 @@ pub fn resume(dir: &Path, threads: usize, progress: bool, quiet: bool) -> Result
     })
 }
 
+/// Run the stages of `case` from a native DEM state that earlier stages prepared ([`prepare`];
+/// `grit stress` runs one stage so, again and again). The DEM step is the case's.
+pub fn run_from(
+    case: &Case,
+    origin: &str,
+    opts: &RunOptions,
+    mut dem: NativeDem,
+) -> Result<RunSummary> {
+    let ts = crate::dem::params::time_step(case)?;
+    let (_, sample) = super::setup::walls_from_case(case);
+    dem.dt = ts.dt;
+    let threads = rayon::current_num_threads();
+    Driver::new(
+        case,
+        origin,
+        opts,
+        threads,
+        NativeStage::new(dem),
+        ts,
+        sample,
+    )?
+    .run_all(case.stages.len())
+    .map(|(s, _)| s)
+}
+
 fn native_driver<'a>(
     case: &'a Case,
     origin: &str,
@@ -335,8 +360,19 @@ impl<'a, B: StageBackend> Driver<'a, B> {
                 Ok((self.summary, self.dem))
             }
             Err(e) => {
-                // Keep what was computed: final state in VTK, the summary with the reason.
+                // Keep what was computed: final state in VTK, the summary with the reason and
+                // the failed stage's state.
                 self.summary.status = format!("failed: {e}");
+                let (index, notes) = (self.cursor.stage, std::mem::take(&mut self.cursor.notes));
+                if let Some(stage) = self.case.stages.get(index) {
+                    let wall = self.cursor.stage_wall_s + self.stage_start.elapsed().as_secs_f64();
+                    if let Ok(mut s) =
+                        self.stage_summary(index, stage.name(), self.cursor.step, wall, notes)
+                    {
+                        s.status = self.summary.status.clone();
+                        self.summary.stages.push(s);
+                    }
+                }
                 let _ = self.write_vtk("failed");
                 let _ = self.out.flush();
                 let _ = self.out.summary(&self.summary);
@@ -447,7 +483,10 @@ impl<'a, B: StageBackend> Driver<'a, B> {
         notes: Vec<String>,
     ) -> Result<StageSummary> {
         let counts = self.dem.counts()?;
-        let max_overlap_ratio = self.dem.max_overlap_ratio();
+        let max_overlap_ratio = self
+            .dem
+            .max_overlap_ratio()
+            .max(self.cursor.max_overlap_ratio);
         let d = &self.dem;
         let (x, r) = (d.positions(), d.radii());
         let h = self.sample_height();
@@ -479,13 +518,29 @@ impl<'a, B: StageBackend> Driver<'a, B> {
             class_n_b: class_bonds(d.classes(), self.n_classes, &counts),
             rms_speed: d.rms_speed(),
             max_overlap_ratio,
+            max_kinetic_energy: self.cursor.max_kinetic_energy,
             notes,
         })
+    }
+
+    /// Translational kinetic energy of the particles [J].
+    fn kinetic_energy(&self) -> f64 {
+        let rho = self.case.material.density;
+        let d = &self.dem;
+        d.velocities()
+            .iter()
+            .zip(d.radii())
+            .map(|(v, r)| {
+                0.5 * rho * 4.0 / 3.0 * PI * r.powi(3) * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+            })
+            .sum()
     }
 
     /// The watchdogs: NaN or Inf, too deep an overlap, a particle through a wall.
     fn watch(&mut self, stage: &str) -> Result<()> {
         let max_overlap_ratio = self.dem.max_overlap_ratio();
+        self.cursor.max_kinetic_energy = self.cursor.max_kinetic_energy.max(self.kinetic_energy());
+        self.cursor.max_overlap_ratio = self.cursor.max_overlap_ratio.max(max_overlap_ratio);
         let d = &self.dem;
         let (ids, x) = (d.ids(), d.positions());
         let unstable = |sign: String, cause: &str, fix: String| GritError::Unstable {

@@ -6,5 +6,5 @@ pub mod progress;
 pub mod setup;
 pub mod stage;
 
-pub use driver::{prepare, resume, run, RunOptions};
+pub use driver::{prepare, resume, run, run_from, RunOptions};
 pub use output::{RunSummary, StageSummary};

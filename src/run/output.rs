@@ -29,6 +29,8 @@ pub struct StageSummary {
     pub class_n_b: Vec<f64>,
     pub rms_speed: f64,
     pub max_overlap_ratio: f64,
+    /// Largest translational kinetic energy of the particles seen by the watchdog [J].
+    pub max_kinetic_energy: f64,
     /// Notes from the stage (criterion met, warnings).
     pub notes: Vec<String>,
 }
