@@ -66,7 +66,7 @@ fn err(path: &Path, e: impl std::fmt::Display) -> GritError {
 }
 
 /// Draw `text` with its top-left corner at (x, y), each font pixel `scale` pixels wide.
-fn text<DB: DrawingBackend>(
+pub(crate) fn text<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     x: i32,
     y: i32,
@@ -101,7 +101,7 @@ fn text<DB: DrawingBackend>(
     }
 }
 
-fn text_width(s: &str, scale: i32) -> i32 {
+pub(crate) fn text_width(s: &str, scale: i32) -> i32 {
     s.chars().count() as i32 * 8 * scale
 }
 
@@ -117,14 +117,9 @@ pub fn ticks(lo: f64, hi: f64, n: usize) -> Vec<f64> {
         .map(|m| m * mag)
         .find(|s| *s >= raw)
         .unwrap_or(10.0 * mag);
-    let first = (lo / step).ceil() * step;
-    let mut v = Vec::new();
-    let mut t = first;
-    while t <= hi + 1e-9 * step {
-        v.push(if t.abs() < 1e-12 * step { 0.0 } else { t });
-        t += step;
-    }
-    v
+    // Integer multiples of the step (no drift from adding it up), exact 0 where it falls.
+    let (first, last) = ((lo / step).ceil() as i64, (hi / step + 1e-9).floor() as i64);
+    (first..=last).map(|k| k as f64 * step).collect()
 }
 
 /// A short label for a tick value.

@@ -57,32 +57,13 @@ pub fn run(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary> {
     }
 }
 
-/// Run a case with the native DEM backend.
-fn run_native(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary> {
-    let threads = if opts.threads > 0 {
-        opts.threads
-    } else {
-        case.dem.threads
-    };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| GritError::Backend {
-            backend: "native".into(),
-            message: format!("cannot start {threads} threads: {e}"),
-        })?;
-    pool.install(|| {
-        native_driver(case, origin, opts, pool.current_num_threads())?
-            .run_all(case.stages.len())
-            .map(|(s, _)| s)
-    })
-}
-
-/// Continue the native run whose checkpoint is in `dir` (`grit run --resume DIR`); `threads`
-/// as in [`RunOptions`]. Its output is bit-identical to an uninterrupted run's.
-pub fn resume(dir: &Path, threads: usize, progress: bool, quiet: bool) -> Result<RunSummary> {
-    let c = checkpoint::load(dir)?;
-    let case = Case::from_toml(&c.case_toml, &c.origin)?;
+/// Run `f` on a pool of `threads` worker threads (0: the case's dem.threads, or all cores);
+/// `f` gets the pool's size.
+fn in_pool<T: Send>(
+    threads: usize,
+    case: &Case,
+    f: impl FnOnce(usize) -> Result<T> + Send,
+) -> Result<T> {
     let threads = if threads > 0 {
         threads
     } else {
@@ -95,13 +76,30 @@ pub fn resume(dir: &Path, threads: usize, progress: bool, quiet: bool) -> Result
             backend: "native".into(),
             message: format!("cannot start {threads} threads: {e}"),
         })?;
+    pool.install(|| f(pool.current_num_threads()))
+}
+
+/// Run a case with the native DEM backend.
+fn run_native(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary> {
+    in_pool(opts.threads, case, |threads| {
+        native_driver(case, origin, opts, threads)?
+            .run_all(case.stages.len())
+            .map(|(s, _)| s)
+    })
+}
+
+/// Continue the native run whose checkpoint is in `dir` (`grit run --resume DIR`); `threads`
+/// as in [`RunOptions`]. Its output is bit-identical to an uninterrupted run's.
+pub fn resume(dir: &Path, threads: usize, progress: bool, quiet: bool) -> Result<RunSummary> {
+    let c = checkpoint::load(dir)?;
+    let case = Case::from_toml(&c.case_toml, &c.origin)?;
     let opts = RunOptions {
         out: dir.to_path_buf(),
         threads,
         progress,
         quiet,
     };
-    pool.install(|| {
+    in_pool(threads, &case, |_| {
         let (_, ts, sample) = native_from_case(&case)?;
         let dem = NativeStage::from_state(&c.backend)?;
         let stages = case.stages.len();

@@ -5,7 +5,7 @@
 use super::manifest::{json_cell, Manifest, Status, STAGE_FIELDS};
 use super::spec::{Axis, Mode};
 use crate::error::{GritError, Result};
-use plotters::coord::Shift;
+use crate::post::plot::{text, text_width, ticks};
 use plotters::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -33,63 +33,6 @@ fn draw_err(path: &Path, e: impl std::fmt::Display) -> GritError {
         format!("When drawing {}", path.display()),
         std::io::Error::other(e.to_string()),
     )
-}
-
-/// Draw `s` with its top-left corner at (x, y), each font pixel `scale` pixels wide.
-fn text<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    x: i32,
-    y: i32,
-    s: &str,
-    scale: i32,
-    color: &RGBColor,
-) {
-    for (k, ch) in s.chars().enumerate() {
-        let code = ch as usize;
-        let glyph = if code < 128 {
-            font8x8::legacy::BASIC_LEGACY[code]
-        } else {
-            [0; 8]
-        };
-        for (row, bits) in glyph.iter().enumerate() {
-            for col in 0..8 {
-                if bits >> col & 1 == 1 {
-                    for dy in 0..scale {
-                        for dx in 0..scale {
-                            let _ = area.draw_pixel(
-                                (
-                                    x + (k as i32 * 8 + col) * scale + dx,
-                                    y + row as i32 * scale + dy,
-                                ),
-                                color,
-                            );
-                        }
-                    }
-                }
-            }
-        }
-    }
-}
-
-fn text_width(s: &str, scale: i32) -> i32 {
-    s.chars().count() as i32 * 8 * scale
-}
-
-/// "Nice" tick values covering [lo, hi]: steps of 1, 2 or 5 times a power of ten.
-pub fn ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
-    if !(hi > lo) || !lo.is_finite() || !hi.is_finite() {
-        return vec![lo];
-    }
-    let raw = (hi - lo) / target.max(1) as f64;
-    let mag = 10f64.powf(raw.log10().floor());
-    let step = [1.0, 2.0, 5.0, 10.0]
-        .iter()
-        .map(|m| m * mag)
-        .find(|s| *s >= raw)
-        .unwrap_or(10.0 * mag);
-    let first = (lo / step).ceil() as i64;
-    let last = (hi / step).floor() as i64;
-    (first..=last).map(|k| k as f64 * step).collect()
 }
 
 /// Ticks of a log axis, as log10 values in [lo, hi]: decades, or 1-2-5, or 1..9 per decade,
