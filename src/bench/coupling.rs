@@ -228,7 +228,7 @@ pub fn sweep(
         let mut dem = prepared.dem.clone();
         dem.dt = dem_dt;
         let mut fc = fluid0.clone();
-        fc.coupling_interval = n;
+        fc.coupling_interval = crate::case::CouplingInterval::Fixed(n);
         fc.dt = None;
         let (mut prod, _warnings) = Production::new(case, &fc, &stage, &mut dem)?;
         cells = prod.mesh().n_cells();

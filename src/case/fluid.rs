@@ -27,8 +27,18 @@ pub struct Fluid {
     /// CFD time step [s]; must equal `coupling_interval` x the DEM step of the produce stage.
     /// Default: that product.
     pub dt: Option<f64>,
-    /// Coupling interval N: one fluid step and one exchange every N DEM steps.
-    pub coupling_interval: u64,
+    /// Coupling interval N: one fluid step and one exchange every N DEM steps, or
+    /// "adaptive": N picked at every coupling step (src/coupling/adaptive.rs).
+    pub coupling_interval: CouplingInterval,
+    /// Adaptive N: the largest N allowed.
+    #[serde(default = "default_interval_max")]
+    pub coupling_interval_max: u64,
+    /// Adaptive N: the bound of the Climent criterion (Eq. 7.2), dx_cfd / (|u_p| t_c) > this.
+    #[serde(default = "default_climent")]
+    pub climent_ratio: f64,
+    /// Adaptive N: the bound on the largest cell Courant number (Eq. 6.3).
+    #[serde(default = "one_f")]
+    pub courant_bound: f64,
     /// "centre" or "divided" (CFDEM voidFractionModel).
     #[serde(default = "default_void_fraction")]
     pub void_fraction: String,
@@ -44,9 +54,13 @@ pub struct Fluid {
     /// Pressure-gradient force -V_p grad p (Eq. 3.3), buoyancy included.
     #[serde(default = "yes")]
     pub pressure_force: bool,
-    /// Viscous force V_p div tau (Eq. 3.4).
-    #[serde(default = "yes")]
-    pub viscous_force: bool,
+    /// Viscous force V_p div tau (Eq. 3.4): true or false forces it; left out, it is measured
+    /// over the first coupling steps and dropped when its share of the total fluid force stays
+    /// below `viscous_threshold` (src/coupling/skip.rs).
+    pub viscous_force: Option<bool>,
+    /// Share of |V div tau| in |total fluid force| below which the viscous force is skipped.
+    #[serde(default = "default_viscous_threshold")]
+    pub viscous_threshold: f64,
     /// Above the top surface (outside the mesh) the fluid leaving the outlet is a plug flow of
     /// the outlet's mean velocity over the hole and at rest beside it; particles there get drag
     /// and buoyancy from it. false: particles above the top surface feel no fluid at all.
@@ -96,6 +110,79 @@ pub struct FluidMesh {
     pub cell_check_diameter: Option<f64>,
 }
 
+/// `fluid.coupling_interval`: a number of DEM steps or "adaptive".
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CouplingInterval {
+    Fixed(u64),
+    Adaptive,
+}
+
+impl CouplingInterval {
+    /// N of the first coupling period (adaptive: 1, the finest).
+    pub fn initial(self) -> u64 {
+        match self {
+            CouplingInterval::Fixed(n) => n,
+            CouplingInterval::Adaptive => 1,
+        }
+    }
+}
+
+impl Serialize for CouplingInterval {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            CouplingInterval::Fixed(n) => s.serialize_u64(*n),
+            CouplingInterval::Adaptive => s.serialize_str("adaptive"),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for CouplingInterval {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = CouplingInterval;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number of DEM steps >= 1 or \"adaptive\"")
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> std::result::Result<Self::Value, E> {
+                u64::try_from(v).map(CouplingInterval::Fixed).map_err(|_| {
+                    E::custom(format!(
+                        "{v}: must be a number of DEM steps >= 1 or \"adaptive\""
+                    ))
+                })
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> std::result::Result<Self::Value, E> {
+                Ok(CouplingInterval::Fixed(v))
+            }
+            fn visit_str<E: serde::de::Error>(
+                self,
+                v: &str,
+            ) -> std::result::Result<Self::Value, E> {
+                if v == "adaptive" {
+                    Ok(CouplingInterval::Adaptive)
+                } else {
+                    Err(E::custom(format!(
+                        "\"{v}\": must be a number of DEM steps >= 1 or \"adaptive\""
+                    )))
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+fn default_interval_max() -> u64 {
+    100
+}
+fn default_climent() -> f64 {
+    3.0
+}
+fn one_f() -> f64 {
+    1.0
+}
+fn default_viscous_threshold() -> f64 {
+    0.01
+}
 fn default_phase() -> String {
     "water".into()
 }
@@ -214,18 +301,47 @@ pub fn validate_fluid(f: &Fluid, dem_dt: Option<f64>) -> Result<()> {
     if let Some(r) = f.outlet_radius {
         positive("fluid.outlet_radius", r)?;
     }
-    if f.coupling_interval == 0 {
-        return Err(GritError::invalid(
-            "fluid.coupling_interval",
-            0,
-            "must be >= 1 (DEM steps per fluid step)",
-        ));
-    }
-    if let Some(dt) = f.dt {
-        positive("fluid.dt", dt)?;
-        if let Some(d) = dem_dt {
-            check_dt(dt, d, f.coupling_interval)?;
+    match f.coupling_interval {
+        CouplingInterval::Fixed(0) => {
+            return Err(GritError::invalid(
+                "fluid.coupling_interval",
+                0,
+                "must be >= 1 (DEM steps per fluid step) or \"adaptive\"",
+            ))
         }
+        CouplingInterval::Fixed(n) => {
+            if let Some(dt) = f.dt {
+                positive("fluid.dt", dt)?;
+                if let Some(d) = dem_dt {
+                    check_dt(dt, d, n)?;
+                }
+            }
+        }
+        CouplingInterval::Adaptive => {
+            if let Some(dt) = f.dt {
+                return Err(GritError::invalid(
+                    "fluid.dt",
+                    dt,
+                    "cannot be given with fluid.coupling_interval = \"adaptive\" (the CFD dt is N x the DEM step with N picked at every coupling step): leave fluid.dt out",
+                ));
+            }
+            if f.coupling_interval_max == 0 {
+                return Err(GritError::invalid(
+                    "fluid.coupling_interval_max",
+                    0,
+                    "must be >= 1 (the largest adaptive N)",
+                ));
+            }
+            positive("fluid.climent_ratio", f.climent_ratio)?;
+            positive("fluid.courant_bound", f.courant_bound)?;
+        }
+    }
+    if !(f.viscous_threshold.is_finite() && (0.0..1.0).contains(&f.viscous_threshold)) {
+        return Err(GritError::invalid(
+            "fluid.viscous_threshold",
+            f.viscous_threshold,
+            "must be in [0, 1) (a share of the total fluid force; 0 never skips)",
+        ));
     }
     if !matches!(f.void_fraction.as_str(), "centre" | "divided") {
         return Err(GritError::invalid(

@@ -9,7 +9,7 @@ use crate::error::{GritError, Result};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-pub use fluid::{check_dt, Fluid, FluidMesh, ProduceStage};
+pub use fluid::{check_dt, CouplingInterval, Fluid, FluidMesh, ProduceStage};
 pub use validate::validate;
 
 /// The embedded default case (the mini perforation case), used when no case is given.

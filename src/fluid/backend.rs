@@ -109,6 +109,16 @@ pub trait FluidBackend {
     fn time(&self) -> f64;
     fn dt(&self) -> f64;
     fn set_dt(&mut self, dt: f64);
+    /// Compute ∇·τ after each step (`on`) or not (∇·τ then reads zero): the skip of a
+    /// negligible viscous force (src/coupling/viscous_skip.rs). Returns whether the backend
+    /// honours it; one that always computes ∇·τ returns false.
+    fn set_viscous_stress(&mut self, _on: bool) -> bool {
+        false
+    }
+    /// Wall time spent computing ∇·τ so far (zero for a backend that does not time it).
+    fn viscous_stress_time(&self) -> std::time::Duration {
+        std::time::Duration::ZERO
+    }
     /// Density ρ [kg/m³].
     fn rho(&self) -> f64;
     /// Dynamic viscosity μ = ρ ν [Pa s].

@@ -208,6 +208,9 @@ pub struct NativeFluid {
     p_full: Vec<f64>,
     grad_p: Vec<Vec3>,
     div_tau: Vec<Vec3>,
+    /// Compute ∇·τ in `update_outputs` (off: the viscous force is skipped) and its time.
+    viscous_stress: bool,
+    div_tau_time: std::time::Duration,
     // Scratch between stages.
     ueqn: Option<MomentumEqn>,
     rau: Vec<f64>,
@@ -293,6 +296,8 @@ impl NativeFluid {
             p_full: vec![0.0; nc],
             grad_p: vec![ZERO; nc],
             div_tau: vec![ZERO; nc],
+            viscous_stress: true,
+            div_tau_time: std::time::Duration::ZERO,
             ueqn: None,
             rau: vec![0.0; nc],
             report: StepReport::default(),
@@ -668,7 +673,11 @@ impl NativeFluid {
         self.p_full = (0..m.n_cells())
             .map(|c| self.p_rgh[c] + self.rho_gh(m.cell_centres[c]) + self.p_ref)
             .collect();
-        self.div_tau = self.compute_div_tau();
+        if self.viscous_stress {
+            let t0 = std::time::Instant::now();
+            self.div_tau = self.compute_div_tau();
+            self.div_tau_time += t0.elapsed();
+        }
     }
 
     /// ∇·τ with τ = μ(∇U + ∇Uᵀ): laplacian(μ, U) + div(μ (∇U)ᵀ), Gauss linear corrected.
@@ -773,6 +782,16 @@ impl FluidBackend for NativeFluid {
     }
     fn set_dt(&mut self, dt: f64) {
         self.ctl.dt = dt;
+    }
+    fn set_viscous_stress(&mut self, on: bool) -> bool {
+        self.viscous_stress = on;
+        if !on {
+            self.div_tau.iter_mut().for_each(|d| *d = ZERO);
+        }
+        true
+    }
+    fn viscous_stress_time(&self) -> std::time::Duration {
+        self.div_tau_time
     }
     fn rho(&self) -> f64 {
         self.props.rho

@@ -23,7 +23,11 @@
 //! deleted ones, so they drop when a particle falls back onto the top plate (as the thesis's
 //! light-oil curve does between t2 and t3). `deleted` and `ever_produced` never drop.
 use super::{Control, Driver, RunOptions};
-use crate::case::{check_dt, Case, Container, Fluid as FluidCase, ProduceStage, Stage};
+use crate::case::{
+    check_dt, Case, Container, CouplingInterval, Fluid as FluidCase, ProduceStage, Stage,
+};
+use crate::coupling::adaptive::{AdaptiveInterval, AdaptiveStats};
+use crate::coupling::viscous_skip::ViscousSkip;
 use crate::coupling::{
     di_felice, Coupler, CouplingParams, DragTreatment, Exchange, FluidState, Particles,
     VoidFractionModel,
@@ -129,8 +133,14 @@ pub struct ProductionSummary {
     pub cell_check: String,
     pub dem_dt: f64,
     pub cfd_dt: f64,
+    /// The last coupling interval N (fixed N, or the last one the adaptive rule picked).
     pub coupling_interval: u64,
     pub coupling_steps: u64,
+    /// `fluid.coupling_interval = "adaptive"`: what the rule picked.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub adaptive: Option<AdaptiveStats>,
+    /// The viscous-force skip (src/coupling/viscous_skip.rs).
+    pub viscous_skip: ViscousSkip,
     pub duration: f64,
     pub initial_particles: usize,
     pub initial_mass: f64,
@@ -231,7 +241,13 @@ pub struct Production {
     pub fluid: NativeFluid,
     coupler: Coupler,
     params: CouplingParams,
+    /// N of the current coupling period.
     pub interval: u64,
+    /// `fluid.coupling_interval = "adaptive"`: the rule picking N.
+    pub adaptive: Option<AdaptiveInterval>,
+    /// DEM step (within the stage) of the next coupling step.
+    next_coupling: u64,
+    pub viscous_skip: ViscousSkip,
     z_top: f64,
     hole_radius: f64,
     outlet_area_mesh: f64,
@@ -350,10 +366,15 @@ impl Production {
             _ => warnings.push(format!("fluid.mesh ({} cells): {check}", mesh.n_cells())),
         }
         let dem_dt = dem.dt;
-        let cfd_dt = fc.coupling_interval as f64 * dem_dt;
-        if let Some(dt) = fc.dt {
-            check_dt(dt, dem_dt, fc.coupling_interval)?;
+        let interval = fc.coupling_interval.initial();
+        let cfd_dt = interval as f64 * dem_dt;
+        if let (Some(dt), CouplingInterval::Fixed(n)) = (fc.dt, fc.coupling_interval) {
+            check_dt(dt, dem_dt, n)?;
         }
+        let adaptive = (fc.coupling_interval == CouplingInterval::Adaptive).then(|| {
+            AdaptiveInterval::new(fc.coupling_interval_max, fc.climent_ratio, fc.courant_bound)
+        });
+        let viscous_skip = ViscousSkip::new(fc.viscous_force, fc.viscous_threshold);
         let ctl = PisoControls {
             dt: cfd_dt,
             n_correctors: fc.n_correctors,
@@ -380,12 +401,13 @@ impl Production {
                 DragTreatment::Implicit
             },
             pressure_force: fc.pressure_force,
-            viscous_force: fc.viscous_force,
+            viscous_force: viscous_skip.initially_on(),
             eps_min: fc.eps_min,
         };
         let coupler = Coupler::new(&mesh, params);
         let nc = mesh.n_cells();
-        let fluid = NativeFluid::new(mesh, props, bcs, ctl)?;
+        let mut fluid = NativeFluid::new(mesh, props, bcs, ctl)?;
+        fluid.set_viscous_stress(viscous_skip.initially_on());
         let p = &dem.particles;
         let initial_mass = p.m.iter().sum();
         Ok((
@@ -393,7 +415,10 @@ impl Production {
                 fluid,
                 coupler,
                 params,
-                interval: fc.coupling_interval,
+                interval,
+                adaptive,
+                next_coupling: 0,
+                viscous_skip,
                 z_top,
                 hole_radius,
                 outlet_area_mesh,
@@ -622,6 +647,26 @@ impl Production {
         let n_above = self.above_forces(dem, &mut forces, &mut drag, &mut pres);
         let n_outside = ex.stats.n_outside.saturating_sub(n_above);
         dem.set_external_forces(&forces)?;
+        if let Some(a) = &mut self.adaptive {
+            // The next period's N, and the fluid steps over it.
+            self.interval = a.pick(
+                self.fluid.mesh(),
+                dem.dt,
+                &dem.particles.v,
+                &ex.cell,
+                self.fluid.u(),
+            );
+            self.fluid.set_dt(self.interval as f64 * dem.dt);
+        }
+        let div_tau_s = self.fluid.viscous_stress_time().as_secs_f64();
+        if self
+            .viscous_skip
+            .observe(&ex.drag, &ex.pressure, &ex.viscous, &ex.cell, div_tau_s)
+        {
+            self.params.viscous_force = false;
+            self.coupler.params.viscous_force = false;
+            self.fluid.set_viscous_stress(false);
+        }
         let t1 = Instant::now();
         self.timers.exchange += t1 - t0;
         let rep: StepReport = self.fluid.step(&ex.fields)?;
@@ -681,13 +726,16 @@ impl Production {
     }
 
     /// Call before each DEM step `step` (0-based within the stage): production bookkeeping
-    /// every step, the coupling every `interval` steps.
+    /// every step, the coupling every `interval` steps (the interval of each period: fixed, or
+    /// picked by the adaptive rule at the coupling step that starts it).
     pub fn before_step(&mut self, dem: &mut NativeDem, step: u64) -> Result<StepEvents> {
         let t0 = Instant::now();
         let sand_changed = self.bookkeeping(dem);
         self.timers.bookkeeping += t0.elapsed();
-        let sample = if step.is_multiple_of(self.interval) {
-            Some(self.couple(dem)?)
+        let sample = if step >= self.next_coupling {
+            let s = self.couple(dem)?;
+            self.next_coupling = step + self.interval;
+            Some(s)
         } else {
             None
         };
@@ -958,6 +1006,8 @@ impl<'a> Driver<'a, NativeStage> {
             cfd_dt: prod.fluid.dt(),
             coupling_interval: prod.interval,
             coupling_steps: prod.coupling_steps,
+            adaptive: prod.adaptive.as_ref().map(|a| a.stats.clone()),
+            viscous_skip: prod.viscous_skip.clone(),
             duration: self.dem.dem.time - t_start,
             initial_particles: prod.initial_particles,
             initial_mass: prod.initial_mass,

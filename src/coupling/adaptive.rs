@@ -1,0 +1,123 @@
+//! Adaptive coupling interval: at every coupling step, the largest N (CFD Δt = N DEM Δt) that
+//! keeps both
+//! - the Climent criterion (thesis Eq. 7.2), Δx_cfd / (|u_p| t_c) ≥ `climent_ratio` (3), with
+//!   t_c = N Δt_DEM, for every particle in the mesh, Δx_cfd = V^(1/3) of its cell, and
+//! - the CFL condition (Eq. 6.3), C = |U| Δt_CFD / Δx_cfd ≤ `courant_bound`, in every cell,
+//!
+//! within [1, `coupling_interval_max`].
+//!
+//! |u_p| is each particle's own speed, so the bound is set by the fastest particle relative to
+//! its cell (the maximum, not a percentile): the error Eq. 7.2 bounds is per particle (a grain
+//! that crosses a good part of its cell between two exchanges feels the fluid of a cell it has
+//! left), and the fastest grains in the mesh are the ones being produced, the output of the
+//! stage. A percentile would let exactly those grains run on stale forces. Particles above the
+//! top surface (in the outlet jet, outside the mesh) have no cell and do not enter.
+use crate::dem::Vec3;
+use crate::mesh::PolyMesh;
+use serde::Serialize;
+
+/// Which bound set N.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Limit {
+    Climent,
+    Courant,
+    Max,
+}
+
+/// The rule and what it picked over a run.
+#[derive(Clone, Debug)]
+pub struct AdaptiveInterval {
+    pub max: u64,
+    pub climent_ratio: f64,
+    pub courant_bound: f64,
+    pub stats: AdaptiveStats,
+}
+
+/// What summary.json gets (production.adaptive).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct AdaptiveStats {
+    pub coupling_steps: u64,
+    /// Mean, smallest and largest N picked.
+    pub mean_n: f64,
+    pub min_n: u64,
+    pub max_n: u64,
+    /// Coupling steps at which each bound set N.
+    pub by_climent: u64,
+    pub by_courant: u64,
+    pub by_max: u64,
+    /// Coupling steps at which even N = 1 broke a bound (the DEM step is too large for it).
+    pub violated_at_one: u64,
+    #[serde(skip)]
+    sum_n: u64,
+}
+
+impl AdaptiveInterval {
+    pub fn new(max: u64, climent_ratio: f64, courant_bound: f64) -> Self {
+        AdaptiveInterval {
+            max,
+            climent_ratio,
+            courant_bound,
+            stats: AdaptiveStats::default(),
+        }
+    }
+
+    /// N for the coming coupling period from the particles' velocities `v` and cells `cell`
+    /// (None: outside the mesh) and the fluid velocity `u` per cell.
+    pub fn pick(
+        &mut self,
+        mesh: &PolyMesh,
+        dem_dt: f64,
+        v: &[Vec3],
+        cell: &[Option<usize>],
+        u: &[Vec3],
+    ) -> u64 {
+        let norm = |a: &Vec3| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+        // Eq. 7.2: t_c <= Δx / (ratio |u_p|).
+        let mut t_climent = f64::INFINITY;
+        for (vi, c) in v.iter().zip(cell) {
+            if let Some(c) = *c {
+                let s = norm(vi);
+                if s > 0.0 {
+                    t_climent = t_climent.min(mesh.cell_length(c) / (self.climent_ratio * s));
+                }
+            }
+        }
+        // Eq. 6.3: Δt_CFD <= bound Δx / |U|.
+        let mut t_courant = f64::INFINITY;
+        for (c, uc) in u.iter().enumerate() {
+            let s = norm(uc);
+            if s > 0.0 {
+                t_courant = t_courant.min(self.courant_bound * mesh.cell_length(c) / s);
+            }
+        }
+        let steps = |t: f64| (t / dem_dt).floor().min(u64::MAX as f64) as u64;
+        let (n_cl, n_co) = (steps(t_climent), steps(t_courant));
+        let (raw, limit) = if n_cl <= n_co && n_cl < self.max {
+            (n_cl, Limit::Climent)
+        } else if n_co < self.max {
+            (n_co, Limit::Courant)
+        } else {
+            (self.max, Limit::Max)
+        };
+        let n = raw.clamp(1, self.max);
+        let s = &mut self.stats;
+        s.coupling_steps += 1;
+        s.sum_n += n;
+        s.mean_n = s.sum_n as f64 / s.coupling_steps as f64;
+        s.min_n = if s.coupling_steps == 1 {
+            n
+        } else {
+            s.min_n.min(n)
+        };
+        s.max_n = s.max_n.max(n);
+        match limit {
+            Limit::Climent => s.by_climent += 1,
+            Limit::Courant => s.by_courant += 1,
+            Limit::Max => s.by_max += 1,
+        }
+        if raw == 0 {
+            s.violated_at_one += 1;
+        }
+        n
+    }
+}
