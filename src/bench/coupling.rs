@@ -8,18 +8,15 @@
 //! force magnitudes are sampled. The relative error of N against N = 1 is
 //! Σ_k |q_N(t_k) - q_1(t_k)| / Σ_k |q_1(t_k)| (the L1 difference of the two time series over
 //! the L1 norm of the reference); the error of the time means is reported beside it.
-use crate::case::{Case, Stage};
+use super::coupled::{load_or_prepare, produce_stage, run_coupled, series_errors};
+pub use super::coupled::{Quantities, MINI_WATER};
+use crate::case::{Case, CouplingInterval};
 use crate::error::{GritError, Result};
-use crate::fluid::FluidBackend;
 use crate::post::plot::{line_plot, Series};
-use crate::run::driver::produce::{prepare, Prepared, Production, SandRow};
-use crate::run::RunOptions;
+use crate::run::driver::produce::{Prepared, Production, SandRow};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;
-
-/// The case the bench runs by default.
-pub const MINI_WATER: &str = include_str!("../../cases/mini/water.toml");
 
 /// DEM steps between two samples: a multiple of every N benchmarked.
 pub const SAMPLE_EVERY: u64 = 100;
@@ -36,6 +33,8 @@ pub struct Options {
     pub threads: usize,
     /// Where the prepared sample's run, the table, CSV, JSON and plot go.
     pub out: PathBuf,
+    /// Snapshot of the prepared sample: read if it exists, written otherwise.
+    pub sample: Option<PathBuf>,
 }
 
 impl Default for Options {
@@ -47,27 +46,8 @@ impl Default for Options {
             duration: 2e-4,
             threads: 0,
             out: PathBuf::from("runs/bench-coupling"),
+            sample: None,
         }
-    }
-}
-
-/// The four sampled quantities (Table 7-3's columns).
-#[derive(Clone, Copy, Debug, Default, Serialize)]
-pub struct Quantities {
-    pub particle_velocity: f64,
-    pub drag: f64,
-    pub pressure: f64,
-    pub viscous: f64,
-}
-
-impl Quantities {
-    fn get(&self, k: usize) -> f64 {
-        [
-            self.particle_velocity,
-            self.drag,
-            self.pressure,
-            self.viscous,
-        ][k]
     }
 }
 
@@ -186,19 +166,17 @@ fn run_in_pool(opts: &Options) -> Result<Report> {
     let case = Case::from_toml(&opts.case_text, &opts.origin)?;
     std::fs::create_dir_all(&opts.out)
         .map_err(|e| GritError::io(format!("When creating {}", opts.out.display()), e))?;
-    let t0 = Instant::now();
-    let prep_opts = RunOptions {
-        out: opts.out.join("prepare"),
-        threads: opts.threads,
-        progress: false,
-        quiet: true,
+    let (dem, prepare_wall_s) = load_or_prepare(
+        &case,
+        &opts.origin,
+        opts.sample.as_deref(),
+        &opts.out,
+        "bench coupling",
+    )?;
+    let prepared = Prepared {
+        dem,
+        summary: Default::default(),
     };
-    eprintln!(
-        "bench coupling: preparing the perforated sample of {} (once)",
-        opts.origin
-    );
-    let prepared = prepare(&case, &opts.origin, &prep_opts)?;
-    let prepare_wall_s = t0.elapsed().as_secs_f64();
     sweep(opts, &case, &prepared, prepare_wall_s)
 }
 
@@ -209,129 +187,52 @@ pub fn sweep(
     prepared: &Prepared,
     prepare_wall_s: f64,
 ) -> Result<Report> {
-    let Some(stage) = case.stages.iter().find_map(|s| match s {
-        Stage::Produce(p) => Some(p.clone()),
-        _ => None,
-    }) else {
-        return Err(GritError::invalid(
-            "stages",
-            &opts.origin,
-            "the bench needs a case with a produce stage",
-        ));
-    };
+    let stage = produce_stage(case, &opts.origin)?;
     let fluid0 = case.fluid.clone().expect("validated: produce has [fluid]");
     let dem_dt = stage.dem_dt.unwrap_or(prepared.dem.dt);
     let steps = (opts.duration / dem_dt).round() as u64;
-    let mut series: Vec<(u64, f64, Vec<Quantities>, Row)> = Vec::new();
-    let mut cells = 0;
+    let mut runs = Vec::new();
     for &n in &opts.intervals {
-        let mut dem = prepared.dem.clone();
-        dem.dt = dem_dt;
         let mut fc = fluid0.clone();
-        fc.coupling_interval = crate::case::CouplingInterval::Fixed(n);
+        fc.coupling_interval = CouplingInterval::Fixed(n);
         fc.dt = None;
-        let (mut prod, _warnings) = Production::new(case, &fc, &stage, &mut dem)?;
-        cells = prod.mesh().n_cells();
-        let dem0 = dem.timers;
-        let wall0 = Instant::now();
-        let mut samples = Vec::new();
-        for step in 0..steps {
-            prod.before_step(&mut dem, step)?;
-            if step % SAMPLE_EVERY == 0 {
-                let s = prod.last_sample;
-                let v = &dem.particles.v;
-                let vp = v
-                    .iter()
-                    .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
-                    .sum::<f64>()
-                    / v.len().max(1) as f64;
-                samples.push(Quantities {
-                    particle_velocity: vp,
-                    drag: s.mean_drag,
-                    pressure: s.mean_pressure,
-                    viscous: s.mean_viscous,
-                });
-            }
-            dem.advance_one();
-        }
-        let wall = wall0.elapsed().as_secs_f64();
-        if dem
-            .particles
-            .x
-            .iter()
-            .any(|x| !x.iter().all(|c| c.is_finite()))
-        {
-            return Err(GritError::Unstable {
-                stage: "bench coupling".into(),
-                step: dem.step,
-                sign: format!("N = {n}: a particle position is NaN"),
-                cause: "the coupled run diverged".into(),
-                fix: "lower the coupling interval or the DEM time step".into(),
-            });
-        }
-        let t = dem.timers;
-        let dem_s = (t.neighbor + t.contacts + t.integrate)
-            .saturating_sub(dem0.neighbor + dem0.contacts + dem0.integrate)
-            .as_secs_f64();
-        let produced = prod.sand_row(&dem).produced;
-        let row = Row {
-            n,
-            cfd_dt: prod.fluid.dt(),
-            wall_s: wall,
-            speed_up: 0.0,
-            share_dem: dem_s / wall,
-            share_exchange: prod.timers.exchange.as_secs_f64() / wall,
-            share_fluid: prod.timers.fluid.as_secs_f64() / wall,
-            error_percent: Quantities::default(),
-            mean_error_percent: Quantities::default(),
-            mean: Quantities::default(),
-            produced,
-            samples: samples.len(),
-        };
+        let run = run_coupled(
+            case,
+            &fc,
+            &stage,
+            prepared.dem.clone(),
+            dem_dt,
+            opts.duration,
+            SAMPLE_EVERY as f64 * dem_dt,
+        )?;
         eprintln!(
-            "bench coupling: N = {n:>3}: {wall:.2} s for {steps} DEM steps ({} fluid steps)",
-            prod.coupling_steps
+            "bench coupling: N = {n:>3}: {:.2} s for {steps} DEM steps ({} fluid steps)",
+            run.wall_s, run.coupling_steps
         );
-        series.push((n, wall, samples, row));
+        runs.push((n, run));
     }
-    // Errors against the reference.
-    let reference = series[0].2.clone();
-    let ref_wall = series[0].1;
-    let mean = |s: &[Quantities], k: usize| {
-        s.iter().map(|q| q.get(k)).sum::<f64>() / s.len().max(1) as f64
-    };
-    let mut rows = Vec::new();
-    for (_, wall, s, mut row) in series {
-        let m = s.len().min(reference.len());
-        let mut e = [0.0; 4];
-        let mut me = [0.0; 4];
-        let mut mv = [0.0; 4];
-        for k in 0..4 {
-            let num: f64 = (0..m)
-                .map(|i| (s[i].get(k) - reference[i].get(k)).abs())
-                .sum();
-            let den: f64 = (0..m).map(|i| reference[i].get(k).abs()).sum();
-            e[k] = if den > 0.0 { 100.0 * num / den } else { 0.0 };
-            let (a, b) = (mean(&s, k), mean(&reference, k));
-            me[k] = if b != 0.0 {
-                100.0 * (a - b).abs() / b.abs()
-            } else {
-                0.0
-            };
-            mv[k] = a;
-        }
-        let q = |v: [f64; 4]| Quantities {
-            particle_velocity: v[0],
-            drag: v[1],
-            pressure: v[2],
-            viscous: v[3],
-        };
-        row.error_percent = q(e);
-        row.mean_error_percent = q(me);
-        row.mean = q(mv);
-        row.speed_up = ref_wall / wall - 1.0;
-        rows.push(row);
-    }
+    let cells = runs.first().map(|r| r.1.cells).unwrap_or(0);
+    let (reference, ref_wall) = (runs[0].1.samples.clone(), runs[0].1.wall_s);
+    let rows = runs
+        .into_iter()
+        .map(|(n, r)| {
+            let e = series_errors(&r.samples, &reference);
+            Row {
+                n,
+                cfd_dt: r.cfd_dt,
+                wall_s: r.wall_s,
+                speed_up: ref_wall / r.wall_s - 1.0,
+                share_dem: r.dem_s / r.wall_s,
+                share_exchange: r.exchange_s / r.wall_s,
+                share_fluid: r.fluid_s / r.wall_s,
+                error_percent: e.series_percent,
+                mean_error_percent: e.mean_percent,
+                mean: e.mean,
+                produced: r.sand.produced,
+                samples: r.samples.len(),
+            }
+        })
+        .collect();
     let report = Report {
         case: case.case.name.clone(),
         particles: prepared.dem.particles.len(),
@@ -409,14 +310,7 @@ pub struct ProduceResult {
 /// Run the produce stage of `case` on a copy of `prepared` (the same loop as `grit run`'s
 /// produce stage without its files): several fluids from one prepared sample.
 pub fn produce_from(case: &Case, prepared: &Prepared) -> Result<ProduceResult> {
-    let stage = case
-        .stages
-        .iter()
-        .find_map(|s| match s {
-            Stage::Produce(p) => Some(p.clone()),
-            _ => None,
-        })
-        .ok_or_else(|| GritError::invalid("stages", &case.case.name, "no produce stage"))?;
+    let stage = produce_stage(case, &case.case.name)?;
     let fc = case.fluid.clone().expect("validated");
     let mut dem = prepared.dem.clone();
     if let Some(dt) = stage.dem_dt {

@@ -8,11 +8,17 @@ pub enum Target {
     /// Coupling interval N = 1, 10, 50, 100 on the mini water case: run time vs relative error
     /// of particle velocity, drag, pressure and viscous force (Table 7-3), time in the exchange.
     Coupling,
+    /// Produce-stage settings (N, adaptive N, DEM dt, void fraction, mesh, skin, Young's
+    /// modulus, viscous skip) against a finest reference: CPU time vs error, Pareto plot, the
+    /// cheapest setting within --budget.
+    Tradeoff,
 }
 
 #[derive(Args)]
 pub struct BenchArgs {
     pub target: Target,
+    /// tradeoff: the case (default: the embedded cases/mini/water.toml).
+    pub case: Option<std::path::PathBuf>,
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -28,9 +34,17 @@ pub struct BenchArgs {
     /// coupling: physical time of each coupled run [s] (Table 7-3: 2e-4).
     #[arg(long, default_value_t = 2e-4)]
     pub duration: f64,
-    /// coupling: output directory of the table, CSV, JSON and PNG.
-    #[arg(long, default_value = "runs/bench-coupling")]
-    pub out: std::path::PathBuf,
+    /// coupling, tradeoff: output directory of the table, CSV, JSON and PNG (default
+    /// runs/bench-coupling, runs/bench-tradeoff).
+    #[arg(long)]
+    pub out: Option<std::path::PathBuf>,
+    /// tradeoff: error budget [%] on the largest relative series error.
+    #[arg(long, default_value_t = 5.0)]
+    pub budget: f64,
+    /// tradeoff: Young's-modulus scale factors to offer, comma-separated (each prepares its
+    /// own sample; "1" offers none).
+    #[arg(long, value_delimiter = ',', default_value = "0.1")]
+    pub youngs: Vec<f64>,
 }
 
 pub fn main(a: BenchArgs) -> Result<()> {
@@ -39,10 +53,33 @@ pub fn main(a: BenchArgs) -> Result<()> {
         Target::Coupling => {
             let o = grit::bench::coupling::Options {
                 duration: a.duration,
-                out: a.out,
+                out: a.out.unwrap_or("runs/bench-coupling".into()),
+                sample: a.sample,
                 ..Default::default()
             };
             let r = grit::bench::coupling::run(&o)?;
+            if a.json {
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            } else {
+                println!("{r}");
+            }
+            Ok(())
+        }
+        Target::Tradeoff => {
+            let mut o = grit::bench::tradeoff::Options {
+                duration: a.duration,
+                budget: a.budget,
+                out: a.out.unwrap_or("runs/bench-tradeoff".into()),
+                sample: a.sample,
+                youngs_scales: a.youngs,
+                ..Default::default()
+            };
+            if let Some(p) = &a.case {
+                o.case_text = std::fs::read_to_string(p)
+                    .map_err(|e| anyhow::anyhow!("When reading {}: {e}", p.display()))?;
+                o.origin = p.display().to_string();
+            }
+            let r = grit::bench::tradeoff::run(&o)?;
             if a.json {
                 println!("{}", serde_json::to_string_pretty(&r)?);
             } else {

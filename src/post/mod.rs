@@ -4,4 +4,4 @@ pub mod plot;
 pub mod rings;
 pub mod vtk;
 
-pub use rings::{class_bonds, coordination_number, ring_stats, RingGeometry, RingRow};
+pub use rings::{class_bonds, coordination_number, ring_stats, ring_width, RingGeometry, RingRow};

@@ -12,6 +12,8 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Draw a square at each point (for sparse data such as a benchmark table).
     pub markers: bool,
+    /// Join the points by a line (false: a scatter of markers).
+    pub joined: bool,
 }
 
 impl Series {
@@ -20,6 +22,16 @@ impl Series {
             name: name.into(),
             points,
             markers: false,
+            joined: true,
+        }
+    }
+    /// Markers only, no line (a scatter such as a Pareto plot's settings).
+    pub fn scatter(name: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        Series {
+            name: name.into(),
+            points,
+            markers: true,
+            joined: false,
         }
     }
     pub fn with_markers(mut self) -> Self {
@@ -237,9 +249,11 @@ pub fn line_plot(
             .copied()
             .filter(|p| p.0.is_finite() && p.1.is_finite())
             .collect();
-        chart
-            .draw_series(LineSeries::new(pts.clone(), style))
-            .map_err(|e| err(path, e))?;
+        if s.joined {
+            chart
+                .draw_series(LineSeries::new(pts.clone(), style))
+                .map_err(|e| err(path, e))?;
+        }
         if s.markers {
             for &(x, y) in &pts {
                 let (cx, cy) = (mx(x) as i32, my(y) as i32);

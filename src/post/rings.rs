@@ -33,6 +33,16 @@ impl RingGeometry {
     }
 }
 
+/// Ring width of a case: `output.ring_width`, else `output.ring_width_r` penetrometer radii,
+/// else a tenth of the sample radius.
+pub fn ring_width(case: &crate::case::Case, radius: f64) -> f64 {
+    match (&case.penetrometer, case.output.ring_width) {
+        (_, Some(w)) => w,
+        (Some(p), None) => case.output.ring_width_r * p.inradius,
+        (None, None) => (radius / 10.0).max(f64::MIN_POSITIVE),
+    }
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct RingRow {
     pub ring: usize,

@@ -147,11 +147,7 @@ impl<'a, B: StageBackend> Driver<'a, B> {
             area,
             z_bottom,
         } = sample;
-        let ring_width = match (&case.penetrometer, case.output.ring_width) {
-            (_, Some(w)) => w,
-            (Some(p), None) => case.output.ring_width_r * p.inradius,
-            (None, None) => (geo_radius / 10.0).max(f64::MIN_POSITIVE),
-        };
+        let ring_width = crate::post::ring_width(case, geo_radius);
         let h = &case.output.history;
         let out = OutputDir::create(
             &opts.out,
