@@ -353,3 +353,79 @@ fn dimensionless_curves_follow_eqs_5_7_to_5_9() {
     assert_eq!(inc[0], (0.25, 0.25));
     assert!(dimensionless(&[(0.0, 0.0), (1.0, 0.0)], 0.0, 10).is_none());
 }
+
+/// `fluid.coupling_interval = "adaptive"`: each coupling period lasts the N written in its
+/// coupling.csv row (the schedule adds up to the stage's steps), the Courant bound (Eq. 6.3)
+/// set low enough to bind makes N vary, and the drag's momentum balance (fluid reaction =
+/// -Σ particle drag, a conservation law) holds with the changing CFD dt. The summary reports
+/// the picks and the skips.
+#[test]
+fn adaptive_interval_follows_its_schedule_and_conserves_momentum() {
+    let steps = 1500;
+    let text = case_text("water", 10, steps, "").replace(
+        "coupling_interval = 10",
+        "coupling_interval = \"adaptive\"\ncoupling_interval_max = 40\ncourant_bound = 2e-6",
+    );
+    let (s, out, _dir) = run(&text);
+    let p = &s["production"];
+    let a = &p["adaptive"];
+    assert!(a["by_courant"].as_u64().unwrap() > 0, "{a}");
+    let (lo, hi) = (a["min_n"].as_u64().unwrap(), a["max_n"].as_u64().unwrap());
+    assert!(lo < hi && hi <= 40, "{a}");
+    let balance = p["max_drag_balance"].as_f64().unwrap();
+    assert!(balance < 1e-10, "drag balance {balance:e}");
+    let series = std::fs::read_to_string(out.join("coupling.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = series
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len() as u64, p["coupling_steps"].as_u64().unwrap());
+    let n_col = rows[0].len() - 1;
+    for w in rows.windows(2) {
+        assert_eq!(w[1][1] - w[0][1], w[0][n_col], "{:?} -> {:?}", w[0], w[1]);
+    }
+    let last = rows.last().unwrap();
+    let start = rows[0][1];
+    assert!(last[1] - start < steps as f64 && last[1] - start + last[n_col] >= steps as f64);
+    // Skips: the viscous force left to the measurement was measured over the window.
+    let v = &s["skips"]["viscous_force"];
+    assert_eq!(
+        v["measured_steps"].as_u64().unwrap(),
+        grit::coupling::viscous_skip::WINDOW
+    );
+    assert!(v["max_share"].as_f64().unwrap() >= 0.0, "{v}");
+    assert!(s["skips"]["dry_stages"]["stages"]
+        .as_array()
+        .unwrap()
+        .is_empty());
+}
+
+#[test]
+fn adaptive_keys_are_validated_with_key_value_and_rule() {
+    let ok = case_text("water", 10, 100, "");
+    let adaptive = ok.replace("coupling_interval = 10", "coupling_interval = \"adaptive\"");
+    assert!(Case::from_toml(&adaptive, "t").is_ok());
+    let e = err(&ok.replace("coupling_interval = 10", "coupling_interval = \"fast\""));
+    assert!(e.contains("\"fast\"") && e.contains("\"adaptive\""), "{e}");
+    let e = err(&ok.replace("coupling_interval = 10", "coupling_interval = -3"));
+    assert!(e.contains("-3") && e.contains(">= 1"), "{e}");
+    let e = err(&adaptive.replace("\"adaptive\"", "\"adaptive\"\ndt = 1e-7"));
+    assert!(
+        e.contains("fluid.dt") && e.contains("leave fluid.dt out"),
+        "{e}"
+    );
+    for (key, bad) in [
+        ("coupling_interval_max", "0"),
+        ("climent_ratio", "0.0"),
+        ("courant_bound", "-1.0"),
+    ] {
+        let e = err(&adaptive.replace("\"adaptive\"", &format!("\"adaptive\"\n{key} = {bad}")));
+        assert!(e.contains(&format!("fluid.{key}")), "{e}");
+    }
+    let e = err(&ok.replace(
+        "coupling_interval = 10",
+        "coupling_interval = 10\nviscous_threshold = 1.5",
+    ));
+    assert!(e.contains("fluid.viscous_threshold = 1.5"), "{e}");
+}

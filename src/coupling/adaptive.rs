@@ -121,3 +121,65 @@ impl AdaptiveInterval {
         n
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::OGridParams;
+
+    fn mesh() -> PolyMesh {
+        OGridParams {
+            diameter: 4e-3,
+            height: 2e-3,
+            outlet_radius: 0.35e-3,
+            n_core: 3,
+            n_transition: 1,
+            n_outer: 2,
+            n_z: 2,
+            ..Default::default()
+        }
+        .build()
+        .unwrap()
+    }
+
+    /// N against the bounds worked out by hand from Eq. 7.2 and Eq. 6.3 for one particle and
+    /// one moving cell.
+    #[test]
+    fn picks_the_largest_n_within_the_climent_and_courant_bounds() {
+        let m = mesh();
+        let nc = m.n_cells();
+        let dt = 1e-8;
+        let c = 5;
+        let dx = m.cell_length(c);
+        // A particle whose Eq. 7.2 bound is t_c <= 37.5 dt: N = 37.
+        let v_p = dx / (3.0 * 37.5 * dt);
+        let mut u = vec![[0.0; 3]; nc];
+        let mut a = AdaptiveInterval::new(100, 3.0, 1.0);
+        let v = [[0.0, v_p, 0.0], [1e9, 0.0, 0.0]];
+        // The second, fast particle is outside the mesh: it does not count.
+        let cells = [Some(c), None];
+        assert_eq!(a.pick(&m, dt, &v, &cells, &u), 37);
+        // A cell with C = 1 at 12.2 dt: N = 12, the Courant bound now the tighter.
+        let c2 = nc - 1;
+        u[c2] = [0.0, 0.0, m.cell_length(c2) / (12.2 * dt)];
+        assert_eq!(a.pick(&m, dt, &v, &cells, &u), 12);
+        // At rest: the maximum. Too fast for N = 1: 1, counted as a violation.
+        let rest = [[0.0; 3]; 2];
+        assert_eq!(a.pick(&m, dt, &rest, &cells, &vec![[0.0; 3]; nc]), 100);
+        let fast = [[dx / dt, 0.0, 0.0], [0.0; 3]];
+        assert_eq!(a.pick(&m, dt, &fast, &cells, &vec![[0.0; 3]; nc]), 1);
+        let s = &a.stats;
+        assert_eq!(
+            (
+                s.coupling_steps,
+                s.by_climent,
+                s.by_courant,
+                s.by_max,
+                s.violated_at_one
+            ),
+            (4, 2, 1, 1, 1)
+        );
+        assert_eq!((s.min_n, s.max_n), (1, 100));
+        assert!((s.mean_n - 150.0 / 4.0).abs() < 1e-12);
+    }
+}

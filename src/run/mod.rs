@@ -3,6 +3,7 @@ pub mod driver;
 pub mod output;
 pub mod progress;
 pub mod setup;
+pub mod skips;
 pub mod stage;
 
 pub use driver::{prepare, run, RunOptions};

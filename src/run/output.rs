@@ -51,6 +51,9 @@ pub struct RunSummary {
     /// The produce stage: fluid, mesh, produced sand, time shares (src/run/produce.rs).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub production: Option<super::driver::produce::ProductionSummary>,
+    /// Work left out because the scene does not need it (src/run/skips.rs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub skips: Option<super::skips::Skips>,
     pub status: String,
 }
 

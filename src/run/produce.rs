@@ -139,8 +139,7 @@ pub struct ProductionSummary {
     /// `fluid.coupling_interval = "adaptive"`: what the rule picked.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub adaptive: Option<AdaptiveStats>,
-    /// The viscous-force skip (src/coupling/viscous_skip.rs).
-    pub viscous_skip: ViscousSkip,
+
     pub duration: f64,
     pub initial_particles: usize,
     pub initial_mass: f64,
@@ -878,7 +877,7 @@ impl<'a> Driver<'a, NativeStage> {
             writeln!(sand, "{h}").map_err(wr(&sand_path))?;
         }
         let mut series = csv(&series_path)?;
-        writeln!(series, "time,dem_step,outlet_velocity,jet_velocity,u_max,inlet_flux,outlet_flux,mean_particle_velocity,mean_drag,mean_pressure,mean_viscous,courant_mean,courant_max,n_outside,n_above,drag_balance,continuity,p_iterations").map_err(wr(&series_path))?;
+        writeln!(series, "time,dem_step,outlet_velocity,jet_velocity,u_max,inlet_flux,outlet_flux,mean_particle_velocity,mean_drag,mean_pressure,mean_viscous,courant_mean,courant_max,n_outside,n_above,drag_balance,continuity,p_iterations,coupling_interval").map_err(wr(&series_path))?;
         let t_start = self.dem.dem.time;
         let dem_t0 = self.dem.dem.timers;
         let wall0 = Instant::now();
@@ -926,11 +925,11 @@ impl<'a> Driver<'a, NativeStage> {
                 if let Some(s) = ev.sample.filter(|_| (k - 1) % every == 0) {
                     writeln!(
                         series,
-                        "{:.9e},{},{:.6e},{:.6e},{:.6e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{},{},{:.3e},{:.3e},{}",
+                        "{:.9e},{},{:.6e},{:.6e},{:.6e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{},{},{:.3e},{:.3e},{},{}",
                         s.time, s.dem_step, s.outlet_velocity, s.jet_velocity, s.u_max, s.inlet_flux, s.outlet_flux,
                         s.mean_particle_velocity, s.mean_drag, s.mean_pressure, s.mean_viscous,
                         s.courant_mean, s.courant_max, s.n_outside, s.n_above, s.drag_balance,
-                        s.continuity, s.p_iterations
+                        s.continuity, s.p_iterations, prod.interval
                     )
                     .map_err(wr(&series_path))?;
                 }
@@ -1007,7 +1006,6 @@ impl<'a> Driver<'a, NativeStage> {
             coupling_interval: prod.interval,
             coupling_steps: prod.coupling_steps,
             adaptive: prod.adaptive.as_ref().map(|a| a.stats.clone()),
-            viscous_skip: prod.viscous_skip.clone(),
             duration: self.dem.dem.time - t_start,
             initial_particles: prod.initial_particles,
             initial_mass: prod.initial_mass,
@@ -1041,6 +1039,12 @@ impl<'a> Driver<'a, NativeStage> {
         ));
         eprintln!("  produce: {}", notes[notes.len() - 2]);
         eprintln!("  produce: {}", notes[notes.len() - 1]);
+        self.summary.skips = Some(crate::run::skips::Skips::of(
+            &self.summary.stages,
+            ex_s + fl_s,
+            steps,
+            &prod.viscous_skip,
+        ));
         self.summary.production = Some(ps);
         Ok(steps)
     }
