@@ -100,13 +100,16 @@ pub struct Row {
     pub sand_mass_error_percent: Option<f64>,
     /// Largest |porosity - porosity_ref| over the rings (absolute).
     pub ring_porosity_diff: f64,
-    /// Largest |N_b - N_b,ref| / N_b,ref over the rings with N_b,ref > 0 [%].
-    pub ring_nb_error_percent: f64,
+    /// Largest |N_b - N_b,ref| over the rings (bonds per particle; a relative figure blows
+    /// up in the damaged inner rings, where N_b,ref is near 0).
+    pub ring_nb_diff: f64,
     /// Adaptive N: mean N picked.
     pub mean_n: Option<f64>,
     /// The viscous skip: dropped or not, and its measured share.
     pub viscous_skipped: bool,
     pub viscous_share: f64,
+    /// The skip's own estimate of the seconds it saved (src/coupling/viscous_skip.rs).
+    pub viscous_saved_s: f64,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -150,7 +153,7 @@ impl std::fmt::Display for Report {
             let e = &r.errors.series_percent;
             writeln!(
                 f,
-                "{:<26} {:>8.2} {:>7.2} | {:>7.3} {:>7.3} {:>7.3} {:>7.3} {:>7.3} | {:>7} {:>7.4} {:>7.2} {:>6}",
+                "{:<26} {:>8.2} {:>7.2} | {:>7.3} {:>7.3} {:>7.3} {:>7.3} {:>7.3} | {:>7} {:>7.4} {:>7.3} {:>6}",
                 r.setting.name,
                 r.cpu_s,
                 r.speedup,
@@ -163,7 +166,7 @@ impl std::fmt::Display for Report {
                     .map(|v| format!("{v:.2}"))
                     .unwrap_or("-".into()),
                 r.ring_porosity_diff,
-                r.ring_nb_error_percent,
+                r.ring_nb_diff,
                 r.mean_n.map(|v| format!("{v:.1}")).unwrap_or("-".into()),
             )?;
         }
@@ -448,9 +451,7 @@ fn row(s: Setting, dem_dt: f64, r: &CoupledRun, reference: &CoupledRun) -> Row {
     let mut nb = 0.0f64;
     for (a, b) in r.rings.iter().zip(&reference.rings) {
         d_phi = d_phi.max((a.porosity - b.porosity).abs());
-        if b.n_b > 0.0 {
-            nb = nb.max(100.0 * (a.n_b - b.n_b).abs() / b.n_b);
-        }
+        nb = nb.max((a.n_b - b.n_b).abs());
     }
     Row {
         dem_dt,
@@ -468,10 +469,11 @@ fn row(s: Setting, dem_dt: f64, r: &CoupledRun, reference: &CoupledRun) -> Row {
         sand_mass_error_percent: (m_ref > 0.0)
             .then(|| 100.0 * (r.sand.produced_mass - m_ref).abs() / m_ref),
         ring_porosity_diff: d_phi,
-        ring_nb_error_percent: nb,
+        ring_nb_diff: nb,
         mean_n: r.adaptive.as_ref().map(|a| a.mean_n),
         viscous_skipped: r.viscous.skipped,
         viscous_share: r.viscous.max_share,
+        viscous_saved_s: r.viscous.saved_s,
         setting: s,
     }
 }
@@ -500,19 +502,19 @@ fn write_outputs(out: &Path, r: &Report) -> Result<()> {
     std::fs::write(&json, serde_json::to_string_pretty(r).expect("serialises"))
         .map_err(io(&json))?;
     let csv = out.join("tradeoff.csv");
-    let mut s = String::from("setting,interval,dt_fraction,void_fraction,mesh,skin,youngs_scale,viscous_force,dem_dt,cells,coupling_steps,mean_n,cpu_s,wall_s,speedup,error_percent,err_particle_velocity,err_drag,err_pressure,err_viscous,mean_err_particle_velocity,mean_err_drag,mean_err_pressure,mean_err_viscous,produced,produced_mass,sand_mass_error_percent,ring_porosity_diff,ring_nb_error_percent,viscous_skipped,viscous_share\n");
+    let mut s = String::from("setting,interval,dt_fraction,void_fraction,mesh,skin,youngs_scale,viscous_force,dem_dt,cells,coupling_steps,mean_n,cpu_s,wall_s,speedup,error_percent,err_particle_velocity,err_drag,err_pressure,err_viscous,mean_err_particle_velocity,mean_err_drag,mean_err_pressure,mean_err_viscous,produced,produced_mass,sand_mass_error_percent,ring_porosity_diff,ring_nb_diff,viscous_skipped,viscous_share,viscous_saved_s\n");
     for x in &r.rows {
         let (e, m, st) = (&x.errors.series_percent, &x.errors.mean_percent, &x.setting);
         let opt = |v: Option<f64>| v.map(|v| format!("{v:.5}")).unwrap_or_default();
         s.push_str(&format!(
-            "\"{}\",{},{},{},{}x{}x{}x{},{},{},{},{:e},{},{},{},{:.4},{:.4},{:.4},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{},{:e},{},{:.6},{:.4},{},{:.6}\n",
+            "\"{}\",{},{},{},{}x{}x{}x{},{},{},{},{:e},{},{},{},{:.4},{:.4},{:.4},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{:.5},{},{:e},{},{:.6},{:.4},{},{:.6e},{:.6e}\n",
             st.name, st.interval, st.dt_fraction, st.void_fraction, st.mesh[0], st.mesh[1], st.mesh[2], st.mesh[3],
             st.skin, st.youngs_scale, st.viscous_force.map(|v| v.to_string()).unwrap_or("auto".into()),
             x.dem_dt, x.cells, x.coupling_steps, opt(x.mean_n), x.cpu_s, x.wall_s, x.speedup,
             x.error_percent, e.particle_velocity, e.drag, e.pressure, e.viscous,
             m.particle_velocity, m.drag, m.pressure, m.viscous,
             x.produced, x.produced_mass, opt(x.sand_mass_error_percent), x.ring_porosity_diff,
-            x.ring_nb_error_percent, x.viscous_skipped, x.viscous_share
+            x.ring_nb_diff, x.viscous_skipped, x.viscous_share, x.viscous_saved_s
         ));
     }
     std::fs::write(&csv, s).map_err(io(&csv))?;
