@@ -91,6 +91,16 @@ cell_check = "warn"
     )
 }
 
+/// The rows of coupling.csv as numbers.
+fn coupling_rows(out: &std::path::Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(out.join("coupling.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect()
+}
+
 fn run(text: &str) -> (serde_json::Value, std::path::PathBuf, tempfile::TempDir) {
     let case = Case::from_toml(text, "test").unwrap();
     let dir = tempfile::tempdir().unwrap();
@@ -138,12 +148,7 @@ fn coupled_run_conserves_momentum_and_mass_and_counts_sand() {
     assert!(balance < 1e-10, "drag balance {balance:e}");
     assert_eq!(p["coupling_steps"], steps / n);
     // The coupling series: one row per coupling step, finite, the fluid flowing out.
-    let series = std::fs::read_to_string(out.join("coupling.csv")).unwrap();
-    let rows: Vec<Vec<f64>> = series
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
-        .collect();
+    let rows = coupling_rows(&out);
     assert_eq!(rows.len() as u64, steps / n);
     let last = rows.last().unwrap();
     assert!(last.iter().all(|v| v.is_finite()));
@@ -374,12 +379,7 @@ fn adaptive_interval_follows_its_schedule_and_conserves_momentum() {
     assert!(lo < hi && hi <= 40, "{a}");
     let balance = p["max_drag_balance"].as_f64().unwrap();
     assert!(balance < 1e-10, "drag balance {balance:e}");
-    let series = std::fs::read_to_string(out.join("coupling.csv")).unwrap();
-    let rows: Vec<Vec<f64>> = series
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
-        .collect();
+    let rows = coupling_rows(&out);
     assert_eq!(rows.len() as u64, p["coupling_steps"].as_u64().unwrap());
     let n_col = rows[0].len() - 1;
     for w in rows.windows(2) {

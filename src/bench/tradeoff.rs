@@ -536,17 +536,10 @@ fn write_outputs(out: &Path, r: &Report) -> Result<()> {
                 (t_max, r.budget_percent.log10()),
             ],
         ),
-        Series::scatter(
-            "reference (error 0)",
-            vec![(
-                r.rows[0].cpu_s,
-                pts.iter().map(|p| p.1).fold(f64::MAX, f64::min),
-            )],
-        ),
     ];
     line_plot(
         &out.join("tradeoff.png"),
-        "Run time vs error of the produce-stage settings",
+        "Run time vs error (reference left out)",
         "CPU time of the coupled run [s]",
         "log10 of the largest relative series error [%]",
         &series,

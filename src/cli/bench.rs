@@ -57,13 +57,7 @@ pub fn main(a: BenchArgs) -> Result<()> {
                 sample: a.sample,
                 ..Default::default()
             };
-            let r = grit::bench::coupling::run(&o)?;
-            if a.json {
-                println!("{}", serde_json::to_string_pretty(&r)?);
-            } else {
-                println!("{r}");
-            }
-            Ok(())
+            print(&grit::bench::coupling::run(&o)?, a.json)
         }
         Target::Tradeoff => {
             let mut o = grit::bench::tradeoff::Options {
@@ -79,13 +73,17 @@ pub fn main(a: BenchArgs) -> Result<()> {
                     .map_err(|e| anyhow::anyhow!("When reading {}: {e}", p.display()))?;
                 o.origin = p.display().to_string();
             }
-            let r = grit::bench::tradeoff::run(&o)?;
-            if a.json {
-                println!("{}", serde_json::to_string_pretty(&r)?);
-            } else {
-                println!("{r}");
-            }
-            Ok(())
+            print(&grit::bench::tradeoff::run(&o)?, a.json)
         }
     }
+}
+
+/// A bench report as its table, or as JSON.
+fn print<R: serde::Serialize + std::fmt::Display>(r: &R, json: bool) -> Result<()> {
+    if json {
+        println!("{}", serde_json::to_string_pretty(r)?);
+    } else {
+        println!("{r}");
+    }
+    Ok(())
 }
