@@ -146,7 +146,7 @@ impl std::fmt::Display for Report {
             "visc",
             "sand[%]",
             "d_phi",
-            "N_b[%]",
+            "d_N_b",
             "mean N"
         )?;
         for r in &self.rows {
