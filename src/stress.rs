@@ -203,7 +203,7 @@ fn stressed_case(case: &Case, plan: &StressPlan, s: &Setting) -> Result<(Case, f
             f.inlet_velocity = u;
         }
         if let Some(n) = s.coupling_interval {
-            f.coupling_interval = n;
+            f.coupling_interval = crate::case::CouplingInterval::Fixed(n);
         }
         f.dt = None;
     }
