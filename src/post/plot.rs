@@ -228,6 +228,10 @@ pub fn line_plot(
     let mut chart = ChartBuilder::on(&plot)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| err(path, e))?;
+    // Legend box, top right inside the frame, over the curves.
+    let legend_w = series.iter().map(|s| text_width(&s.name, 1)).max().unwrap_or(0) + 44;
+    let legend_h = 14 * series.len() as i32 + 8;
+    let mut legend = Vec::new();
     for (k, s) in series.iter().enumerate() {
         let c = PALETTE[k % PALETTE.len()];
         let style = ShapeStyle::from(&c).stroke_width(2);
@@ -250,15 +254,27 @@ pub fn line_plot(
                 .map_err(|e| err(path, e))?;
             }
         }
-        // Legend, top right inside the frame.
-        let ly = py0 + 10 + 14 * k as i32;
-        let lx = px1 - 12 - text_width(&s.name, 1) - 30;
-        root.draw(&PathElement::new(
-            vec![(lx, ly + 4), (lx + 22, ly + 4)],
-            style,
+        legend.push((k, c, style));
+    }
+    if !series.is_empty() {
+        let (lx0, ly0) = (px1 - 6 - legend_w, py0 + 4);
+        root.draw(&Rectangle::new(
+            [(lx0, ly0), (lx0 + legend_w, ly0 + legend_h)],
+            WHITE.filled(),
         ))
         .map_err(|e| err(path, e))?;
-        text(&root, lx + 28, ly, &s.name, 1, &black);
+        root.draw(&Rectangle::new(
+            [(lx0, ly0), (lx0 + legend_w, ly0 + legend_h)],
+            ShapeStyle::from(&grey),
+        ))
+        .map_err(|e| err(path, e))?;
+        for (k, _c, style) in legend {
+            let ly = ly0 + 6 + 14 * k as i32;
+            let lx = lx0 + 8;
+            root.draw(&PathElement::new(vec![(lx, ly + 4), (lx + 22, ly + 4)], style))
+                .map_err(|e| err(path, e))?;
+            text(&root, lx + 30, ly, &series[k].name, 1, &black);
+        }
     }
     root.present().map_err(|e| err(path, e))?;
     Ok(())
