@@ -229,7 +229,12 @@ pub fn line_plot(
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| err(path, e))?;
     // Legend box, top right inside the frame, over the curves.
-    let legend_w = series.iter().map(|s| text_width(&s.name, 1)).max().unwrap_or(0) + 44;
+    let legend_w = series
+        .iter()
+        .map(|s| text_width(&s.name, 1))
+        .max()
+        .unwrap_or(0)
+        + 44;
     let legend_h = 14 * series.len() as i32 + 8;
     let mut legend = Vec::new();
     for (k, s) in series.iter().enumerate() {
@@ -271,8 +276,11 @@ pub fn line_plot(
         for (k, _c, style) in legend {
             let ly = ly0 + 6 + 14 * k as i32;
             let lx = lx0 + 8;
-            root.draw(&PathElement::new(vec![(lx, ly + 4), (lx + 22, ly + 4)], style))
-                .map_err(|e| err(path, e))?;
+            root.draw(&PathElement::new(
+                vec![(lx, ly + 4), (lx + 22, ly + 4)],
+                style,
+            ))
+            .map_err(|e| err(path, e))?;
             text(&root, lx + 30, ly, &series[k].name, 1, &black);
         }
     }

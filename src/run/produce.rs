@@ -721,11 +721,11 @@ fn wr(path: &Path) -> impl Fn(std::io::Error) -> GritError + '_ {
     move |e| GritError::io(format!("When writing {}", path.display()), e)
 }
 
-/// Eqs. 5.7-5.9: t_d = t / t_end, Mcum_d = M(t) / M(t_end) (the integral of the sand rate is
-/// the produced mass), M_d^i = Mcum_d^i - Mcum_d^(i-1) on `bins` equal t_d intervals.
 /// (t_end, cumulative curve, increments), each curve as (t_d, Mcum_d) points.
 pub type DimensionlessCurves = (f64, Vec<(f64, f64)>, Vec<(f64, f64)>);
 
+/// Eqs. 5.7-5.9: t_d = t / t_end, Mcum_d = M(t) / M(t_end) (the integral of the sand rate is
+/// the produced mass), M_d^i = Mcum_d^i - Mcum_d^(i-1) on `bins` equal t_d intervals.
 /// t_end is the time of the last rise of the produced mass. None when no sand came out.
 pub fn dimensionless(rows: &[(f64, f64)], t0: f64, bins: usize) -> Option<DimensionlessCurves> {
     let mut t_end = None;
