@@ -144,6 +144,16 @@ pub struct ProduceStage {
     /// Coupling steps between two fluid VTK files (0: at the start and the end only).
     #[serde(default)]
     pub fluid_vtk_every: u64,
+    /// Vertical stress [Pa] the top wall keeps on the sample during the stage (Table 4-1's
+    /// overburden stress, 1 MPa for Sets I and II): the wall follows a proportional servo.
+    /// Absent: the top wall stays where the perforation left it.
+    pub overburden_stress: Option<f64>,
+    /// Servo gain [m/s]: wall speed = gain x (target - stress) / target, at most `gain`.
+    #[serde(default = "default_servo_gain")]
+    pub servo_gain: f64,
+}
+fn default_servo_gain() -> f64 {
+    0.1
 }
 fn default_produced() -> f64 {
     1.0
@@ -397,5 +407,9 @@ pub fn validate_produce(key: &dyn Fn(&str) -> String, p: &ProduceStage) -> Resul
     if p.series_every == 0 {
         return Err(GritError::invalid(key("series_every"), 0, "must be >= 1"));
     }
+    if let Some(s) = p.overburden_stress {
+        positive(&key("overburden_stress"), s)?;
+    }
+    positive(&key("servo_gain"), p.servo_gain)?;
     Ok(())
 }

@@ -1,14 +1,23 @@
 //! The `produce` stage: sand production from the perforated sample (thesis Ch. 4, 5.3, 6.2).
 //!
 //! The CFD mesh is an O-grid of the sample as it stands at the start of the stage (bottom wall
-//! to the fixed top wall, outlet of the hole's radius on the top wall). Every N DEM steps
+//! to the top wall, outlet of the hole's radius on the top wall). With `overburden_stress`
+//! (Table 4-1: 1 MPa) the top wall keeps that stress on the sample through a proportional servo
+//! (the consolidation's, [`Servo`]); without it the wall stays where the perforation left it.
+//! The mesh stays at the initial height: the servo moves the wall by microns (elastic
+//! compaction and the expansion of the damaged zone, `max_wall_shift` in summary.json) against
+//! top cells a millimetre high, so the wall's motion is sub-cell and the fixed mesh keeps the
+//! PISO step's fixed cell volumes (a moving mesh would need a mesh-flux term in continuity).
+//! The produced zone and the outlet jet are measured from the wall as it is now; grains in the
+//! sliver between the wall and the mesh top are in a cell and see that cell's fluid.
+//! Every N DEM steps
 //! (N = `fluid.coupling_interval`, CFD Δt = N DEM Δt):
 //! 1. the model-A exchange (void fraction, Di Felice drag with implicit K_sl, -V∇p, V∇·τ) from
 //!    the particles' positions and velocities and the fluid of the last step;
 //! 2. those forces go to the particles and stay constant for the next N DEM steps;
 //! 3. one PISO step of the fluid with the exchange's ε, K_sl and sources (CFDEM's order).
 //!
-//! Above the top surface the particles are outside the mesh. With `fluid.outlet_jet` (default)
+//! Above the mesh the particles are outside it. With `fluid.outlet_jet` (default)
 //! the fluid leaving the outlet is taken as a plug flow of the outlet's mean velocity
 //! Q_out / (π r_hole²) over the hole (void fraction of the particles in the jet column of height
 //! `delete_height` maximum diameters) and as fluid at rest beside it: particles there get Di
@@ -28,13 +37,14 @@ use crate::coupling::{
     di_felice, Coupler, CouplingParams, DragTreatment, Exchange, FluidState, Particles,
     VoidFractionModel,
 };
+use crate::dem::vec3::norm;
 use crate::dem::{DemBackend, NativeDem, Vec3};
 use crate::error::{GritError, Result};
 use crate::fluid::{sample_bcs, Convection, FluidBackend, NativeFluid, PisoControls, StepReport};
 use crate::mesh::{CellSizeCheck, CellSizeVerdict, OGridParams, PolyMesh};
 use crate::post::plot::{line_plot, Series};
 use crate::post::{ring_stats, RingRow};
-use crate::run::stage::NativeStage;
+use crate::run::stage::{NativeStage, Servo};
 use rustc_hash::FxHashSet;
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -75,6 +85,13 @@ pub struct CouplingSample {
     pub drag_balance: f64,
     /// Fluid continuity error of the step.
     pub continuity: f64,
+    /// Top wall height [m] and the vertical stress of the grains on it [Pa].
+    pub top_wall_z: f64,
+    pub top_stress: f64,
+    /// Mean over the grains of |drag| / weight, and the largest upward fluid force (drag,
+    /// -V∇p with its buoyancy, V∇·τ) over weight: a grain rises where the latter exceeds 1.
+    pub mean_drag_over_weight: f64,
+    pub max_uplift_over_weight: f64,
     /// Pressure-solver iterations of the step.
     pub p_iterations: usize,
 }
@@ -132,6 +149,10 @@ pub struct ProductionSummary {
     pub coupling_interval: u64,
     pub coupling_steps: u64,
     pub duration: f64,
+    /// The servo's target stress [Pa] (None: fixed top wall) and the largest distance of the
+    /// top wall from the mesh top during the stage [m].
+    pub overburden_stress: Option<f64>,
+    pub max_wall_shift: f64,
     pub initial_particles: usize,
     pub initial_mass: f64,
     pub remaining_particles: usize,
@@ -232,7 +253,13 @@ pub struct Production {
     coupler: Coupler,
     params: CouplingParams,
     pub interval: u64,
-    z_top: f64,
+    /// Top of the mesh: the top wall's height at the start of the stage.
+    z_mesh_top: f64,
+    /// The top wall's stress servo, if any.
+    servo: Option<Servo>,
+    /// The top wall's area under load, π (R² - r_hole²) [m²].
+    loaded_area: f64,
+    pub max_wall_shift: f64,
     hole_radius: f64,
     outlet_area_mesh: f64,
     produced_h: f64,
@@ -297,13 +324,20 @@ impl Production {
                 .map(|p| p.inradius / (PI / 8.0).cos())
                 .unwrap_or(0.0)
         });
-        // The top wall stays fixed with its central hole.
+        // The top wall starts at rest with its central hole; the servo (if any) moves it.
         top.v = 0.0;
         if top.hole_radius <= 0.0 {
             top.hole_radius = r_out;
         }
         let hole_radius = top.hole_radius;
         let z_top = top.z;
+        let servo = stage.overburden_stress.map(|st| Servo {
+            target_stress: st,
+            max_wall_speed: stage.servo_gain,
+            gain: stage.servo_gain,
+            approach_fraction: 0.0,
+        });
+        let loaded_area = PI * (diameter * diameter / 4.0 - hole_radius * hole_radius);
         // The walls may have changed (the hole): forces at the current state.
         dem.compute_forces();
         let z_bottom = dem.walls.bottom.unwrap_or(0.0);
@@ -394,7 +428,10 @@ impl Production {
                 coupler,
                 params,
                 interval: fc.coupling_interval,
-                z_top,
+                z_mesh_top: z_top,
+                servo,
+                loaded_area,
+                max_wall_shift: 0.0,
                 hole_radius,
                 outlet_area_mesh,
                 produced_h: stage.produced_height,
@@ -430,19 +467,25 @@ impl Production {
         self.hole_radius
     }
 
-    /// Height of the centre above the top surface in units of the particle's diameter.
-    fn lift(&self, x: Vec3, r: f64) -> f64 {
-        (x[2] - self.z_top) / (2.0 * r)
+    /// The top wall's height now [m].
+    fn z_wall(dem: &NativeDem) -> f64 {
+        dem.walls.top.as_ref().map(|t| t.z).expect("checked in new")
+    }
+
+    /// Height of the centre above the top surface `z_top` in units of the particle's diameter.
+    fn lift(z_top: f64, x: Vec3, r: f64) -> f64 {
+        (x[2] - z_top) / (2.0 * r)
     }
 
     /// Count the produced zone, delete the particles above `delete_height`. Returns whether
     /// a count changed.
     fn bookkeeping(&mut self, dem: &mut NativeDem) -> bool {
+        let z_top = Self::z_wall(dem);
         let p = &dem.particles;
         let mut keep: Option<Vec<bool>> = None;
         let (mut n_zone, mut m_zone) = (0usize, 0.0);
         for i in 0..p.len() {
-            let h = self.lift(p.x[i], p.r[i]);
+            let h = Self::lift(z_top, p.x[i], p.r[i]);
             if h > self.delete_h {
                 keep.get_or_insert_with(|| vec![true; p.len()])[i] = false;
                 self.deleted.push(Removed {
@@ -488,9 +531,10 @@ impl Production {
                 row.class_mass[class as usize] += m;
             }
         };
+        let z_top = Self::z_wall(dem);
         let p = &dem.particles;
         for i in 0..p.len() {
-            let h = self.lift(p.x[i], p.r[i]);
+            let h = Self::lift(z_top, p.x[i], p.r[i]);
             if h > self.produced_h {
                 add(&mut row, p.class[i], p.m[i]);
             }
@@ -505,10 +549,12 @@ impl Production {
         row
     }
 
-    /// Fluid forces on the particles above the top surface (outlet jet, module doc).
+    /// Fluid forces on the particles above the top surface and outside the mesh (outlet jet,
+    /// module doc).
     fn above_forces(
         &self,
         dem: &NativeDem,
+        cell: &[Option<usize>],
         forces: &mut [Vec3],
         drag: &mut [Vec3],
         pres: &mut [Vec3],
@@ -520,8 +566,9 @@ impl Production {
         let col = PI * self.hole_radius * self.hole_radius * self.delete_h * d_max.max(1e-30);
         let mut solid = 0.0;
         let mut above = Vec::new();
+        let z_top = Self::z_wall(dem);
         for i in 0..p.len() {
-            if p.x[i][2] > self.z_top {
+            if p.x[i][2] > z_top && cell[i].is_none() {
                 above.push(i);
                 let rho_xy = (p.x[i][0].powi(2) + p.x[i][1].powi(2)).sqrt();
                 if rho_xy < self.hole_radius {
@@ -619,7 +666,7 @@ impl Production {
         let mut forces = ex.total();
         let mut drag = ex.drag.clone();
         let mut pres = ex.pressure.clone();
-        let n_above = self.above_forces(dem, &mut forces, &mut drag, &mut pres);
+        let n_above = self.above_forces(dem, &ex.cell, &mut forces, &mut drag, &mut pres);
         let n_outside = ex.stats.n_outside.saturating_sub(n_above);
         dem.set_external_forces(&forces)?;
         let t1 = Instant::now();
@@ -636,6 +683,17 @@ impl Production {
                 .sum::<f64>()
                 / np
         };
+        let g = norm(self.gravity);
+        let (mut drag_w, mut uplift_w) = (0.0, f64::NEG_INFINITY);
+        if g > 0.0 {
+            for (i, m) in dem.particles.m.iter().enumerate() {
+                let w = m * g;
+                drag_w += norm(drag[i]) / w;
+                let f = forces[i];
+                uplift_w = uplift_w.max(-(f[0] * self.gravity[0] + f[1] * self.gravity[1] + f[2] * self.gravity[2]) / (g * w));
+            }
+        }
+        let top_wall_z = Self::z_wall(dem);
         let q = self.fluid.patch_flux("outlet");
         let u_max = self
             .fluid
@@ -675,6 +733,10 @@ impl Production {
             drag_balance,
             continuity: rep.continuity_error,
             p_iterations: rep.p_iterations,
+            top_wall_z,
+            top_stress: dem.top_force / self.loaded_area,
+            mean_drag_over_weight: drag_w / np,
+            max_uplift_over_weight: uplift_w.max(0.0),
         };
         self.last_sample = s;
         Ok(s)
@@ -685,6 +747,12 @@ impl Production {
     pub fn before_step(&mut self, dem: &mut NativeDem, step: u64) -> Result<StepEvents> {
         let t0 = Instant::now();
         let sand_changed = self.bookkeeping(dem);
+        if let Some(servo) = self.servo {
+            servo.drive(dem, self.loaded_area);
+        }
+        self.max_wall_shift = self
+            .max_wall_shift
+            .max((Self::z_wall(dem) - self.z_mesh_top).abs());
         self.timers.bookkeeping += t0.elapsed();
         let sample = if step.is_multiple_of(self.interval) {
             Some(self.couple(dem)?)
@@ -830,7 +898,7 @@ impl<'a> Driver<'a, NativeStage> {
             writeln!(sand, "{h}").map_err(wr(&sand_path))?;
         }
         let mut series = csv(&series_path)?;
-        writeln!(series, "time,dem_step,outlet_velocity,jet_velocity,u_max,inlet_flux,outlet_flux,mean_particle_velocity,mean_drag,mean_pressure,mean_viscous,courant_mean,courant_max,n_outside,n_above,drag_balance,continuity,p_iterations").map_err(wr(&series_path))?;
+        writeln!(series, "time,dem_step,outlet_velocity,jet_velocity,u_max,inlet_flux,outlet_flux,mean_particle_velocity,mean_drag,mean_pressure,mean_viscous,courant_mean,courant_max,n_outside,n_above,drag_balance,continuity,p_iterations,top_wall_z,top_stress,mean_drag_over_weight,max_uplift_over_weight").map_err(wr(&series_path))?;
         let t_start = self.dem.dem.time;
         let dem_t0 = self.dem.dem.timers;
         let wall0 = Instant::now();
@@ -878,11 +946,12 @@ impl<'a> Driver<'a, NativeStage> {
                 if let Some(s) = ev.sample.filter(|_| (k - 1) % every == 0) {
                     writeln!(
                         series,
-                        "{:.9e},{},{:.6e},{:.6e},{:.6e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{},{},{:.3e},{:.3e},{}",
+                        "{:.9e},{},{:.6e},{:.6e},{:.6e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{},{},{:.3e},{:.3e},{},{:.9e},{:.6e},{:.6e},{:.6e}",
                         s.time, s.dem_step, s.outlet_velocity, s.jet_velocity, s.u_max, s.inlet_flux, s.outlet_flux,
                         s.mean_particle_velocity, s.mean_drag, s.mean_pressure, s.mean_viscous,
                         s.courant_mean, s.courant_max, s.n_outside, s.n_above, s.drag_balance,
-                        s.continuity, s.p_iterations
+                        s.continuity, s.p_iterations, s.top_wall_z, s.top_stress,
+                        s.mean_drag_over_weight, s.max_uplift_over_weight
                     )
                     .map_err(wr(&series_path))?;
                 }
@@ -959,6 +1028,8 @@ impl<'a> Driver<'a, NativeStage> {
             coupling_interval: prod.interval,
             coupling_steps: prod.coupling_steps,
             duration: self.dem.dem.time - t_start,
+            overburden_stress: stage.overburden_stress,
+            max_wall_shift: prod.max_wall_shift,
             initial_particles: prod.initial_particles,
             initial_mass: prod.initial_mass,
             remaining_particles: self.dem.dem.particles.len(),

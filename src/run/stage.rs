@@ -33,6 +33,18 @@ impl Servo {
             -(self.gain * err).clamp(-vmax, vmax)
         }
     }
+
+    /// Set the native top wall's speed for the stress the particles put on its `area` now.
+    pub fn drive(&self, dem: &mut NativeDem, area: f64) {
+        let stress = if area > 0.0 {
+            dem.top_force / area
+        } else {
+            0.0
+        };
+        if let Some(t) = dem.walls.top.as_mut() {
+            t.v = self.speed(stress);
+        }
+    }
 }
 
 /// A contact for the contact-history output: overlap [m], state, elastic normal force [N].
@@ -143,13 +155,8 @@ impl StageBackend for NativeStage {
     }
     fn run(&mut self, n: u64) -> Result<()> {
         for _ in 0..n {
-            if let (Some((s, area)), Some(t)) = (self.servo, self.dem.walls.top.as_mut()) {
-                let stress = if area > 0.0 {
-                    self.dem.top_force / area
-                } else {
-                    0.0
-                };
-                t.v = s.speed(stress);
+            if let Some((s, area)) = self.servo {
+                s.drive(&mut self.dem, area);
             }
             self.dem.advance_one();
         }

@@ -1,0 +1,162 @@
+//! Why a mini produce stage does (or does not) produce sand: the perforated sample is prepared
+//! once and cached as a DEM snapshot, then the case's produce stage runs on it with the
+//! diagnostics printed every 1/20 of the run: top wall height and stress, the grains in the
+//! hole's column and their largest rise above the top surface, the produced count, the fluid
+//! forces against grain weight (coupling.csv's columns), fluid and grain speeds.
+//! Usage: cargo run --release --example produce_study -- [CASE [STEPS [SNAPSHOT]]]
+//! (defaults: cases/mini/water.toml, the stage's duration, runs/mini-perforated.snap).
+//! GRIT_DDT=0|1 and GRIT_VF=centre|divided override fluid.ddt_void_fraction and
+//! fluid.void_fraction; GRIT_OVERBURDEN=Pa|none overrides the stage's overburden_stress.
+use grit::case::{Case, Stage};
+use grit::dem::snapshot;
+use grit::run::driver::produce::{prepare, Production};
+use std::f64::consts::PI;
+use std::path::PathBuf;
+use std::time::Instant;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let file = args.get(1).cloned().unwrap_or("cases/mini/water.toml".into());
+    let snap = PathBuf::from(
+        args.get(3)
+            .cloned()
+            .unwrap_or("runs/mini-perforated.snap".into()),
+    );
+    let case = Case::load(file.as_ref()).unwrap();
+    let mut dem = if snap.exists() {
+        snapshot::load(&snap).unwrap()
+    } else {
+        let opts = grit::run::RunOptions {
+            out: "runs/study-prepare".into(),
+            threads: 0,
+            progress: false,
+            quiet: true,
+        };
+        let t0 = Instant::now();
+        let p = prepare(&case, &file, &opts).unwrap();
+        eprintln!("prepared in {:.1} s", t0.elapsed().as_secs_f64());
+        std::fs::create_dir_all(snap.parent().unwrap()).unwrap();
+        snapshot::save(&p.dem, &snap).unwrap();
+        p.dem
+    };
+    let mut stage = case
+        .stages
+        .iter()
+        .find_map(|s| match s {
+            Stage::Produce(p) => Some(p.clone()),
+            _ => None,
+        })
+        .unwrap();
+    let mut fc = case.fluid.clone().unwrap();
+    if let Ok(v) = std::env::var("GRIT_DDT") {
+        fc.ddt_void_fraction = v == "1";
+    }
+    if let Ok(v) = std::env::var("GRIT_VF") {
+        fc.void_fraction = v;
+    }
+    if let Ok(v) = std::env::var("GRIT_OVERBURDEN") {
+        stage.overburden_stress = v.parse().ok();
+    }
+    if let Some(dt) = stage.dem_dt {
+        dem.dt = dt;
+    }
+    let steps: u64 = args.get(2).map(|s| s.parse().unwrap()).unwrap_or_else(|| {
+        (stage.duration.unwrap() / dem.dt).round() as u64
+    });
+    let (mut prod, warnings) = Production::new(&case, &fc, &stage, &mut dem).unwrap();
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+    let top = dem.walls.top.clone().unwrap();
+    let (z0, hole) = (top.z, top.hole_radius);
+    println!(
+        "{file}: {} grains, top wall z {z0:.4e} m, hole r {hole:.3e} m, {steps} steps of {:.1e} s, overburden {:?}, ddt {}, {}",
+        dem.particles.len(),
+        dem.dt,
+        stage.overburden_stress,
+        fc.ddt_void_fraction,
+        fc.void_fraction
+    );
+    println!("    t[ms]  dz_wall[um] stress[MPa] n_col  max_rise[d] produced deleted  u_max[m/s] u_jet[m/s] vp_mean[m/s] drag/W_mean uplift/W_max");
+    let t0 = Instant::now();
+    for step in 0..=steps {
+        if step % (steps / 20).max(1) == 0 {
+            let p = &dem.particles;
+            let t = dem.walls.top.as_ref().unwrap();
+            let mut n_col = 0;
+            let mut rise = f64::NEG_INFINITY;
+            for i in 0..p.len() {
+                if (p.x[i][0].powi(2) + p.x[i][1].powi(2)).sqrt() < t.hole_radius {
+                    n_col += 1;
+                    rise = rise.max((p.x[i][2] - t.z) / (2.0 * p.r[i]));
+                }
+            }
+            let s = prod.last_sample;
+            let row = prod.sand_row(&dem);
+            println!(
+                "{:9.4} {:10.3} {:10.4} {:6} {:10.3} {:8} {:7} {:11.3e} {:10.3e} {:11.3e} {:11.3e} {:11.3e}",
+                (step as f64) * dem.dt * 1e3,
+                (t.z - z0) * 1e6,
+                dem.top_force / (PI * (case_radius(&case).powi(2) - t.hole_radius.powi(2))) / 1e6,
+                n_col,
+                rise,
+                row.produced,
+                row.deleted,
+                s.u_max,
+                s.jet_velocity,
+                s.mean_particle_velocity,
+                s.mean_drag_over_weight,
+                s.max_uplift_over_weight
+            );
+        }
+        if step == steps {
+            break;
+        }
+        if let Err(e) = prod.before_step(&mut dem, step) {
+            println!("ERROR at step {step}: {e}");
+            break;
+        }
+        dem.advance_one();
+    }
+    // The highest grains over the hole: what holds them.
+    let counts = grit::dem::DemBackend::counts(&dem);
+    let p = &dem.particles;
+    let t = dem.walls.top.as_ref().unwrap();
+    let g = grit::dem::vec3::norm(dem.gravity);
+    let mut col: Vec<usize> = (0..p.len())
+        .filter(|&i| (p.x[i][0].powi(2) + p.x[i][1].powi(2)).sqrt() < t.hole_radius + p.r[i])
+        .collect();
+    col.sort_by(|&a, &b| p.x[b][2].total_cmp(&p.x[a][2]));
+    println!("highest grains over the hole: rise[d] rho[hole r] d[mm] n_b n_c |v|[m/s] F_fluid,z/W F_total,z/W");
+    for &i in col.iter().take(12) {
+        let w = p.m[i] * g;
+        println!(
+            "  {:8.3} {:6.3} {:6.3} {:3} {:3} {:10.3e} {:10.3e} {:10.3e}",
+            (p.x[i][2] - t.z) / (2.0 * p.r[i]),
+            (p.x[i][0].powi(2) + p.x[i][1].powi(2)).sqrt() / t.hole_radius,
+            2e3 * p.r[i],
+            counts.n_b[i],
+            counts.n_c[i],
+            grit::dem::vec3::norm(p.v[i]),
+            p.f_ext[i][2] / w,
+            p.f[i][2] / w
+        );
+    }
+    let row = prod.sand_row(&dem);
+    println!(
+        "produced {} ({:.4} mg), deleted {}, ever {}; per class {:?}; {:.1} s",
+        row.produced,
+        row.produced_mass * 1e6,
+        row.deleted,
+        row.ever_produced,
+        row.class_count,
+        t0.elapsed().as_secs_f64()
+    );
+}
+
+fn case_radius(case: &Case) -> f64 {
+    match case.container {
+        grit::case::Container::Cylinder { diameter, .. } => diameter / 2.0,
+        _ => unreachable!("produce needs a cylinder"),
+    }
+}
