@@ -5,8 +5,8 @@
 //! forces against grain weight (coupling.csv's columns), fluid and grain speeds.
 //! Usage: cargo run --release --example produce_study -- [CASE [STEPS [SNAPSHOT]]]
 //! (defaults: cases/mini/water.toml, the stage's duration, runs/mini-perforated.snap).
-//! GRIT_DDT=0|1 and GRIT_VF=centre|divided override fluid.ddt_void_fraction and
-//! fluid.void_fraction; GRIT_OVERBURDEN=Pa|none overrides the stage's overburden_stress.
+//! GRIT_DDT=0|1, GRIT_RATE=solid_flux|positions and GRIT_VF=centre|divided override
+//! fluid.ddt_void_fraction, fluid.void_fraction_rate and fluid.void_fraction; GRIT_OVERBURDEN=Pa|none overrides the stage's overburden_stress.
 use grit::case::{Case, Stage};
 use grit::dem::snapshot;
 use grit::run::driver::produce::{prepare, Production};
@@ -51,6 +51,9 @@ fn main() {
     if let Ok(v) = std::env::var("GRIT_DDT") {
         fc.ddt_void_fraction = v == "1";
     }
+    if let Ok(v) = std::env::var("GRIT_RATE") {
+        fc.void_fraction_rate = v;
+    }
     if let Ok(v) = std::env::var("GRIT_VF") {
         fc.void_fraction = v;
     }
@@ -70,11 +73,12 @@ fn main() {
     let top = dem.walls.top.clone().unwrap();
     let (z0, hole) = (top.z, top.hole_radius);
     println!(
-        "{file}: {} grains, top wall z {z0:.4e} m, hole r {hole:.3e} m, {steps} steps of {:.1e} s, overburden {:?}, ddt {}, {}",
+        "{file}: {} grains, top wall z {z0:.4e} m, hole r {hole:.3e} m, {steps} steps of {:.1e} s, overburden {:?}, ddt {} ({}), {}",
         dem.particles.len(),
         dem.dt,
         stage.overburden_stress,
         fc.ddt_void_fraction,
+        fc.void_fraction_rate,
         fc.void_fraction
     );
     println!("    t[ms]  dz_wall[um] stress[MPa] n_col  max_rise[d] produced deleted  u_max[m/s] u_jet[m/s] vp_mean[m/s] drag/W_mean uplift/W_max");

@@ -118,3 +118,63 @@ fn hydrostatic_rest_state() {
         );
     }
 }
+
+/// Model A's ∂ε/∂t from the solid phase's continuity (`VoidFractionRate::SolidFlux`): in a
+/// closed column with one outlet on top, the mixture's volume is conserved, so through every
+/// horizontal face the fluid flux is minus the solids' flux (1-ε) U_s (conservation law; the
+/// solids' flux at a face is the mean of the two cells', at the outlet the top cell's).
+#[test]
+fn solid_flux_void_fraction_rate_conserves_mixture_volume() {
+    let mesh = box_mesh([0.0; 3], [1e-3, 1e-3, 4e-3], [1, 1, 4]).unwrap();
+    let bcs = mesh
+        .patches
+        .iter()
+        .map(|p| match p.name.as_str() {
+            "zmax" => FluidBc::Outlet(0.0),
+            _ => FluidBc::Slip,
+        })
+        .collect();
+    let mut f = NativeFluid::new(
+        mesh,
+        FluidProps::WATER,
+        bcs,
+        PisoControls {
+            dt: 1e-6,
+            n_non_orth: 0,
+            gravity: [0.0; 3],
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut cf = CouplingFields::uniform(4, 1.0, 0.0);
+    // Cells bottom to top (box_mesh orders z last): grains rising at 1 cm/s, except cell 2.
+    let eps = [0.6, 0.6, 1.0, 0.6];
+    let u_s = [0.01, 0.01, 0.0, 0.01];
+    for c in 0..4 {
+        let k = (f.mesh().cell_centres[c][2] / 1e-3) as usize;
+        cf.eps[c] = eps[k];
+        cf.u_p_avg[c] = [0.0, 0.0, u_s[k]];
+    }
+    let rep = f.step(&cf).unwrap();
+    // (1-ε) U_s at z = 1, 2, 3 and the outlet z = 4 mm [m/s].
+    let solid = [0.004, 0.002, 0.002, 0.004];
+    let m = f.mesh();
+    let mut checked = 0;
+    for face in 0..m.n_faces() {
+        let s = m.face_areas[face];
+        let z = m.face_centres[face][2];
+        if s[2].abs() < 1e-12 || z < 0.5e-3 {
+            continue;
+        }
+        let k = (z / 1e-3).round() as usize - 1;
+        let expect = -solid[k] * s[2];
+        assert!(
+            (f.phi()[face] - expect).abs() < 1e-6 * solid[k] * s[2].abs(),
+            "face at z = {z:e}: fluid flux {:e}, expected {expect:e}",
+            f.phi()[face]
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 4);
+    assert!(rep.continuity_error < 1e-9, "{}", rep.continuity_error);
+}

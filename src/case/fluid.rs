@@ -52,11 +52,14 @@ pub struct Fluid {
     /// and buoyancy from it. false: particles above the top surface feel no fluid at all.
     #[serde(default = "yes")]
     pub outlet_jet: bool,
-    /// Keep the ∂ε/∂t terms of model A (continuity and ddt(ε U)). Default false: ε is frozen
-    /// over each fluid step (grains displace no fluid); with the terms on, the coupled mini
-    /// sample runs away (docs/case-format.md).
-    #[serde(default)]
+    /// Keep the ∂ε/∂t terms of model A (continuity and ddt(ε U)), the default. false: ε is
+    /// frozen over each fluid step (grains displace no fluid).
+    #[serde(default = "yes")]
     pub ddt_void_fraction: bool,
+    /// How ∂ε/∂t is evaluated with `ddt_void_fraction`: "solid_flux" (from the grains'
+    /// velocities, the solid phase's continuity) or "positions" (ε of two exchanges).
+    #[serde(default = "default_void_fraction_rate")]
+    pub void_fraction_rate: String,
     /// PISO pressure correctors per fluid step.
     #[serde(default = "default_correctors")]
     pub n_correctors: usize,
@@ -98,6 +101,9 @@ pub struct FluidMesh {
 
 fn default_phase() -> String {
     "water".into()
+}
+fn default_void_fraction_rate() -> String {
+    "solid_flux".into()
 }
 fn default_void_fraction() -> String {
     "centre".into()
@@ -242,6 +248,13 @@ pub fn validate_fluid(f: &Fluid, dem_dt: Option<f64>) -> Result<()> {
             "fluid.void_fraction",
             &f.void_fraction,
             "must be \"centre\" or \"divided\"",
+        ));
+    }
+    if !matches!(f.void_fraction_rate.as_str(), "solid_flux" | "positions") {
+        return Err(GritError::invalid(
+            "fluid.void_fraction_rate",
+            &f.void_fraction_rate,
+            "must be \"solid_flux\" or \"positions\"",
         ));
     }
     if !(f.eps_min > 0.0 && f.eps_min < 1.0) {

@@ -12,9 +12,10 @@ use std::path::Path;
 pub use fluid::{check_dt, Fluid, FluidMesh, ProduceStage};
 pub use validate::validate;
 
-/// The embedded default case (the mini perforation case), used when no case is given.
-pub const DEFAULT_CASE: &str = include_str!("../../cases/mini/perforation.toml");
-pub const DEFAULT_CASE_NAME: &str = "cases/mini/perforation.toml (embedded)";
+/// The embedded default case (mini Set I: the mini perforation pipeline, then sand production
+/// with water), used when no case is given.
+pub const DEFAULT_CASE: &str = include_str!("../../cases/mini/water.toml");
+pub const DEFAULT_CASE_NAME: &str = "cases/mini/water.toml (embedded)";
 
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]

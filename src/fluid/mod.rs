@@ -13,4 +13,6 @@ pub mod vof_validate;
 
 pub use backend::{CouplingFields, FluidBackend, StepReport};
 pub use matrix::{SolveStats, SolverControls};
-pub use piso::{sample_bcs, Convection, FluidBc, FluidProps, NativeFluid, PisoControls};
+pub use piso::{
+    sample_bcs, Convection, FluidBc, FluidProps, NativeFluid, PisoControls, VoidFractionRate,
+};

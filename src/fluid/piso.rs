@@ -82,15 +82,33 @@ pub struct PisoControls {
     pub convection: Convection,
     /// Rhie-Chow time-derivative consistency (OpenFOAM fvc::ddtCorr).
     pub ddt_corr: bool,
-    /// Keep ∂ε/∂t in continuity and in ddt(ε, U) (model A). false: the void fraction is frozen
-    /// over each step (ε_old = ε), so that grains moving between cells displace no fluid: the
-    /// centre void fraction jumps by V_p / V_cell when a grain's centre crosses a face, and on
-    /// cells of a few grain diameters ∂ε/∂t then drives spikes of m/s through the faces.
+    /// Keep ∂ε/∂t in continuity and in ddt(ε, U) (model A, Eq. 3.13-3.14). false: the void
+    /// fraction is frozen over each step (ε_old = ε): grains moving between cells displace no
+    /// fluid.
     pub ddt_void_fraction: bool,
+    /// How ∂ε/∂t is evaluated when `ddt_void_fraction` is on.
+    pub void_fraction_rate: VoidFractionRate,
     /// Gravity g [m/s²].
     pub gravity: Vec3,
     pub p_solver: SolverControls,
     pub u_solver: SolverControls,
+}
+
+/// The rate ∂ε/∂t of model A's continuity equation, as ε_old = ε - Δt ∂ε/∂t.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VoidFractionRate {
+    /// (ε - ε_prev) / Δt from the void fractions of two exchanges. The centre void fraction
+    /// jumps by V_p / V_cell in one step when a grain's centre crosses a face, although the grain
+    /// needs d / |v_p| (thousands of fluid steps) to cross: on cells of a few grain diameters
+    /// the jump drives face velocities V_p / (A_f Δt) of m/s.
+    Positions,
+    /// From the solid phase's continuity ∂(1-ε)/∂t + ∇·((1-ε) U_s) = 0 (Eq. 3.13's partner):
+    /// V_c ∂ε/∂t = Σ_f ((1-ε) U_s)_f · S_f, with (1-ε) U_s of the cells (the exchange's
+    /// particle-volume-weighted U_s) interpolated to the internal faces and the owner's at the
+    /// outlet (grains leave through it), none through walls and the inlet. Smooth in time: it
+    /// follows the grains' velocities, not the instants their centres cross faces; the fluid
+    /// volume it removes from the domain equals the solid volume flux through the outlet.
+    SolidFlux,
 }
 
 impl Default for PisoControls {
@@ -103,6 +121,7 @@ impl Default for PisoControls {
             convection: Convection::Linear,
             ddt_corr: true,
             ddt_void_fraction: true,
+            void_fraction_rate: VoidFractionRate::SolidFlux,
             gravity: [0.0, 0.0, -9.81],
             p_solver: SolverControls::new(1e-10, 0.0, 2000),
             u_solver: SolverControls::new(1e-10, 0.0, 1000),
@@ -740,6 +759,31 @@ impl NativeFluid {
         self.report.courant_flux_max = fmax;
     }
 
+    /// ε_old = ε - Δt / V_c Σ_f ((1-ε) U_s)_f · S_f ([`VoidFractionRate::SolidFlux`]).
+    fn eps_old_from_solid_flux(&mut self, c: &CouplingFields) {
+        let m = &self.mesh;
+        let nif = m.n_internal_faces();
+        let solid = |k: usize| scale(c.u_p_avg[k], 1.0 - c.eps[k]);
+        let mut out = vec![0.0; m.n_cells()];
+        for f in 0..nif {
+            let (o, n, w) = (m.owner[f], m.neighbour[f], m.weights[f]);
+            let q = dot(add(scale(solid(o), w), scale(solid(n), 1.0 - w)), m.face_areas[f]);
+            out[o] += q;
+            out[n] -= q;
+        }
+        for b in 0..m.n_boundary_faces() {
+            if let FluidBc::Outlet(_) = self.bcs[self.bpatch[b]] {
+                let f = nif + b;
+                let o = m.owner[f];
+                out[o] += dot(solid(o), m.face_areas[f]).max(0.0);
+            }
+        }
+        let dt = self.ctl.dt;
+        for k in 0..m.n_cells() {
+            self.eps_old[k] = c.eps[k] - dt * out[k] / m.cell_volumes[k];
+        }
+    }
+
     fn continuity_error(&self) -> f64 {
         let m = &self.mesh;
         let mut div = vec![0.0; m.n_cells()];
@@ -789,10 +833,10 @@ impl FluidBackend for NativeFluid {
             self.eps.copy_from_slice(&c.eps);
             self.first_step = false;
         }
-        if self.ctl.ddt_void_fraction {
-            self.eps_old.copy_from_slice(&self.eps);
-        } else {
-            self.eps_old.copy_from_slice(&c.eps);
+        match (self.ctl.ddt_void_fraction, self.ctl.void_fraction_rate) {
+            (false, _) => self.eps_old.copy_from_slice(&c.eps),
+            (true, VoidFractionRate::Positions) => self.eps_old.copy_from_slice(&self.eps),
+            (true, VoidFractionRate::SolidFlux) => self.eps_old_from_solid_flux(c),
         }
         self.eps.copy_from_slice(&c.eps);
         self.ksl.copy_from_slice(&c.ksl);

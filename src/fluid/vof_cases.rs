@@ -1,7 +1,7 @@
 //! Small two-phase cases used by the VOF validation (`grit validate vof`) and the tests:
 //! a 2-D dam break (the interFoam tutorial's geometry without the obstacle) and a water
 //! flood through a fixed porous bed saturated with heavy oil (a Set IV W-HO analogue).
-use super::piso::{Convection, FluidBc, FluidProps, PisoControls};
+use super::piso::{Convection, FluidBc, FluidProps, PisoControls, VoidFractionRate};
 use super::vof_setup::{FluidSetup, Phases, TwoPhaseProps};
 use super::{CouplingFields, SolverControls};
 use crate::error::Result;
@@ -56,6 +56,7 @@ pub fn dam_break(n: usize, dt: f64) -> Result<FluidSetup> {
         convection: Convection::Upwind,
         ddt_corr: true,
         ddt_void_fraction: true,
+        void_fraction_rate: VoidFractionRate::SolidFlux,
         gravity: [0.0, -9.81, 0.0],
         p_solver: SolverControls::new(1e-10, 0.0, 2000),
         u_solver: SolverControls::new(1e-10, 0.0, 1000),
@@ -161,6 +162,7 @@ pub fn porous_flood(p: &PorousFlood) -> Result<(FluidSetup, CouplingFields)> {
         convection: Convection::Upwind,
         ddt_corr: true,
         ddt_void_fraction: true,
+        void_fraction_rate: VoidFractionRate::SolidFlux,
         gravity: [0.0, 0.0, -9.81],
         p_solver: SolverControls::new(1e-12, 0.0, 2000),
         u_solver: SolverControls::new(1e-12, 0.0, 1000),

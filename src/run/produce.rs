@@ -40,7 +40,9 @@ use crate::coupling::{
 use crate::dem::vec3::norm;
 use crate::dem::{DemBackend, NativeDem, Vec3};
 use crate::error::{GritError, Result};
-use crate::fluid::{sample_bcs, Convection, FluidBackend, NativeFluid, PisoControls, StepReport};
+use crate::fluid::{
+    sample_bcs, Convection, FluidBackend, NativeFluid, PisoControls, StepReport, VoidFractionRate,
+};
 use crate::mesh::{CellSizeCheck, CellSizeVerdict, OGridParams, PolyMesh};
 use crate::post::plot::{line_plot, Series};
 use crate::post::{ring_stats, RingRow};
@@ -398,6 +400,11 @@ impl Production {
             },
             gravity: dem.gravity,
             ddt_void_fraction: fc.ddt_void_fraction,
+            void_fraction_rate: if fc.void_fraction_rate == "positions" {
+                VoidFractionRate::Positions
+            } else {
+                VoidFractionRate::SolidFlux
+            },
             ..Default::default()
         };
         let bcs = sample_bcs(&mesh, fc.inlet_velocity, fc.outlet_pressure)?;
