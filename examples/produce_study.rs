@@ -16,7 +16,10 @@ use std::time::Instant;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let file = args.get(1).cloned().unwrap_or("cases/mini/water.toml".into());
+    let file = args
+        .get(1)
+        .cloned()
+        .unwrap_or("cases/mini/water.toml".into());
     let snap = PathBuf::from(
         args.get(3)
             .cloned()
@@ -63,9 +66,10 @@ fn main() {
     if let Some(dt) = stage.dem_dt {
         dem.dt = dt;
     }
-    let steps: u64 = args.get(2).map(|s| s.parse().unwrap()).unwrap_or_else(|| {
-        (stage.duration.unwrap() / dem.dt).round() as u64
-    });
+    let steps: u64 = args
+        .get(2)
+        .map(|s| s.parse().unwrap())
+        .unwrap_or_else(|| (stage.duration.unwrap() / dem.dt).round() as u64);
     let (mut prod, warnings) = Production::new(&case, &fc, &stage, &mut dem).unwrap();
     for w in warnings {
         eprintln!("warning: {w}");

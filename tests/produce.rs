@@ -224,6 +224,46 @@ fn explicit_drag_and_divided_void_fraction_balance_too() {
     assert!(b < 1e-10, "{b:e}");
 }
 
+/// With `overburden_stress` the top wall follows the servo: no grain touches it here (the
+/// lattice ends 0.45 mm below), so the stress is 0 and the wall goes down at the servo's speed
+/// limit `servo_gain` (analytic: z = H - gain t), and the coupling rows record it.
+#[test]
+fn top_wall_follows_the_overburden_servo() {
+    let steps = 300;
+    let text = case_text("water", 10, steps, "").replace(
+        "series_every = 1",
+        "series_every = 1\noverburden_stress = 1e6\nservo_gain = 0.2",
+    );
+    let (s, out, _dir) = run(&text);
+    let p = &s["production"];
+    assert_eq!(p["overburden_stress"].as_f64(), Some(1e6));
+    let (v, dt) = (0.2, 1e-8);
+    let shift = p["max_wall_shift"].as_f64().unwrap();
+    // Recorded before each step: the last step's motion is not in it.
+    assert!(
+        (shift - v * (steps - 1) as f64 * dt).abs() < 1e-3 * v * dt,
+        "{shift:e}"
+    );
+    let csv = std::fs::read_to_string(out.join("coupling.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let (c_step, c_z, c_s) = (col("dem_step"), col("top_wall_z"), col("top_stress"));
+    let mut rows = 0;
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        let step: f64 = f[c_step].parse().unwrap();
+        let z: f64 = f[c_z].parse().unwrap();
+        assert!(
+            (z - (H - v * step * dt)).abs() < 1e-12,
+            "step {step}: z {z:e}"
+        );
+        assert_eq!(f[c_s].parse::<f64>().unwrap(), 0.0);
+        rows += 1;
+    }
+    assert_eq!(rows, steps / 10);
+}
+
 fn err(text: &str) -> String {
     Case::from_toml(text, "t").unwrap_err().to_string()
 }

@@ -767,7 +767,10 @@ impl NativeFluid {
         let mut out = vec![0.0; m.n_cells()];
         for f in 0..nif {
             let (o, n, w) = (m.owner[f], m.neighbour[f], m.weights[f]);
-            let q = dot(add(scale(solid(o), w), scale(solid(n), 1.0 - w)), m.face_areas[f]);
+            let q = dot(
+                add(scale(solid(o), w), scale(solid(n), 1.0 - w)),
+                m.face_areas[f],
+            );
             out[o] += q;
             out[n] -= q;
         }

@@ -697,7 +697,10 @@ impl Production {
                 let w = m * g;
                 drag_w += norm(drag[i]) / w;
                 let f = forces[i];
-                uplift_w = uplift_w.max(-(f[0] * self.gravity[0] + f[1] * self.gravity[1] + f[2] * self.gravity[2]) / (g * w));
+                uplift_w = uplift_w.max(
+                    -(f[0] * self.gravity[0] + f[1] * self.gravity[1] + f[2] * self.gravity[2])
+                        / (g * w),
+                );
             }
         }
         let top_wall_z = Self::z_wall(dem);
