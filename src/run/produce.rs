@@ -21,8 +21,11 @@
 //! the fluid leaving the outlet is taken as a plug flow of the outlet's mean velocity
 //! Q_out / (π r_hole²) over the hole (void fraction of the particles in the jet column of height
 //! `delete_height` maximum diameters) and as fluid at rest beside it: particles there get Di
-//! Felice drag and buoyancy (-V_p ρ_f g). Their drag reaction has no cell to go to and is not
-//! fed back. Without the jet they feel no fluid. Particles that lie below the top surface
+//! Felice drag and buoyancy (-V_p ρ_f g). Their drag reaction is not fed back: it acts on the
+//! jet above the outlet, outside the fluid domain, whose boundary there is the fixed outlet
+//! pressure; putting it into the cell under the outlet would load fluid below the grains (an
+//! extra pressure drop inside the sample that the jet does not cause). CFDEM, as the thesis
+//! ran it, gives particles outside the mesh no fluid force at all. Without the jet they feel no fluid. Particles that lie below the top surface
 //! outside the mesh (slivers between the polygonal mesh and the cylinder) get no fluid force
 //! and are counted in `coupling.csv` (`n_outside`).
 //!
