@@ -4,9 +4,12 @@
 //! hole's column and their largest rise above the top surface, the produced count, the fluid
 //! forces against grain weight (coupling.csv's columns), fluid and grain speeds.
 //! Usage: cargo run --release --example produce_study -- [CASE [STEPS [SNAPSHOT]]]
-//! (defaults: cases/mini/water.toml, the stage's duration, runs/mini-perforated.snap).
+//! (defaults: cases/mini/water.toml, the stage's duration, runs/mini-perforated.snap). The
+//! snapshot is read whenever the file exists: the three mini cases share their dry stages
+//! (examples/mini_sets.rs checks it), so one serves them all; delete it after changing them.
 //! GRIT_DDT=0|1, GRIT_RATE=solid_flux|positions and GRIT_VF=centre|divided override
-//! fluid.ddt_void_fraction, fluid.void_fraction_rate and fluid.void_fraction; GRIT_OVERBURDEN=Pa|none overrides the stage's overburden_stress.
+//! fluid.ddt_void_fraction, fluid.void_fraction_rate and fluid.void_fraction;
+//! GRIT_OVERBURDEN=Pa|none overrides the stage's overburden_stress.
 use grit::case::{Case, Stage};
 use grit::dem::snapshot;
 use grit::run::driver::produce::{prepare, Production};
