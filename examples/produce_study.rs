@@ -9,7 +9,8 @@
 //! (examples/mini_sets.rs checks it), so one serves them all; delete it after changing them.
 //! GRIT_DDT=0|1, GRIT_RATE=solid_flux|positions and GRIT_VF=centre|divided override
 //! fluid.ddt_void_fraction, fluid.void_fraction_rate and fluid.void_fraction;
-//! GRIT_OVERBURDEN=Pa|none overrides the stage's overburden_stress.
+//! GRIT_OVERBURDEN=Pa|none and GRIT_SERVO_GAIN=m/s override the stage's overburden_stress and
+//! servo_gain.
 use grit::case::{Case, Stage};
 use grit::dem::snapshot;
 use grit::run::driver::produce::{prepare, Production};
@@ -65,6 +66,9 @@ fn main() {
     }
     if let Ok(v) = std::env::var("GRIT_OVERBURDEN") {
         stage.overburden_stress = v.parse().ok();
+    }
+    if let Ok(v) = std::env::var("GRIT_SERVO_GAIN") {
+        stage.servo_gain = v.parse().expect("GRIT_SERVO_GAIN in m/s");
     }
     if let Some(dt) = stage.dem_dt {
         dem.dt = dt;
