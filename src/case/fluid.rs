@@ -66,11 +66,14 @@ pub struct Fluid {
     /// and buoyancy from it. false: particles above the top surface feel no fluid at all.
     #[serde(default = "yes")]
     pub outlet_jet: bool,
-    /// Keep the ∂ε/∂t terms of model A (continuity and ddt(ε U)). Default false: ε is frozen
-    /// over each fluid step (grains displace no fluid); with the terms on, the coupled mini
-    /// sample runs away (docs/case-format.md).
-    #[serde(default)]
+    /// Keep the ∂ε/∂t terms of model A (continuity and ddt(ε U)), the default. false: ε is
+    /// frozen over each fluid step (grains displace no fluid).
+    #[serde(default = "yes")]
     pub ddt_void_fraction: bool,
+    /// How ∂ε/∂t is evaluated with `ddt_void_fraction`: "solid_flux" (from the grains'
+    /// velocities, the solid phase's continuity) or "positions" (ε of two exchanges).
+    #[serde(default = "default_void_fraction_rate")]
+    pub void_fraction_rate: String,
     /// PISO pressure correctors per fluid step.
     #[serde(default = "default_correctors")]
     pub n_correctors: usize,
@@ -186,6 +189,9 @@ fn default_viscous_threshold() -> f64 {
 fn default_phase() -> String {
     "water".into()
 }
+fn default_void_fraction_rate() -> String {
+    "solid_flux".into()
+}
 fn default_void_fraction() -> String {
     "centre".into()
 }
@@ -231,6 +237,16 @@ pub struct ProduceStage {
     /// Coupling steps between two fluid VTK files (0: at the start and the end only).
     #[serde(default)]
     pub fluid_vtk_every: u64,
+    /// Vertical stress [Pa] the top wall keeps on the sample during the stage (Table 4-1's
+    /// overburden stress, 1 MPa for Sets I and II): the wall follows a proportional servo.
+    /// Absent: the top wall stays where the perforation left it.
+    pub overburden_stress: Option<f64>,
+    /// Servo gain [m/s]: wall speed = gain x (target - stress) / target, at most `gain`.
+    #[serde(default = "default_servo_gain")]
+    pub servo_gain: f64,
+}
+fn default_servo_gain() -> f64 {
+    0.1
 }
 fn default_produced() -> f64 {
     1.0
@@ -348,6 +364,13 @@ pub fn validate_fluid(f: &Fluid, dem_dt: Option<f64>) -> Result<()> {
             "fluid.void_fraction",
             &f.void_fraction,
             "must be \"centre\" or \"divided\"",
+        ));
+    }
+    if !matches!(f.void_fraction_rate.as_str(), "solid_flux" | "positions") {
+        return Err(GritError::invalid(
+            "fluid.void_fraction_rate",
+            &f.void_fraction_rate,
+            "must be \"solid_flux\" or \"positions\"",
         ));
     }
     if !(f.eps_min > 0.0 && f.eps_min < 1.0) {
@@ -513,5 +536,9 @@ pub fn validate_produce(key: &dyn Fn(&str) -> String, p: &ProduceStage) -> Resul
     if p.series_every == 0 {
         return Err(GritError::invalid(key("series_every"), 0, "must be >= 1"));
     }
+    if let Some(s) = p.overburden_stress {
+        positive(&key("overburden_stress"), s)?;
+    }
+    positive(&key("servo_gain"), p.servo_gain)?;
     Ok(())
 }
