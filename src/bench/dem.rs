@@ -1,7 +1,7 @@
 //! `grit bench dem`: seconds per particle-step of the native kernel on the cemented mini
 //! sample and on a large cemented sample (the mini sample tiled), on 1 and 2 threads, with the
 //! share of time in neighbour search, contact forces and integration.
-use crate::case::{Case, DEFAULT_CASE, DEFAULT_CASE_NAME};
+use crate::case::{Case, MINI_PERFORATION, MINI_PERFORATION_NAME};
 use crate::case::{Container, Stage};
 use crate::dem::NativeDem;
 use crate::run::{prepare, RunOptions};
@@ -68,7 +68,7 @@ pub fn measure(sample: &str, dem: &NativeDem, threads: usize, steps: u64) -> Mea
 
 /// The cemented mini sample: the embedded mini case run through its cement stage.
 pub fn cemented_mini() -> anyhow::Result<(Case, NativeDem)> {
-    let case = Case::from_toml(DEFAULT_CASE, DEFAULT_CASE_NAME)?;
+    let case = Case::from_toml(MINI_PERFORATION, MINI_PERFORATION_NAME)?;
     let upto = case
         .stages
         .iter()
@@ -82,7 +82,7 @@ pub fn cemented_mini() -> anyhow::Result<(Case, NativeDem)> {
         progress: false,
         quiet: true,
     };
-    let (_, dem) = prepare(&case, DEFAULT_CASE_NAME, &opts, upto)?;
+    let (_, dem) = prepare(&case, MINI_PERFORATION_NAME, &opts, upto)?;
     Ok((case, dem))
 }
 
@@ -93,7 +93,7 @@ pub fn run(
     json: bool,
     sample: Option<&std::path::Path>,
 ) -> anyhow::Result<()> {
-    let case = Case::from_toml(DEFAULT_CASE, DEFAULT_CASE_NAME)?;
+    let case = Case::from_toml(MINI_PERFORATION, MINI_PERFORATION_NAME)?;
     let mini = match sample {
         Some(p) if p.exists() => crate::dem::snapshot::load(p)?,
         _ => {

@@ -16,6 +16,9 @@ pub use validate::validate;
 /// with water), used when no case is given.
 pub const DEFAULT_CASE: &str = include_str!("../../cases/mini/water.toml");
 pub const DEFAULT_CASE_NAME: &str = "cases/mini/water.toml (embedded)";
+/// The dry mini pipeline (no fluid): the DEM benchmarks, the LIGGGHTS comparison and exports.
+pub const MINI_PERFORATION: &str = include_str!("../../cases/mini/perforation.toml");
+pub const MINI_PERFORATION_NAME: &str = "cases/mini/perforation.toml (embedded)";
 
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -385,6 +388,11 @@ impl Case {
 
     pub fn embedded_default() -> Case {
         Case::from_toml(DEFAULT_CASE, DEFAULT_CASE_NAME).expect("the embedded case is valid")
+    }
+
+    pub fn mini_perforation() -> Case {
+        Case::from_toml(MINI_PERFORATION, MINI_PERFORATION_NAME)
+            .expect("the embedded case is valid")
     }
 
     /// Smallest particle radius of the case [m].

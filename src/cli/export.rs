@@ -1,6 +1,6 @@
 use anyhow::Result;
 use clap::{Args, ValueEnum};
-use grit::case::{Case, DEFAULT_CASE_NAME};
+use grit::case::{Case, MINI_PERFORATION_NAME};
 use std::path::PathBuf;
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -23,8 +23,8 @@ pub fn main(a: ExportArgs) -> Result<()> {
     let case = match &a.case {
         Some(p) if p.as_os_str() != "-" => Case::load(p)?,
         _ => {
-            eprintln!("grit: exporting {DEFAULT_CASE_NAME}");
-            Case::embedded_default()
+            eprintln!("grit: exporting {MINI_PERFORATION_NAME}");
+            Case::mini_perforation()
         }
     };
     let dir = a

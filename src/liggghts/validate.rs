@@ -114,7 +114,7 @@ impl SampleSize {
 /// the cylinder scaled by scale^(1/3) in diameter and height (same shape, same particle sizes,
 /// same penetrometer, same stage settings; settle's minimum steps halved).
 pub fn sample_case(scale: f64, seed: u64, backend: &str) -> Case {
-    let mut c = Case::embedded_default();
+    let mut c = Case::mini_perforation();
     c.case.name = format!("liggghts-sample-{scale}-seed{seed}-{backend}");
     c.case.seed = seed;
     c.backend.dem = backend.to_string();

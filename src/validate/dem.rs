@@ -224,7 +224,7 @@ pub fn collision(restitution: f64, r1: f64, r2: Option<f64>, dt_fraction: f64) -
 
 /// Bit-identical positions after `steps` of the mini case's first stages on 1 and 2 threads.
 pub fn determinism(steps: u64) -> bool {
-    let text = crate::case::DEFAULT_CASE;
+    let text = crate::case::MINI_PERFORATION;
     let case = Case::from_toml(text, "embedded").unwrap();
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
