@@ -47,7 +47,7 @@ fn main() -> anyhow::Result<()> {
         "cores", "native s/p-step", "LIGGGHTS s/p-step", "ratio", "N_b"
     );
     for k in [1usize, 2] {
-        let nat = measure(&which, &dem, k, steps);
+        let nat = measure(&which, &mut dem.clone(), k, steps);
         let sample = BenchSample::from_native(&case, &dem, true);
         let lig =
             liggghts_seconds_per_particle_step(&sample, steps, k, &dir.join(format!("np{k}")))?;

@@ -1,6 +1,9 @@
 //! `grit bench dem`: seconds per particle-step of the native kernel on the cemented mini
-//! sample and on a large cemented sample (the mini sample tiled), on 1 and 2 threads, with the
-//! share of time in neighbour search, contact forces and integration.
+//! sample and on a large cemented sample (the mini sample tiled), on the asked thread counts,
+//! with the share of time in neighbour search, contact forces and integration, the CPU time
+//! per particle-step (load-independent on a shared machine, unlike the wall time) and the
+//! memory per particle; beside it, with `--backend native,liggghts`, Debian's LIGGGHTS on the
+//! same sample and rank count, measured in the same run.
 use crate::case::{Case, DEFAULT_CASE, DEFAULT_CASE_NAME};
 use crate::case::{Container, Stage};
 use crate::dem::NativeDem;
@@ -17,51 +20,85 @@ pub struct Measurement {
     pub seconds_per_particle_step: f64,
     /// Per core: seconds per particle-step times the thread count.
     pub seconds_per_particle_step_per_core: f64,
+    /// CPU time (user + system, all threads) per particle-step [s].
+    pub cpu_seconds_per_particle_step: f64,
     pub share_neighbor: f64,
     pub share_contacts: f64,
     pub share_integrate: f64,
     pub bonds_per_particle: f64,
     pub contacts_per_particle: f64,
-    /// Resident memory per particle [bytes] of the DEM state (arrays and contact lists).
+    /// Memory per particle [bytes] of the DEM state (arrays and contact lists).
     pub bytes_per_particle: f64,
+    /// Resident memory of the whole process after the run over the particles [bytes].
+    pub rss_bytes_per_particle: f64,
+    /// LIGGGHTS on the same sample on `threads` MPI ranks: its loop time per particle-step.
+    pub liggghts_seconds_per_particle_step: Option<f64>,
 }
 
-/// Time `steps` steps of a copy of `dem` on `threads` threads.
-pub fn measure(sample: &str, dem: &NativeDem, threads: usize, steps: u64) -> Measurement {
+/// CPU time (user + system) of this process so far [s].
+pub fn cpu_seconds() -> f64 {
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: getrusage writes into the struct we own.
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
+    let s = |t: libc::timeval| t.tv_sec as f64 + 1e-6 * t.tv_usec as f64;
+    s(u.ru_utime) + s(u.ru_stime)
+}
+
+/// Resident and peak resident memory of this process [bytes] (0 where /proc is missing).
+pub fn rss_bytes() -> (u64, u64) {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let kb = |key: &str| {
+        status
+            .lines()
+            .find_map(|l| l.strip_prefix(key))
+            .and_then(|v| v.split_whitespace().next()?.parse::<u64>().ok())
+            .unwrap_or(0)
+            * 1024
+    };
+    (kb("VmRSS:"), kb("VmHWM:"))
+}
+
+/// Time `steps` steps of `dem` (advanced in place) on `threads` threads.
+pub fn measure(sample: &str, dem: &mut NativeDem, threads: usize, steps: u64) -> Measurement {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .expect("thread pool");
     pool.install(|| {
-        let mut d = dem.clone();
+        let d = dem;
         d.compute_forces();
         d.timers = Default::default();
+        let c0 = cpu_seconds();
         let t0 = Instant::now();
         for _ in 0..steps {
             d.advance_one();
         }
         let wall = t0.elapsed().as_secs_f64();
+        let cpu = cpu_seconds() - c0;
         let n = d.particles.len();
         let tm = d.timers;
         let total = (tm.neighbor + tm.contacts + tm.integrate)
             .as_secs_f64()
             .max(1e-300);
-        let c = crate::dem::DemBackend::counts(&d);
+        let c = crate::dem::DemBackend::counts(d);
         let per = |v: &[u32]| v.iter().map(|&x| x as f64).sum::<f64>() / n as f64;
-        let sps = wall / (n as f64 * steps as f64);
+        let ps = n as f64 * steps as f64;
         Measurement {
             sample: sample.into(),
             particles: n,
             threads,
             steps,
-            seconds_per_particle_step: sps,
-            seconds_per_particle_step_per_core: sps * threads as f64,
+            seconds_per_particle_step: wall / ps,
+            seconds_per_particle_step_per_core: wall / ps * threads as f64,
+            cpu_seconds_per_particle_step: cpu / ps,
             share_neighbor: tm.neighbor.as_secs_f64() / total,
             share_contacts: tm.contacts.as_secs_f64() / total,
             share_integrate: tm.integrate.as_secs_f64() / total,
             bonds_per_particle: per(&c.n_b),
             contacts_per_particle: per(&c.n_c),
             bytes_per_particle: d.memory_bytes() as f64 / n as f64,
+            rss_bytes_per_particle: rss_bytes().0 as f64 / n as f64,
+            liggghts_seconds_per_particle_step: None,
         }
     })
 }
@@ -86,20 +123,69 @@ pub fn cemented_mini() -> anyhow::Result<(Case, NativeDem)> {
     Ok((case, dem))
 }
 
-/// `sample`: a snapshot file of the cemented mini sample, read if it exists, else written.
-pub fn run(
-    particles: usize,
-    steps: u64,
-    json: bool,
-    sample: Option<&std::path::Path>,
-) -> anyhow::Result<()> {
+/// Which DEM kernels `grit bench dem` times.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Backend {
+    Native,
+    Liggghts,
+}
+
+/// What `grit bench dem` measures.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Particles of the large sample (the mini sample tiled k x k); 0: no large sample.
+    pub particles: usize,
+    /// Steps of each large-sample measurement (the mini sample runs 5 times as many).
+    pub steps: u64,
+    pub threads: Vec<usize>,
+    pub backends: Vec<Backend>,
+    /// Time the mini sample too.
+    pub mini: bool,
+    /// Time the mini sample at skins 0.05, 0.1 and 0.2 r_min (1 thread).
+    pub skin_sweep: bool,
+    /// Snapshot of the cemented mini sample: read if it exists, else written.
+    pub sample: Option<std::path::PathBuf>,
+}
+
+/// LIGGGHTS's seconds per particle-step on `dem`'s state on `ranks` ranks.
+#[cfg(feature = "liggghts")]
+fn liggghts_time(case: &Case, dem: &NativeDem, steps: u64, ranks: usize) -> anyhow::Result<f64> {
+    use crate::liggghts::bench::{liggghts_seconds_per_particle_step, BenchSample};
+    let dir = tempfile::tempdir()?;
+    let sample = BenchSample::from_native(case, dem, true);
+    Ok(
+        liggghts_seconds_per_particle_step(&sample, steps, ranks, dir.path())?
+            .seconds_per_particle_step,
+    )
+}
+
+const NO_LIGGGHTS: &str = "--backend liggghts: this grit was built without the LIGGGHTS \
+    backend; build it with `cargo build --release --features liggghts` (needs Debian's liggghts \
+    and libliggghts-dev)";
+
+#[cfg(not(feature = "liggghts"))]
+fn liggghts_time(_: &Case, _: &NativeDem, _: u64, _: usize) -> anyhow::Result<f64> {
+    anyhow::bail!(NO_LIGGGHTS)
+}
+
+pub fn run(o: &Options, json: bool) -> anyhow::Result<()> {
     let case = Case::from_toml(DEFAULT_CASE, DEFAULT_CASE_NAME)?;
-    let mini = match sample {
+    if o.threads.is_empty() || o.threads.contains(&0) {
+        anyhow::bail!(
+            "--threads {:?}: give one or more thread counts >= 1",
+            o.threads
+        );
+    }
+    let with_liggghts = o.backends.contains(&Backend::Liggghts);
+    if with_liggghts && !cfg!(feature = "liggghts") {
+        anyhow::bail!(NO_LIGGGHTS);
+    }
+    let mini = match &o.sample {
         Some(p) if p.exists() => crate::dem::snapshot::load(p)?,
         _ => {
             eprintln!("bench dem: preparing the cemented mini sample (the embedded case through its cement stage)...");
             let (_, dem) = cemented_mini()?;
-            if let Some(p) = sample {
+            if let Some(p) = &o.sample {
                 crate::dem::snapshot::save(&dem, p)?;
             }
             dem
@@ -109,78 +195,94 @@ pub fn run(
         Container::Cylinder { diameter, .. } => diameter,
         _ => anyhow::bail!("the mini case has a cylinder container"),
     };
-    let k = ((particles as f64 / mini.particles.len() as f64)
-        .sqrt()
-        .round() as usize)
-        .max(1);
-    let big = mini.tiled(k, k, diameter);
     let mut rows = Vec::new();
-    let r_min = mini
-        .particles
-        .r
-        .iter()
-        .cloned()
-        .fold(f64::INFINITY, f64::min);
-    for skin in [0.05, 0.1, 0.2] {
-        let mut d = mini.clone();
-        d.set_skin(skin * r_min);
-        rows.push(measure(
-            &format!("cemented mini, skin {skin} r_min"),
-            &d,
-            1,
-            steps * 5,
-        ));
+    if o.skin_sweep {
+        let r_min = mini
+            .particles
+            .r
+            .iter()
+            .cloned()
+            .fold(f64::INFINITY, f64::min);
+        for skin in [0.05, 0.1, 0.2] {
+            let mut d = mini.clone();
+            d.set_skin(skin * r_min);
+            let name = format!("cemented mini, skin {skin} r_min");
+            rows.push(measure(&name, &mut d, 1, o.steps * 5));
+        }
     }
-    for threads in [1, 2] {
-        rows.push(measure("cemented mini sample", &mini, threads, steps * 5));
-        rows.push(measure(
-            &format!("cemented {k}x{k} tiled mini sample"),
-            &big,
-            threads,
-            steps,
-        ));
+    let mut timed = |name: &str, dem: &NativeDem, steps: u64| -> anyhow::Result<()> {
+        for &threads in &o.threads {
+            // LIGGGHTS first, from the state the native kernel starts from.
+            let lig = if with_liggghts {
+                Some(liggghts_time(&case, dem, steps, threads)?)
+            } else {
+                None
+            };
+            let mut d = dem.clone();
+            let mut m = measure(name, &mut d, threads, steps);
+            m.liggghts_seconds_per_particle_step = lig;
+            rows.push(m);
+        }
+        Ok(())
+    };
+    if o.mini {
+        timed("cemented mini sample", &mini, o.steps * 5)?;
     }
+    if o.particles > 0 {
+        let k = ((o.particles as f64 / mini.particles.len() as f64)
+            .sqrt()
+            .round() as usize)
+            .max(1);
+        let big = mini.tiled(k, k, diameter);
+        drop(mini);
+        let name = format!("cemented {k}x{k} tiled mini sample");
+        if with_liggghts {
+            timed(&name, &big, o.steps)?;
+        } else {
+            // Advanced in place (no copy): the resident memory is that of one sample.
+            let mut big = big;
+            for &threads in &o.threads {
+                rows.push(measure(&name, &mut big, threads, o.steps));
+            }
+        }
+    }
+    let (_, peak) = rss_bytes();
     if json {
         println!("{}", serde_json::to_string_pretty(&rows)?);
         return Ok(());
     }
     println!(
-        "{:<34} {:>9} {:>3} {:>6} {:>11} {:>11} {:>6} {:>6} {:>6} {:>5} {:>5} {:>7}",
-        "sample",
-        "particles",
-        "thr",
-        "steps",
-        "s/(p*step)",
-        "per core",
-        "neigh",
-        "contact",
-        "integr",
-        "N_b",
-        "N_c",
-        "B/part"
+        "{:<34} {:>9} {:>3} {:>6} {:>10} {:>10} {:>10} {:>6} {:>7} {:>6} {:>5} {:>5} {:>6} {:>6} {:>10} {:>6}",
+        "sample", "particles", "thr", "steps", "s/(p*step)", "per core", "CPU s/p-s", "neigh",
+        "contact", "integr", "N_b", "N_c", "B/part", "RSS/p", "LIGGGHTS", "ratio"
     );
     for r in &rows {
+        let (lig, ratio) = match r.liggghts_seconds_per_particle_step {
+            Some(l) => (
+                format!("{l:.3e}"),
+                format!("{:.2}", l / r.seconds_per_particle_step),
+            ),
+            None => ("-".into(), "-".into()),
+        };
         println!(
-            "{:<34} {:>9} {:>3} {:>6} {:>11.3e} {:>11.3e} {:>5.1}% {:>5.1}% {:>5.1}% {:>5.2} {:>5.2} {:>7.0}",
-            r.sample, r.particles, r.threads, r.steps, r.seconds_per_particle_step, r.seconds_per_particle_step_per_core,
-            100.0 * r.share_neighbor, 100.0 * r.share_contacts, 100.0 * r.share_integrate, r.bonds_per_particle, r.contacts_per_particle, r.bytes_per_particle
+            "{:<34} {:>9} {:>3} {:>6} {:>10.3e} {:>10.3e} {:>10.3e} {:>5.1}% {:>6.1}% {:>5.1}% {:>5.2} {:>5.2} {:>6.0} {:>6.0} {:>10} {:>6}",
+            r.sample, r.particles, r.threads, r.steps, r.seconds_per_particle_step,
+            r.seconds_per_particle_step_per_core, r.cpu_seconds_per_particle_step,
+            100.0 * r.share_neighbor, 100.0 * r.share_contacts, 100.0 * r.share_integrate,
+            r.bonds_per_particle, r.contacts_per_particle, r.bytes_per_particle,
+            r.rss_bytes_per_particle, lig, ratio
         );
     }
-    let speedup = |s: &str| {
-        let one = rows
-            .iter()
-            .find(|r| r.sample == s && r.threads == 1)
-            .map(|r| r.seconds_per_particle_step);
-        let two = rows
-            .iter()
-            .find(|r| r.sample == s && r.threads == 2)
-            .map(|r| r.seconds_per_particle_step);
-        one.zip(two).map(|(a, b)| a / b).unwrap_or(f64::NAN)
-    };
+    if let Some(n) = rows.iter().map(|r| r.particles).max() {
+        println!(
+            "peak resident memory {:.1} MiB = {:.0} B per particle of the largest sample ({n})",
+            peak as f64 / 1048576.0,
+            peak as f64 / n as f64
+        );
+    }
     println!(
-        "2-thread speed-up: mini {:.2}x, large {:.2}x (target per core: 5e-8 s per particle-step)",
-        speedup("cemented mini sample"),
-        speedup(&rows[1].sample)
+        "target: 5e-8 s per particle-step per core (CPU s/p-s is load-independent; ratio = \
+         LIGGGHTS loop time / native wall time, same run)"
     );
     Ok(())
 }

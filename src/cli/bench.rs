@@ -10,19 +10,39 @@ pub enum Target {
     Coupling,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+pub enum DemKernel {
+    Native,
+    Liggghts,
+}
+
 #[derive(Args)]
 pub struct BenchArgs {
     pub target: Target,
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// Particles of the large cemented sample.
+    /// dem: particles of the large cemented sample (the mini sample tiled; 1000000 for the
+    /// memory check of a 1e6 sample); 0: none.
     #[arg(long, default_value_t = 100_000)]
     pub particles: usize,
-    /// Steps per measurement.
+    /// dem: steps per large-sample measurement (the mini sample runs 5 times as many).
     #[arg(long, default_value_t = 200)]
     pub steps: u64,
-    /// Snapshot of the prepared sample: read if it exists, written otherwise.
+    /// dem: thread counts (LIGGGHTS: MPI ranks) to time.
+    #[arg(long, value_delimiter = ',', default_value = "1,2")]
+    pub threads: Vec<usize>,
+    /// dem: kernels to time side by side on the same samples in one run (liggghts needs the
+    /// `liggghts` feature).
+    #[arg(long, value_delimiter = ',', default_value = "native")]
+    pub backend: Vec<DemKernel>,
+    /// dem: do not time the mini sample itself (only the large one).
+    #[arg(long)]
+    pub no_mini: bool,
+    /// dem: also time the mini sample at skins 0.05, 0.1 and 0.2 r_min (1 thread).
+    #[arg(long)]
+    pub skin_sweep: bool,
+    /// dem: snapshot of the cemented mini sample: read if it exists, written otherwise.
     #[arg(long)]
     pub sample: Option<std::path::PathBuf>,
     /// coupling: physical time of each coupled run [s] (Table 7-3: 2e-4).
@@ -35,7 +55,26 @@ pub struct BenchArgs {
 
 pub fn main(a: BenchArgs) -> Result<()> {
     match a.target {
-        Target::Dem => grit::bench::dem::run(a.particles, a.steps, a.json, a.sample.as_deref()),
+        Target::Dem => {
+            use grit::bench::dem::{Backend, Options};
+            let o = Options {
+                particles: a.particles,
+                steps: a.steps,
+                threads: a.threads,
+                backends: a
+                    .backend
+                    .iter()
+                    .map(|b| match b {
+                        DemKernel::Native => Backend::Native,
+                        DemKernel::Liggghts => Backend::Liggghts,
+                    })
+                    .collect(),
+                mini: !a.no_mini,
+                skin_sweep: a.skin_sweep,
+                sample: a.sample,
+            };
+            grit::bench::dem::run(&o, a.json)
+        }
         Target::Coupling => {
             let o = grit::bench::coupling::Options {
                 duration: a.duration,
