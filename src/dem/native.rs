@@ -66,6 +66,20 @@ pub struct NativeDem {
     pub timers: Timers,
     /// How far apart a wall still counts (adhesive tension) [m].
     wall_reach: f64,
+    /// Wall contacts are looked for only on the particles near a wall (see `mark_near_walls`).
+    #[serde(skip)]
+    near_walls: NearWalls,
+}
+
+/// The particles within `wall_reach + skin` of some wall when the list was made, with the
+/// walls and the pair-list build it was made at. Until some particle has moved skin/2 (the
+/// pair list then rebuilds) or a wall skin/2, every other particle stays beyond `wall_reach`
+/// of every wall, so its wall contacts are open.
+#[derive(Clone, Debug, Default)]
+struct NearWalls {
+    near: Vec<bool>,
+    walls: Option<Walls>,
+    build: u64,
 }
 
 impl NativeDem {
@@ -98,7 +112,48 @@ impl NativeDem {
             max_overlap_ratio: 0.0,
             timers: Timers::default(),
             wall_reach: skin,
+            near_walls: NearWalls::default(),
         }
+    }
+
+    /// Remake the near-wall list if particles or walls may have come within reach since it
+    /// was made; the wall histories of the particles left out are reset (they are open).
+    fn mark_near_walls(&mut self) {
+        let nw = &self.near_walls;
+        let n = self.particles.len();
+        let skin = self.pairs.skin;
+        let fresh = nw.near.len() == n
+            && nw.build == self.pairs.builds
+            && nw
+                .walls
+                .as_ref()
+                .is_some_and(|w| self.walls.travel_since(w) < 0.5 * skin);
+        if fresh {
+            return;
+        }
+        let walls = &self.walls;
+        let slots = walls.active_slots();
+        let far = self.wall_reach + skin;
+        let (x, r) = (&self.particles.x, &self.particles.r);
+        let mut near = std::mem::take(&mut self.near_walls.near);
+        near.resize(n, false);
+        near.par_iter_mut()
+            .zip(self.wall_hist.par_chunks_mut(N_SLOTS))
+            .enumerate()
+            .with_min_len(1024)
+            .for_each(|(i, (near, wh))| {
+                *near = slots
+                    .iter()
+                    .any(|&s| walls.gap(s, x[i], r[i], far).is_some());
+                if !*near {
+                    wh.fill(ContactHistory::default());
+                }
+            });
+        self.near_walls = NearWalls {
+            near,
+            walls: Some(self.walls.clone()),
+            build: self.pairs.builds,
+        };
     }
 
     fn rebuild(&mut self) {
@@ -249,6 +304,7 @@ impl NativeDem {
         if self.pairs.needs_rebuild(&self.particles.x) {
             self.rebuild();
         }
+        self.mark_near_walls();
         let t1 = Instant::now();
         let dt = self.dt;
         let p = &self.particles;
@@ -338,6 +394,7 @@ impl NativeDem {
         let g = self.gravity;
         let reach = self.wall_reach;
         let slots = walls.active_slots();
+        let near = &self.near_walls.near;
         let ParticleSet {
             x,
             v,
@@ -381,7 +438,8 @@ impl NativeDem {
                     }
                 }
                 let mut fz = (0.0, 0.0);
-                for &slot in &slots {
+                let slots = if near[i] { &slots[..] } else { &[] };
+                for &slot in slots {
                     let h = &mut wh[slot];
                     let Some(gap) = walls.gap(slot, x[i], r[i], reach) else {
                         if h.state != ContactState::Open {

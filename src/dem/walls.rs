@@ -215,7 +215,13 @@ impl Walls {
                     if s != SIDE0 {
                         return None;
                     }
-                    let rho = (x[0] * x[0] + x[1] * x[1]).sqrt();
+                    // Out of reach (delta < -reach) without the square root and divisions.
+                    let inner = radius - r - reach;
+                    let rho2 = x[0] * x[0] + x[1] * x[1];
+                    if inner > 0.0 && rho2 < inner * inner {
+                        return None;
+                    }
+                    let rho = rho2.sqrt();
                     if rho == 0.0 {
                         return None;
                     }
@@ -275,6 +281,37 @@ impl Walls {
             n,
             v_wall: [0.0, 0.0, t.v],
         })
+    }
+
+    /// How far any wall surface has moved since `earlier` [m]: the top wall and the
+    /// penetrometer travel along z; any other change (a wall added, removed or reshaped) is
+    /// infinitely far. A sphere farther than `reach + d` from every wall then is at least
+    /// `reach + d - travel` from each now (the gap is 1-Lipschitz in the wall position).
+    pub fn travel_since(&self, earlier: &Walls) -> f64 {
+        let top = match (&self.top, &earlier.top) {
+            (None, None) => 0.0,
+            (Some(a), Some(b)) if a.hole_radius == b.hole_radius => (a.z - b.z).abs(),
+            _ => return f64::INFINITY,
+        };
+        let pen = match (&self.penetrometer, &earlier.penetrometer) {
+            (None, None) => 0.0,
+            (Some(a), Some(b)) if (a.inradius, a.tip_length) == (b.inradius, b.tip_length) => {
+                (a.apex_z - b.apex_z).abs()
+            }
+            _ => return f64::INFINITY,
+        };
+        let same_side = match (&self.side, &earlier.side) {
+            (Side::None, Side::None) => true,
+            (Side::Cylinder { radius: a }, Side::Cylinder { radius: b }) => a == b,
+            (Side::Box { min: a0, max: a1 }, Side::Box { min: b0, max: b1 }) => {
+                (a0, a1) == (b0, b1)
+            }
+            _ => false,
+        };
+        if self.bottom != earlier.bottom || !same_side {
+            return f64::INFINITY;
+        }
+        top.max(pen)
     }
 
     /// The wall slots that exist, in slot order.
