@@ -33,13 +33,26 @@ pub struct Measurement {
     pub rss_bytes_per_particle: f64,
     /// LIGGGHTS on the same sample on `threads` MPI ranks: its loop time per particle-step.
     pub liggghts_seconds_per_particle_step: Option<f64>,
+    /// LIGGGHTS's CPU time (all ranks, its setup and warm-up steps included: an upper
+    /// bound) per timed particle-step.
+    pub liggghts_cpu_seconds_per_particle_step: Option<f64>,
 }
 
 /// CPU time (user + system) of this process so far [s].
 pub fn cpu_seconds() -> f64 {
+    rusage_seconds(libc::RUSAGE_SELF)
+}
+
+/// CPU time of the finished child processes so far [s].
+#[cfg(feature = "liggghts")]
+fn child_cpu_seconds() -> f64 {
+    rusage_seconds(libc::RUSAGE_CHILDREN)
+}
+
+fn rusage_seconds(who: libc::c_int) -> f64 {
     let mut u: libc::rusage = unsafe { std::mem::zeroed() };
     // SAFETY: getrusage writes into the struct we own.
-    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
+    unsafe { libc::getrusage(who, &mut u) };
     let s = |t: libc::timeval| t.tv_sec as f64 + 1e-6 * t.tv_usec as f64;
     s(u.ru_utime) + s(u.ru_stime)
 }
@@ -99,6 +112,7 @@ pub fn measure(sample: &str, dem: &mut NativeDem, threads: usize, steps: u64) ->
             bytes_per_particle: d.memory_bytes() as f64 / n as f64,
             rss_bytes_per_particle: rss_bytes().0 as f64 / n as f64,
             liggghts_seconds_per_particle_step: None,
+            liggghts_cpu_seconds_per_particle_step: None,
         }
     })
 }
@@ -147,16 +161,22 @@ pub struct Options {
     pub sample: Option<std::path::PathBuf>,
 }
 
-/// LIGGGHTS's seconds per particle-step on `dem`'s state on `ranks` ranks.
+/// LIGGGHTS's loop time and CPU time (setup included) per particle-step on `dem`'s state on
+/// `ranks` ranks.
 #[cfg(feature = "liggghts")]
-fn liggghts_time(case: &Case, dem: &NativeDem, steps: u64, ranks: usize) -> anyhow::Result<f64> {
+fn liggghts_time(
+    case: &Case,
+    dem: &NativeDem,
+    steps: u64,
+    ranks: usize,
+) -> anyhow::Result<(f64, f64)> {
     use crate::liggghts::bench::{liggghts_seconds_per_particle_step, BenchSample};
     let dir = tempfile::tempdir()?;
     let sample = BenchSample::from_native(case, dem, true);
-    Ok(
-        liggghts_seconds_per_particle_step(&sample, steps, ranks, dir.path())?
-            .seconds_per_particle_step,
-    )
+    let c0 = child_cpu_seconds();
+    let r = liggghts_seconds_per_particle_step(&sample, steps, ranks, dir.path())?;
+    let cpu = (child_cpu_seconds() - c0) / (r.particles as f64 * r.steps as f64);
+    Ok((r.seconds_per_particle_step, cpu))
 }
 
 const NO_LIGGGHTS: &str = "--backend liggghts: this grit was built without the LIGGGHTS \
@@ -164,7 +184,7 @@ const NO_LIGGGHTS: &str = "--backend liggghts: this grit was built without the L
     and libliggghts-dev)";
 
 #[cfg(not(feature = "liggghts"))]
-fn liggghts_time(_: &Case, _: &NativeDem, _: u64, _: usize) -> anyhow::Result<f64> {
+fn liggghts_time(_: &Case, _: &NativeDem, _: u64, _: usize) -> anyhow::Result<(f64, f64)> {
     anyhow::bail!(NO_LIGGGHTS)
 }
 
@@ -220,7 +240,8 @@ pub fn run(o: &Options, json: bool) -> anyhow::Result<()> {
             };
             let mut d = dem.clone();
             let mut m = measure(name, &mut d, threads, steps);
-            m.liggghts_seconds_per_particle_step = lig;
+            m.liggghts_seconds_per_particle_step = lig.map(|l| l.0);
+            m.liggghts_cpu_seconds_per_particle_step = lig.map(|l| l.1);
             rows.push(m);
         }
         Ok(())
@@ -252,25 +273,30 @@ pub fn run(o: &Options, json: bool) -> anyhow::Result<()> {
         return Ok(());
     }
     println!(
-        "{:<34} {:>9} {:>3} {:>6} {:>10} {:>10} {:>10} {:>6} {:>7} {:>6} {:>5} {:>5} {:>6} {:>6} {:>10} {:>6}",
+        "{:<34} {:>9} {:>3} {:>6} {:>10} {:>10} {:>10} {:>6} {:>7} {:>6} {:>5} {:>5} {:>6} {:>6} {:>10} {:>6} {:>10} {:>6}",
         "sample", "particles", "thr", "steps", "s/(p*step)", "per core", "CPU s/p-s", "neigh",
-        "contact", "integr", "N_b", "N_c", "B/part", "RSS/p", "LIGGGHTS", "ratio"
+        "contact", "integr", "N_b", "N_c", "B/part", "RSS/p", "LIGGGHTS", "ratio", "LIG CPU", "ratio"
     );
     for r in &rows {
-        let (lig, ratio) = match r.liggghts_seconds_per_particle_step {
-            Some(l) => (
-                format!("{l:.3e}"),
-                format!("{:.2}", l / r.seconds_per_particle_step),
-            ),
+        let vs = |l: Option<f64>, native: f64| match l {
+            Some(l) => (format!("{l:.3e}"), format!("{:.2}", l / native)),
             None => ("-".into(), "-".into()),
         };
+        let (lig, ratio) = vs(
+            r.liggghts_seconds_per_particle_step,
+            r.seconds_per_particle_step,
+        );
+        let (lig_cpu, ratio_cpu) = vs(
+            r.liggghts_cpu_seconds_per_particle_step,
+            r.cpu_seconds_per_particle_step,
+        );
         println!(
-            "{:<34} {:>9} {:>3} {:>6} {:>10.3e} {:>10.3e} {:>10.3e} {:>5.1}% {:>6.1}% {:>5.1}% {:>5.2} {:>5.2} {:>6.0} {:>6.0} {:>10} {:>6}",
+            "{:<34} {:>9} {:>3} {:>6} {:>10.3e} {:>10.3e} {:>10.3e} {:>5.1}% {:>6.1}% {:>5.1}% {:>5.2} {:>5.2} {:>6.0} {:>6.0} {:>10} {:>6} {:>10} {:>6}",
             r.sample, r.particles, r.threads, r.steps, r.seconds_per_particle_step,
             r.seconds_per_particle_step_per_core, r.cpu_seconds_per_particle_step,
             100.0 * r.share_neighbor, 100.0 * r.share_contacts, 100.0 * r.share_integrate,
             r.bonds_per_particle, r.contacts_per_particle, r.bytes_per_particle,
-            r.rss_bytes_per_particle, lig, ratio
+            r.rss_bytes_per_particle, lig, ratio, lig_cpu, ratio_cpu
         );
     }
     if let Some(n) = rows.iter().map(|r| r.particles).max() {
@@ -282,7 +308,8 @@ pub fn run(o: &Options, json: bool) -> anyhow::Result<()> {
     }
     println!(
         "target: 5e-8 s per particle-step per core (CPU s/p-s is load-independent; ratio = \
-         LIGGGHTS loop time / native wall time, same run)"
+         LIGGGHTS loop time / native wall time, same run; CPU ratio = LIGGGHTS CPU time with its \
+         setup / native CPU time)"
     );
     Ok(())
 }
