@@ -6,6 +6,7 @@
 //! same sample and rank count, measured in the same run.
 use crate::case::{Case, DEFAULT_CASE, DEFAULT_CASE_NAME};
 use crate::case::{Container, Stage};
+use crate::dem::walls::Side;
 use crate::dem::NativeDem;
 use crate::run::{prepare, RunOptions};
 use serde::Serialize;
@@ -230,11 +231,11 @@ pub fn run(o: &Options, json: bool) -> anyhow::Result<()> {
             rows.push(measure(&name, &mut d, 1, o.steps * 5));
         }
     }
-    let mut timed = |name: &str, dem: &NativeDem, steps: u64| -> anyhow::Result<()> {
+    let mut timed = |case: &Case, name: &str, dem: &NativeDem, steps: u64| -> anyhow::Result<()> {
         for &threads in &o.threads {
             // LIGGGHTS first, from the state the native kernel starts from.
             let lig = if with_liggghts {
-                Some(liggghts_time(&case, dem, steps, threads)?)
+                Some(liggghts_time(case, dem, steps, threads)?)
             } else {
                 None
             };
@@ -247,7 +248,7 @@ pub fn run(o: &Options, json: bool) -> anyhow::Result<()> {
         Ok(())
     };
     if o.mini {
-        timed("cemented mini sample", &mini, o.steps * 5)?;
+        timed(&case, "cemented mini sample", &mini, o.steps * 5)?;
     }
     if o.particles > 0 {
         let k = ((o.particles as f64 / mini.particles.len() as f64)
@@ -258,7 +259,22 @@ pub fn run(o: &Options, json: bool) -> anyhow::Result<()> {
         drop(mini);
         let name = format!("cemented {k}x{k} tiled mini sample");
         if with_liggghts {
-            timed(&name, &big, o.steps)?;
+            // LIGGGHTS's box and walls come from the case: the tiled sample's box.
+            let mut tiled_case = case.clone();
+            if let Side::Box { min, max } = big.walls.side {
+                let z0 = big.walls.bottom.unwrap_or(0.0);
+                let z1 = big
+                    .walls
+                    .top
+                    .as_ref()
+                    .map_or(tiled_case.container.height(), |t| t.z);
+                tiled_case.container = Container::Box {
+                    min: [min[0], min[1], z0],
+                    max: [max[0], max[1], z1],
+                };
+            }
+            tiled_case.penetrometer = None;
+            timed(&tiled_case, &name, &big, o.steps)?;
         } else {
             // Advanced in place (no copy): the resident memory is that of one sample.
             let mut big = big;

@@ -210,3 +210,57 @@ impl PairList {
         self.i.is_empty()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pair list holds exactly the pairs closer than r_i + r_j + skin (checked against
+    /// all N^2 pairs, an independent brute force), whatever the particle order.
+    #[test]
+    fn pair_list_matches_brute_force() {
+        let mut p = ParticleSet::default();
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for id in 0..2000 {
+            let x = [3e-3 * rnd(), 2e-3 * rnd(), 1e-3 * rnd()];
+            p.push(
+                id,
+                0,
+                x,
+                [0.0; 3],
+                [0.0; 3],
+                5e-5 + 5e-5 * rnd(),
+                2500.0,
+                false,
+            );
+        }
+        let mut list = PairList::new(2e-5);
+        list.rebuild(&mut p);
+        let mut got: Vec<(u64, u64)> = (0..list.len())
+            .map(|k| key(p.id[list.i[k] as usize], p.id[list.j[k] as usize]))
+            .collect();
+        got.sort_unstable();
+        let mut want = Vec::new();
+        for a in 0..p.len() {
+            for b in a + 1..p.len() {
+                let d: f64 = (0..3).map(|k| (p.x[a][k] - p.x[b][k]).powi(2)).sum();
+                let cut = p.r[a] + p.r[b] + list.skin;
+                if d < cut * cut {
+                    want.push(key(p.id[a], p.id[b]));
+                }
+            }
+        }
+        want.sort_unstable();
+        assert!(!want.is_empty());
+        assert_eq!(got, want);
+        for k in 0..list.len() {
+            assert!(list.i[k] < list.j[k]);
+        }
+    }
+}
