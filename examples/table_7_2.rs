@@ -82,7 +82,7 @@ fn main() -> anyhow::Result<()> {
         f.step(&cf)?;
         let s = cuts.sample(f.as_ref())?;
         if f.time() >= next_print {
-            let (wc, oc) = water_and_oil_cut([&names[0], &names[1]], &s);
+            let (wc, oc) = water_and_oil_cut([&names[0], &names[1]], s.cut1);
             eprintln!(
                 "t = {:.5} s  {}-cut {:.4}  WC {:.4}  OC {:.4}  outlet-cell alpha {:.4}  Co {:.3}",
                 f.time(),
@@ -99,7 +99,7 @@ fn main() -> anyhow::Result<()> {
     }
     let wall = t0.elapsed().as_secs_f64();
     let s = last.expect("at least one step");
-    let (wc, oc) = water_and_oil_cut([&names[0], &names[1]], &s);
+    let (wc, oc) = water_and_oil_cut([&names[0], &names[1]], s.cut1);
     println!(
         "case {} ({backend}, {n} cells, dt {dt:e}, eps {eps}): t = {:.4} s",
         case.name,
@@ -125,7 +125,7 @@ fn main() -> anyhow::Result<()> {
         wall / cuts.samples.len() as f64 * 1e3
     );
     if let Some(path) = csv {
-        std::fs::write(&path, cuts.to_csv(&names[0]))?;
+        std::fs::write(&path, cuts.to_csv([&names[0], &names[1]]))?;
         println!("  cut history: {path}");
     }
     Ok(())

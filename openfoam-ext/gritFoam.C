@@ -63,6 +63,8 @@ struct GritOf
     bool correctPhi = true;
     bool momentumPredictor = true;
     bool ddtCorr = true;
+    // Keep ddt(eps) (continuity, ddt(eps rho, U), the alpha equation); false: eps frozen.
+    bool ddtVoidFraction = true;
     label nCorr = 2;
     label nNonOrth = 1;
     scalar pRef = 0;
@@ -460,6 +462,7 @@ GritOf* grit_of_create(const char* case_dir, char* err, int err_len)
         s.correctPhi = gritDict.get<bool>("correctPhi");
         s.pRef = gritDict.get<scalar>("pRef");
         s.ddtCorr = gritDict.get<bool>("ddtCorr");
+        s.ddtVoidFraction = gritDict.get<bool>("ddtVoidFraction");
         s.hRefPoint = gritDict.get<vector>("hRefPoint");
 
         const dictionary& piso = mesh.solutionDict().subDict("PISO");
@@ -690,9 +693,11 @@ int grit_of_pre_solve
         scalarField& e = s.eps->primitiveFieldRef();
         forAll(e, i) e[i] = epsIn[i];
         s.eps->correctBoundaryConditions();
-        if (s.first)
+        // The first step starts from its void fraction at both time levels (no ddt(eps)
+        // kick); without ddtVoidFraction every step does (eps frozen over the step).
+        const bool frozen = s.first || !s.ddtVoidFraction;
+        if (frozen)
         {
-            // Start from the first void fraction at both time levels (no ddt(eps) kick).
             volScalarField& e0 = s.eps->oldTime();
             e0.primitiveFieldRef() = e;
             e0.correctBoundaryConditions();
@@ -714,7 +719,7 @@ int grit_of_pre_solve
         s.U->oldTime();
         setBoundaryFlux(s);
 
-        if (s.first)
+        if (frozen)
         {
             s.epsRho->oldTime() == (*s.eps)*(*s.rho);
         }

@@ -64,6 +64,7 @@ fn field_state<'a>(u: &'a [[f64; 3]], gp: &'a [[f64; 3]], dt: &'a [[f64; 3]]) ->
         div_tau: dt,
         rho: 1000.0,
         mu: 1e-3,
+        mixture: None,
     }
 }
 

@@ -107,7 +107,7 @@ fn water_flood_breakthrough_and_cuts() {
         .expect("water breaks through within 1.5 pore volumes");
     let (total, water) = cuts.cumulative();
     let s = last.unwrap();
-    let (wc, oc) = water_and_oil_cut(["water", "oil"], &s);
+    let (wc, oc) = water_and_oil_cut(["water", "oil"], s.cut1);
     eprintln!("pore volume / Q = {t_pv:.4} s, breakthrough {bt:.4} s, final WC {wc:.4} OC {oc:.4}, cumulative water {:.4}", water / total);
     // Unfavourable mobility (M = 162): water breaks through before one pore volume.
     assert!(bt > 0.2 * t_pv && bt < t_pv, "breakthrough {bt} vs {t_pv}");

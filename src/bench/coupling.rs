@@ -10,7 +10,6 @@
 //! the L1 norm of the reference); the error of the time means is reported beside it.
 use crate::case::{Case, Stage};
 use crate::error::{GritError, Result};
-use crate::fluid::FluidBackend;
 use crate::post::plot::{line_plot, Series};
 use crate::run::driver::produce::{prepare, Prepared, Production, SandRow};
 use crate::run::RunOptions;

@@ -3,6 +3,8 @@
 //! void-fraction model and force switches. docs/case-format.md, section "Sand production",
 //! documents every key.
 use crate::error::{GritError, Result};
+use crate::fluid::vof_cuts::table_7_1;
+use crate::fluid::vof_setup::{Phases, TwoPhaseProps};
 use crate::fluid::FluidProps;
 use serde::{Deserialize, Serialize};
 
@@ -18,6 +20,20 @@ pub struct Fluid {
     pub density: Option<f64>,
     /// Kinematic viscosity nu [m^2/s] (the thesis tables give nu; mu = rho nu).
     pub viscosity: Option<f64>,
+    /// Two-phase flow (thesis Ch. 7, Eqs. 3.40-3.45): the fluid that fills the pores at the
+    /// start of the produce stage, displaced by `phase` (injected at the inlet). Same names as
+    /// `phase`. Absent: one phase.
+    pub reservoir: Option<String>,
+    /// Density and kinematic viscosity of the reservoir fluid (override a named one).
+    pub reservoir_density: Option<f64>,
+    pub reservoir_viscosity: Option<f64>,
+    /// Interface compression coefficient C_alpha (Eq. 3.44; the thesis's 1).
+    #[serde(default = "one_f64")]
+    pub c_alpha: f64,
+    /// Breakthrough: the first time the injected fluid makes up this fraction of the fluid
+    /// produced through the outlet (per coupling step).
+    #[serde(default = "default_breakthrough")]
+    pub breakthrough_cut: f64,
     /// Inlet velocity [m/s], radially inward on the whole side wall (Table 4-1).
     pub inlet_velocity: f64,
     /// Outlet pressure [Pa] (full pressure at the outlet, Table 4-1).
@@ -99,6 +115,12 @@ pub struct FluidMesh {
 fn default_phase() -> String {
     "water".into()
 }
+fn one_f64() -> f64 {
+    1.0
+}
+fn default_breakthrough() -> f64 {
+    0.01
+}
 fn default_void_fraction() -> String {
     "centre".into()
 }
@@ -155,32 +177,81 @@ fn one() -> u64 {
     1
 }
 
-impl Fluid {
-    /// Density and kinematic viscosity of the phase.
-    pub fn props(&self) -> Result<FluidProps> {
-        let base = match self.phase.as_str() {
-            "water" => Some(FluidProps::WATER),
-            "heavy_oil" => Some(FluidProps::HEAVY_OIL),
-            "light_oil" => Some(FluidProps::LIGHT_OIL),
-            "custom" => None,
-            other => {
-                return Err(GritError::invalid(
-                    "fluid.phase",
-                    other,
-                    "must be \"water\", \"heavy_oil\", \"light_oil\" or \"custom\"",
-                ))
-            }
-        };
-        let rho = self.density.or(base.map(|b| b.rho));
-        let nu = self.viscosity.or(base.map(|b| b.nu));
-        match (rho, nu) {
-            (Some(rho), Some(nu)) => Ok(FluidProps { rho, nu }),
-            _ => Err(GritError::invalid(
-                "fluid.phase",
-                "custom",
-                "needs fluid.density and fluid.viscosity",
-            )),
+/// The named fluids: Table 6-2 (water, heavy and light oil) and the CO2 states of Table 7-1.
+const NAMED: [(&str, FluidProps); 5] = [
+    ("water", FluidProps::WATER),
+    ("heavy_oil", FluidProps::HEAVY_OIL),
+    ("light_oil", FluidProps::LIGHT_OIL),
+    ("co2_1mpa", table_7_1::CO2_1MPA),
+    ("co2_4.5mpa", table_7_1::CO2_4_5MPA),
+];
+
+/// A named or custom fluid with optional overrides; `key` names the case key in errors.
+fn named_props(key: &str, name: &str, rho: (&str, Option<f64>), nu: (&str, Option<f64>)) -> Result<FluidProps> {
+    let base = match NAMED.iter().find(|n| n.0 == name) {
+        Some(n) => Some(n.1),
+        None if name == "custom" => None,
+        None => {
+            return Err(GritError::invalid(
+                key,
+                name,
+                "must be \"water\", \"heavy_oil\", \"light_oil\", \"co2_1mpa\", \"co2_4.5mpa\" or \"custom\"",
+            ))
         }
+    };
+    match (rho.1.or(base.map(|b| b.rho)), nu.1.or(base.map(|b| b.nu))) {
+        (Some(r), Some(n)) => Ok(FluidProps { rho: r, nu: n }),
+        _ => Err(GritError::invalid(
+            key,
+            "custom",
+            format!("needs {} and {}", rho.0, nu.0),
+        )),
+    }
+}
+
+impl Fluid {
+    /// Density and kinematic viscosity of the (injected) phase.
+    pub fn props(&self) -> Result<FluidProps> {
+        named_props(
+            "fluid.phase",
+            &self.phase,
+            ("fluid.density", self.density),
+            ("fluid.viscosity", self.viscosity),
+        )
+    }
+    /// Density and kinematic viscosity of the reservoir fluid, if the flow is two-phase.
+    pub fn reservoir_props(&self) -> Result<Option<FluidProps>> {
+        self.reservoir
+            .as_deref()
+            .map(|r| {
+                named_props(
+                    "fluid.reservoir",
+                    r,
+                    ("fluid.reservoir_density", self.reservoir_density),
+                    ("fluid.reservoir_viscosity", self.reservoir_viscosity),
+                )
+            })
+            .transpose()
+    }
+    /// One phase, or two (phase 1 injected, α₁ = 1 at the inlet; phase 2 the reservoir
+    /// fluid). OpenFOAM phase names are the case's names with '.' as '_', and "_injected"
+    /// appended to phase 1 when both are the same fluid (a tracer run).
+    pub fn phases(&self) -> Result<Phases> {
+        let p1 = self.props()?;
+        let Some(p2) = self.reservoir_props()? else {
+            return Ok(Phases::One(p1));
+        };
+        let word = |n: &str| n.replace('.', "_");
+        let r = self.reservoir.as_deref().unwrap_or_default();
+        let mut n1 = word(&self.phase);
+        let n2 = word(r);
+        if n1 == n2 {
+            n1.push_str("_injected");
+        }
+        let mut t = TwoPhaseProps::new(&n1, p1, &n2, p2);
+        t.c_alpha = self.c_alpha;
+        t.inlet_alpha = 1.0;
+        Ok(Phases::Two(t))
     }
 }
 
@@ -197,6 +268,26 @@ pub fn validate_fluid(f: &Fluid, dem_dt: Option<f64>) -> Result<()> {
     let props = f.props()?;
     positive("fluid.density", props.rho)?;
     positive("fluid.viscosity", props.nu)?;
+    if let Some(r) = f.reservoir_props()? {
+        positive("fluid.reservoir_density", r.rho)?;
+        positive("fluid.reservoir_viscosity", r.nu)?;
+    } else if f.reservoir_density.is_some() || f.reservoir_viscosity.is_some() {
+        return Err(GritError::invalid(
+            "fluid.reservoir_density",
+            "given",
+            "needs fluid.reservoir (the fluid in the pores at the start)",
+        ));
+    }
+    if !(f.c_alpha.is_finite() && f.c_alpha >= 0.0) {
+        return Err(GritError::invalid("fluid.c_alpha", f.c_alpha, "must be >= 0"));
+    }
+    if !(f.breakthrough_cut > 0.0 && f.breakthrough_cut <= 1.0) {
+        return Err(GritError::invalid(
+            "fluid.breakthrough_cut",
+            f.breakthrough_cut,
+            "must be in (0, 1]",
+        ));
+    }
     if !(f.inlet_velocity.is_finite() && f.inlet_velocity >= 0.0) {
         return Err(GritError::invalid(
             "fluid.inlet_velocity",

@@ -342,6 +342,10 @@ pub struct Backends {
     /// "native" (built in) or "liggghts" (cargo feature `liggghts`).
     #[serde(default = "default_native")]
     pub dem: String,
+    /// Fluid of the produce stage: "native" (built in) or "openfoam" (Debian's OpenFOAM v1912
+    /// through openfoam-ext/, cargo feature `openfoam`).
+    #[serde(default = "default_native")]
+    pub fluid: String,
 }
 fn default_native() -> String {
     "native".into()
@@ -350,6 +354,7 @@ impl Default for Backends {
     fn default() -> Self {
         Backends {
             dem: default_native(),
+            fluid: default_native(),
         }
     }
 }

@@ -306,6 +306,13 @@ pub fn validate(case: &Case) -> Result<()> {
             "must be \"native\" or \"liggghts\"",
         ));
     }
+    if case.backend.fluid != "native" && case.backend.fluid != "openfoam" {
+        return Err(GritError::invalid(
+            "backend.fluid",
+            &case.backend.fluid,
+            "must be \"native\" or \"openfoam\"",
+        ));
+    }
     validate_produce_needs(case)?;
     let o = &case.output;
     positive("output.ring_width_r", o.ring_width_r)?;

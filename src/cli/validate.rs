@@ -11,6 +11,9 @@ pub enum Suite {
     /// Debian's LIGGGHTS + liggghts-ext vs the native kernel: (a) two-body force histories,
     /// (b) a small sample through all stages (needs the `liggghts` feature).
     Liggghts,
+    /// Two-phase VOF: phase conservation and boundedness of the native VOF; with the
+    /// `openfoam` feature also the plugin against Debian's interFoam and the native solvers.
+    Vof,
 }
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
@@ -32,6 +35,10 @@ pub struct ValidateArgs {
     /// liggghts: folder for the runs and LIGGGHTS logs (default runs/validate-liggghts).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// vof: the CI sizes (24 x 24 dam break, 100 steps; 500-cell flood) instead of the full
+    /// ones (the tutorial's 46 x 46 to t = 0.2 s; 2560-cell flood).
+    #[arg(long)]
+    pub reduced: bool,
 }
 
 pub fn main(a: ValidateArgs) -> Result<()> {
@@ -47,11 +54,37 @@ pub fn main(a: ValidateArgs) -> Result<()> {
             report.passed()
         }
         Suite::Liggghts => return liggghts(&a),
+        Suite::Vof => vof(a.reduced)?,
     };
     if !passed {
         bail!("validation failed");
     }
     Ok(())
+}
+
+fn vof(reduced: bool) -> Result<bool> {
+    use grit::fluid::vof_validate::VofValidationSize;
+    let size = if reduced {
+        VofValidationSize::REDUCED
+    } else {
+        VofValidationSize::FULL
+    };
+    let t0 = std::time::Instant::now();
+    #[cfg(feature = "openfoam")]
+    let report = grit::openfoam::validate::run_all(size)?;
+    #[cfg(not(feature = "openfoam"))]
+    let report = {
+        eprintln!(
+            "note: this build has no OpenFOAM support, so only the native checks run. For the \
+             plugin against Debian's interFoam and the native solvers: apt-get install \
+             openfoam=1912.200626-1+b1 libopenfoam=1912.200626-1+b1 bzip2, \
+             sudo scripts/fetch-openfoam-headers.sh, cargo build --release --features openfoam"
+        );
+        grit::fluid::vof_validate::run_native(size)?
+    };
+    println!("{report}");
+    println!("({:.1} s)", t0.elapsed().as_secs_f64());
+    Ok(report.passed())
 }
 
 #[cfg(feature = "liggghts")]

@@ -24,6 +24,7 @@
 use super::di_felice;
 use super::locate::CellLocator;
 use crate::dem::Vec3;
+use crate::fluid::vof_setup::VofBackend;
 use crate::fluid::{CouplingFields, FluidBackend};
 use crate::mesh::vec3::*;
 use crate::mesh::PolyMesh;
@@ -98,6 +99,9 @@ pub struct FluidState<'a> {
     pub div_tau: &'a [Vec3],
     pub rho: f64,
     pub mu: f64,
+    /// Two phases: the mixture density and dynamic viscosity per cell (Eqs. 3.41-3.42),
+    /// which the drag of a particle takes from its cell instead of `rho` and `mu`.
+    pub mixture: Option<(&'a [f64], &'a [f64])>,
 }
 
 impl<'a> FluidState<'a> {
@@ -108,6 +112,28 @@ impl<'a> FluidState<'a> {
             div_tau: f.div_tau(),
             rho: f.rho(),
             mu: f.mu(),
+            mixture: None,
+        }
+    }
+    /// A one- or two-phase fluid; two phases carry their per-cell mixture properties.
+    pub fn of_vof(f: &'a dyn VofBackend) -> Self {
+        FluidState {
+            u: f.u(),
+            grad_p: f.grad_p(),
+            div_tau: f.div_tau(),
+            rho: f.rho(),
+            mu: f.mu(),
+            mixture: f
+                .phases()
+                .is_two_phase()
+                .then(|| (f.rho_cells(), f.mu_cells())),
+        }
+    }
+    /// Density and dynamic viscosity in cell `c`.
+    fn rho_mu(&self, c: usize) -> (f64, f64) {
+        match self.mixture {
+            Some((rho, mu)) => (rho[c], mu[c]),
+            None => (self.rho, self.mu),
         }
     }
 }
@@ -300,7 +326,8 @@ impl Coupler {
             }
             if self.params.drag {
                 let ur = sub(fluid.u[c0], p.v[i]);
-                let b = di_felice::beta(fluid.rho, fluid.mu, 2.0 * p.r[i], f.eps[c0], norm(ur));
+                let (rho, mu) = fluid.rho_mu(c0);
+                let b = di_felice::beta(rho, mu, 2.0 * p.r[i], f.eps[c0], norm(ur));
                 drag[i] = scale(ur, b);
                 for &(c, w) in &weights[i] {
                     match self.params.drag_treatment {

@@ -702,12 +702,15 @@ impl NativeFluid {
             let f = nif + b;
             let c = m.owner[f];
             let s = m.face_areas[f];
-            let flux = match &self.bcs[self.bpatch[b]] {
+            // snGrad(U) on the face: zero gradient on outlets, (U_b - U_c) Δ elsewhere (on a
+            // slip wall this is the one-sided difference, not OpenFOAM's symmetry snGrad).
+            let sn = match &self.bcs[self.bpatch[b]] {
                 FluidBc::Outlet(_) => ZERO,
-                _ => scale(sub(self.u_b[b], self.u[c]), m.delta_coeffs[f] * m.mag_sf[f]),
+                _ => scale(sub(self.u_b[b], self.u[c]), m.delta_coeffs[f]),
             };
-            let gc = g[c];
-            let tr = [dot(s, gc[0]), dot(s, gc[1]), dot(s, gc[2])];
+            let flux = scale(sn, m.mag_sf[f]);
+            let gb = corrected_boundary_grad(g[c], scale(s, 1.0 / m.mag_sf[f]), sn);
+            let tr = [dot(s, gb[0]), dot(s, gb[1]), dot(s, gb[2])];
             d[c] = add(d[c], scale(add(flux, tr), mu));
         }
         for c in 0..m.n_cells() {
@@ -759,6 +762,24 @@ impl NativeFluid {
         }
         e
     }
+}
+
+/// The boundary value of a Gauss gradient G (G[i][j] = ∂U_j/∂x_i) of the owner cell `gc`
+/// as OpenFOAM's gaussGrad::correctBoundaryConditions sets it on a face of unit normal `n`
+/// whose snGrad(U) is `sn`: G_b = G_c + n ⊗ (sn - n·G_c).
+pub(crate) fn corrected_boundary_grad(gc: [Vec3; 3], n: Vec3, sn: Vec3) -> [Vec3; 3] {
+    // n·G: component j = Σ_i n_i G_ij.
+    let ng = [
+        n[0] * gc[0][0] + n[1] * gc[1][0] + n[2] * gc[2][0],
+        n[0] * gc[0][1] + n[1] * gc[1][1] + n[2] * gc[2][1],
+        n[0] * gc[0][2] + n[1] * gc[1][2] + n[2] * gc[2][2],
+    ];
+    let d = sub(sn, ng);
+    let mut gb = gc;
+    for i in 0..3 {
+        axpy(&mut gb[i], n[i], d);
+    }
+    gb
 }
 
 impl FluidBackend for NativeFluid {

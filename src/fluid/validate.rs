@@ -626,6 +626,7 @@ pub fn settling(fluid: FluidProps, d: f64, rho_p: f64) -> Result<SettlingResult>
         div_tau: &dt_,
         rho: fluid.rho,
         mu,
+        mixture: None,
     };
     let x = [ZERO];
     let r = [0.5 * d];

@@ -25,7 +25,7 @@
 //! A one-phase [`NativeVof`] is the native one-phase PISO ([`NativeFluid`]): no alpha.
 use super::backend::{CouplingFields, FluidBackend, StepReport};
 use super::matrix::{bicgstab, pcg, LduAddr, LduMatrix, SolveStats};
-use super::piso::{Convection, FluidBc, NativeFluid, PisoControls};
+use super::piso::{corrected_boundary_grad, Convection, FluidBc, NativeFluid, PisoControls};
 use super::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
 use crate::dem::Vec3;
 use crate::error::{GritError, Result};
@@ -445,25 +445,13 @@ impl VofSolver {
                 let f = nif + b;
                 let c = m.owner[f];
                 let n = scale(m.face_areas[f], 1.0 / m.mag_sf[f]);
-                let gc = g[c];
                 let sn = match self.bk[b] {
                     BKind::Inlet | BKind::Wall => {
                         scale(sub(self.u_b[b], self.u[c]), m.delta_coeffs[f])
                     }
                     _ => ZERO,
                 };
-                // n·G: component j = Σ_i n_i G_ij.
-                let ng = [
-                    n[0] * gc[0][0] + n[1] * gc[1][0] + n[2] * gc[2][0],
-                    n[0] * gc[0][1] + n[1] * gc[1][1] + n[2] * gc[2][1],
-                    n[0] * gc[0][2] + n[1] * gc[1][2] + n[2] * gc[2][2],
-                ];
-                let d = sub(sn, ng);
-                let mut gb = gc;
-                for i in 0..3 {
-                    axpy(&mut gb[i], n[i], d);
-                }
-                gb
+                corrected_boundary_grad(g[c], n, sn)
             })
             .collect()
     }
@@ -1133,9 +1121,12 @@ impl FluidBackend for VofSolver {
             dt: self.ctl.dt,
             ..Default::default()
         };
+        // ddt(ε) off (PisoControls::ddt_void_fraction): ε is frozen over the step, as on the
+        // first step (no ddt(ε) kick from the initial void fraction).
+        let frozen = self.first || !self.ctl.ddt_void_fraction;
         self.eps_old.copy_from_slice(&self.eps);
         self.eps.copy_from_slice(&c.eps);
-        if self.first {
+        if frozen {
             self.eps_old.copy_from_slice(&c.eps);
         }
         self.ksl.copy_from_slice(&c.ksl);
@@ -1145,7 +1136,7 @@ impl FluidBackend for VofSolver {
         self.u_b_old.copy_from_slice(&self.u_b);
         self.phi_old.copy_from_slice(&self.phi);
         self.set_boundary_flux();
-        if self.first {
+        if frozen {
             self.eps_rho_old = (0..nc).map(|i| self.eps[i] * self.rho[i]).collect();
         } else {
             self.eps_rho_old.copy_from_slice(&self.eps_rho);

@@ -228,30 +228,55 @@ impl OutletCuts {
         None
     }
 
-    /// CSV: time, produced, produced phase 1, cut, cumulative cut, outlet-cell alpha.
-    pub fn to_csv(&self, phase1: &str) -> String {
-        let mut s = format!(
-            "time_s,produced_m3,produced_{phase1}_m3,{phase1}_cut,{phase1}_cut_cumulative,alpha_{phase1}_outlet_cells\n"
-        );
+    /// CSV header: time, produced, produced phase 1, its cut, cumulative cut, outlet-cell
+    /// alpha, then water cut (Eq. 7.1) and oil cut (Eq. 7.3), per step and cumulative.
+    /// `names`: the fluids of phase 1 and phase 2.
+    pub fn csv_header(names: [&str; 2]) -> String {
+        let p1 = names[0];
+        format!(
+            "time_s,produced_m3,produced_{p1}_m3,{p1}_cut,{p1}_cut_cumulative,alpha_{p1}_outlet_cells,water_cut,oil_cut,water_cut_cumulative,oil_cut_cumulative\n"
+        )
+    }
+    /// One CSV row of [`Self::csv_header`].
+    pub fn csv_row(names: [&str; 2], x: &CutSample) -> String {
+        let (wc, oc) = water_and_oil_cut(names, x.cut1);
+        let (cw, co) = water_and_oil_cut(names, x.cut1_cumulative);
+        format!(
+            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{wc:.9e},{oc:.9e},{cw:.9e},{co:.9e}\n",
+            x.time, x.produced, x.produced1, x.cut1, x.cut1_cumulative, x.alpha1_outlet_cells
+        )
+    }
+    /// The whole history as CSV.
+    pub fn to_csv(&self, names: [&str; 2]) -> String {
+        let mut s = Self::csv_header(names);
         for x in &self.samples {
-            s.push_str(&format!(
-                "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}\n",
-                x.time, x.produced, x.produced1, x.cut1, x.cut1_cumulative, x.alpha1_outlet_cells
-            ));
+            s.push_str(&Self::csv_row(names, x));
         }
         s
     }
 }
 
-/// Water cut (Eq. 7.1) and oil cut (Eq. 7.3) of a sample. `names` are the fluids of phase 1
-/// and phase 2 ("water", "oil", "co2"); a one-phase run passes its fluid twice (its sample
-/// has cut1 = 1). Returns (WC, OC).
-pub fn water_and_oil_cut(names: [&str; 2], s: &CutSample) -> (f64, f64) {
-    let c = [s.cut1, 1.0 - s.cut1];
+/// What a named fluid is for the cuts: "water" (water, and its tracer "water_injected"),
+/// "oil" (a name ending in "oil": oil, heavy_oil, light_oil) or "gas" (any other, e.g. co2).
+pub fn fluid_kind(name: &str) -> &'static str {
+    if name.starts_with("water") {
+        "water"
+    } else if name.ends_with("oil") {
+        "oil"
+    } else {
+        "gas"
+    }
+}
+
+/// Water cut (Eq. 7.1) and oil cut (Eq. 7.3) of a phase-1 fraction `cut1` of produced
+/// fluid. `names` are the fluids of phase 1 and phase 2 (see [`fluid_kind`]); a one-phase run
+/// passes its fluid twice with cut1 = 1. Returns (WC, OC).
+pub fn water_and_oil_cut(names: [&str; 2], cut1: f64) -> (f64, f64) {
+    let c = [cut1, 1.0 - cut1];
     let mut wc = 0.0;
     let mut oc = 0.0;
     for (k, n) in names.iter().enumerate() {
-        match *n {
+        match fluid_kind(n) {
             "water" => wc += c[k],
             "oil" => oc += c[k],
             _ => {}

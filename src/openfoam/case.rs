@@ -128,13 +128,14 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
     let mut s = header("dictionary", "constant", "gritProperties");
     let _ = writeln!(
         s,
-        "twoPhase        {};\ncorrectPhi      {};\npRef            {p_ref:e};\nddtCorr         {};\nhRefPoint       {};",
+        "twoPhase        {};\ncorrectPhi      {};\npRef            {p_ref:e};\nddtCorr         {};\nddtVoidFraction {};\nhRefPoint       {};",
         if two { "yes" } else { "no" },
         match &setup.phases {
             Phases::Two(t) if t.correct_phi => "yes",
             _ => "no",
         },
         if ctl.ddt_corr { "yes" } else { "no" },
+        if ctl.ddt_void_fraction { "yes" } else { "no" },
         vec3(x0)
     );
     write(dir, "constant/gritProperties", &s)?;

@@ -107,8 +107,8 @@ fn hex_cells(mesh: &crate::mesh::PolyMesh) -> Vec<Option<[usize; 8]>> {
         .collect()
 }
 
-/// Fluid cells in a legacy VTK file: void fraction, U, p (and the cell-averaged particle
-/// velocity). Non-hexahedral cells are skipped (the O-grid has none).
+/// Fluid cells in a legacy VTK file: void fraction, U, p, the cell-averaged particle velocity
+/// and, for two phases, alpha. Non-hexahedral cells are skipped (the O-grid has none).
 pub fn write_fluid_cells(
     path: &Path,
     title: &str,
@@ -117,6 +117,7 @@ pub fn write_fluid_cells(
     u: &[Vec3],
     p: &[f64],
     u_p: &[Vec3],
+    alpha: Option<(&str, &[f64])>,
 ) -> Result<()> {
     let hexes = hex_cells(mesh);
     let keep: Vec<usize> = (0..mesh.n_cells())
@@ -137,14 +138,19 @@ pub fn write_fluid_cells(
     };
     let pick = |v: &[f64]| keep.iter().map(|&c| v[c]).collect::<Vec<f64>>();
     let pick3 = |v: &[Vec3]| keep.iter().flat_map(|&c| v[c]).collect::<Vec<f64>>();
+    let mut cell = vec![
+        Attribute::scalars("voidfraction", 1).with_data(pick(eps)),
+        Attribute::vectors("U").with_data(pick3(u)),
+        Attribute::scalars("p", 1).with_data(pick(p)),
+        Attribute::vectors("Us").with_data(pick3(u_p)),
+    ];
+    // Two phases: the volume fraction of phase 1 as OpenFOAM names it (alpha.<phase1>).
+    if let Some((name, a)) = alpha {
+        cell.push(Attribute::scalars(format!("alpha.{name}"), 1).with_data(pick(a)));
+    }
     let attrs = Attributes {
         point: vec![],
-        cell: vec![
-            Attribute::scalars("voidfraction", 1).with_data(pick(eps)),
-            Attribute::vectors("U").with_data(pick3(u)),
-            Attribute::scalars("p", 1).with_data(pick(p)),
-            Attribute::vectors("Us").with_data(pick3(u_p)),
-        ],
+        cell,
     };
     let vtk = Vtk {
         version: Version::new((4, 2)),

@@ -45,6 +45,7 @@ pub(crate) enum Control {
 
 /// Run a case with the DEM backend it names (`backend.dem`).
 pub fn run(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary> {
+    produce::check_fluid_backend(case)?;
     match case.backend.dem.as_str() {
         "native" => run_native(case, origin, opts),
         #[cfg(feature = "liggghts")]

@@ -30,7 +30,12 @@ use crate::coupling::{
 };
 use crate::dem::{DemBackend, NativeDem, Vec3};
 use crate::error::{GritError, Result};
-use crate::fluid::{sample_bcs, Convection, FluidBackend, NativeFluid, PisoControls, StepReport};
+use crate::fluid::vof::NativeVof;
+use crate::fluid::vof_cuts::{
+    mobility_ratio, mobility_ratio_dynamic, water_and_oil_cut, CutSample, OutletCuts,
+};
+use crate::fluid::vof_setup::{FluidSetup, Phases, VofBackend};
+use crate::fluid::{sample_bcs, Convection, PisoControls, StepReport};
 use crate::mesh::{CellSizeCheck, CellSizeVerdict, OGridParams, PolyMesh};
 use crate::post::plot::{line_plot, Series};
 use crate::post::{ring_stats, RingRow};
@@ -114,9 +119,50 @@ pub struct StageTimers {
     pub output: Duration,
 }
 
+/// What summary.json gets for a two-phase produce stage (thesis Ch. 7).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct TwoPhaseSummary {
+    /// Injected fluid (phase 1, `fluid.phase`) and the fluid in the pores at the start
+    /// (phase 2, `fluid.reservoir`).
+    pub injected: String,
+    pub reservoir: String,
+    pub rho_reservoir: f64,
+    pub nu_reservoir: f64,
+    /// Mobility ratio as the thesis computes it (Sec. 7.3): ν_reservoir / ν_injected.
+    pub mobility_ratio: f64,
+    /// μ_reservoir / μ_injected (end-point mobility ratio with equal relative permeabilities).
+    pub mobility_ratio_dynamic: f64,
+    /// First time since the start of the stage at which the injected fluid makes up
+    /// `breakthrough_cut` of the fluid produced in a coupling step; None: no breakthrough.
+    pub breakthrough_time: Option<f64>,
+    pub breakthrough_cut: f64,
+    /// Eqs. 7.1 and 7.3 over the last coupling step and over all produced fluid.
+    pub final_water_cut: f64,
+    pub final_oil_cut: f64,
+    pub cumulative_water_cut: f64,
+    pub cumulative_oil_cut: f64,
+    /// Injected-fluid fraction of the last step's produced fluid and of all of it.
+    pub final_injected_cut: f64,
+    pub cumulative_injected_cut: f64,
+    /// Volume-weighted α of the cells next to the outlet at the end (the thesis's "fraction
+    /// in the outlet cell").
+    pub final_alpha_outlet_cells: f64,
+    /// Fluid volume produced through the outlet [m³]: total and injected fluid.
+    pub produced_volume: f64,
+    pub produced_injected_volume: f64,
+    /// Phase volumes Σ ε α V and Σ ε (1 - α) V in the mesh at the start and the end [m³].
+    pub phase_volumes_start: [f64; 2],
+    pub phase_volumes_end: [f64; 2],
+    /// Extremes of α over cells and coupling steps (bounded: 0 ≤ α ≤ 1).
+    pub alpha_min: f64,
+    pub alpha_max: f64,
+}
+
 /// What summary.json gets for a produce stage.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct ProductionSummary {
+    /// `backend.fluid`: "native" or "openfoam".
+    pub fluid_backend: String,
     pub fluid: String,
     pub rho_f: f64,
     pub nu_f: f64,
@@ -156,6 +202,8 @@ pub struct ProductionSummary {
     pub share_exchange: f64,
     pub share_fluid: f64,
     pub share_other: f64,
+    /// Two-phase runs (`fluid.reservoir`): cuts, breakthrough, mobility ratio.
+    pub two_phase: Option<TwoPhaseSummary>,
 }
 
 /// Mass-median diameter D50 of the size classes: the cumulative mass fraction at the class
@@ -225,10 +273,51 @@ pub fn sample_mesh(
     Ok((og.build()?, og))
 }
 
+/// The fluid of `backend.fluid` for this setup: the native PISO / VOF or the OpenFOAM plugin.
+fn fluid_backend(backend: &str, setup: &FluidSetup) -> Result<Box<dyn VofBackend>> {
+    match backend {
+        "native" => Ok(Box::new(NativeVof::new(setup)?)),
+        #[cfg(feature = "openfoam")]
+        "openfoam" => Ok(Box::new(crate::openfoam::OpenFoamFluid::new(setup, None)?)),
+        other => Err(GritError::Backend {
+            backend: other.to_string(),
+            message: NO_OPENFOAM.into(),
+        }),
+    }
+}
+
+/// Why `backend.fluid = "openfoam"` does not run in a build without the feature.
+pub const NO_OPENFOAM: &str = "this build has the native fluid only (backend.fluid = \"native\"); the OpenFOAM fluid needs `cargo build --release --features openfoam`, Debian's packages (apt-get install openfoam=1912.200626-1+b1 libopenfoam=1912.200626-1+b1 bzip2) and their headers (sudo scripts/fetch-openfoam-headers.sh); see docs/openfoam-backend.md";
+
+/// Whether this build can run the fluid backend a case names (checked before any stage).
+pub fn check_fluid_backend(case: &Case) -> Result<()> {
+    let wants = case.backend.fluid.as_str();
+    if wants == "openfoam" && !cfg!(feature = "openfoam") {
+        return Err(GritError::Backend {
+            backend: wants.to_string(),
+            message: NO_OPENFOAM.into(),
+        });
+    }
+    Ok(())
+}
+
+/// Two-phase bookkeeping of the produce stage: the cuts at the outlet after every fluid step.
+struct TwoPhase {
+    cuts: OutletCuts,
+    /// The case's fluid names, phase 1 (injected) and phase 2 (reservoir).
+    names: [String; 2],
+    alpha_range: (f64, f64),
+    volumes_start: [f64; 2],
+}
+
 /// The coupled-stage state, independent of the driver (the bench runs it on a copy of a
 /// prepared sample).
 pub struct Production {
-    pub fluid: NativeFluid,
+    /// The fluid (`backend.fluid`; one phase, or two with `fluid.reservoir`).
+    pub fluid: Box<dyn VofBackend>,
+    two_phase: Option<TwoPhase>,
+    /// The last coupling step's cut sample (two phases).
+    pub last_cut: Option<CutSample>,
     coupler: Coupler,
     params: CouplingParams,
     pub interval: u64,
@@ -280,7 +369,6 @@ impl Production {
                 "the produce stage needs a cylinder",
             ));
         };
-        let props = fc.props()?;
         let top = dem.walls.top.as_mut().ok_or_else(|| {
             GritError::invalid(
                 "container",
@@ -367,6 +455,7 @@ impl Production {
             ..Default::default()
         };
         let bcs = sample_bcs(&mesh, fc.inlet_velocity, fc.outlet_pressure)?;
+        let phases = fc.phases()?;
         let params = CouplingParams {
             void_fraction: if fc.void_fraction == "divided" {
                 VoidFractionModel::Divided
@@ -385,12 +474,29 @@ impl Production {
         };
         let coupler = Coupler::new(&mesh, params);
         let nc = mesh.n_cells();
-        let fluid = NativeFluid::new(mesh, props, bcs, ctl)?;
+        let two = phases.is_two_phase();
+        let mut setup = FluidSetup::new(mesh, phases, bcs, ctl);
+        if two {
+            // The pores are full of the reservoir fluid (α₁ = 0); phase 1 enters at the inlet.
+            setup.alpha0 = Some(vec![0.0; nc]);
+        }
+        let fluid = fluid_backend(&case.backend.fluid, &setup)?;
+        let two_phase = two.then(|| TwoPhase {
+            cuts: OutletCuts::new("outlet"),
+            names: [
+                fc.phase.clone(),
+                fc.reservoir.clone().unwrap_or_default(),
+            ],
+            alpha_range: (0.0, 0.0),
+            volumes_start: [0.0; 2],
+        });
         let p = &dem.particles;
         let initial_mass = p.m.iter().sum();
         Ok((
             Production {
                 fluid,
+                two_phase,
+                last_cut: None,
                 coupler,
                 params,
                 interval: fc.coupling_interval,
@@ -514,8 +620,12 @@ impl Production {
         pres: &mut [Vec3],
     ) -> usize {
         let p = &dem.particles;
-        let u_jet = self.fluid.patch_flux("outlet") / (PI * self.hole_radius * self.hole_radius);
-        let (rho, mu) = (self.fluid.rho(), self.fluid.mu());
+        let u_jet = self.fluid.patch_outflow("outlet").0 / (PI * self.hole_radius * self.hole_radius);
+        // The jet is the fluid that leaves: two phases, the mixture of the outlet cells.
+        let (rho, mu) = match (self.fluid.phases(), &self.last_cut) {
+            (Phases::Two(t), Some(c)) => (t.rho(c.alpha1_outlet_cells), t.mu(c.alpha1_outlet_cells)),
+            _ => (self.fluid.rho(), self.fluid.mu()),
+        };
         let d_max = p.r.iter().cloned().fold(0.0, f64::max) * 2.0;
         let col = PI * self.hole_radius * self.hole_radius * self.delete_h * d_max.max(1e-30);
         let mut solid = 0.0;
@@ -580,7 +690,7 @@ impl Production {
                     v: &p.v,
                     r: &p.r,
                 },
-                FluidState::of(&self.fluid),
+                FluidState::of_vof(self.fluid.as_ref()),
             )
         };
         // Momentum balance of the drag at the U of the exchange.
@@ -624,8 +734,34 @@ impl Production {
         dem.set_external_forces(&forces)?;
         let t1 = Instant::now();
         self.timers.exchange += t1 - t0;
+        if self.coupling_steps == 0 {
+            if let Some(tp) = &mut self.two_phase {
+                // Σ ε α V and Σ ε (1 - α) V with the first exchange's void fraction.
+                let m = self.fluid.mesh();
+                let a = self.fluid.alpha().unwrap_or(&[]);
+                for c in 0..m.n_cells() {
+                    let v = ex.fields.eps[c] * m.cell_volumes[c];
+                    let a = a.get(c).copied().unwrap_or(1.0);
+                    tp.volumes_start[0] += v * a;
+                    tp.volumes_start[1] += v * (1.0 - a);
+                }
+            }
+        }
         let rep: StepReport = self.fluid.step(&ex.fields)?;
         self.timers.fluid += t1.elapsed();
+        if let Some(tp) = &mut self.two_phase {
+            self.last_cut = Some(tp.cuts.sample(self.fluid.as_ref())?);
+            if let Some(a) = self.fluid.alpha() {
+                let (lo, hi) = a
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |r, &x| (r.0.min(x), r.1.max(x)));
+                tp.alpha_range = if self.coupling_steps == 0 {
+                    (lo, hi)
+                } else {
+                    (tp.alpha_range.0.min(lo), tp.alpha_range.1.max(hi))
+                };
+            }
+        }
         self.coupling_steps += 1;
         self.last_eps.clone_from(&ex.fields.eps);
         self.last_us.clone_from(&ex.fields.u_p_avg);
@@ -636,7 +772,7 @@ impl Production {
                 .sum::<f64>()
                 / np
         };
-        let q = self.fluid.patch_flux("outlet");
+        let q = self.fluid.patch_outflow("outlet").0;
         let u_max = self
             .fluid
             .u()
@@ -662,7 +798,7 @@ impl Production {
             outlet_velocity: q / self.outlet_area_mesh,
             jet_velocity: q / (PI * self.hole_radius * self.hole_radius),
             u_max,
-            inlet_flux: -self.fluid.patch_flux("inlet"),
+            inlet_flux: -self.fluid.patch_outflow("inlet").0,
             outlet_flux: q,
             mean_particle_velocity: mean(&dem.particles.v),
             mean_drag: mean(&drag),
@@ -707,7 +843,59 @@ impl Production {
             self.fluid.u(),
             self.fluid.p(),
             &self.last_us,
+            self.two_phase
+                .as_ref()
+                .zip(self.fluid.alpha())
+                .map(|(tp, a)| (tp.names[0].as_str(), a)),
         )
+    }
+
+    /// cuts.csv header and row of a cut sample (two phases): the phase-1 columns of
+    /// [`OutletCuts`], then water cut (Eq. 7.1) and oil cut (Eq. 7.3), per step and cumulative.
+    fn cuts_header(&self) -> Option<String> {
+        let tp = self.two_phase.as_ref()?;
+        Some(OutletCuts::csv_header([&tp.names[0], &tp.names[1]]))
+    }
+    fn cuts_row(&self, s: &CutSample) -> Option<String> {
+        let tp = self.two_phase.as_ref()?;
+        Some(OutletCuts::csv_row([&tp.names[0], &tp.names[1]], s))
+    }
+
+    /// The two-phase part of summary.json.
+    pub fn two_phase_summary(&self, fc: &FluidCase) -> Result<Option<TwoPhaseSummary>> {
+        let Some(tp) = &self.two_phase else {
+            return Ok(None);
+        };
+        let inj = fc.props()?;
+        let res = fc.reservoir_props()?.unwrap_or(inj);
+        let names = [tp.names[0].as_str(), tp.names[1].as_str()];
+        let last = self.last_cut.unwrap_or_default();
+        let (wc, oc) = water_and_oil_cut(names, last.cut1);
+        let (cw, co) = water_and_oil_cut(names, last.cut1_cumulative);
+        let (total, total1) = tp.cuts.cumulative();
+        Ok(Some(TwoPhaseSummary {
+            injected: tp.names[0].clone(),
+            reservoir: tp.names[1].clone(),
+            rho_reservoir: res.rho,
+            nu_reservoir: res.nu,
+            mobility_ratio: mobility_ratio(inj, res),
+            mobility_ratio_dynamic: mobility_ratio_dynamic(inj, res),
+            breakthrough_time: tp.cuts.breakthrough(fc.breakthrough_cut),
+            breakthrough_cut: fc.breakthrough_cut,
+            final_water_cut: wc,
+            final_oil_cut: oc,
+            cumulative_water_cut: cw,
+            cumulative_oil_cut: co,
+            final_injected_cut: last.cut1,
+            cumulative_injected_cut: last.cut1_cumulative,
+            final_alpha_outlet_cells: last.alpha1_outlet_cells,
+            produced_volume: total,
+            produced_injected_volume: total1,
+            phase_volumes_start: tp.volumes_start,
+            phase_volumes_end: self.fluid.phase_volumes(),
+            alpha_min: tp.alpha_range.0,
+            alpha_max: tp.alpha_range.1,
+        }))
     }
 }
 
@@ -829,6 +1017,15 @@ impl<'a> Driver<'a, NativeStage> {
             }
             writeln!(sand, "{h}").map_err(wr(&sand_path))?;
         }
+        let cuts_path = dir.join("cuts.csv");
+        let mut cuts = match prod.cuts_header() {
+            Some(h) => {
+                let mut w = csv(&cuts_path)?;
+                write!(w, "{h}").map_err(wr(&cuts_path))?;
+                Some(w)
+            }
+            None => None,
+        };
         let mut series = csv(&series_path)?;
         writeln!(series, "time,dem_step,outlet_velocity,jet_velocity,u_max,inlet_flux,outlet_flux,mean_particle_velocity,mean_drag,mean_pressure,mean_viscous,courant_mean,courant_max,n_outside,n_above,drag_balance,continuity,p_iterations").map_err(wr(&series_path))?;
         let t_start = self.dem.dem.time;
@@ -885,6 +1082,11 @@ impl<'a> Driver<'a, NativeStage> {
                         s.continuity, s.p_iterations
                     )
                     .map_err(wr(&series_path))?;
+                    if let (Some(w), Some(row)) =
+                        (cuts.as_mut(), prod.last_cut.and_then(|c| prod.cuts_row(&c)))
+                    {
+                        write!(w, "{row}").map_err(wr(&cuts_path))?;
+                    }
                 }
                 if coupled && (k == 1 || (vtk_every > 0 && k % vtk_every == 0)) {
                     let path = dir
@@ -909,6 +1111,9 @@ impl<'a> Driver<'a, NativeStage> {
             prod.timers.output += t0.elapsed();
             Ok(Control::Continue)
         })?;
+        if let Some(w) = cuts.as_mut() {
+            w.flush().map_err(wr(&cuts_path))?;
+        }
         if let Some(e) = failure {
             return Err(e);
         }
@@ -943,7 +1148,19 @@ impl<'a> Driver<'a, NativeStage> {
         let fl_s = prod.timers.fluid.as_secs_f64();
         let other = (wall - dt_dem - ex_s - fl_s).max(0.0);
         let remaining_mass: f64 = self.dem.dem.particles.m.iter().sum();
+        let two_phase = prod.two_phase_summary(fc)?;
+        if let Some(t) = &two_phase {
+            notes.push(format!(
+                "two-phase {} -> {}: M = {:.4} (nu ratio; mu ratio {:.4}); breakthrough {}; final water cut {:.4}, oil cut {:.4} (cumulative {:.4}, {:.4}); alpha in [{:.3e}, {:.6}]",
+                t.injected, t.reservoir, t.mobility_ratio, t.mobility_ratio_dynamic,
+                t.breakthrough_time.map_or("none".to_string(), |b| format!("at {b:.5} s")),
+                t.final_water_cut, t.final_oil_cut, t.cumulative_water_cut, t.cumulative_oil_cut,
+                t.alpha_min, t.alpha_max
+            ));
+            eprintln!("  produce: {}", notes[notes.len() - 1]);
+        }
         let ps = ProductionSummary {
+            fluid_backend: case.backend.fluid.clone(),
             fluid: fc.phase.clone(),
             rho_f: props.rho,
             nu_f: props.nu,
@@ -979,6 +1196,7 @@ impl<'a> Driver<'a, NativeStage> {
             share_exchange: ex_s / wall,
             share_fluid: fl_s / wall,
             share_other: other / wall,
+            two_phase,
         };
         notes.push(format!(
             "produced {} particles, {:.4e} kg ({:.4} mg; {} deleted, {} ever produced) of {:.4e} kg; per class {:?}",
