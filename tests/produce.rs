@@ -353,3 +353,158 @@ fn dimensionless_curves_follow_eqs_5_7_to_5_9() {
     assert_eq!(inc[0], (0.25, 0.25));
     assert!(dimensionless(&[(0.0, 0.0), (1.0, 0.0)], 0.0, 10).is_none());
 }
+
+/// Rows of a CSV written by the produce stage (header skipped).
+fn csv_rows(path: &std::path::Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect()
+}
+
+/// Two-phase production (thesis Ch. 7, W-HO fluids) on the native VOF: cuts.csv gets a row
+/// per coupling step, α stays in [0, 1] and the injected water is conserved: the water in the
+/// mesh at the end is what came in through the inlet (α = 1 there) minus what left through
+/// the outlet (a conservation law; the grains do not cross a face in these 3 µs, so ε is the
+/// same at every step and no water volume is displaced).
+#[test]
+fn two_phase_production_conserves_the_injected_water_and_reports_cuts() {
+    let steps = 300;
+    let n = 10;
+    let (s, out, _dir) = run(&case_text(
+        "water",
+        n,
+        steps,
+        "reservoir = \"heavy_oil\"\nreservoir_viscosity = 161.796e-6",
+    )
+    // Table 4-1 Set IV's injection velocity: 2.4e-4 of the pore volume in 3 µs.
+    .replace("inlet_velocity = 5e-5", "inlet_velocity = 2.83e-2"));
+    let p = &s["production"];
+    let t = &p["two_phase"];
+    assert_eq!(t["injected"], "water");
+    assert_eq!(t["reservoir"], "heavy_oil");
+    // M as the thesis computes it for W-HO (Sec. 7.3.2: 161.8).
+    let m = t["mobility_ratio"].as_f64().unwrap();
+    assert!((m - 161.796).abs() < 1e-9, "M {m}");
+    let (lo, hi) = (
+        t["alpha_min"].as_f64().unwrap(),
+        t["alpha_max"].as_f64().unwrap(),
+    );
+    assert!(lo >= -1e-9 && hi <= 1.0 + 1e-9 && hi > 0.0, "alpha in [{lo}, {hi}]");
+    let cuts = csv_rows(&out.join("cuts.csv"));
+    assert_eq!(cuts.len() as u64, steps / n);
+    let series = csv_rows(&out.join("coupling.csv"));
+    let dt = p["cfd_dt"].as_f64().unwrap();
+    let inflow: f64 = series.iter().map(|r| r[5] * dt).sum();
+    let out1 = t["produced_injected_volume"].as_f64().unwrap();
+    let v0 = t["phase_volumes_start"][0].as_f64().unwrap();
+    let v1 = t["phase_volumes_end"][0].as_f64().unwrap();
+    let fluid = t["phase_volumes_end"][1].as_f64().unwrap() + v1;
+    // The CSV prints the inlet flux to 10 digits.
+    assert!(
+        ((v1 - v0) - (inflow - out1)).abs() < 1e-8 * inflow,
+        "water in the mesh {:e} -> {v1:e}, in {inflow:e}, out {out1:e}",
+        v0
+    );
+    assert!(inflow > 5e-5 * fluid, "inflow {inflow:e} of fluid {fluid:e}");
+    assert!(hi > 1e-4, "the water entered the inlet cells: alpha max {hi}");
+    // Water cut = injected cut here (phase 1 is water), oil cut its complement.
+    let last = cuts.last().unwrap();
+    assert!((last[6] - last[3]).abs() < 1e-12 && (last[6] + last[7] - 1.0).abs() < 1e-9);
+    // The fluid VTK has alpha.water.
+    let vtk = std::fs::read_dir(out.join("vtk"))
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .find(|e| e.file_name().to_string_lossy().starts_with("fluid_"))
+        .unwrap();
+    let text = std::fs::read(vtk.path()).unwrap();
+    assert!(text.windows(11).any(|w| w == b"alpha.water"));
+}
+
+/// backend.fluid = "openfoam" (the plugin on Debian's OpenFOAM) against the native fluid on
+/// the same coupled production, one phase (water) and two (water into heavy oil), 30
+/// coupling steps: the coupling series and the cuts agree. The two fluids solve the same
+/// discretised equations to a linear-solver tolerance of 1e-10 (validation (b), (d): fields
+/// within ~1e-10 relative); the DEM feeds each difference back through the forces, so the
+/// tolerance is 1e-7 of each column's scale: far below any modelling difference, above
+/// round-off growth over 30 coupled steps.
+#[cfg(feature = "openfoam")]
+#[test]
+fn openfoam_fluid_backend_matches_native_in_production() {
+    for extra in ["", "reservoir = \"heavy_oil\""] {
+        let mut native = case_text("water", 10, 300, extra);
+        if !extra.is_empty() {
+            // Set IV's injection velocity, so that water enters the mesh in these 3 µs.
+            native = native.replace("inlet_velocity = 5e-5", "inlet_velocity = 2.83e-2");
+        }
+        let of = format!("{native}\n[backend]\nfluid = \"openfoam\"\n");
+        let (sn, on, _dn) = run(&native);
+        let (so, oo, _do) = run(&of);
+        assert_eq!(so["production"]["fluid_backend"], "openfoam");
+        let mut files = vec!["coupling.csv"];
+        if !extra.is_empty() {
+            files.push("cuts.csv");
+        }
+        for file in files {
+            let (a, b) = (csv_rows(&on.join(file)), csv_rows(&oo.join(file)));
+            assert_eq!(a.len(), b.len(), "{file}");
+            // coupling.csv's last three columns are diagnostics at round-off (drag
+            // balance, continuity error) and solver iteration counts: not compared.
+            let cols = if file == "coupling.csv" { 15 } else { a[0].len() };
+            let max_abs = |k: usize| a.iter().map(|r| r[k].abs()).fold(0.0, f64::max);
+            for k in 0..cols {
+                // cuts.csv: volumes on the scale of the total produced volume (column 1),
+                // fractions on their natural scale 1.
+                let scale = match (file, k) {
+                    ("cuts.csv", 1 | 2) => max_abs(1),
+                    ("cuts.csv", 3..) => 1.0,
+                    _ => max_abs(k),
+                };
+                let diff = a
+                    .iter()
+                    .zip(&b)
+                    .map(|(x, y)| (x[k] - y[k]).abs())
+                    .fold(0.0, f64::max);
+                eprintln!("{extra:?} {file} column {k}: max diff {diff:.3e} of {scale:.3e}");
+                assert!(
+                    diff <= 1e-7 * scale + 1e-300,
+                    "{extra:?} {file} column {k}: {diff:e} of {scale:e}"
+                );
+            }
+        }
+        assert_eq!(
+            sn["production"]["final_sand"],
+            so["production"]["final_sand"]
+        );
+    }
+}
+
+#[test]
+fn openfoam_fluid_without_the_feature_says_how_to_enable_it() {
+    let text = format!(
+        "{}\n[backend]\nfluid = \"openfoam\"\n",
+        case_text("water", 10, 20, "")
+    );
+    let case = Case::from_toml(&text, "t").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let opts = grit::run::RunOptions {
+        out: dir.path().join("run"),
+        threads: 1,
+        progress: false,
+        quiet: true,
+    };
+    let r = grit::run::run(&case, "t", &opts);
+    if cfg!(feature = "openfoam") {
+        r.unwrap();
+    } else {
+        let e = r.unwrap_err().to_string();
+        assert!(
+            e.contains("--features openfoam") && e.contains("apt-get install openfoam"),
+            "{e}"
+        );
+    }
+    let e = err(&text.replace("fluid = \"openfoam\"", "fluid = \"fluent\""));
+    assert!(e.contains("backend.fluid = fluent"), "{e}");
+}
