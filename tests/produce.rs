@@ -392,7 +392,10 @@ fn two_phase_production_conserves_the_injected_water_and_reports_cuts() {
         t["alpha_min"].as_f64().unwrap(),
         t["alpha_max"].as_f64().unwrap(),
     );
-    assert!(lo >= -1e-9 && hi <= 1.0 + 1e-9 && hi > 0.0, "alpha in [{lo}, {hi}]");
+    assert!(
+        lo >= -1e-9 && hi <= 1.0 + 1e-9 && hi > 0.0,
+        "alpha in [{lo}, {hi}]"
+    );
     let cuts = csv_rows(&out.join("cuts.csv"));
     assert_eq!(cuts.len() as u64, steps / n);
     let series = csv_rows(&out.join("coupling.csv"));
@@ -408,8 +411,14 @@ fn two_phase_production_conserves_the_injected_water_and_reports_cuts() {
         "water in the mesh {:e} -> {v1:e}, in {inflow:e}, out {out1:e}",
         v0
     );
-    assert!(inflow > 5e-5 * fluid, "inflow {inflow:e} of fluid {fluid:e}");
-    assert!(hi > 1e-4, "the water entered the inlet cells: alpha max {hi}");
+    assert!(
+        inflow > 5e-5 * fluid,
+        "inflow {inflow:e} of fluid {fluid:e}"
+    );
+    assert!(
+        hi > 1e-4,
+        "the water entered the inlet cells: alpha max {hi}"
+    );
     // Water cut = injected cut here (phase 1 is water), oil cut its complement.
     let last = cuts.last().unwrap();
     assert!((last[6] - last[3]).abs() < 1e-12 && (last[6] + last[7] - 1.0).abs() < 1e-9);
@@ -452,7 +461,11 @@ fn openfoam_fluid_backend_matches_native_in_production() {
             assert_eq!(a.len(), b.len(), "{file}");
             // coupling.csv's last three columns are diagnostics at round-off (drag
             // balance, continuity error) and solver iteration counts: not compared.
-            let cols = if file == "coupling.csv" { 15 } else { a[0].len() };
+            let cols = if file == "coupling.csv" {
+                15
+            } else {
+                a[0].len()
+            };
             let max_abs = |k: usize| a.iter().map(|r| r[k].abs()).fold(0.0, f64::max);
             for k in 0..cols {
                 // cuts.csv: volumes on the scale of the total produced volume (column 1),

@@ -187,7 +187,12 @@ const NAMED: [(&str, FluidProps); 5] = [
 ];
 
 /// A named or custom fluid with optional overrides; `key` names the case key in errors.
-fn named_props(key: &str, name: &str, rho: (&str, Option<f64>), nu: (&str, Option<f64>)) -> Result<FluidProps> {
+fn named_props(
+    key: &str,
+    name: &str,
+    rho: (&str, Option<f64>),
+    nu: (&str, Option<f64>),
+) -> Result<FluidProps> {
     let base = match NAMED.iter().find(|n| n.0 == name) {
         Some(n) => Some(n.1),
         None if name == "custom" => None,
@@ -279,7 +284,11 @@ pub fn validate_fluid(f: &Fluid, dem_dt: Option<f64>) -> Result<()> {
         ));
     }
     if !(f.c_alpha.is_finite() && f.c_alpha >= 0.0) {
-        return Err(GritError::invalid("fluid.c_alpha", f.c_alpha, "must be >= 0"));
+        return Err(GritError::invalid(
+            "fluid.c_alpha",
+            f.c_alpha,
+            "must be >= 0",
+        ));
     }
     if !(f.breakthrough_cut > 0.0 && f.breakthrough_cut <= 1.0) {
         return Err(GritError::invalid(

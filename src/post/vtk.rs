@@ -107,18 +107,32 @@ fn hex_cells(mesh: &crate::mesh::PolyMesh) -> Vec<Option<[usize; 8]>> {
         .collect()
 }
 
+/// The cell fields of a fluid VTK file.
+pub struct FluidCellFields<'a> {
+    pub eps: &'a [f64],
+    pub u: &'a [Vec3],
+    pub p: &'a [f64],
+    /// Cell-averaged particle velocity U_s.
+    pub u_p: &'a [Vec3],
+    /// Two phases: the name of phase 1 and its volume fraction α.
+    pub alpha: Option<(&'a str, &'a [f64])>,
+}
+
 /// Fluid cells in a legacy VTK file: void fraction, U, p, the cell-averaged particle velocity
 /// and, for two phases, alpha. Non-hexahedral cells are skipped (the O-grid has none).
 pub fn write_fluid_cells(
     path: &Path,
     title: &str,
     mesh: &crate::mesh::PolyMesh,
-    eps: &[f64],
-    u: &[Vec3],
-    p: &[f64],
-    u_p: &[Vec3],
-    alpha: Option<(&str, &[f64])>,
+    f: &FluidCellFields,
 ) -> Result<()> {
+    let FluidCellFields {
+        eps,
+        u,
+        p,
+        u_p,
+        alpha,
+    } = *f;
     let hexes = hex_cells(mesh);
     let keep: Vec<usize> = (0..mesh.n_cells())
         .filter(|&c| hexes[c].is_some())

@@ -483,10 +483,7 @@ impl Production {
         let fluid = fluid_backend(&case.backend.fluid, &setup)?;
         let two_phase = two.then(|| TwoPhase {
             cuts: OutletCuts::new("outlet"),
-            names: [
-                fc.phase.clone(),
-                fc.reservoir.clone().unwrap_or_default(),
-            ],
+            names: [fc.phase.clone(), fc.reservoir.clone().unwrap_or_default()],
             alpha_range: (0.0, 0.0),
             volumes_start: [0.0; 2],
         });
@@ -620,10 +617,13 @@ impl Production {
         pres: &mut [Vec3],
     ) -> usize {
         let p = &dem.particles;
-        let u_jet = self.fluid.patch_outflow("outlet").0 / (PI * self.hole_radius * self.hole_radius);
+        let u_jet =
+            self.fluid.patch_outflow("outlet").0 / (PI * self.hole_radius * self.hole_radius);
         // The jet is the fluid that leaves: two phases, the mixture of the outlet cells.
         let (rho, mu) = match (self.fluid.phases(), &self.last_cut) {
-            (Phases::Two(t), Some(c)) => (t.rho(c.alpha1_outlet_cells), t.mu(c.alpha1_outlet_cells)),
+            (Phases::Two(t), Some(c)) => {
+                (t.rho(c.alpha1_outlet_cells), t.mu(c.alpha1_outlet_cells))
+            }
             _ => (self.fluid.rho(), self.fluid.mu()),
         };
         let d_max = p.r.iter().cloned().fold(0.0, f64::max) * 2.0;
@@ -752,9 +752,9 @@ impl Production {
         if let Some(tp) = &mut self.two_phase {
             self.last_cut = Some(tp.cuts.sample(self.fluid.as_ref())?);
             if let Some(a) = self.fluid.alpha() {
-                let (lo, hi) = a
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |r, &x| (r.0.min(x), r.1.max(x)));
+                let (lo, hi) = a.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |r, &x| {
+                    (r.0.min(x), r.1.max(x))
+                });
                 tp.alpha_range = if self.coupling_steps == 0 {
                     (lo, hi)
                 } else {
@@ -839,14 +839,17 @@ impl Production {
             path,
             title,
             self.fluid.mesh(),
-            &self.last_eps,
-            self.fluid.u(),
-            self.fluid.p(),
-            &self.last_us,
-            self.two_phase
-                .as_ref()
-                .zip(self.fluid.alpha())
-                .map(|(tp, a)| (tp.names[0].as_str(), a)),
+            &crate::post::vtk::FluidCellFields {
+                eps: &self.last_eps,
+                u: self.fluid.u(),
+                p: self.fluid.p(),
+                u_p: &self.last_us,
+                alpha: self
+                    .two_phase
+                    .as_ref()
+                    .zip(self.fluid.alpha())
+                    .map(|(tp, a)| (tp.names[0].as_str(), a)),
+            },
         )
     }
 
