@@ -95,52 +95,19 @@ fn compare_fields(
         tol,
         "max |d grad p| / max |grad p|",
     ));
+    // Both take OpenFOAM's boundary-corrected gradient (gaussGrad::correctBoundaryConditions)
+    // in the transposed-stress term on boundary faces, so every cell is judged.
     let ts = max_norm3(a.div_tau()).max(1e-300);
     let dt = max_diff3(a.div_tau(), b.div_tau());
-    if a.alpha().is_some() || b.alpha().is_some() {
-        v.push(judged(
-            format!("{label}: div tau"),
-            kind,
-            dt,
-            ts,
-            dt / ts,
-            tol,
-            "max |d div tau| / max |div tau|",
-        ));
-    } else {
-        // One phase: the native PISO's transposed-stress term div(mu (grad U)^T) takes the
-        // cell gradient on boundary faces, OpenFOAM's fvc::div the boundary-corrected one
-        // (gaussGrad::correctBoundaryConditions); cells with a boundary face differ.
-        let m = a.mesh();
-        let mut wall = vec![false; m.n_cells()];
-        for f in m.n_internal_faces()..m.n_faces() {
-            wall[m.owner[f]] = true;
-        }
-        let di = a
-            .div_tau()
-            .iter()
-            .zip(b.div_tau())
-            .zip(&wall)
-            .filter(|(_, &w)| !w)
-            .map(|((x, y), _)| (0..3).map(|k| (x[k] - y[k]).abs()).fold(0.0, f64::max))
-            .fold(0.0, f64::max);
-        v.push(judged(
-            format!("{label}: div tau, interior cells"),
-            kind,
-            di,
-            ts,
-            di / ts,
-            tol,
-            "max |d div tau| / max |div tau| over cells without boundary faces",
-        ));
-        v.push(info(
-            format!("{label}: div tau, all cells"),
-            kind,
-            dt / ts,
-            0.0,
-            "boundary cells: native uses the uncorrected cell gradient in the (grad U)^T term",
-        ));
-    }
+    v.push(judged(
+        format!("{label}: div tau"),
+        kind,
+        dt,
+        ts,
+        dt / ts,
+        tol,
+        "max |d div tau| / max |div tau|",
+    ));
     if let (Some(x), Some(y)) = (a.alpha(), b.alpha()) {
         let da = max_diff(x, y);
         v.push(judged(
