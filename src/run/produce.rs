@@ -998,8 +998,8 @@ impl<'a> Driver<'a, NativeStage> {
         }
         let props = fc.props()?;
         eprintln!(
-            "  produce: {} ({} kg/m^3, nu {:.3e} m^2/s), inlet {:.3e} m/s, outlet {:.3e} Pa; O-grid {} cells {:?}, outlet r {:.3e} m; DEM dt {dem_dt:.3e} s, CFD dt {:.3e} s (N = {}); {total} DEM steps",
-            fc.phase, props.rho, props.nu, fc.inlet_velocity, fc.outlet_pressure,
+            "  produce: {} fluid, {}{} ({} kg/m^3, nu {:.3e} m^2/s), inlet {:.3e} m/s, outlet {:.3e} Pa; O-grid {} cells {:?}, outlet r {:.3e} m; DEM dt {dem_dt:.3e} s, CFD dt {:.3e} s (N = {}); {total} DEM steps",
+            case.backend.fluid, fc.phase, fc.reservoir.as_ref().map_or(String::new(), |r| format!(" into {r}")), props.rho, props.nu, fc.inlet_velocity, fc.outlet_pressure,
             prod.mesh().n_cells(), prod.mesh_counts, prod.hole_radius(), prod.fluid.dt(), prod.interval
         );
         notes.push(prod.cell_check.to_string());
