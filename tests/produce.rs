@@ -500,19 +500,18 @@ fn openfoam_fluid_without_the_feature_says_how_to_enable_it() {
         "{}\n[backend]\nfluid = \"openfoam\"\n",
         case_text("water", 10, 20, "")
     );
-    let case = Case::from_toml(&text, "t").unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let opts = grit::run::RunOptions {
-        out: dir.path().join("run"),
-        threads: 1,
-        progress: false,
-        quiet: true,
-    };
-    let r = grit::run::run(&case, "t", &opts);
     if cfg!(feature = "openfoam") {
-        r.unwrap();
+        run(&text);
     } else {
-        let e = r.unwrap_err().to_string();
+        let case = Case::from_toml(&text, "t").unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let opts = grit::run::RunOptions {
+            out: dir.path().join("run"),
+            threads: 1,
+            progress: false,
+            quiet: true,
+        };
+        let e = grit::run::run(&case, "t", &opts).unwrap_err().to_string();
         assert!(
             e.contains("--features openfoam") && e.contains("apt-get install openfoam"),
             "{e}"

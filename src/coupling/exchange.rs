@@ -118,15 +118,11 @@ impl<'a> FluidState<'a> {
     /// A one- or two-phase fluid; two phases carry their per-cell mixture properties.
     pub fn of_vof(f: &'a dyn VofBackend) -> Self {
         FluidState {
-            u: f.u(),
-            grad_p: f.grad_p(),
-            div_tau: f.div_tau(),
-            rho: f.rho(),
-            mu: f.mu(),
             mixture: f
                 .phases()
                 .is_two_phase()
                 .then(|| (f.rho_cells(), f.mu_cells())),
+            ..Self::of(f)
         }
     }
     /// Density and dynamic viscosity in cell `c`.
