@@ -309,6 +309,21 @@ fn shipped_cases_mesh_with_an_outlet() {
         ("mini/water.toml", 2.06e-3, 90),
         ("mini/heavy-oil.toml", 2.06e-3, 90),
         ("mini/light-oil.toml", 2.06e-3, 90),
+        // Table 7-2 (Sec. 7.2.1: 5.826 mm at 3 MPa, 5.727 mm at 5.9 MPa; 2344 cells).
+        ("thesis/set3-co2-w.toml", 5.826e-3, 2344),
+        ("thesis/set3-water-1mpa.toml", 5.826e-3, 2344),
+        ("thesis/set3-co2-1mpa.toml", 5.826e-3, 2344),
+        ("thesis/set4-co2-ho.toml", 5.727e-3, 2344),
+        ("thesis/set4-w-ho.toml", 5.727e-3, 2344),
+        ("thesis/set4-co2-4.5mpa.toml", 5.727e-3, 2344),
+        ("thesis/set4-water-4.5mpa.toml", 5.727e-3, 2344),
+        ("mini/co2-w.toml", 2.06e-3, 90),
+        ("mini/water-1mpa.toml", 2.06e-3, 90),
+        ("mini/co2-1mpa.toml", 2.06e-3, 90),
+        ("mini/co2-ho.toml", 2.06e-3, 90),
+        ("mini/w-ho.toml", 2.06e-3, 90),
+        ("mini/co2-4.5mpa.toml", 2.06e-3, 90),
+        ("mini/water-4.5mpa.toml", 2.06e-3, 90),
     ] {
         let case = Case::load(&root.join(file)).unwrap();
         let fc = case.fluid.as_ref().unwrap();
@@ -317,6 +332,8 @@ fn shipped_cases_mesh_with_an_outlet() {
         let grit::case::Container::Cylinder { diameter, .. } = case.container else {
             panic!()
         };
+        // Every fluid of these cases is a known one (two phases: both).
+        assert!(fc.phases().is_ok(), "{file}");
         let (mesh, _) = sample_mesh(fc, diameter, height, r_out).unwrap();
         let n = mesh.n_cells() as f64;
         assert!(
@@ -328,6 +345,28 @@ fn shipped_cases_mesh_with_an_outlet() {
         // Table 5-1's D50 by mass.
         let d = d50(&case);
         assert!(d > 0.22e-3 && d < 0.25e-3, "{file}: D50 {d:e}");
+    }
+}
+
+/// The Table 7-2 case files name the Table 7-1 fluids: their mobility ratios are the thesis's
+/// (Sec. 7.3: CO2-W 0.12, W-HO 161.8, CO2-HO 1100).
+#[test]
+fn table_7_2_case_files_have_the_thesis_mobility_ratios() {
+    use grit::fluid::vof_setup::Phases;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases");
+    for (file, m) in [
+        ("thesis/set3-co2-w.toml", 0.12),
+        ("thesis/set4-w-ho.toml", 161.8),
+        ("thesis/set4-co2-ho.toml", 1100.0),
+        ("mini/co2-w.toml", 0.12),
+        ("mini/w-ho.toml", 161.8),
+    ] {
+        let case = Case::load(&root.join(file)).unwrap();
+        let Phases::Two(t) = case.fluid.unwrap().phases().unwrap() else {
+            panic!("{file}: one phase")
+        };
+        let got = t.phase2.nu / t.phase1.nu;
+        assert!((got - m).abs() < 0.005 * m, "{file}: M = {got}");
     }
 }
 
