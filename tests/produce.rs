@@ -354,6 +354,21 @@ fn shipped_cases_mesh_with_an_outlet() {
         ("mini/water.toml", 2.06e-3, 90),
         ("mini/heavy-oil.toml", 2.06e-3, 90),
         ("mini/light-oil.toml", 2.06e-3, 90),
+        // Table 7-2 (Sec. 7.2.1: 5.826 mm at 3 MPa, 5.727 mm at 5.9 MPa; 2344 cells).
+        ("thesis/set3-co2-w.toml", 5.826e-3, 2344),
+        ("thesis/set3-water-1mpa.toml", 5.826e-3, 2344),
+        ("thesis/set3-co2-1mpa.toml", 5.826e-3, 2344),
+        ("thesis/set4-co2-ho.toml", 5.727e-3, 2344),
+        ("thesis/set4-w-ho.toml", 5.727e-3, 2344),
+        ("thesis/set4-co2-4.5mpa.toml", 5.727e-3, 2344),
+        ("thesis/set4-water-4.5mpa.toml", 5.727e-3, 2344),
+        ("mini/co2-w.toml", 2.06e-3, 90),
+        ("mini/water-1mpa.toml", 2.06e-3, 90),
+        ("mini/co2-1mpa.toml", 2.06e-3, 90),
+        ("mini/co2-ho.toml", 2.06e-3, 90),
+        ("mini/w-ho.toml", 2.06e-3, 90),
+        ("mini/co2-4.5mpa.toml", 2.06e-3, 90),
+        ("mini/water-4.5mpa.toml", 2.06e-3, 90),
     ] {
         let case = Case::load(&root.join(file)).unwrap();
         let fc = case.fluid.as_ref().unwrap();
@@ -362,6 +377,8 @@ fn shipped_cases_mesh_with_an_outlet() {
         let grit::case::Container::Cylinder { diameter, .. } = case.container else {
             panic!()
         };
+        // Every fluid of these cases is a known one (two phases: both).
+        assert!(fc.phases().is_ok(), "{file}");
         let (mesh, _) = sample_mesh(fc, diameter, height, r_out).unwrap();
         let n = mesh.n_cells() as f64;
         assert!(
@@ -373,6 +390,28 @@ fn shipped_cases_mesh_with_an_outlet() {
         // Table 5-1's D50 by mass.
         let d = d50(&case);
         assert!(d > 0.22e-3 && d < 0.25e-3, "{file}: D50 {d:e}");
+    }
+}
+
+/// The Table 7-2 case files name the Table 7-1 fluids: their mobility ratios are the thesis's
+/// (Sec. 7.3: CO2-W 0.12, W-HO 161.8, CO2-HO 1100).
+#[test]
+fn table_7_2_case_files_have_the_thesis_mobility_ratios() {
+    use grit::fluid::vof_setup::Phases;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases");
+    for (file, m) in [
+        ("thesis/set3-co2-w.toml", 0.12),
+        ("thesis/set4-w-ho.toml", 161.8),
+        ("thesis/set4-co2-ho.toml", 1100.0),
+        ("mini/co2-w.toml", 0.12),
+        ("mini/w-ho.toml", 161.8),
+    ] {
+        let case = Case::load(&root.join(file)).unwrap();
+        let Phases::Two(t) = case.fluid.unwrap().phases().unwrap() else {
+            panic!("{file}: one phase")
+        };
+        let got = t.phase2.nu / t.phase1.nu;
+        assert!((got - m).abs() < 0.005 * m, "{file}: M = {got}");
     }
 }
 
@@ -468,4 +507,173 @@ fn adaptive_keys_are_validated_with_key_value_and_rule() {
         "coupling_interval = 10\nviscous_threshold = 1.5",
     ));
     assert!(e.contains("fluid.viscous_threshold = 1.5"), "{e}");
+/// Rows of a CSV written by the produce stage (header skipped).
+fn csv_rows(path: &std::path::Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect())
+        .collect()
+}
+
+/// Two-phase production (thesis Ch. 7, W-HO fluids) on the native VOF: cuts.csv gets a row
+/// per coupling step, α stays in [0, 1] and the injected water is conserved: the water in the
+/// mesh at the end is what came in through the inlet (α = 1 there) minus what left through
+/// the outlet (a conservation law; the grains do not cross a face in these 3 µs, so ε is the
+/// same at every step and no water volume is displaced).
+#[test]
+fn two_phase_production_conserves_the_injected_water_and_reports_cuts() {
+    let steps = 300;
+    let n = 10;
+    let (s, out, _dir) = run(&case_text(
+        "water",
+        n,
+        steps,
+        "reservoir = \"heavy_oil\"\nreservoir_viscosity = 161.796e-6\nddt_void_fraction = false",
+    )
+    // Table 4-1 Set IV's injection velocity: 2.4e-4 of the pore volume in 3 µs.
+    .replace("inlet_velocity = 5e-5", "inlet_velocity = 2.83e-2"));
+    let p = &s["production"];
+    let t = &p["two_phase"];
+    assert_eq!(t["injected"], "water");
+    assert_eq!(t["reservoir"], "heavy_oil");
+    // M as the thesis computes it for W-HO (Sec. 7.3.2: 161.8).
+    let m = t["mobility_ratio"].as_f64().unwrap();
+    assert!((m - 161.796).abs() < 1e-9, "M {m}");
+    let (lo, hi) = (
+        t["alpha_min"].as_f64().unwrap(),
+        t["alpha_max"].as_f64().unwrap(),
+    );
+    assert!(
+        lo >= -1e-9 && hi <= 1.0 + 1e-9 && hi > 0.0,
+        "alpha in [{lo}, {hi}]"
+    );
+    let cuts = csv_rows(&out.join("cuts.csv"));
+    assert_eq!(cuts.len() as u64, steps / n);
+    let series = csv_rows(&out.join("coupling.csv"));
+    let dt = p["cfd_dt"].as_f64().unwrap();
+    let inflow: f64 = series.iter().map(|r| r[5] * dt).sum();
+    let out1 = t["produced_injected_volume"].as_f64().unwrap();
+    let v0 = t["phase_volumes_start"][0].as_f64().unwrap();
+    let v1 = t["phase_volumes_end"][0].as_f64().unwrap();
+    let fluid = t["phase_volumes_end"][1].as_f64().unwrap() + v1;
+    // The CSV prints the inlet flux to 10 digits.
+    assert!(
+        ((v1 - v0) - (inflow - out1)).abs() < 1e-8 * inflow,
+        "water in the mesh {:e} -> {v1:e}, in {inflow:e}, out {out1:e}",
+        v0
+    );
+    assert!(
+        inflow > 5e-5 * fluid,
+        "inflow {inflow:e} of fluid {fluid:e}"
+    );
+    assert!(
+        hi > 1e-4,
+        "the water entered the inlet cells: alpha max {hi}"
+    );
+    // Water cut = injected cut here (phase 1 is water), oil cut its complement.
+    let last = cuts.last().unwrap();
+    assert!((last[6] - last[3]).abs() < 1e-12 && (last[6] + last[7] - 1.0).abs() < 1e-9);
+    // The fluid VTK has alpha.water.
+    let vtk = std::fs::read_dir(out.join("vtk"))
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .find(|e| e.file_name().to_string_lossy().starts_with("fluid_"))
+        .unwrap();
+    let text = std::fs::read(vtk.path()).unwrap();
+    assert!(text.windows(11).any(|w| w == b"alpha.water"));
+}
+
+/// backend.fluid = "openfoam" (the plugin on Debian's OpenFOAM) against the native fluid on
+/// the same coupled production, one phase (water) and two (water into heavy oil), 30
+/// coupling steps: the coupling series and the cuts agree. The two fluids solve the same
+/// discretised equations to a linear-solver tolerance of 1e-10 (validation (b), (d): fields
+/// within ~1e-10 relative); the DEM feeds each difference back through the forces, so the
+/// tolerance is 1e-7 of each column's scale: far below any modelling difference, above
+/// round-off growth over 30 coupled steps.
+#[cfg(feature = "openfoam")]
+#[test]
+fn openfoam_fluid_backend_matches_native_in_production() {
+    // ε frozen over each fluid step: the plugin has no solid-flux ∂ε/∂t (the native default).
+    for extra in [
+        "ddt_void_fraction = false",
+        "reservoir = \"heavy_oil\"\nddt_void_fraction = false",
+    ] {
+        let mut native = case_text("water", 10, 300, extra);
+        if extra.contains("reservoir") {
+            // Set IV's injection velocity, so that water enters the mesh in these 3 µs.
+            native = native.replace("inlet_velocity = 5e-5", "inlet_velocity = 2.83e-2");
+        }
+        let of = format!("{native}\n[backend]\nfluid = \"openfoam\"\n");
+        let (sn, on, _dn) = run(&native);
+        let (so, oo, _do) = run(&of);
+        assert_eq!(so["production"]["fluid_backend"], "openfoam");
+        let mut files = vec!["coupling.csv"];
+        if extra.contains("reservoir") {
+            files.push("cuts.csv");
+        }
+        for file in files {
+            let (a, b) = (csv_rows(&on.join(file)), csv_rows(&oo.join(file)));
+            assert_eq!(a.len(), b.len(), "{file}");
+            // coupling.csv's last three columns are diagnostics at round-off (drag
+            // balance, continuity error) and solver iteration counts: not compared.
+            let cols = if file == "coupling.csv" {
+                15
+            } else {
+                a[0].len()
+            };
+            let max_abs = |k: usize| a.iter().map(|r| r[k].abs()).fold(0.0, f64::max);
+            for k in 0..cols {
+                // cuts.csv: volumes on the scale of the total produced volume (column 1),
+                // fractions on their natural scale 1.
+                let scale = match (file, k) {
+                    ("cuts.csv", 1 | 2) => max_abs(1),
+                    ("cuts.csv", 3..) => 1.0,
+                    _ => max_abs(k),
+                };
+                let diff = a
+                    .iter()
+                    .zip(&b)
+                    .map(|(x, y)| (x[k] - y[k]).abs())
+                    .fold(0.0, f64::max);
+                eprintln!("{extra:?} {file} column {k}: max diff {diff:.3e} of {scale:.3e}");
+                assert!(
+                    diff <= 1e-7 * scale + 1e-300,
+                    "{extra:?} {file} column {k}: {diff:e} of {scale:e}"
+                );
+            }
+        }
+        assert_eq!(
+            sn["production"]["final_sand"],
+            so["production"]["final_sand"]
+        );
+    }
+}
+
+#[test]
+fn openfoam_fluid_without_the_feature_says_how_to_enable_it() {
+    let text = format!(
+        "{}\n[backend]\nfluid = \"openfoam\"\n",
+        case_text("water", 10, 20, "")
+    );
+    if cfg!(feature = "openfoam") {
+        run(&text);
+    } else {
+        let case = Case::from_toml(&text, "t").unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let opts = grit::run::RunOptions {
+            out: dir.path().join("run"),
+            threads: 1,
+            progress: false,
+            quiet: true,
+        };
+        let e = grit::run::run(&case, "t", &opts).unwrap_err().to_string();
+        assert!(
+            e.contains("--features openfoam") && e.contains("apt-get install openfoam"),
+            "{e}"
+        );
+    }
+    let e = err(&text.replace("fluid = \"openfoam\"", "fluid = \"fluent\""));
+    assert!(e.contains("backend.fluid = fluent"), "{e}");
 }

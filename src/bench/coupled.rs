@@ -13,7 +13,6 @@ use crate::coupling::adaptive::AdaptiveStats;
 use crate::coupling::viscous_skip::ViscousSkip;
 use crate::dem::{snapshot, DemBackend, NativeDem};
 use crate::error::{GritError, Result};
-use crate::fluid::FluidBackend;
 use crate::post::{ring_stats, ring_width, RingGeometry, RingRow};
 use crate::run::driver::produce::{prepare, Production, SandRow};
 use crate::run::RunOptions;

@@ -306,6 +306,34 @@ pub fn validate(case: &Case) -> Result<()> {
             "must be \"native\" or \"liggghts\"",
         ));
     }
+    if case.backend.fluid != "native" && case.backend.fluid != "openfoam" {
+        return Err(GritError::invalid(
+            "backend.fluid",
+            &case.backend.fluid,
+            "must be \"native\" or \"openfoam\"",
+        ));
+    }
+    if let Some(f) = &case.fluid {
+        // ∂ε/∂t from the solid flux (the default) lives in the native one-phase PISO only.
+        let where_not = if f.reservoir.is_some() {
+            Some("the two-phase (VOF) solvers")
+        } else if case.backend.fluid == "openfoam" {
+            Some("the OpenFOAM plugin")
+        } else {
+            None
+        };
+        if let (Some(w), true, "solid_flux") = (
+            where_not,
+            f.ddt_void_fraction,
+            f.void_fraction_rate.as_str(),
+        ) {
+            return Err(GritError::invalid(
+                "fluid.ddt_void_fraction",
+                true,
+                format!("with void_fraction_rate = \"solid_flux\" (the defaults) is implemented in the native one-phase fluid only, not in {w}: set fluid.ddt_void_fraction = false (ε frozen over each fluid step) or void_fraction_rate = \"positions\" (runs away on coarse meshes, docs/case-format.md)"),
+            ));
+        }
+    }
     validate_produce_needs(case)?;
     let o = &case.output;
     positive("output.ring_width_r", o.ring_width_r)?;

@@ -107,17 +107,32 @@ fn hex_cells(mesh: &crate::mesh::PolyMesh) -> Vec<Option<[usize; 8]>> {
         .collect()
 }
 
-/// Fluid cells in a legacy VTK file: void fraction, U, p (and the cell-averaged particle
-/// velocity). Non-hexahedral cells are skipped (the O-grid has none).
+/// The cell fields of a fluid VTK file.
+pub struct FluidCellFields<'a> {
+    pub eps: &'a [f64],
+    pub u: &'a [Vec3],
+    pub p: &'a [f64],
+    /// Cell-averaged particle velocity U_s.
+    pub u_p: &'a [Vec3],
+    /// Two phases: the name of phase 1 and its volume fraction α.
+    pub alpha: Option<(&'a str, &'a [f64])>,
+}
+
+/// Fluid cells in a legacy VTK file: void fraction, U, p, the cell-averaged particle velocity
+/// and, for two phases, alpha. Non-hexahedral cells are skipped (the O-grid has none).
 pub fn write_fluid_cells(
     path: &Path,
     title: &str,
     mesh: &crate::mesh::PolyMesh,
-    eps: &[f64],
-    u: &[Vec3],
-    p: &[f64],
-    u_p: &[Vec3],
+    f: &FluidCellFields,
 ) -> Result<()> {
+    let FluidCellFields {
+        eps,
+        u,
+        p,
+        u_p,
+        alpha,
+    } = *f;
     let hexes = hex_cells(mesh);
     let keep: Vec<usize> = (0..mesh.n_cells())
         .filter(|&c| hexes[c].is_some())
@@ -137,14 +152,19 @@ pub fn write_fluid_cells(
     };
     let pick = |v: &[f64]| keep.iter().map(|&c| v[c]).collect::<Vec<f64>>();
     let pick3 = |v: &[Vec3]| keep.iter().flat_map(|&c| v[c]).collect::<Vec<f64>>();
+    let mut cell = vec![
+        Attribute::scalars("voidfraction", 1).with_data(pick(eps)),
+        Attribute::vectors("U").with_data(pick3(u)),
+        Attribute::scalars("p", 1).with_data(pick(p)),
+        Attribute::vectors("Us").with_data(pick3(u_p)),
+    ];
+    // Two phases: the volume fraction of phase 1 as OpenFOAM names it (alpha.<phase1>).
+    if let Some((name, a)) = alpha {
+        cell.push(Attribute::scalars(format!("alpha.{name}"), 1).with_data(pick(a)));
+    }
     let attrs = Attributes {
         point: vec![],
-        cell: vec![
-            Attribute::scalars("voidfraction", 1).with_data(pick(eps)),
-            Attribute::vectors("U").with_data(pick3(u)),
-            Attribute::scalars("p", 1).with_data(pick(p)),
-            Attribute::vectors("Us").with_data(pick3(u_p)),
-        ],
+        cell,
     };
     let vtk = Vtk {
         version: Version::new((4, 2)),
