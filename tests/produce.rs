@@ -507,6 +507,8 @@ fn adaptive_keys_are_validated_with_key_value_and_rule() {
         "coupling_interval = 10\nviscous_threshold = 1.5",
     ));
     assert!(e.contains("fluid.viscous_threshold = 1.5"), "{e}");
+}
+
 /// Rows of a CSV written by the produce stage (header skipped).
 fn csv_rows(path: &std::path::Path) -> Vec<Vec<f64>> {
     std::fs::read_to_string(path)
