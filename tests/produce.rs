@@ -653,11 +653,28 @@ fn openfoam_fluid_backend_matches_native_in_production() {
     }
 }
 
+/// The plugin refuses the native-only default ∂ε/∂t by name, in any build.
+#[test]
+fn solid_flux_void_fraction_rate_is_refused_where_it_is_not_implemented() {
+    let one = format!(
+        "{}\n[backend]\nfluid = \"openfoam\"\n",
+        case_text("water", 10, 20, "")
+    );
+    let two = case_text("water", 10, 20, "reservoir = \"heavy_oil\"");
+    for (text, w) in [(one, "the OpenFOAM plugin"), (two, "the two-phase")] {
+        let e = err(&text);
+        assert!(
+            e.contains("fluid.ddt_void_fraction = true") && e.contains(w),
+            "{e}"
+        );
+    }
+}
+
 #[test]
 fn openfoam_fluid_without_the_feature_says_how_to_enable_it() {
     let text = format!(
         "{}\n[backend]\nfluid = \"openfoam\"\n",
-        case_text("water", 10, 20, "")
+        case_text("water", 10, 20, "ddt_void_fraction = false")
     );
     if cfg!(feature = "openfoam") {
         run(&text);
