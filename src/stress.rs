@@ -207,6 +207,10 @@ fn stressed_case(case: &Case, plan: &StressPlan, s: &Setting) -> Result<(Case, f
         }
         f.dt = None;
     }
+    if !matches!(stage, Stage::Produce(_)) {
+        // A dry stage alone: its case has no use for the fluid table (and the rules refuse one).
+        c.fluid = None;
+    }
     c.stages = vec![stage];
     // Through the case rules, as a case file would go.
     let text = toml::to_string(&c).expect("a case serialises");
@@ -462,4 +466,23 @@ fn plot(path: &Path, stage: &str, plan: &StressPlan, rows: &[StressRow]) -> Resu
         y.0,
         &series,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The default case (mini water, with a fluid table) stresses its dry perforation alone:
+    /// the stressed case passes the case rules without the fluid table.
+    #[test]
+    fn a_dry_stage_of_a_coupled_case_is_stressed_without_its_fluid() {
+        let case = Case::embedded_default();
+        assert!(case.fluid.is_some());
+        let plan = StressPlan::for_case(&case, PathBuf::from("unused")).unwrap();
+        assert_eq!(case.stages[plan.stage].name(), "perforate");
+        let s = &grid(&plan)[0];
+        let (c, dt) = stressed_case(&case, &plan, s).unwrap();
+        assert!(c.fluid.is_none() && c.stages.len() == 1);
+        assert_eq!(c.dem.dt, Some(dt));
+    }
 }
