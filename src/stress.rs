@@ -10,8 +10,10 @@
 //! - kinetic energy growth: the largest particle kinetic energy of the window is more than
 //!   [`KE_GROWTH`] times that of the run with the smallest dt at the same other settings (the
 //!   reference: energy the scheme makes, not energy the loading puts in): `unstable`;
-//! - fluid volume loss (produce): |Q_in - Q_out| / Q_in above [`VOLUME_LOSS`] at any coupling
-//!   step (the fluid is incompressible, so what comes in must leave): `unstable`;
+//! - fluid volume loss (produce): the fluid's continuity error, the largest volume imbalance
+//!   of a cell over a fluid step (fluxes plus V ∂ε/∂t, over V; coupling.csv `continuity`),
+//!   above [`CONTINUITY_BOUND`] at any coupling step: `unstable`. (|Q_in - Q_out| is no sign:
+//!   with model A's ∂ε/∂t the grains displace fluid and the two differ by d/dt ∫ε dV.)
 //! - a setting the case rules refuse (dt above the Rayleigh time, a CFD cell check):
 //!   `refused`, with the rule's message.
 //!
@@ -26,8 +28,9 @@ use std::path::{Path, PathBuf};
 
 /// Kinetic energy over the finest-dt run's beyond which a run is called unstable.
 pub const KE_GROWTH: f64 = 10.0;
-/// Relative fluid volume imbalance beyond which a run is called unstable.
-pub const VOLUME_LOSS: f64 = 1e-3;
+/// Fluid continuity error (a cell's volume imbalance over a step, over its volume) beyond
+/// which a run is called unstable; the linear solvers leave ~1e-15.
+pub const CONTINUITY_BOUND: f64 = 1e-6;
 
 /// What to sweep; an empty list keeps the case's value.
 #[derive(Clone, Debug)]
@@ -116,8 +119,8 @@ pub struct StressRow {
     pub max_kinetic_energy: f64,
     /// max_kinetic_energy over the finest-dt run's at the same other settings.
     pub kinetic_energy_ratio: f64,
-    /// Largest |Q_in - Q_out| / Q_in over the coupling steps (produce).
-    pub max_volume_imbalance: f64,
+    /// Largest fluid continuity error over the coupling steps (produce).
+    pub max_continuity_error: f64,
     pub wall_s: f64,
 }
 
@@ -217,33 +220,22 @@ fn stressed_case(case: &Case, plan: &StressPlan, s: &Setting) -> Result<(Case, f
     Ok((Case::from_toml(&text, "stress setting")?, dt))
 }
 
-/// Largest |Q_in - Q_out| / Q_in in a produce run's coupling.csv (0 without one).
-fn volume_imbalance(dir: &Path) -> f64 {
+/// Largest continuity error in a produce run's coupling.csv (0 without one; a NaN is
+/// infinite).
+fn continuity_error(dir: &Path) -> f64 {
     let Ok(text) = std::fs::read_to_string(dir.join("coupling.csv")) else {
         return 0.0;
     };
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |n: &str| head.iter().position(|h| *h == n);
-    let (Some(qi), Some(qo)) = (col("inlet_flux"), col("outlet_flux")) else {
+    let Some(k) = head.iter().position(|h| *h == "continuity") else {
         return 0.0;
     };
     lines
-        .filter_map(|l| {
-            let v: Vec<f64> = l
-                .split(',')
-                .map(|x| x.parse().unwrap_or(f64::NAN))
-                .collect();
-            let (a, b) = (*v.get(qi)?, *v.get(qo)?);
-            Some(if a.abs() > 0.0 {
-                ((a - b) / a).abs()
-            } else {
-                0.0
-            })
-        })
+        .filter_map(|l| l.split(',').nth(k).map(|x| x.parse().unwrap_or(f64::NAN)))
         .fold(
             0.0,
-            |m, x| if x.is_nan() { f64::INFINITY } else { m.max(x) },
+            |m, x: f64| if x.is_nan() { f64::INFINITY } else { m.max(x) },
         )
 }
 
@@ -284,7 +276,7 @@ pub fn run(case: &Case, origin: &str, plan: &StressPlan) -> Result<Vec<StressRow
             max_overlap_ratio: f64::NAN,
             max_kinetic_energy: f64::NAN,
             kinetic_energy_ratio: f64::NAN,
-            max_volume_imbalance: 0.0,
+            max_continuity_error: 0.0,
             wall_s: 0.0,
         };
         match stressed_case(case, plan, s) {
@@ -323,7 +315,7 @@ pub fn run(case: &Case, origin: &str, plan: &StressPlan) -> Result<Vec<StressRow
                         row.sign = e.to_string();
                     }
                 }
-                row.max_volume_imbalance = volume_imbalance(&dir);
+                row.max_continuity_error = continuity_error(&dir);
             }
         }
         row.wall_s = t0.elapsed().as_secs_f64();
@@ -382,11 +374,11 @@ fn classify_energy_and_volume(rows: &mut [StressRow]) {
                 "kinetic energy {:.1} x that of the finest-dt run (limit {KE_GROWTH})",
                 r.kinetic_energy_ratio
             );
-        } else if r.max_volume_imbalance > VOLUME_LOSS {
+        } else if r.max_continuity_error > CONTINUITY_BOUND {
             r.verdict = "unstable".into();
             r.sign = format!(
-                "fluid volume not conserved: |Q_in - Q_out| / Q_in = {:.2e} (limit {VOLUME_LOSS:e})",
-                r.max_volume_imbalance
+                "fluid volume not conserved: continuity error {:.2e} (limit {CONTINUITY_BOUND:e})",
+                r.max_continuity_error
             );
         }
     }
@@ -395,7 +387,7 @@ fn classify_energy_and_volume(rows: &mut [StressRow]) {
 fn write_csv(path: &Path, rows: &[StressRow]) -> Result<()> {
     let io = |e| GritError::io(format!("When writing {}", path.display()), e);
     let mut w = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
-    writeln!(w, "run,dt_fraction,dt,penetrometer_speed,inlet_velocity,coupling_interval,verdict,sign,steps,max_overlap_ratio,max_kinetic_energy,kinetic_energy_ratio,max_volume_imbalance,wall_s").map_err(io)?;
+    writeln!(w, "run,dt_fraction,dt,penetrometer_speed,inlet_velocity,coupling_interval,verdict,sign,steps,max_overlap_ratio,max_kinetic_energy,kinetic_energy_ratio,max_continuity_error,wall_s").map_err(io)?;
     let o = |x: Option<f64>| x.map(|v| format!("{v:e}")).unwrap_or_default();
     for r in rows {
         let s = &r.setting;
@@ -416,7 +408,7 @@ fn write_csv(path: &Path, rows: &[StressRow]) -> Result<()> {
             r.max_overlap_ratio,
             r.max_kinetic_energy,
             r.kinetic_energy_ratio,
-            r.max_volume_imbalance,
+            r.max_continuity_error,
             r.wall_s
         )
         .map_err(io)?;
