@@ -5,7 +5,9 @@
 use grit::fluid::validate::{Check, Report};
 use grit::fluid::vof_setup::{FluidSetup, Phases};
 use grit::fluid::vof_validate::VofValidationSize;
-use grit::fluid::{CouplingFields, FluidBackend, FluidBc, FluidProps, NativeFluid, PisoControls};
+use grit::fluid::{
+    CouplingFields, FluidBackend, FluidBc, FluidProps, NativeFluid, PisoControls, VoidFractionRate,
+};
 use grit::mesh::box_mesh;
 use grit::openfoam::{validate, OpenFoamFluid};
 
@@ -52,6 +54,8 @@ fn channel_setup() -> FluidSetup {
         .collect();
     let ctl = PisoControls {
         dt: 1e-5,
+        // The plugin's ∂ε/∂t is the difference of two exchanges (the native "positions").
+        void_fraction_rate: VoidFractionRate::Positions,
         ..Default::default()
     };
     FluidSetup::new(mesh, Phases::One(FluidProps::WATER), bcs, ctl)

@@ -28,6 +28,7 @@ use crate::fluid::vof_validate::{
 };
 use crate::fluid::{
     sample_bcs, CouplingFields, FluidBackend, FluidProps, NativeFluid, PisoControls,
+    VoidFractionRate,
 };
 use crate::mesh::{box_mesh, OGridParams};
 use std::time::Instant;
@@ -308,6 +309,7 @@ pub fn porous_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     let ctl = PisoControls {
         dt: 2e-6,
         n_non_orth: 1,
+        void_fraction_rate: VoidFractionRate::Positions,
         ..Default::default()
     };
     let mut setup = FluidSetup::new(mesh, Phases::Two(tp), bcs, ctl);
@@ -404,6 +406,7 @@ pub fn one_phase_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     let ctl = PisoControls {
         dt: 1e-5,
         n_non_orth: 0,
+        void_fraction_rate: VoidFractionRate::Positions,
         ..Default::default()
     };
     let setup = FluidSetup::new(mesh, Phases::One(FluidProps::WATER), bcs, ctl);
@@ -420,7 +423,10 @@ pub fn one_phase_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         mesh,
         Phases::One(FluidProps::WATER),
         bcs,
-        PisoControls::default(),
+        PisoControls {
+            void_fraction_rate: VoidFractionRate::Positions,
+            ..Default::default()
+        },
     );
     let cf = CouplingFields::uniform(n, 0.4, 8e6);
     v.extend(one_phase_pair("one-phase O-grid", &setup, &cf, 20)?);
