@@ -1,6 +1,5 @@
 use anyhow::Result;
 use clap::Args;
-use grit::case::{Case, DEFAULT_CASE_NAME};
 use grit::stress::StressPlan;
 use std::path::PathBuf;
 
@@ -38,10 +37,7 @@ pub struct StressArgs {
 }
 
 pub fn main(a: StressArgs) -> Result<()> {
-    let (case, origin) = match &a.case {
-        Some(p) => (Case::load(p)?, p.display().to_string()),
-        None => (Case::embedded_default(), DEFAULT_CASE_NAME.to_string()),
-    };
+    let (case, origin) = super::case_or_default(a.case.as_deref())?;
     let out = a
         .out
         .clone()

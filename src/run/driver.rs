@@ -83,7 +83,7 @@ fn in_pool<T: Send>(
 /// Run a case with the native DEM backend.
 fn run_native(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary> {
     in_pool(opts.threads, case, |threads| {
-        native_driver(case, origin, opts, threads)?
+        native_driver(case, origin, opts, threads, None)?
             .run_all(case.stages.len())
             .map(|(s, _)| s)
     })
@@ -116,33 +116,33 @@ pub fn run_from(
     case: &Case,
     origin: &str,
     opts: &RunOptions,
-    mut dem: NativeDem,
+    dem: NativeDem,
 ) -> Result<RunSummary> {
-    let ts = crate::dem::params::time_step(case)?;
-    let (_, sample) = super::setup::walls_from_case(case);
-    dem.dt = ts.dt;
-    let threads = rayon::current_num_threads();
-    Driver::new(
-        case,
-        origin,
-        opts,
-        threads,
-        NativeStage::new(dem),
-        ts,
-        sample,
-    )?
-    .run_all(case.stages.len())
-    .map(|(s, _)| s)
+    native_driver(case, origin, opts, rayon::current_num_threads(), Some(dem))?
+        .run_all(case.stages.len())
+        .map(|(s, _)| s)
 }
 
+/// The native driver of a case: from its generated sample, or from a `prepared` DEM state.
 fn native_driver<'a>(
     case: &'a Case,
     origin: &str,
     opts: &RunOptions,
     threads: usize,
+    prepared: Option<NativeDem>,
 ) -> Result<Driver<'a, NativeStage>> {
-    let (mut dem, ts, sample) = native_from_case(case)?;
-    crate::dem::DemBackend::advance(&mut dem, 0)?;
+    let (dem, ts, sample) = match prepared {
+        None => {
+            let (mut dem, ts, sample) = native_from_case(case)?;
+            crate::dem::DemBackend::advance(&mut dem, 0)?;
+            (dem, ts, sample)
+        }
+        Some(mut dem) => {
+            let ts = crate::dem::params::time_step(case)?;
+            dem.dt = ts.dt;
+            (dem, ts, super::setup::walls_from_case(case).1)
+        }
+    };
     Driver::new(
         case,
         origin,
@@ -162,7 +162,7 @@ pub fn prepare(
     opts: &RunOptions,
     stages: usize,
 ) -> Result<(RunSummary, NativeDem)> {
-    native_driver(case, origin, opts, rayon::current_num_threads())?
+    native_driver(case, origin, opts, rayon::current_num_threads(), None)?
         .run_all(stages)
         .map(|(s, d)| (s, d.dem))
 }
