@@ -13,7 +13,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a case (default: the embedded mini perforation case).
+    /// Run a case (default: the embedded mini water case, cases/mini/water.toml).
     Run(cli::run::RunArgs),
     /// List the shipped cases, one line each.
     Cases,

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 #[derive(Args)]
 pub struct RunArgs {
-    /// Case file (TOML); without it the embedded mini perforation case runs.
+    /// Case file (TOML); without it the embedded mini water case (perforation, then production).
     pub case: Option<PathBuf>,
     /// Output directory (default: runs/<case name>).
     #[arg(long)]
