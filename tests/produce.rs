@@ -341,8 +341,9 @@ fn eq_3_22_breach_is_an_error_unless_downgraded() {
     );
 }
 
-/// The shipped thesis and mini cases mesh to the thesis's cell counts (or the mini's 90) with
-/// an outlet on the axis, at the sample heights the thesis reports.
+/// The shipped thesis and mini cases mesh to the thesis's cell counts (or the minis' 114 and
+/// 90) with an outlet on the axis, at the sample heights the thesis reports; the mini Set I
+/// and II meshes' outlet faces cover the hole's area (their core is laid out for it).
 #[test]
 fn shipped_cases_mesh_with_an_outlet() {
     use grit::run::driver::produce::{d50, sample_mesh};
@@ -351,9 +352,9 @@ fn shipped_cases_mesh_with_an_outlet() {
         ("thesis/set1-water.toml", 6.471e-3, 3920),
         ("thesis/set2-heavy-oil.toml", 6.008e-3, 2344),
         ("thesis/set2-light-oil.toml", 6.008e-3, 2344),
-        ("mini/water.toml", 2.06e-3, 90),
-        ("mini/heavy-oil.toml", 2.06e-3, 90),
-        ("mini/light-oil.toml", 2.06e-3, 90),
+        ("mini/water.toml", 2.02e-3, 114),
+        ("mini/heavy-oil.toml", 2.02e-3, 114),
+        ("mini/light-oil.toml", 2.02e-3, 114),
         // Table 7-2 (Sec. 7.2.1: 5.826 mm at 3 MPa, 5.727 mm at 5.9 MPa; 2344 cells).
         ("thesis/set3-co2-w.toml", 5.826e-3, 2344),
         ("thesis/set3-water-1mpa.toml", 5.826e-3, 2344),
@@ -387,6 +388,10 @@ fn shipped_cases_mesh_with_an_outlet() {
         );
         let a = mesh.patch_area("outlet");
         assert!(a > 0.0, "{file}: no outlet face");
+        if cells == 114 {
+            let hole = PI * r_out * r_out;
+            assert!((a / hole - 1.0).abs() < 0.01, "{file}: outlet {a:e} vs hole {hole:e}");
+        }
         // Table 5-1's D50 by mass.
         let d = d50(&case);
         assert!(d > 0.22e-3 && d < 0.25e-3, "{file}: D50 {d:e}");
