@@ -157,6 +157,32 @@ pub struct DemSettings {
     /// with about 0.4 MPa at gamma = 40 J/m^2, which the servo would read as stress).
     #[serde(default)]
     pub wall_adhesion: bool,
+    /// Particles at rest sleep (src/dem/sleep.rs): not integrated, and the pairs of two
+    /// sleepers keep their last force, until a push, a moving wall or an awake moving
+    /// neighbour wakes them. Default false: `grit bench skips` measures its error.
+    #[serde(default)]
+    pub sleep: bool,
+    /// Threshold speed v_s on |v| and |omega| r [m/s].
+    #[serde(default = "default_sleep_speed")]
+    pub sleep_speed: f64,
+    /// Consecutive calm steps K before a particle falls asleep.
+    #[serde(default = "default_sleep_steps")]
+    pub sleep_steps: u32,
+}
+fn default_sleep_speed() -> f64 {
+    1e-5
+}
+fn default_sleep_steps() -> u32 {
+    200
+}
+impl DemSettings {
+    /// The sleep knob, None when off.
+    pub fn sleep_params(&self) -> Option<crate::dem::sleep::SleepParams> {
+        self.sleep.then_some(crate::dem::sleep::SleepParams {
+            speed: self.sleep_speed,
+            steps: self.sleep_steps,
+        })
+    }
 }
 fn default_dt_fraction() -> f64 {
     0.15
@@ -176,6 +202,9 @@ impl Default for DemSettings {
             gravity: default_gravity(),
             threads: 0,
             wall_adhesion: false,
+            sleep: false,
+            sleep_speed: default_sleep_speed(),
+            sleep_steps: default_sleep_steps(),
         }
     }
 }

@@ -174,6 +174,14 @@ pub fn validate(case: &Case) -> Result<()> {
         10.0,
         "must be in [0.01, 10] (fraction of the smallest radius)",
     )?;
+    positive("dem.sleep_speed", d.sleep_speed)?;
+    if d.sleep_steps == 0 {
+        return Err(GritError::invalid(
+            "dem.sleep_steps",
+            d.sleep_steps,
+            "must be >= 1",
+        ));
+    }
     if d.gravity.iter().any(|g| !g.is_finite()) {
         return Err(GritError::invalid(
             "dem.gravity",

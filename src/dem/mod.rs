@@ -6,6 +6,7 @@ pub mod native;
 pub mod neighbor;
 pub mod params;
 pub mod particles;
+pub mod sleep;
 pub mod snapshot;
 pub mod vec3;
 pub mod walls;

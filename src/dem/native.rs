@@ -7,6 +7,7 @@ use super::contact::{
 };
 use super::neighbor::PairList;
 use super::particles::ParticleSet;
+use super::sleep::{SleepParams, SleepSet};
 use super::vec3::{cross, dot, scale};
 use super::walls::{Walls, N_SLOTS};
 use crate::error::Result;
@@ -69,6 +70,8 @@ pub struct NativeDem {
     /// Wall contacts are looked for only on the particles near a wall (see `mark_near_walls`).
     #[serde(skip)]
     near_walls: NearWalls,
+    /// Particles at rest (src/dem/sleep.rs; off unless the case asks for it).
+    pub sleep: SleepSet,
 }
 
 /// The particles within `wall_reach + skin` of some wall when the list was made, with the
@@ -113,7 +116,13 @@ impl NativeDem {
             timers: Timers::default(),
             wall_reach: skin,
             near_walls: NearWalls::default(),
+            sleep: SleepSet::new(None, n),
         }
+    }
+
+    /// Turn the sleeping set on (`Some`) or off; every particle starts awake.
+    pub fn set_sleep(&mut self, params: Option<SleepParams>) {
+        self.sleep.set(params, self.particles.len());
     }
 
     /// Remake the near-wall list if particles or walls may have come within reach since it
@@ -163,7 +172,7 @@ impl NativeDem {
 
     /// Follow a pair-list rebuild that re-sorted the particles by `order`.
     fn after_rebuild(&mut self, order: &[usize]) {
-        self.permute_wall_hist(order);
+        self.permute_per_particle(order);
         let p = &self.particles;
         let law = &self.law;
         self.pair_consts = self
@@ -178,12 +187,14 @@ impl NativeDem {
             .collect();
     }
 
-    fn permute_wall_hist(&mut self, order: &[usize]) {
+    /// Follow a re-sort or removal of the particles: wall histories and sleep states.
+    fn permute_per_particle(&mut self, order: &[usize]) {
         let old = std::mem::take(&mut self.wall_hist);
         self.wall_hist = order
             .iter()
             .flat_map(|&i| old[i * N_SLOTS..(i + 1) * N_SLOTS].iter().copied())
             .collect();
+        self.sleep.permute(order);
     }
 
     /// Remove the particles not flagged in `keep` (produced sand, for instance).
@@ -191,7 +202,7 @@ impl NativeDem {
         let old = self.pairs.harvest(&self.particles);
         let order: Vec<usize> = (0..keep.len()).filter(|&i| keep[i]).collect();
         self.particles.permute(&order);
-        self.permute_wall_hist(&order);
+        self.permute_per_particle(&order);
         let order = self.pairs.rebuild_from(&mut self.particles, &old);
         self.after_rebuild(&order);
         self.compute_forces();
@@ -258,6 +269,7 @@ impl NativeDem {
             self.pairs.skin,
         );
         dem.wall_hist = wall_hist;
+        dem.set_sleep(self.sleep.params);
         let order = dem.pairs.rebuild_from(&mut dem.particles, &contacts);
         dem.after_rebuild(&order);
         dem.compute_forces();
@@ -282,7 +294,8 @@ impl NativeDem {
             + size_of::<bool>()
             + N_SLOTS * size_of::<ContactHistory>()
             + 2 * size_of::<u32>()
-            + size_of::<Vec3>();
+            + size_of::<Vec3>()
+            + self.sleep.bytes_per_particle();
         let per_pair = 2 * size_of::<u32>()
             + size_of::<ContactHistory>()
             + size_of::<PairOut>()
@@ -326,7 +339,9 @@ impl NativeDem {
             });
         let packed = &self.packed;
         self.out.resize(self.pairs.i.len(), PairOut::default());
-        let max_ratio = self
+        let freeze = self.sleep.may_freeze(self.pairs.builds);
+        let asleep = self.sleep.asleep();
+        let (max_ratio, frozen) = self
             .pairs
             .hist
             .par_iter_mut()
@@ -336,12 +351,17 @@ impl NativeDem {
             .with_min_len(2048)
             .map(|(((h, o), pc), (&i, &j))| {
                 let (a, b) = (&packed[i as usize], &packed[j as usize]);
-                let d = [b.x[0] - a.x[0], b.x[1] - a.x[1], b.x[2] - a.x[2]];
                 let (ri, rj) = (a.r, b.r);
+                if freeze && asleep[i as usize] && asleep[j as usize] {
+                    // Both asleep, so neither moved since the buffer's force was computed:
+                    // it stands, with its overlap (2 half_delta = delta exactly).
+                    return (2.0 * o.half_delta / ri.min(rj), 1);
+                }
+                let d = [b.x[0] - a.x[0], b.x[1] - a.x[1], b.x[2] - a.x[2]];
                 let d2 = dot(d, d);
                 if h.state == ContactState::Open && d2 > (ri + rj) * (ri + rj) {
                     *o = PairOut::default();
-                    return 0.0;
+                    return (0.0, 0);
                 }
                 let dist = d2.sqrt();
                 // Thesis (3.6): delta = R_i + R_j - d
@@ -375,16 +395,18 @@ impl NativeDem {
                             m: c.m,
                             half_delta: half,
                         };
-                        delta / ri.min(rj)
+                        (delta / ri.min(rj), 0)
                     }
                     None => {
                         *o = PairOut::default();
-                        0.0
+                        (0.0, 0)
                     }
                 }
             })
-            .reduce(|| 0.0, f64::max);
+            .reduce(|| (0.0, 0u64), |x, y| (x.0.max(y.0), x.1 + y.1));
         self.max_overlap_ratio = max_ratio;
+        self.sleep
+            .record_pairs(self.pairs.builds, self.pairs.len(), frozen);
 
         // Gather per particle: gravity, external force, pairs in fixed order, walls.
         let out = &self.out;
@@ -395,6 +417,9 @@ impl NativeDem {
         let reach = self.wall_reach;
         let slots = walls.active_slots();
         let near = &self.near_walls.near;
+        let sleep = &self.sleep;
+        let asleep = sleep.asleep();
+        let v_s2 = sleep.params.map_or(0.0, |s| s.speed * s.speed);
         let ParticleSet {
             x,
             v,
@@ -407,7 +432,7 @@ impl NativeDem {
             ..
         } = &mut self.particles;
         let (x, v, omega, r, m, f_ext) = (&*x, &*v, &*omega, &*r, &*m, &*f_ext);
-        let wall_z: Vec<(f64, f64)> = f
+        let wall_z: Vec<((f64, f64), bool)> = f
             .par_iter_mut()
             .zip(torque.par_iter_mut())
             .zip(self.wall_hist.par_chunks_mut(N_SLOTS))
@@ -478,14 +503,32 @@ impl NativeDem {
                         }
                     }
                 }
+                let wake = !asleep.is_empty() && asleep[i] && {
+                    // An awake contact partner faster than v_s, or a push off its rest.
+                    let moving = |k: usize, other: usize| {
+                        pairs.hist[k].state != ContactState::Open
+                            && !asleep[other]
+                            && dot(v[other], v[other]) > v_s2
+                    };
+                    let rows = pairs.row_start[i] as usize..pairs.row_start[i + 1] as usize;
+                    let cols = pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize;
+                    rows.clone().any(|k| moving(k, pairs.j[k] as usize))
+                        || pairs.col_pairs[cols]
+                            .iter()
+                            .any(|&k| moving(k as usize, pairs.i[k as usize] as usize))
+                        || sleep.pushed(i, acc, tq, sleep.wake_force(m[i], dt), r[i])
+                };
                 *fi = acc;
                 *ti = tq;
-                fz
+                (fz, wake)
             })
             .collect();
         // Serial sums: deterministic whatever the thread count.
-        self.top_force = wall_z.iter().map(|w| w.0).sum();
-        self.penetrometer_force = wall_z.iter().map(|w| w.1).sum();
+        self.top_force = wall_z.iter().map(|w| w.0 .0).sum();
+        self.penetrometer_force = wall_z.iter().map(|w| w.0 .1).sum();
+        if self.sleep.n_asleep() > 0 {
+            self.sleep.wake(wall_z.iter().map(|w| w.1));
+        }
         let t3 = Instant::now();
         self.timers.neighbor += t1 - t0;
         self.timers.contacts += t3 - t1;
@@ -496,12 +539,13 @@ impl NativeDem {
         let h = 0.5 * self.dt;
         let p = &mut self.particles;
         let (f, t, m, r, fixed) = (&p.f, &p.torque, &p.m, &p.r, &p.fixed);
+        let asleep = self.sleep.asleep();
         p.v.par_iter_mut()
             .zip(p.omega.par_iter_mut())
             .enumerate()
             .with_min_len(4096)
             .for_each(|(i, (v, w))| {
-                if fixed[i] {
+                if fixed[i] || (!asleep.is_empty() && asleep[i]) {
                     return;
                 }
                 let a = h / m[i];
@@ -538,6 +582,10 @@ impl NativeDem {
         self.compute_forces();
         let t2 = Instant::now();
         self.kick();
+        let p = &mut self.particles;
+        self.sleep.after_step(
+            &mut p.v, &mut p.omega, &p.r, &p.m, &p.f, &p.torque, &p.fixed, dt,
+        );
         self.time += dt;
         self.step += 1;
         self.timers.integrate += (t1 - t0) + t2.elapsed();

@@ -6,7 +6,7 @@ use std::io::{BufReader, BufWriter, Write};
 use std::path::Path;
 
 /// Format tag: bump when the layout of the DEM state changes.
-const MAGIC: &str = "grit-native-dem-v1";
+const MAGIC: &str = "grit-native-dem-v2";
 
 pub fn save(dem: &NativeDem, path: &Path) -> Result<()> {
     let tmp = path.with_extension("tmp");

@@ -13,7 +13,7 @@ use std::io::{BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 /// Format tag: bump when the layout of [`Checkpoint`] or of a backend state changes.
-const MAGIC: &str = "grit-checkpoint-v1";
+const MAGIC: &str = "grit-checkpoint-v2";
 pub const FILE: &str = "checkpoint.bin";
 
 /// Where the stage loop stands.

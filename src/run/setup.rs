@@ -30,7 +30,7 @@ pub fn native_from_case(case: &Case) -> Result<(NativeDem, TimeStep, Sample)> {
         wall_law.w = 0.0;
     }
     let skin = case.dem.skin * case.min_radius();
-    let dem = NativeDem::new(
+    let mut dem = NativeDem::new(
         particles,
         law,
         wall_law,
@@ -39,6 +39,7 @@ pub fn native_from_case(case: &Case) -> Result<(NativeDem, TimeStep, Sample)> {
         ts.dt,
         skin,
     );
+    dem.set_sleep(case.dem.sleep_params());
     Ok((dem, ts, sample))
 }
 
