@@ -11,6 +11,7 @@
 use crate::case::{Case, Container, Fluid as FluidCase, ProduceStage, Stage};
 use crate::coupling::adaptive::AdaptiveStats;
 use crate::coupling::viscous_skip::ViscousSkip;
+use crate::dem::sleep::SleepStats;
 use crate::dem::{snapshot, DemBackend, NativeDem};
 use crate::error::{GritError, Result};
 use crate::post::{ring_stats, ring_width, RingGeometry, RingRow};
@@ -99,6 +100,8 @@ pub struct CoupledRun {
     pub dem_s: f64,
     pub exchange_s: f64,
     pub fluid_s: f64,
+    /// CPU seconds in the exchange and the fluid step (the bench's one thread).
+    pub coupling_cpu_s: f64,
     pub coupling_steps: u64,
     /// CFD dt of the last fluid step.
     pub cfd_dt: f64,
@@ -108,6 +111,8 @@ pub struct CoupledRun {
     pub rings: Vec<RingRow>,
     pub adaptive: Option<AdaptiveStats>,
     pub viscous: ViscousSkip,
+    /// The sleeping set's counts over the run (zero when sleeping is off).
+    pub sleep: SleepStats,
 }
 
 /// User + system CPU seconds of this process so far (getrusage).
@@ -220,27 +225,29 @@ pub fn load_or_prepare(
 }
 
 /// Run the produce stage with fluid `fc` and DEM step `dem_dt` on `dem` (a copy of the
-/// prepared sample) for `duration` seconds, sampled every `period` seconds.
+/// prepared sample, left as the run ends) for `duration` seconds, sampled every `period`
+/// seconds.
 pub fn run_coupled(
     case: &Case,
     fc: &FluidCase,
     stage: &ProduceStage,
-    mut dem: NativeDem,
+    dem: &mut NativeDem,
     dem_dt: f64,
     duration: f64,
     period: f64,
 ) -> Result<CoupledRun> {
     dem.dt = dem_dt;
     let steps = (duration / dem_dt).round() as u64;
-    let (mut prod, _warnings) = Production::new(case, fc, stage, &mut dem)?;
+    let (mut prod, _warnings) = Production::new(case, fc, stage, dem)?;
     let cells = prod.mesh().n_cells();
     let dem0 = dem.timers;
+    let sleep0 = dem.sleep.stats;
     let cpu0 = cpu_seconds();
     let wall0 = Instant::now();
     let mut samples = Vec::new();
     let mut next_t = 0.0;
     for step in 0..steps {
-        prod.before_step(&mut dem, step)?;
+        prod.before_step(dem, step)?;
         if step as f64 * dem_dt >= next_t * (1.0 - 1e-9) {
             next_t += period;
             let s = prod.last_sample;
@@ -281,7 +288,7 @@ pub fn run_coupled(
         .as_secs_f64();
     let counts = dem.counts();
     let p = &dem.particles;
-    let rings = ring_stats(&ring_geometry(case, &dem), &p.x, &p.r, &counts);
+    let rings = ring_stats(&ring_geometry(case, dem), &p.x, &p.r, &counts);
     Ok(CoupledRun {
         samples,
         steps,
@@ -290,12 +297,14 @@ pub fn run_coupled(
         dem_s,
         exchange_s: prod.timers.exchange.as_secs_f64(),
         fluid_s: prod.timers.fluid.as_secs_f64(),
+        coupling_cpu_s: prod.timers.coupling_cpu_s,
         coupling_steps: prod.coupling_steps,
         cfd_dt: prod.fluid.dt(),
         cells,
-        sand: prod.sand_row(&dem),
+        sand: prod.sand_row(dem),
         rings,
         adaptive: prod.adaptive.as_ref().map(|a| a.stats.clone()),
         viscous: prod.viscous_skip.clone(),
+        sleep: dem.sleep.stats.since(&sleep0),
     })
 }

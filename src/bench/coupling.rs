@@ -200,7 +200,7 @@ pub fn sweep(
             case,
             &fc,
             &stage,
-            prepared.dem.clone(),
+            &mut prepared.dem.clone(),
             dem_dt,
             opts.duration,
             SAMPLE_EVERY as f64 * dem_dt,

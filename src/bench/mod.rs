@@ -3,4 +3,5 @@
 pub mod coupled;
 pub mod coupling;
 pub mod dem;
+pub mod skips;
 pub mod tradeoff;

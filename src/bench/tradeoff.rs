@@ -411,7 +411,7 @@ fn run_in_pool(opts: &Options) -> Result<Report> {
         }
         let fc = fluid_of(&fc0, &s);
         eprintln!("{what}: {} (dt {dem_dt:.3e} s) ...", s.name);
-        let r = run_coupled(c, &fc, &stage, d, dem_dt, opts.duration, period)?;
+        let r = run_coupled(c, &fc, &stage, &mut d, dem_dt, opts.duration, period)?;
         eprintln!(
             "{what}: {}: {:.2} s CPU, {} coupling steps",
             s.name, r.cpu_s, r.coupling_steps

@@ -12,6 +12,9 @@ pub enum Target {
     /// modulus, viscous skip) against a finest reference: CPU time vs error, Pareto plot, the
     /// cheapest setting within --budget.
     Tradeoff,
+    /// Each skip (particles at rest, alpha equation, viscous force, dry stages) against the
+    /// same produce window without it: CPU time saved and the error it makes.
+    Skips,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -23,7 +26,7 @@ pub enum DemKernel {
 #[derive(Args)]
 pub struct BenchArgs {
     pub target: Target,
-    /// tradeoff: the case (default: the embedded cases/mini/water.toml).
+    /// tradeoff, skips: the case (default: the embedded cases/mini/water.toml).
     pub case: Option<std::path::PathBuf>,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -51,11 +54,15 @@ pub struct BenchArgs {
     /// dem: snapshot of the cemented mini sample: read if it exists, written otherwise.
     #[arg(long)]
     pub sample: Option<std::path::PathBuf>,
-    /// coupling: physical time of each coupled run [s] (Table 7-3: 2e-4).
+    /// coupling, tradeoff, skips: physical time of each coupled run [s] (Table 7-3: 2e-4).
     #[arg(long, default_value_t = 2e-4)]
     pub duration: f64,
-    /// coupling, tradeoff: output directory of the table, CSV, JSON and PNG (default
-    /// runs/bench-coupling, runs/bench-tradeoff).
+    /// skips: seconds of the produce stage run before the measured window (the sample at
+    /// rest after the perforation's transient; with --sample, cached beside it).
+    #[arg(long, default_value_t = 0.0)]
+    pub warmup: f64,
+    /// coupling, tradeoff, skips: output directory of the table, CSV, JSON and PNG (default
+    /// runs/bench-coupling, runs/bench-tradeoff, runs/bench-skips).
     #[arg(long)]
     pub out: Option<std::path::PathBuf>,
     /// tradeoff: error budget [%] on the largest relative series error.
@@ -108,13 +115,31 @@ pub fn main(a: BenchArgs) -> Result<()> {
                 ..Default::default()
             };
             if let Some(p) = &a.case {
-                o.case_text = std::fs::read_to_string(p)
-                    .map_err(|e| anyhow::anyhow!("When reading {}: {e}", p.display()))?;
-                o.origin = p.display().to_string();
+                (o.case_text, o.origin) = read_case(p)?;
             }
             print(&grit::bench::tradeoff::run(&o)?, a.json)
         }
+        Target::Skips => {
+            let mut o = grit::bench::skips::Options {
+                duration: a.duration,
+                warmup: a.warmup,
+                out: a.out.unwrap_or("runs/bench-skips".into()),
+                sample: a.sample,
+                ..Default::default()
+            };
+            if let Some(p) = &a.case {
+                (o.case_text, o.origin) = read_case(p)?;
+            }
+            print(&grit::bench::skips::run(&o)?, a.json)
+        }
     }
+}
+
+/// The text and the origin of a case file given on the command line.
+fn read_case(p: &std::path::Path) -> Result<(String, String)> {
+    let text = std::fs::read_to_string(p)
+        .map_err(|e| anyhow::anyhow!("When reading {}: {e}", p.display()))?;
+    Ok((text, p.display().to_string()))
 }
 
 /// A bench report as its table, or as JSON.
