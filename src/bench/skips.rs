@@ -15,8 +15,8 @@
 //!   step times the DEM steps of the stages before the produce stage (their physics has no
 //!   fluid, so leaving it out is exact: error zero by construction, not measured).
 use super::coupled::{
-    load_or_prepare, produce_stage, run_coupled, series_errors, CoupledRun,
-    SeriesErrors, MINI_WATER,
+    load_or_prepare, produce_stage, run_coupled, series_errors, CoupledRun, SeriesErrors,
+    MINI_WATER,
 };
 use crate::case::{Case, Fluid as FluidCase};
 use crate::dem::sleep::SleepParams;
@@ -231,6 +231,7 @@ fn run_in_pool(opts: &Options) -> Result<Report> {
         let p = SleepParams {
             speed: k * d.sleep_speed,
             steps: d.sleep_steps,
+            balance: d.sleep_balance,
         };
         let name = format!("particles at rest v_s={:.0e}", p.speed);
         let mut sleepy = dem.clone();
@@ -241,8 +242,8 @@ fn run_in_pool(opts: &Options) -> Result<Report> {
             &baseline,
             &r,
             format!(
-                "sleeping set (src/dem/sleep.rs), v_s = {:.1e} m/s, K = {} steps; {} fell asleep, {} woken",
-                p.speed, p.steps, r.sleep.fell_asleep, r.sleep.woken
+                "sleeping set (src/dem/sleep.rs), v_s = {:.1e} m/s, K = {} steps, balance {:.0e}; {} fell asleep, {} woken",
+                p.speed, p.steps, p.balance, r.sleep.fell_asleep, r.sleep.woken
             ),
         ));
     }

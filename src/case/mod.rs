@@ -168,6 +168,13 @@ pub struct DemSettings {
     /// Consecutive calm steps K before a particle falls asleep.
     #[serde(default = "default_sleep_steps")]
     pub sleep_steps: u32,
+    /// Balance ε: a calm particle sleeps when its net force is within ε of the load of its
+    /// contacts, and wakes when that force changes by more than ε times the load.
+    #[serde(default = "default_sleep_balance")]
+    pub sleep_balance: f64,
+}
+fn default_sleep_balance() -> f64 {
+    1e-3
 }
 fn default_sleep_speed() -> f64 {
     1e-5
@@ -181,6 +188,7 @@ impl DemSettings {
         self.sleep.then_some(crate::dem::sleep::SleepParams {
             speed: self.sleep_speed,
             steps: self.sleep_steps,
+            balance: self.sleep_balance,
         })
     }
 }
@@ -205,6 +213,7 @@ impl Default for DemSettings {
             sleep: false,
             sleep_speed: default_sleep_speed(),
             sleep_steps: default_sleep_steps(),
+            sleep_balance: default_sleep_balance(),
         }
     }
 }

@@ -175,6 +175,7 @@ pub fn validate(case: &Case) -> Result<()> {
         "must be in [0.01, 10] (fraction of the smallest radius)",
     )?;
     positive("dem.sleep_speed", d.sleep_speed)?;
+    positive("dem.sleep_balance", d.sleep_balance)?;
     if d.sleep_steps == 0 {
         return Err(GritError::invalid(
             "dem.sleep_steps",

@@ -72,6 +72,9 @@ pub struct NativeDem {
     near_walls: NearWalls,
     /// Particles at rest (src/dem/sleep.rs; off unless the case asks for it).
     pub sleep: SleepSet,
+    /// L² of each particle's contact forces in the last force pass (sleeping on only).
+    #[serde(skip)]
+    contact_load2: Vec<f64>,
 }
 
 /// The particles within `wall_reach + skin` of some wall when the list was made, with the
@@ -117,6 +120,7 @@ impl NativeDem {
             wall_reach: skin,
             near_walls: NearWalls::default(),
             sleep: SleepSet::new(None, n),
+            contact_load2: Vec::new(),
         }
     }
 
@@ -432,7 +436,8 @@ impl NativeDem {
             ..
         } = &mut self.particles;
         let (x, v, omega, r, m, f_ext) = (&*x, &*v, &*omega, &*r, &*m, &*f_ext);
-        let wall_z: Vec<((f64, f64), bool)> = f
+        let track = sleep.params.is_some();
+        let wall_z: Vec<((f64, f64), bool, f64)> = f
             .par_iter_mut()
             .zip(torque.par_iter_mut())
             .zip(self.wall_hist.par_chunks_mut(N_SLOTS))
@@ -445,11 +450,16 @@ impl NativeDem {
                     m[i] * g[2] + f_ext[i][2],
                 ];
                 let mut tq = [0.0; 3];
+                // L², the contact load of the sleep balance (src/dem/sleep.rs).
+                let mut load2 = 0.0;
                 for o in &out[pairs.row_start[i] as usize..pairs.row_start[i + 1] as usize] {
                     let l = r[i] - o.half_delta;
                     for c in 0..3 {
                         acc[c] += o.f[c];
                         tq[c] += l * o.m[c];
+                    }
+                    if track {
+                        load2 += dot(o.f, o.f);
                     }
                 }
                 for &k in
@@ -460,6 +470,9 @@ impl NativeDem {
                     for c in 0..3 {
                         acc[c] -= o.f[c];
                         tq[c] += l * o.m[c];
+                    }
+                    if track {
+                        load2 += dot(o.f, o.f);
                     }
                 }
                 let mut fz = (0.0, 0.0);
@@ -496,6 +509,9 @@ impl NativeDem {
                             acc[k] += c.f[k];
                             tq[k] += l * c.m[k];
                         }
+                        if track {
+                            load2 += dot(c.f, c.f);
+                        }
                         match slot {
                             super::walls::TOP => fz.0 -= c.f[2],
                             super::walls::PENETROMETER => fz.1 -= c.f[2],
@@ -516,11 +532,11 @@ impl NativeDem {
                         || pairs.col_pairs[cols]
                             .iter()
                             .any(|&k| moving(k as usize, pairs.i[k as usize] as usize))
-                        || sleep.pushed(i, acc, tq, sleep.wake_force(m[i], dt), r[i])
+                        || sleep.pushed(i, acc, tq, r[i])
                 };
                 *fi = acc;
                 *ti = tq;
-                (fz, wake)
+                (fz, wake, load2)
             })
             .collect();
         // Serial sums: deterministic whatever the thread count.
@@ -528,6 +544,9 @@ impl NativeDem {
         self.penetrometer_force = wall_z.iter().map(|w| w.0 .1).sum();
         if self.sleep.n_asleep() > 0 {
             self.sleep.wake(wall_z.iter().map(|w| w.1));
+        }
+        if track {
+            self.contact_load2 = wall_z.iter().map(|w| w.2).collect();
         }
         let t3 = Instant::now();
         self.timers.neighbor += t1 - t0;
@@ -584,7 +603,13 @@ impl NativeDem {
         self.kick();
         let p = &mut self.particles;
         self.sleep.after_step(
-            &mut p.v, &mut p.omega, &p.r, &p.m, &p.f, &p.torque, &p.fixed, dt,
+            &mut p.v,
+            &mut p.omega,
+            &p.r,
+            &p.f,
+            &p.torque,
+            &self.contact_load2,
+            &p.fixed,
         );
         self.time += dt;
         self.step += 1;

@@ -4,20 +4,23 @@
 //! sleeping islands of Box2D and Bullet, but per particle: a dense cemented sample is one
 //! contact island, which would never sleep while any grain of it moves.
 //!
-//! With threshold speed v_s and K steps (`[dem] sleep_speed`, `sleep_steps`):
+//! With threshold speed v_s, K steps and balance ε (`[dem] sleep_speed`, `sleep_steps`,
+//! `sleep_balance`), and L = (Σ_c |F_c|²)^½ the load of the particle's contacts (pairs and
+//! walls):
 //! - a particle falls asleep once |v| < v_s and |ω| r < v_s have held for K consecutive steps
-//!   and its net force and torque are within the wake force f_w = m v_s / (K dt) (the force
-//!   that would take it from rest to v_s within K steps; 2.5 |T| / r for the torque, the force
-//!   giving the same surface speed, I = 2/5 m r²). Its v and ω are set to zero: it is held
-//!   where it is, and the pairs with its awake neighbours see a body at rest;
+//!   and it is in balance: |F_net| ≤ ε L and 2.5 |T_net| / r ≤ ε L (2.5 |T| / r: the force that
+//!   gives the surface the same acceleration, I = 2/5 m r²). A particle with no contact
+//!   (L = 0: in free flight) never sleeps. Its v and ω are set to zero: it is held where it
+//!   is, and the pairs with its awake neighbours see a body at rest;
 //! - it wakes when its net force or torque differs from what it was when it fell asleep by more
-//!   than f_w (a neighbour pushing, a moving wall, a change of the fluid force), or when an
-//!   awake contact partner moves faster than v_s.
+//!   than ε L (L as it was then: a neighbour pushing, a moving wall, a change of the fluid
+//!   force), or when an awake contact partner moves faster than v_s.
 //!
-//! The error this makes is bounded per particle: a sleeper's real counterpart would move
-//! at most 2 v_s over K steps under the force it is held against (|F| < 2 f_w while
-//! asleep). Every decision is a function of the particle's own state and of its
-//! neighbours' state before the step, so results stay bit-identical for any thread count.
+//! The error of holding a particle is that of the force it is held against, |F_net| ≤ 2 ε L
+//! while asleep: with contact stiffness k ≈ 1.5 F / δ (Hertz, Eq. 3.8) its position is off
+//! its equilibrium by about ε δ, a relative error ε in its contact forces. Every decision is a
+//! function of the particle's own state and of its neighbours' state before the step, so
+//! results stay bit-identical for any thread count.
 use super::Vec3;
 use serde::{Deserialize, Serialize};
 
@@ -28,13 +31,9 @@ pub struct SleepParams {
     pub speed: f64,
     /// Consecutive calm steps K before a particle falls asleep.
     pub steps: u32,
-}
-
-impl SleepParams {
-    /// Wake force f_w = m v_s / (K dt) [N] of a particle of mass m.
-    pub fn wake_force(&self, m: f64, dt: f64) -> f64 {
-        m * self.speed / (self.steps as f64 * dt)
-    }
+    /// Balance ε: net force over the load of the contacts below which a calm particle may
+    /// sleep, and change of it that wakes a sleeper.
+    pub balance: f64,
 }
 
 /// What a sleeping particle was held against when it fell asleep, and how long an awake one
@@ -44,6 +43,8 @@ struct Rest {
     calm: u32,
     f: Vec3,
     t: Vec3,
+    /// ε L when it fell asleep [N].
+    tol: f64,
 }
 
 /// Particle-steps and pair evaluations, done and skipped.
@@ -147,11 +148,6 @@ impl SleepSet {
         }
     }
 
-    /// The wake force f_w of a particle of mass m (infinite when sleeping is off).
-    pub fn wake_force(&self, m: f64, dt: f64) -> f64 {
-        self.params.map_or(f64::INFINITY, |p| p.wake_force(m, dt))
-    }
-
     /// Bytes held per particle.
     pub fn bytes_per_particle(&self) -> usize {
         if self.params.is_some() {
@@ -162,11 +158,11 @@ impl SleepSet {
     }
 
     /// Whether sleeping particle `i`, now under force `f` and torque `t`, is pushed out of
-    /// its rest: |F - F_rest| > f_w or 2.5 |T - T_rest| / r > f_w.
-    pub fn pushed(&self, i: usize, f: Vec3, t: Vec3, f_wake: f64, r: f64) -> bool {
+    /// its rest: |F - F_rest| > ε L_rest or 2.5 |T - T_rest| / r > ε L_rest.
+    pub fn pushed(&self, i: usize, f: Vec3, t: Vec3, r: f64) -> bool {
         let q = &self.rest[i];
         let d2 = |a: Vec3, b: Vec3| (0..3).map(|k| (a[k] - b[k]).powi(2)).sum::<f64>();
-        d2(f, q.f) > f_wake * f_wake || 6.25 * d2(t, q.t) > (f_wake * r).powi(2)
+        d2(f, q.f) > q.tol * q.tol || 6.25 * d2(t, q.t) > (q.tol * r).powi(2)
     }
 
     /// Wake the flagged particles.
@@ -182,18 +178,18 @@ impl SleepSet {
     }
 
     /// After a step: count the calm steps of the awake free particles and put to sleep those
-    /// calm for K steps and within the wake force; count the particle-steps.
+    /// calm for K steps and in balance against their contact load `load2` (L², from the
+    /// force pass); count the particle-steps.
     #[allow(clippy::too_many_arguments)]
     pub fn after_step(
         &mut self,
         v: &mut [Vec3],
         omega: &mut [Vec3],
         r: &[f64],
-        m: &[f64],
         f: &[Vec3],
         t: &[Vec3],
+        load2: &[f64],
         fixed: &[bool],
-        dt: f64,
     ) {
         let Some(p) = self.params else {
             return;
@@ -217,16 +213,17 @@ impl SleepSet {
                 q.calm = 0;
                 continue;
             }
-            let fw = p.wake_force(m[i], dt);
+            let tol2 = p.balance * p.balance * load2[i];
             let (fi, ti) = (f[i], t[i]);
             let f2 = fi[0] * fi[0] + fi[1] * fi[1] + fi[2] * fi[2];
             let t2 = ti[0] * ti[0] + ti[1] * ti[1] + ti[2] * ti[2];
-            if q.calm >= p.steps && f2 <= fw * fw && 6.25 * t2 <= (fw * r[i]).powi(2) {
+            if q.calm >= p.steps && tol2 > 0.0 && f2 <= tol2 && 6.25 * t2 <= tol2 * r[i] * r[i] {
                 self.asleep[i] = true;
                 *q = Rest {
                     calm: 0,
                     f: fi,
                     t: ti,
+                    tol: tol2.sqrt(),
                 };
                 v[i] = [0.0; 3];
                 omega[i] = [0.0; 3];
@@ -243,48 +240,50 @@ impl SleepSet {
 mod tests {
     use super::*;
 
-    /// f_w = m v_s / (K dt): from rest, f_w gives v_s after exactly K steps of dt.
+    /// A particle calm for K - 1 steps stays awake, asleep after the K-th with v = ω = 0 when
+    /// in balance (|F| ≤ ε L); one fast step resets the count; out of balance or without
+    /// contacts (free flight) it never sleeps; a change of force of more than ε L wakes it,
+    /// one of less does not.
     #[test]
-    fn wake_force_reaches_the_threshold_speed_in_k_steps() {
-        let p = SleepParams {
-            speed: 1e-5,
-            steps: 200,
-        };
-        let (m, dt) = (1e-8, 1e-8);
-        let f = p.wake_force(m, dt);
-        let v = f / m * (p.steps as f64 * dt);
-        assert!((v - p.speed).abs() <= 1e-15 * p.speed);
-    }
-
-    /// A particle calm for K - 1 steps stays awake, asleep after the K-th with v = ω = 0; one
-    /// fast step resets the count; a push of more than f_w wakes it, one of less does not.
-    #[test]
-    fn falls_asleep_after_k_calm_steps_and_wakes_on_a_push() {
+    fn falls_asleep_after_k_calm_balanced_steps_and_wakes_on_a_push() {
         let p = SleepParams {
             speed: 1e-3,
             steps: 3,
+            balance: 1e-2,
         };
-        let mut s = SleepSet::new(Some(p), 1);
-        let (r, m, dt) = ([1e-4], [1e-8], 1e-8);
-        let fw = p.wake_force(m[0], dt);
-        let f = [[0.0, 0.0, 0.5 * fw]];
+        let (r, load) = ([1e-4], 1e-3);
+        let tol = p.balance * load;
         let t = [[0.0; 3]];
-        let mut step = |v: Vec3, s: &mut SleepSet| {
+        let step = |s: &mut SleepSet, v: Vec3, f: Vec3, load2: f64| {
             let (mut v, mut w) = ([v], [[0.0; 3]]);
-            s.after_step(&mut v, &mut w, &r, &m, &f, &t, &[false], dt);
+            s.after_step(&mut v, &mut w, &r, &[f], &t, &[load2], &[false]);
             v[0]
         };
-        step([5e-4, 0.0, 0.0], &mut s);
-        step([2e-3, 0.0, 0.0], &mut s);
-        step([5e-4, 0.0, 0.0], &mut s);
-        step([5e-4, 0.0, 0.0], &mut s);
+        let calm = [5e-4, 0.0, 0.0];
+        let f = [0.0, 0.0, 0.5 * tol];
+        for (load2, f) in [(0.0, f), (load * load, [0.0, 0.0, 1.1 * tol])] {
+            let mut s = SleepSet::new(Some(p), 1);
+            for _ in 0..10 {
+                step(&mut s, calm, f, load2);
+            }
+            assert_eq!(s.n_asleep(), 0);
+        }
+        let mut s = SleepSet::new(Some(p), 1);
+        let load2 = load * load;
+        step(&mut s, calm, f, load2);
+        step(&mut s, [2e-3, 0.0, 0.0], f, load2);
+        step(&mut s, calm, f, load2);
+        step(&mut s, calm, f, load2);
         assert_eq!(s.n_asleep(), 0);
-        assert_eq!(step([5e-4, 0.0, 0.0], &mut s), [0.0; 3]);
+        assert_eq!(step(&mut s, calm, f, load2), [0.0; 3]);
         assert_eq!(s.n_asleep(), 1);
-        assert!(!s.pushed(0, [0.0, 0.0, 1.4 * fw], t[0], fw, r[0]));
-        assert!(s.pushed(0, [0.0, 0.0, 1.6 * fw], t[0], fw, r[0]));
+        assert!(!s.pushed(0, [0.0, 0.0, 1.4 * tol], t[0], r[0]));
+        assert!(s.pushed(0, [0.0, 0.0, 1.6 * tol], t[0], r[0]));
         s.wake([true].into_iter());
-        assert_eq!((s.n_asleep(), s.stats.woken, s.stats.fell_asleep), (0, 1, 1));
+        assert_eq!(
+            (s.n_asleep(), s.stats.woken, s.stats.fell_asleep),
+            (0, 1, 1)
+        );
         assert_eq!(s.stats.particle_steps, 5);
         assert_eq!(s.stats.asleep_steps, 1);
     }
