@@ -67,11 +67,15 @@ pub struct SeriesErrors {
     pub mean: Quantities,
 }
 
+/// The time means of a sampled series.
+pub fn time_means(v: &[Quantities]) -> Quantities {
+    Quantities::from_fn(|k| v.iter().map(|q| q.get(k)).sum::<f64>() / v.len().max(1) as f64)
+}
+
 /// `SeriesErrors` of `s` against `reference` over their common samples.
 pub fn series_errors(s: &[Quantities], reference: &[Quantities]) -> SeriesErrors {
     let m = s.len().min(reference.len());
-    let mean =
-        |v: &[Quantities], k: usize| v[..m].iter().map(|q| q.get(k)).sum::<f64>() / m.max(1) as f64;
+    let (ms, mr) = (time_means(&s[..m]), time_means(&reference[..m]));
     let rel = |num: f64, den: f64| if den > 0.0 { 100.0 * num / den } else { 0.0 };
     SeriesErrors {
         series_percent: Quantities::from_fn(|k| {
@@ -81,11 +85,8 @@ pub fn series_errors(s: &[Quantities], reference: &[Quantities]) -> SeriesErrors
             let den: f64 = (0..m).map(|i| reference[i].get(k).abs()).sum();
             rel(num, den)
         }),
-        mean_percent: Quantities::from_fn(|k| {
-            let (a, b) = (mean(s, k), mean(reference, k));
-            rel((a - b).abs(), b.abs())
-        }),
-        mean: Quantities::from_fn(|k| mean(s, k)),
+        mean_percent: Quantities::from_fn(|k| rel((ms.get(k) - mr.get(k)).abs(), mr.get(k).abs())),
+        mean: ms,
     }
 }
 

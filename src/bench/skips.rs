@@ -15,8 +15,8 @@
 //!   step times the DEM steps of the stages before the produce stage (their physics has no
 //!   fluid, so leaving it out is exact: error zero by construction, not measured).
 use super::coupled::{
-    load_or_prepare, produce_stage, run_coupled, series_errors, CoupledRun, SeriesErrors,
-    MINI_WATER,
+    load_or_prepare, produce_stage, run_coupled, series_errors, time_means, CoupledRun,
+    Quantities, SeriesErrors, MINI_WATER,
 };
 use crate::case::{Case, Fluid as FluidCase};
 use crate::dem::sleep::SleepParams;
@@ -63,6 +63,8 @@ pub struct Row {
     pub saved_percent: Option<f64>,
     /// None: not measured (the dry stages, exact by construction).
     pub errors: Option<SeriesErrors>,
+    /// Time means of the run without the skip (those with it are in `errors`).
+    pub mean_without: Option<Quantities>,
     /// Largest |porosity difference| and |N_b difference| over the rings at the end.
     pub ring_porosity_diff: Option<f64>,
     pub ring_nb_diff: Option<f64>,
@@ -184,6 +186,7 @@ fn row(skip: &str, without: &CoupledRun, with: &CoupledRun, note: String) -> Row
         saved_s: without.cpu_s - with.cpu_s,
         saved_percent: Some(100.0 * (without.cpu_s - with.cpu_s) / without.cpu_s),
         errors: Some(series_errors(&with.samples, &without.samples)),
+        mean_without: Some(time_means(&without.samples)),
         ring_porosity_diff: Some(d_phi),
         ring_nb_diff: Some(d_nb),
         asleep_share: share(s.asleep_steps, s.particle_steps),
@@ -279,6 +282,7 @@ fn run_in_pool(opts: &Options) -> Result<Report> {
         saved_s: saved,
         saved_percent: None,
         errors: None,
+        mean_without: None,
         ring_porosity_diff: None,
         ring_nb_diff: None,
         asleep_share: None,

@@ -450,8 +450,10 @@ impl NativeDem {
                     m[i] * g[2] + f_ext[i][2],
                 ];
                 let mut tq = [0.0; 3];
-                // L², the contact load of the sleep balance (src/dem/sleep.rs).
+                // L², the contact load of the sleep balance (src/dem/sleep.rs), and whether a
+                // wall in contact moves faster than v_s.
                 let mut load2 = 0.0;
+                let mut wall_moving = false;
                 for o in &out[pairs.row_start[i] as usize..pairs.row_start[i + 1] as usize] {
                     let l = r[i] - o.half_delta;
                     for c in 0..3 {
@@ -511,6 +513,7 @@ impl NativeDem {
                         }
                         if track {
                             load2 += dot(c.f, c.f);
+                            wall_moving |= dot(gap.v_wall, gap.v_wall) > v_s2;
                         }
                         match slot {
                             super::walls::TOP => fz.0 -= c.f[2],
@@ -520,7 +523,8 @@ impl NativeDem {
                     }
                 }
                 let wake = !asleep.is_empty() && asleep[i] && {
-                    // An awake contact partner faster than v_s, or a push off its rest.
+                    // A wall in contact or an awake contact partner faster than v_s, or a push
+                    // off its rest.
                     let moving = |k: usize, other: usize| {
                         pairs.hist[k].state != ContactState::Open
                             && !asleep[other]
@@ -528,7 +532,8 @@ impl NativeDem {
                     };
                     let rows = pairs.row_start[i] as usize..pairs.row_start[i + 1] as usize;
                     let cols = pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize;
-                    rows.clone().any(|k| moving(k, pairs.j[k] as usize))
+                    wall_moving
+                        || rows.clone().any(|k| moving(k, pairs.j[k] as usize))
                         || pairs.col_pairs[cols]
                             .iter()
                             .any(|&k| moving(k as usize, pairs.i[k as usize] as usize))

@@ -14,7 +14,8 @@
 //!   is, and the pairs with its awake neighbours see a body at rest;
 //! - it wakes when its net force or torque differs from what it was when it fell asleep by more
 //!   than ε L (L as it was then: a neighbour pushing, a moving wall, a change of the fluid
-//!   force), or when an awake contact partner moves faster than v_s.
+//!   force), or when an awake contact partner or a wall in contact (servo top wall,
+//!   penetrometer) moves faster than v_s.
 //!
 //! The error of holding a particle is that of the force it is held against, |F_net| ≤ 2 ε L
 //! while asleep: with contact stiffness k ≈ 1.5 F / δ (Hertz, Eq. 3.8) its position is off
