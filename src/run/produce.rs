@@ -1363,6 +1363,10 @@ impl<'a> Driver<'a, NativeStage> {
             ex_s + fl_s,
             steps,
             &prod.viscous_skip,
+            crate::run::skips::ParticlesAtRest::of(
+                &self.dem.dem.sleep,
+                self.dem.dem.timers.contacts.as_secs_f64(),
+            ),
         ));
         self.summary.production = Some(ps);
         Ok(steps)

@@ -2,6 +2,7 @@
 //! the time saved and the error of leaving it out where they were measured.
 use super::output::StageSummary;
 use crate::coupling::viscous_skip::ViscousSkip;
+use crate::dem::sleep::{SleepParams, SleepSet, SleepStats};
 use serde::Serialize;
 
 #[derive(Clone, Debug, Default, Serialize, serde::Deserialize)]
@@ -12,8 +13,48 @@ pub struct Skips {
     pub alpha_equation: String,
     /// The viscous force, dropped when measured negligible (src/coupling/viscous_skip.rs).
     pub viscous_force: ViscousSkip,
-    /// Particles at rest: not skipped (no sleeping set in the native DEM yet).
-    pub particles_at_rest: String,
+    /// Particles at rest: the sleeping set of the native DEM (src/dem/sleep.rs).
+    pub particles_at_rest: ParticlesAtRest,
+}
+
+/// What the sleeping set skipped over the whole run (every stage).
+#[derive(Clone, Debug, Default, Serialize, serde::Deserialize)]
+pub struct ParticlesAtRest {
+    /// The knob, `[dem] sleep` with `sleep_speed`, `sleep_steps`, `sleep_balance` (None: off).
+    pub sleep: Option<SleepParams>,
+    pub stats: SleepStats,
+    /// Share of the particle-steps slept through (not integrated).
+    pub asleep_share: f64,
+    /// Share of the pair evaluations skipped (both particles asleep).
+    pub pairs_skipped_share: f64,
+    /// The skipped pair evaluations times the run's DEM force-pass seconds per pair evaluation
+    /// done (an estimate: the force pass also gathers per particle and checks the sleepers).
+    pub saved_s_estimate: f64,
+    pub note: String,
+}
+
+impl ParticlesAtRest {
+    /// From the DEM's sleeping set and the seconds of its force passes over the run.
+    pub fn of(sleep: &SleepSet, force_pass_s: f64) -> ParticlesAtRest {
+        let s = sleep.stats;
+        let share = |a: u64, b: u64| if b > 0 { a as f64 / b as f64 } else { 0.0 };
+        let done = s.pair_evaluations - s.pairs_skipped;
+        ParticlesAtRest {
+            sleep: sleep.params,
+            stats: s,
+            asleep_share: share(s.asleep_steps, s.particle_steps),
+            pairs_skipped_share: share(s.pairs_skipped, s.pair_evaluations),
+            saved_s_estimate: if done > 0 {
+                force_pass_s * s.pairs_skipped as f64 / done as f64
+            } else {
+                0.0
+            },
+            note: match sleep.params {
+                None => "off ([dem] sleep = false, the default): its saving and error are measured by `grit bench skips` (README, \"Skips\")".into(),
+                Some(_) => "on: the saving is an estimate; `grit bench skips` measures saving and error against the same window without it".into(),
+            },
+        }
+    }
 }
 
 #[derive(Clone, Debug, Default, Serialize, serde::Deserialize)]
@@ -34,6 +75,7 @@ impl Skips {
         coupled_s: f64,
         produce_steps: u64,
         viscous: &ViscousSkip,
+        particles_at_rest: ParticlesAtRest,
     ) -> Skips {
         let dry: Vec<&StageSummary> = stages.iter().filter(|s| s.stage != "produce").collect();
         let dem_steps = dry.iter().map(|s| s.steps).sum();
@@ -42,11 +84,11 @@ impl Skips {
                 stages: dry.iter().map(|s| s.stage.clone()).collect(),
                 dem_steps,
                 saved_s_estimate: coupled_s / produce_steps.max(1) as f64 * dem_steps as f64,
-                note: "the dry stages build no mesh and no fluid (the thesis runs them in the DEM alone, Ch. 5.2): no error, their physics has no fluid".into(),
+                note: "the dry stages build no mesh and no fluid (the thesis runs them in the DEM alone, Ch. 5.2): no error, their physics has no fluid; `grit bench skips` measures the exchange + fluid CPU per DEM step this extrapolates (README, \"Skips\")".into(),
             },
-            alpha_equation: "one-phase produce stage: the one-phase PISO (src/fluid/piso.rs) runs, which has no alpha equation; saving not measured".into(),
+            alpha_equation: "one-phase produce stage: the one-phase PISO (src/fluid/piso.rs) runs, which has no alpha equation; not measured per run (it would take a second fluid): `grit bench skips` runs the same window through the two-phase VOF and measures saving and error (README, \"Skips\")".into(),
             viscous_force: viscous.clone(),
-            particles_at_rest: "not skipped: the native DEM has no sleeping set".into(),
+            particles_at_rest,
         }
     }
 }
