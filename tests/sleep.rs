@@ -43,7 +43,7 @@ fn sleep_off_is_bit_identical_to_the_kernel_before_it() {
         dem.advance(300).unwrap();
         state_hash(&dem)
     });
-    assert_eq!(h, 0x1ef7_7fb0_4f36_b78);
+    assert_eq!(h, 0x01ef_77fb_04f3_6b78);
 }
 
 const R: f64 = 1e-4;

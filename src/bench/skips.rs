@@ -15,8 +15,8 @@
 //!   step times the DEM steps of the stages before the produce stage (their physics has no
 //!   fluid, so leaving it out is exact: error zero by construction, not measured).
 use super::coupled::{
-    load_or_prepare, produce_stage, run_coupled, series_errors, time_means, CoupledRun,
-    Quantities, SeriesErrors, MINI_WATER,
+    load_or_prepare, produce_stage, run_coupled, series_errors, time_means, CoupledRun, Quantities,
+    SeriesErrors, MINI_WATER,
 };
 use crate::case::{Case, Fluid as FluidCase};
 use crate::dem::sleep::SleepParams;

@@ -421,7 +421,9 @@ impl NativeDem {
         let reach = self.wall_reach;
         let slots = walls.active_slots();
         let near = &self.near_walls.near;
+        self.sleep.mark_moving(&self.particles.v);
         let sleep = &self.sleep;
+        let moving = sleep.moving();
         let asleep = sleep.asleep();
         let v_s2 = sleep.params.map_or(0.0, |s| s.speed * s.speed);
         let ParticleSet {
@@ -454,7 +456,12 @@ impl NativeDem {
                 // wall in contact moves faster than v_s.
                 let mut load2 = 0.0;
                 let mut wall_moving = false;
-                for o in &out[pairs.row_start[i] as usize..pairs.row_start[i + 1] as usize] {
+                // A sleeper: does an awake partner in contact (the pair gave a force) move
+                // faster than v_s?
+                let sleeping = !asleep.is_empty() && asleep[i];
+                let mut partner_moving = false;
+                let rows = pairs.row_start[i] as usize..pairs.row_start[i + 1] as usize;
+                for (o, &j) in out[rows.clone()].iter().zip(&pairs.j[rows]) {
                     let l = r[i] - o.half_delta;
                     for c in 0..3 {
                         acc[c] += o.f[c];
@@ -462,6 +469,7 @@ impl NativeDem {
                     }
                     if track {
                         load2 += dot(o.f, o.f);
+                        partner_moving |= sleeping && o.half_delta != 0.0 && moving[j as usize];
                     }
                 }
                 for &k in
@@ -475,6 +483,8 @@ impl NativeDem {
                     }
                     if track {
                         load2 += dot(o.f, o.f);
+                        partner_moving |=
+                            sleeping && o.half_delta != 0.0 && moving[pairs.i[k as usize] as usize];
                     }
                 }
                 let mut fz = (0.0, 0.0);
@@ -522,23 +532,9 @@ impl NativeDem {
                         }
                     }
                 }
-                let wake = !asleep.is_empty() && asleep[i] && {
-                    // A wall in contact or an awake contact partner faster than v_s, or a push
-                    // off its rest.
-                    let moving = |k: usize, other: usize| {
-                        pairs.hist[k].state != ContactState::Open
-                            && !asleep[other]
-                            && dot(v[other], v[other]) > v_s2
-                    };
-                    let rows = pairs.row_start[i] as usize..pairs.row_start[i + 1] as usize;
-                    let cols = pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize;
-                    wall_moving
-                        || rows.clone().any(|k| moving(k, pairs.j[k] as usize))
-                        || pairs.col_pairs[cols]
-                            .iter()
-                            .any(|&k| moving(k as usize, pairs.i[k as usize] as usize))
-                        || sleep.pushed(i, acc, tq, r[i])
-                };
+                // A wall or an awake partner in contact faster than v_s, or a push off its rest.
+                let wake =
+                    sleeping && (wall_moving || partner_moving || sleep.pushed(i, acc, tq, r[i]));
                 *fi = acc;
                 *ti = tq;
                 (fz, wake, load2)

@@ -89,6 +89,10 @@ pub struct SleepSet {
     /// only while the list is the one they were computed on).
     out_build: Option<u64>,
     pub stats: SleepStats,
+    /// Per particle, awake and faster than v_s (marked before each force pass while someone
+    /// sleeps).
+    #[serde(skip)]
+    moving: Vec<bool>,
 }
 
 impl SleepSet {
@@ -124,6 +128,25 @@ impl SleepSet {
         self.asleep = order.iter().map(|&i| self.asleep[i]).collect();
         self.rest = order.iter().map(|&i| self.rest[i]).collect();
         self.n_asleep = self.asleep.iter().filter(|&&a| a).count();
+    }
+
+    /// Mark the awake particles faster than v_s (before a force pass; nothing while no one
+    /// sleeps).
+    pub fn mark_moving(&mut self, v: &[Vec3]) {
+        let (Some(p), true) = (self.params, self.n_asleep > 0) else {
+            return;
+        };
+        let vs2 = p.speed * p.speed;
+        self.moving.clear();
+        self.moving.extend(
+            v.iter()
+                .zip(&self.asleep)
+                .map(|(v, &a)| !a && v[0] * v[0] + v[1] * v[1] + v[2] * v[2] > vs2),
+        );
+    }
+    /// The flags of `mark_moving` (meaningful only for the sleepers' partners).
+    pub fn moving(&self) -> &[bool] {
+        &self.moving
     }
 
     /// The per-particle flags, empty when sleeping is off.
