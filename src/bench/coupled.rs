@@ -90,6 +90,27 @@ pub fn series_errors(s: &[Quantities], reference: &[Quantities]) -> SeriesErrors
     }
 }
 
+/// Write a bench report into `out` as `<stem>.txt` (its table), `<stem>.json` and
+/// `<stem>.csv` (`csv`: header and rows).
+pub fn write_report<R: Serialize + std::fmt::Display>(
+    out: &Path,
+    stem: &str,
+    r: &R,
+    csv: &str,
+) -> Result<()> {
+    let json = serde_json::to_string_pretty(r).expect("serialises");
+    for (ext, text) in [
+        ("txt", r.to_string().as_str()),
+        ("json", &json),
+        ("csv", csv),
+    ] {
+        let p = out.join(format!("{stem}.{ext}"));
+        std::fs::write(&p, text)
+            .map_err(|e| GritError::io(format!("When writing {}", p.display()), e))?;
+    }
+    Ok(())
+}
+
 /// A sampled coupled run.
 #[derive(Clone, Debug)]
 pub struct CoupledRun {

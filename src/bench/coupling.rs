@@ -8,7 +8,7 @@
 //! force magnitudes are sampled. The relative error of N against N = 1 is
 //! Σ_k |q_N(t_k) - q_1(t_k)| / Σ_k |q_1(t_k)| (the L1 difference of the two time series over
 //! the L1 norm of the reference); the error of the time means is reported beside it.
-use super::coupled::{load_or_prepare, produce_stage, run_coupled, series_errors};
+use super::coupled::{load_or_prepare, produce_stage, run_coupled, series_errors, write_report};
 pub use super::coupled::{Quantities, MINI_WATER};
 use crate::case::{Case, CouplingInterval};
 use crate::error::{GritError, Result};
@@ -248,16 +248,6 @@ pub fn sweep(
 }
 
 fn write_outputs(opts: &Options, r: &Report) -> Result<()> {
-    let io = |p: &PathBuf| {
-        let p = p.clone();
-        move |e: std::io::Error| GritError::io(format!("When writing {}", p.display()), e)
-    };
-    let txt = opts.out.join("bench_coupling.txt");
-    std::fs::write(&txt, r.to_string()).map_err(io(&txt))?;
-    let json = opts.out.join("bench_coupling.json");
-    std::fs::write(&json, serde_json::to_string_pretty(r).expect("serialises"))
-        .map_err(io(&json))?;
-    let csv = opts.out.join("bench_coupling.csv");
     let mut s = String::from("n,cfd_dt,wall_s,speed_up,err_particle_velocity,err_drag,err_pressure,err_viscous,mean_err_particle_velocity,mean_err_drag,mean_err_pressure,mean_err_viscous,share_dem,share_exchange,share_fluid\n");
     for x in &r.rows {
         let (e, m) = (&x.error_percent, &x.mean_error_percent);
@@ -267,7 +257,7 @@ fn write_outputs(opts: &Options, r: &Report) -> Result<()> {
             m.particle_velocity, m.drag, m.pressure, m.viscous, x.share_dem, x.share_exchange, x.share_fluid
         ));
     }
-    std::fs::write(&csv, s).map_err(io(&csv))?;
+    write_report(&opts.out, "bench_coupling", r, &s)?;
     let names = [
         "particle velocity",
         "drag",

@@ -15,8 +15,8 @@
 //!   step times the DEM steps of the stages before the produce stage (their physics has no
 //!   fluid, so leaving it out is exact: error zero by construction, not measured).
 use super::coupled::{
-    load_or_prepare, produce_stage, run_coupled, series_errors, time_means, CoupledRun, Quantities,
-    SeriesErrors, MINI_WATER,
+    load_or_prepare, produce_stage, run_coupled, series_errors, time_means, write_report,
+    CoupledRun, Quantities, SeriesErrors, MINI_WATER,
 };
 use crate::case::{Case, Fluid as FluidCase};
 use crate::dem::sleep::SleepParams;
@@ -61,6 +61,9 @@ pub struct Row {
     pub cpu_with_s: Option<f64>,
     pub saved_s: f64,
     pub saved_percent: Option<f64>,
+    /// CPU seconds of the exchange and the fluid steps alone, without and with the skip.
+    pub coupling_cpu_without_s: Option<f64>,
+    pub coupling_cpu_with_s: Option<f64>,
     /// None: not measured (the dry stages, exact by construction).
     pub errors: Option<SeriesErrors>,
     /// Time means of the run without the skip (those with it are in `errors`).
@@ -138,7 +141,13 @@ impl std::fmt::Display for Report {
             )?;
         }
         for r in &self.rows {
-            writeln!(f, "{}: {}", r.skip, r.note)?;
+            let fluid = match (r.coupling_cpu_without_s, r.coupling_cpu_with_s) {
+                (Some(a), Some(b)) => {
+                    format!(" (exchange + fluid CPU {a:.3} s without, {b:.3} s with)")
+                }
+                _ => String::new(),
+            };
+            writeln!(f, "{}: {}{fluid}", r.skip, r.note)?;
         }
         Ok(())
     }
@@ -185,6 +194,8 @@ fn row(skip: &str, without: &CoupledRun, with: &CoupledRun, note: String) -> Row
         cpu_with_s: Some(with.cpu_s),
         saved_s: without.cpu_s - with.cpu_s,
         saved_percent: Some(100.0 * (without.cpu_s - with.cpu_s) / without.cpu_s),
+        coupling_cpu_without_s: Some(without.coupling_cpu_s),
+        coupling_cpu_with_s: Some(with.coupling_cpu_s),
         errors: Some(series_errors(&with.samples, &without.samples)),
         mean_without: Some(time_means(&without.samples)),
         ring_porosity_diff: Some(d_phi),
@@ -281,6 +292,8 @@ fn run_in_pool(opts: &Options) -> Result<Report> {
         cpu_with_s: None,
         saved_s: saved,
         saved_percent: None,
+        coupling_cpu_without_s: None,
+        coupling_cpu_with_s: None,
         errors: None,
         mean_without: None,
         ring_porosity_diff: None,
@@ -338,28 +351,20 @@ fn warmed(
 }
 
 fn write_outputs(out: &Path, r: &Report) -> Result<()> {
-    let io = |p: &PathBuf| {
-        let p = p.clone();
-        move |e: std::io::Error| GritError::io(format!("When writing {}", p.display()), e)
-    };
-    let txt = out.join("skips.txt");
-    std::fs::write(&txt, r.to_string()).map_err(io(&txt))?;
-    let json = out.join("skips.json");
-    std::fs::write(&json, serde_json::to_string_pretty(r).expect("serialises"))
-        .map_err(io(&json))?;
-    let csv = out.join("skips.csv");
-    let mut s = String::from("skip,cpu_without_s,cpu_with_s,saved_s,saved_percent,err_particle_velocity,err_drag,err_pressure,err_viscous,mean_err_particle_velocity,mean_err_drag,mean_err_pressure,mean_err_viscous,ring_porosity_diff,ring_nb_diff,asleep_share,pairs_skipped_share\n");
+    let mut s = String::from("skip,cpu_without_s,cpu_with_s,saved_s,saved_percent,coupling_cpu_without_s,coupling_cpu_with_s,err_particle_velocity,err_drag,err_pressure,err_viscous,mean_err_particle_velocity,mean_err_drag,mean_err_pressure,mean_err_viscous,ring_porosity_diff,ring_nb_diff,asleep_share,pairs_skipped_share\n");
     let opt = |v: Option<f64>| v.map(|v| format!("{v:.6}")).unwrap_or_default();
     for x in &r.rows {
         let e = x.errors.map(|e| e.series_percent);
         let m = x.errors.map(|e| e.mean_percent);
         s.push_str(&format!(
-            "\"{}\",{},{},{:.4},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            "\"{}\",{},{},{:.4},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             x.skip,
             opt(x.cpu_without_s),
             opt(x.cpu_with_s),
             x.saved_s,
             opt(x.saved_percent),
+            opt(x.coupling_cpu_without_s),
+            opt(x.coupling_cpu_with_s),
             opt(e.map(|e| e.particle_velocity)),
             opt(e.map(|e| e.drag)),
             opt(e.map(|e| e.pressure)),
@@ -374,5 +379,5 @@ fn write_outputs(out: &Path, r: &Report) -> Result<()> {
             opt(x.pairs_skipped_share),
         ));
     }
-    std::fs::write(&csv, s).map_err(io(&csv))
+    write_report(out, "skips", r, &s)
 }

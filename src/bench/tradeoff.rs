@@ -19,8 +19,8 @@
 //! viscous force) against the reference. Produced sand mass, ring porosity and N_b at the end
 //! are reported beside it. Times are the CPU seconds of the run (getrusage, one thread).
 use super::coupled::{
-    load_or_prepare, produce_stage, run_coupled, series_errors, CoupledRun, SeriesErrors,
-    MINI_WATER,
+    load_or_prepare, produce_stage, run_coupled, series_errors, write_report, CoupledRun,
+    SeriesErrors, MINI_WATER,
 };
 use crate::case::{Case, CouplingInterval, Fluid as FluidCase};
 use crate::dem::params::rayleigh_time;
@@ -492,16 +492,6 @@ pub fn pareto_front(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
 }
 
 fn write_outputs(out: &Path, r: &Report) -> Result<()> {
-    let io = |p: &PathBuf| {
-        let p = p.clone();
-        move |e: std::io::Error| GritError::io(format!("When writing {}", p.display()), e)
-    };
-    let txt = out.join("tradeoff.txt");
-    std::fs::write(&txt, r.to_string()).map_err(io(&txt))?;
-    let json = out.join("tradeoff.json");
-    std::fs::write(&json, serde_json::to_string_pretty(r).expect("serialises"))
-        .map_err(io(&json))?;
-    let csv = out.join("tradeoff.csv");
     let mut s = String::from("setting,interval,dt_fraction,void_fraction,mesh,skin,youngs_scale,viscous_force,dem_dt,cells,coupling_steps,mean_n,cpu_s,wall_s,speedup,error_percent,err_particle_velocity,err_drag,err_pressure,err_viscous,mean_err_particle_velocity,mean_err_drag,mean_err_pressure,mean_err_viscous,produced,produced_mass,sand_mass_error_percent,ring_porosity_diff,ring_nb_diff,viscous_skipped,viscous_share,viscous_saved_s\n");
     for x in &r.rows {
         let (e, m, st) = (&x.errors.series_percent, &x.errors.mean_percent, &x.setting);
@@ -517,7 +507,7 @@ fn write_outputs(out: &Path, r: &Report) -> Result<()> {
             x.ring_nb_diff, x.viscous_skipped, x.viscous_share, x.viscous_saved_s
         ));
     }
-    std::fs::write(&csv, s).map_err(io(&csv))?;
+    write_report(out, "tradeoff", r, &s)?;
     // Pareto plot: log10 of the error (the reference, error 0, is left out).
     let pts: Vec<(f64, f64)> = r
         .rows
