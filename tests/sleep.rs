@@ -158,3 +158,19 @@ fn sleeping_is_bit_identical_for_one_and_two_threads() {
     assert_eq!(bits(&a), bits(&b));
     assert_eq!(a.sleep.stats, b.sleep.stats);
 }
+
+/// A checkpoint (the DEM state through bincode, as `grit run --resume` and the snapshots
+/// store it) taken while the packing sleeps continues bit-identically to the run it was
+/// taken from: the sleep flags, rest records and frozen pair forces are part of the state.
+#[test]
+fn sleeping_state_survives_a_checkpoint_bit_identically() {
+    let (mut a, _, _) = native_from_case(&scene(true)).unwrap();
+    a.advance(SETTLE).unwrap();
+    assert!(a.sleep.n_asleep() >= 20);
+    let bytes = bincode::serialize(&a).unwrap();
+    let mut b: NativeDem = bincode::deserialize(&bytes).unwrap();
+    a.advance(AFTER).unwrap();
+    b.advance(AFTER).unwrap();
+    assert_eq!(state_hash(&a), state_hash(&b));
+    assert_eq!(a.sleep.stats, b.sleep.stats);
+}
