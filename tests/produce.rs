@@ -478,6 +478,43 @@ fn adaptive_interval_follows_its_schedule_and_conserves_momentum() {
         .as_array()
         .unwrap()
         .is_empty());
+    // Sleeping is off by default: nothing counted.
+    let r = &s["skips"]["particles_at_rest"];
+    assert!(r["sleep"].is_null(), "{r}");
+    assert_eq!(r["stats"]["particle_steps"].as_u64().unwrap(), 0);
+}
+
+/// `[dem] sleep = true`: summary.json `skips.particles_at_rest` carries the knob and the
+/// sleeping set's counts over the run, every free particle-step counted once (produced
+/// grains leave); grains falling freely are slow at first but never fall asleep.
+#[test]
+fn particles_at_rest_reports_the_sleeping_set() {
+    let steps = 2000;
+    let text = case_text("water", 10, steps, "").replace(
+        "dt = 1e-8\n",
+        "dt = 1e-8\nsleep = true\nsleep_speed = 1e-3\nsleep_steps = 100\n",
+    );
+    let (s, _out, _dir) = run(&text);
+    let r = &s["skips"]["particles_at_rest"];
+    assert_eq!(r["sleep"]["speed"].as_f64().unwrap(), 1e-3, "{r}");
+    assert_eq!(r["sleep"]["steps"].as_u64().unwrap(), 100);
+    let st = &r["stats"];
+    let p = &s["production"];
+    let (n1, n0) = (
+        p["remaining_particles"].as_u64().unwrap(),
+        p["initial_particles"].as_u64().unwrap(),
+    );
+    let ps = st["particle_steps"].as_u64().unwrap();
+    assert!(
+        n1 * steps <= ps && ps <= n0 * steps,
+        "{ps} for {n0} -> {n1} particles"
+    );
+    // The grains start at rest and fall: calm by speed (g t < v_s over these 2e-5 s) for
+    // far more than K steps, but in free flight (no contact, L = 0), so none may sleep.
+    assert!(9.81 * steps as f64 * 1e-8 < 1e-3);
+    assert_eq!(st["asleep_steps"].as_u64().unwrap(), 0, "{st}");
+    assert_eq!(st["fell_asleep"].as_u64().unwrap(), 0, "{st}");
+    assert_eq!(r["asleep_share"].as_f64().unwrap(), 0.0);
 }
 
 #[test]
