@@ -27,9 +27,10 @@ pub struct ParticlesAtRest {
     pub asleep_share: f64,
     /// Share of the pair evaluations skipped (both particles asleep).
     pub pairs_skipped_share: f64,
-    /// The skipped pair evaluations times the run's DEM force-pass seconds per pair evaluation
-    /// done (an estimate: the force pass also gathers per particle and checks the sleepers).
-    pub saved_s_estimate: f64,
+    /// Wall seconds of the DEM force passes over the run (pairs, gather, sleep checks). The
+    /// saving is not estimated from the skipped pairs: the checks cost time too, and
+    /// `grit bench skips` measured a net cost on the mini water case (README, "Skips").
+    pub force_pass_s: f64,
     pub note: String,
 }
 
@@ -38,20 +39,15 @@ impl ParticlesAtRest {
     pub fn of(sleep: &SleepSet, force_pass_s: f64) -> ParticlesAtRest {
         let s = sleep.stats;
         let share = |a: u64, b: u64| if b > 0 { a as f64 / b as f64 } else { 0.0 };
-        let done = s.pair_evaluations - s.pairs_skipped;
         ParticlesAtRest {
             sleep: sleep.params,
             stats: s,
             asleep_share: share(s.asleep_steps, s.particle_steps),
             pairs_skipped_share: share(s.pairs_skipped, s.pair_evaluations),
-            saved_s_estimate: if done > 0 {
-                force_pass_s * s.pairs_skipped as f64 / done as f64
-            } else {
-                0.0
-            },
+            force_pass_s,
             note: match sleep.params {
                 None => "off ([dem] sleep = false, the default): its saving and error are measured by `grit bench skips` (README, \"Skips\")".into(),
-                Some(_) => "on: the saving is an estimate; `grit bench skips` measures saving and error against the same window without it".into(),
+                Some(_) => "on: saving and error not measured per run (that takes the run without it): `grit bench skips` measures both against the same window without it (README, \"Skips\")".into(),
             },
         }
     }
