@@ -68,6 +68,9 @@ pub struct Row {
     pub errors: Option<SeriesErrors>,
     /// Time means of the run without the skip (those with it are in `errors`).
     pub mean_without: Option<Quantities>,
+    /// The sampled series of the runs without and with the skip (skips.json only).
+    pub series_without: Vec<Quantities>,
+    pub series_with: Vec<Quantities>,
     /// Largest |porosity difference| and |N_b difference| over the rings at the end.
     pub ring_porosity_diff: Option<f64>,
     pub ring_nb_diff: Option<f64>,
@@ -198,6 +201,8 @@ fn row(skip: &str, without: &CoupledRun, with: &CoupledRun, note: String) -> Row
         coupling_cpu_with_s: Some(with.coupling_cpu_s),
         errors: Some(series_errors(&with.samples, &without.samples)),
         mean_without: Some(time_means(&without.samples)),
+        series_without: without.samples.clone(),
+        series_with: with.samples.clone(),
         ring_porosity_diff: Some(d_phi),
         ring_nb_diff: Some(d_nb),
         asleep_share: share(s.asleep_steps, s.particle_steps),
@@ -296,6 +301,8 @@ fn run_in_pool(opts: &Options) -> Result<Report> {
         coupling_cpu_with_s: None,
         errors: None,
         mean_without: None,
+        series_without: Vec::new(),
+        series_with: Vec::new(),
         ring_porosity_diff: None,
         ring_nb_diff: None,
         asleep_share: None,
