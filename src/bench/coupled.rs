@@ -90,6 +90,31 @@ pub fn series_errors(s: &[Quantities], reference: &[Quantities]) -> SeriesErrors
     }
 }
 
+/// `--duration` must be a physical time > 0 [s].
+pub fn check_duration(duration: f64) -> Result<()> {
+    if duration.is_finite() && duration > 0.0 {
+        Ok(())
+    } else {
+        Err(GritError::invalid(
+            "--duration",
+            duration,
+            "must be a physical time > 0 in seconds",
+        ))
+    }
+}
+
+/// Run `f` on a pool of one thread (the benches time CPU seconds of one thread).
+pub fn on_one_thread<T: Send>(f: impl FnOnce() -> Result<T> + Send) -> Result<T> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .map_err(|e| GritError::Backend {
+            backend: "native".into(),
+            message: format!("cannot start a thread: {e}"),
+        })?
+        .install(f)
+}
+
 /// Write a bench report into `out` as `<stem>.txt` (its table), `<stem>.json` and
 /// `<stem>.csv` (`csv`: header and rows).
 pub fn write_report<R: Serialize + std::fmt::Display>(

@@ -15,8 +15,8 @@
 //!   step times the DEM steps of the stages before the produce stage (their physics has no
 //!   fluid, so leaving it out is exact: error zero by construction, not measured).
 use super::coupled::{
-    load_or_prepare, produce_stage, run_coupled, series_errors, time_means, write_report,
-    CoupledRun, Quantities, SeriesErrors, MINI_WATER,
+    check_duration, load_or_prepare, on_one_thread, produce_stage, run_coupled, series_errors,
+    time_means, write_report, CoupledRun, Quantities, SeriesErrors, MINI_WATER,
 };
 use crate::case::{Case, Fluid as FluidCase};
 use crate::dem::sleep::SleepParams;
@@ -158,13 +158,7 @@ impl std::fmt::Display for Report {
 
 /// Run the bench on one thread; writes skips.{txt,csv,json} into `opts.out`.
 pub fn run(opts: &Options) -> Result<Report> {
-    if !(opts.duration.is_finite() && opts.duration > 0.0) {
-        return Err(GritError::invalid(
-            "--duration",
-            opts.duration,
-            "must be a physical time > 0 in seconds",
-        ));
-    }
+    check_duration(opts.duration)?;
     if !(opts.warmup.is_finite() && opts.warmup >= 0.0) {
         return Err(GritError::invalid(
             "--warmup",
@@ -172,14 +166,7 @@ pub fn run(opts: &Options) -> Result<Report> {
             "must be a physical time >= 0 in seconds",
         ));
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .map_err(|e| GritError::Backend {
-            backend: "native".into(),
-            message: format!("cannot start a thread: {e}"),
-        })?;
-    pool.install(|| run_in_pool(opts))
+    on_one_thread(|| run_in_pool(opts))
 }
 
 /// The pair (without, with) of one skip as a row.

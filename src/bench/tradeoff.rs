@@ -19,8 +19,8 @@
 //! viscous force) against the reference. Produced sand mass, ring porosity and N_b at the end
 //! are reported beside it. Times are the CPU seconds of the run (getrusage, one thread).
 use super::coupled::{
-    load_or_prepare, produce_stage, run_coupled, series_errors, write_report, CoupledRun,
-    SeriesErrors, MINI_WATER,
+    check_duration, load_or_prepare, on_one_thread, produce_stage, run_coupled, series_errors,
+    write_report, CoupledRun, SeriesErrors, MINI_WATER,
 };
 use crate::case::{Case, CouplingInterval, Fluid as FluidCase};
 use crate::dem::params::rayleigh_time;
@@ -324,13 +324,7 @@ pub fn run(opts: &Options) -> Result<Report> {
             "must be a relative error > 0 in percent (e.g. 5)",
         ));
     }
-    if !(opts.duration.is_finite() && opts.duration > 0.0) {
-        return Err(GritError::invalid(
-            "--duration",
-            opts.duration,
-            "must be a physical time > 0 in seconds",
-        ));
-    }
+    check_duration(opts.duration)?;
     if let Some(s) = opts
         .youngs_scales
         .iter()
@@ -342,14 +336,7 @@ pub fn run(opts: &Options) -> Result<Report> {
             "must be a scale factor in (0, 1] (a softer sample, for a larger dt)",
         ));
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .map_err(|e| GritError::Backend {
-            backend: "native".into(),
-            message: format!("cannot start a thread: {e}"),
-        })?;
-    pool.install(|| run_in_pool(opts))
+    on_one_thread(|| run_in_pool(opts))
 }
 
 fn run_in_pool(opts: &Options) -> Result<Report> {
