@@ -53,22 +53,24 @@ const V_S: f64 = 1e-5;
 const SETTLE: u64 = 14_000;
 const AFTER: u64 = 16_000;
 
-fn scene(sleep: bool) -> Case {
+/// The scene with an n x n floor layer, (n - 1) x (n - 1) above it and the projectile (the
+/// last particle, id n² + (n - 1)²) over the middle of the top layer.
+fn scene(sleep: bool, n: usize) -> Case {
     let mut list = Vec::new();
     let mut add = |x: f64, y: f64, z: f64, vz: f64| {
         list.push(format!(
             "{{ position = [{x:e}, {y:e}, {z:e}], radius = {R:e}, velocity = [0.0, 0.0, {vz:e}] }}"
         ))
     };
-    for i in 0..4 {
-        for j in 0..4 {
+    for i in 0..n {
+        for j in 0..n {
             add(2.0 * R * i as f64, 2.0 * R * j as f64, R, 0.0);
         }
     }
     // Touching the four below: height R + sqrt(2) R.
     let z1 = R + 2f64.sqrt() * R;
-    for i in 0..3 {
-        for j in 0..3 {
+    for i in 0..n - 1 {
+        for j in 0..n - 1 {
             add(R + 2.0 * R * i as f64, R + 2.0 * R * j as f64, z1, 0.0);
         }
     }
@@ -76,7 +78,8 @@ fn scene(sleep: bool) -> Case {
     // after the packing has settled.
     let v0 = 0.02;
     let gap = v0 * 20_000.0 * 1.2e-8;
-    add(3.0 * R, 3.0 * R, z1 + 2.0 * R + gap, -v0);
+    let c = R + 2.0 * R * ((n - 1) / 2) as f64;
+    add(c, c, z1 + 2.0 * R + gap, -v0);
     let text = format!(
         "[case]\nname = \"sleep\"\n[material]\nyoungs_modulus = 7e10\npoisson_ratio = 0.3\ndensity = 2500.0\nrestitution = 0.5\nfriction = 0.3\nsurface_energy = 0.0\n\
          [particles]\nlist = [\n{}\n]\n[container]\nkind = \"box\"\nmin = [{:e}, {:e}, 0.0]\nmax = [{:e}, {:e}, {:e}]\n\
@@ -84,8 +87,8 @@ fn scene(sleep: bool) -> Case {
         list.join(",\n"),
         -R,
         -R,
-        7.0 * R,
-        7.0 * R,
+        (2 * n - 1) as f64 * R,
+        (2 * n - 1) as f64 * R,
         20.0 * R,
         if sleep {
             format!("sleep = true\nsleep_speed = {V_S:e}\nsleep_steps = 200\n")
@@ -104,13 +107,13 @@ fn by_id(dem: &NativeDem) -> Vec<[f64; 3]> {
     v.into_iter().map(|e| e.1).collect()
 }
 
-fn run(sleep: bool, threads: usize) -> (NativeDem, usize) {
+fn run(sleep: bool, threads: usize, n: usize) -> (NativeDem, usize) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .unwrap();
     pool.install(|| {
-        let (mut dem, _, _) = native_from_case(&scene(sleep)).unwrap();
+        let (mut dem, _, _) = native_from_case(&scene(sleep, n)).unwrap();
         dem.advance(SETTLE).unwrap();
         let asleep_before = dem.sleep.n_asleep();
         dem.advance(AFTER).unwrap();
@@ -120,8 +123,8 @@ fn run(sleep: bool, threads: usize) -> (NativeDem, usize) {
 
 #[test]
 fn resting_packing_sleeps_and_a_projectile_wakes_it_within_the_bound() {
-    let (reference, _) = run(false, 1);
-    let (slept, asleep_before) = run(true, 1);
+    let (reference, _) = run(false, 1, 4);
+    let (slept, asleep_before) = run(true, 1, 4);
     // The packing (25 spheres; not the projectile) was asleep before the impact...
     assert!(asleep_before >= 20, "{asleep_before} of 25 asleep");
     let s = slept.sleep.stats;
@@ -137,7 +140,7 @@ fn resting_packing_sleeps_and_a_projectile_wakes_it_within_the_bound() {
         worst = worst.max(d);
     }
     // The projectile moved by far more than the bound: the comparison is not vacuous.
-    let moved = (a[25][2] - (R + 2f64.sqrt() * R + 2.0 * R)).abs();
+    let moved = (a[16 + 9][2] - (R + 2f64.sqrt() * R + 2.0 * R)).abs();
     assert!(moved > 10.0 * bound, "moved {moved:e}, bound {bound:e}");
     assert!(
         worst <= bound,
@@ -145,17 +148,18 @@ fn resting_packing_sleeps_and_a_projectile_wakes_it_within_the_bound() {
     );
 }
 
+/// The scene at n = 33 (2113 spheres: enough for the gather, 1024 particles a piece, and the
+/// pair loop, 2048 pairs a piece, to be split between threads): it falls asleep, the
+/// projectile wakes part of it, and 1 and 2 threads agree bit for bit.
 #[test]
 fn sleeping_is_bit_identical_for_one_and_two_threads() {
-    let (a, _) = run(true, 1);
-    let (b, _) = run(true, 2);
-    let bits = |d: &NativeDem| -> Vec<u64> {
-        by_id(d)
-            .iter()
-            .flat_map(|x| x.iter().map(|c| c.to_bits()))
-            .collect()
-    };
-    assert_eq!(bits(&a), bits(&b));
+    let ((a, asleep), (b, _)) = (run(true, 1, 33), run(true, 2, 33));
+    assert!(
+        asleep > 1000 && a.sleep.stats.woken > 0,
+        "{:?}",
+        a.sleep.stats
+    );
+    assert_eq!(state_hash(&a), state_hash(&b));
     assert_eq!(a.sleep.stats, b.sleep.stats);
 }
 
@@ -164,7 +168,7 @@ fn sleeping_is_bit_identical_for_one_and_two_threads() {
 /// taken from: the sleep flags, rest records and frozen pair forces are part of the state.
 #[test]
 fn sleeping_state_survives_a_checkpoint_bit_identically() {
-    let (mut a, _, _) = native_from_case(&scene(true)).unwrap();
+    let (mut a, _, _) = native_from_case(&scene(true, 4)).unwrap();
     a.advance(SETTLE).unwrap();
     assert!(a.sleep.n_asleep() >= 20);
     let bytes = bincode::serialize(&a).unwrap();
