@@ -11,6 +11,7 @@
 use crate::case::{Case, Container, Fluid as FluidCase, ProduceStage, Stage};
 use crate::coupling::adaptive::AdaptiveStats;
 use crate::coupling::viscous_skip::ViscousSkip;
+use crate::dem::sleep::SleepStats;
 use crate::dem::{snapshot, DemBackend, NativeDem};
 use crate::error::{GritError, Result};
 use crate::post::{ring_stats, ring_width, RingGeometry, RingRow};
@@ -66,11 +67,15 @@ pub struct SeriesErrors {
     pub mean: Quantities,
 }
 
+/// The time means of a sampled series.
+pub fn time_means(v: &[Quantities]) -> Quantities {
+    Quantities::from_fn(|k| v.iter().map(|q| q.get(k)).sum::<f64>() / v.len().max(1) as f64)
+}
+
 /// `SeriesErrors` of `s` against `reference` over their common samples.
 pub fn series_errors(s: &[Quantities], reference: &[Quantities]) -> SeriesErrors {
     let m = s.len().min(reference.len());
-    let mean =
-        |v: &[Quantities], k: usize| v[..m].iter().map(|q| q.get(k)).sum::<f64>() / m.max(1) as f64;
+    let (ms, mr) = (time_means(&s[..m]), time_means(&reference[..m]));
     let rel = |num: f64, den: f64| if den > 0.0 { 100.0 * num / den } else { 0.0 };
     SeriesErrors {
         series_percent: Quantities::from_fn(|k| {
@@ -80,12 +85,55 @@ pub fn series_errors(s: &[Quantities], reference: &[Quantities]) -> SeriesErrors
             let den: f64 = (0..m).map(|i| reference[i].get(k).abs()).sum();
             rel(num, den)
         }),
-        mean_percent: Quantities::from_fn(|k| {
-            let (a, b) = (mean(s, k), mean(reference, k));
-            rel((a - b).abs(), b.abs())
-        }),
-        mean: Quantities::from_fn(|k| mean(s, k)),
+        mean_percent: Quantities::from_fn(|k| rel((ms.get(k) - mr.get(k)).abs(), mr.get(k).abs())),
+        mean: ms,
     }
+}
+
+/// `--duration` must be a physical time > 0 [s].
+pub fn check_duration(duration: f64) -> Result<()> {
+    if duration.is_finite() && duration > 0.0 {
+        Ok(())
+    } else {
+        Err(GritError::invalid(
+            "--duration",
+            duration,
+            "must be a physical time > 0 in seconds",
+        ))
+    }
+}
+
+/// Run `f` on a pool of one thread (the benches time CPU seconds of one thread).
+pub fn on_one_thread<T: Send>(f: impl FnOnce() -> Result<T> + Send) -> Result<T> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .map_err(|e| GritError::Backend {
+            backend: "native".into(),
+            message: format!("cannot start a thread: {e}"),
+        })?
+        .install(f)
+}
+
+/// Write a bench report into `out` as `<stem>.txt` (its table), `<stem>.json` and
+/// `<stem>.csv` (`csv`: header and rows).
+pub fn write_report<R: Serialize + std::fmt::Display>(
+    out: &Path,
+    stem: &str,
+    r: &R,
+    csv: &str,
+) -> Result<()> {
+    let json = serde_json::to_string_pretty(r).expect("serialises");
+    for (ext, text) in [
+        ("txt", r.to_string().as_str()),
+        ("json", &json),
+        ("csv", csv),
+    ] {
+        let p = out.join(format!("{stem}.{ext}"));
+        std::fs::write(&p, text)
+            .map_err(|e| GritError::io(format!("When writing {}", p.display()), e))?;
+    }
+    Ok(())
 }
 
 /// A sampled coupled run.
@@ -99,6 +147,8 @@ pub struct CoupledRun {
     pub dem_s: f64,
     pub exchange_s: f64,
     pub fluid_s: f64,
+    /// CPU seconds in the exchange and the fluid step (the bench's one thread).
+    pub coupling_cpu_s: f64,
     pub coupling_steps: u64,
     /// CFD dt of the last fluid step.
     pub cfd_dt: f64,
@@ -108,6 +158,8 @@ pub struct CoupledRun {
     pub rings: Vec<RingRow>,
     pub adaptive: Option<AdaptiveStats>,
     pub viscous: ViscousSkip,
+    /// The sleeping set's counts over the run (zero when sleeping is off).
+    pub sleep: SleepStats,
 }
 
 /// User + system CPU seconds of this process so far (getrusage).
@@ -220,27 +272,29 @@ pub fn load_or_prepare(
 }
 
 /// Run the produce stage with fluid `fc` and DEM step `dem_dt` on `dem` (a copy of the
-/// prepared sample) for `duration` seconds, sampled every `period` seconds.
+/// prepared sample, left as the run ends) for `duration` seconds, sampled every `period`
+/// seconds.
 pub fn run_coupled(
     case: &Case,
     fc: &FluidCase,
     stage: &ProduceStage,
-    mut dem: NativeDem,
+    dem: &mut NativeDem,
     dem_dt: f64,
     duration: f64,
     period: f64,
 ) -> Result<CoupledRun> {
     dem.dt = dem_dt;
     let steps = (duration / dem_dt).round() as u64;
-    let (mut prod, _warnings) = Production::new(case, fc, stage, &mut dem)?;
+    let (mut prod, _warnings) = Production::new(case, fc, stage, dem)?;
     let cells = prod.mesh().n_cells();
     let dem0 = dem.timers;
+    let sleep0 = dem.sleep.stats;
     let cpu0 = cpu_seconds();
     let wall0 = Instant::now();
     let mut samples = Vec::new();
     let mut next_t = 0.0;
     for step in 0..steps {
-        prod.before_step(&mut dem, step)?;
+        prod.before_step(dem, step)?;
         if step as f64 * dem_dt >= next_t * (1.0 - 1e-9) {
             next_t += period;
             let s = prod.last_sample;
@@ -281,7 +335,7 @@ pub fn run_coupled(
         .as_secs_f64();
     let counts = dem.counts();
     let p = &dem.particles;
-    let rings = ring_stats(&ring_geometry(case, &dem), &p.x, &p.r, &counts);
+    let rings = ring_stats(&ring_geometry(case, dem), &p.x, &p.r, &counts);
     Ok(CoupledRun {
         samples,
         steps,
@@ -290,12 +344,14 @@ pub fn run_coupled(
         dem_s,
         exchange_s: prod.timers.exchange.as_secs_f64(),
         fluid_s: prod.timers.fluid.as_secs_f64(),
+        coupling_cpu_s: prod.timers.coupling_cpu_s,
         coupling_steps: prod.coupling_steps,
         cfd_dt: prod.fluid.dt(),
         cells,
-        sand: prod.sand_row(&dem),
+        sand: prod.sand_row(dem),
         rings,
         adaptive: prod.adaptive.as_ref().map(|a| a.stats.clone()),
         viscous: prod.viscous_skip.clone(),
+        sleep: dem.sleep.stats.since(&sleep0),
     })
 }

@@ -7,6 +7,7 @@ use super::contact::{
 };
 use super::neighbor::PairList;
 use super::particles::ParticleSet;
+use super::sleep::{SleepParams, SleepSet};
 use super::vec3::{cross, dot, scale};
 use super::walls::{Walls, N_SLOTS};
 use crate::error::Result;
@@ -69,6 +70,11 @@ pub struct NativeDem {
     /// Wall contacts are looked for only on the particles near a wall (see `mark_near_walls`).
     #[serde(skip)]
     near_walls: NearWalls,
+    /// Particles at rest (src/dem/sleep.rs; off unless the case asks for it).
+    pub sleep: SleepSet,
+    /// L² of each particle's contact forces in the last force pass (sleeping on only).
+    #[serde(skip)]
+    contact_load2: Vec<f64>,
 }
 
 /// The particles within `wall_reach + skin` of some wall when the list was made, with the
@@ -113,7 +119,14 @@ impl NativeDem {
             timers: Timers::default(),
             wall_reach: skin,
             near_walls: NearWalls::default(),
+            sleep: SleepSet::new(None, n),
+            contact_load2: Vec::new(),
         }
+    }
+
+    /// Turn the sleeping set on (`Some`) or off; every particle starts awake.
+    pub fn set_sleep(&mut self, params: Option<SleepParams>) {
+        self.sleep.set(params, self.particles.len());
     }
 
     /// Remake the near-wall list if particles or walls may have come within reach since it
@@ -163,7 +176,7 @@ impl NativeDem {
 
     /// Follow a pair-list rebuild that re-sorted the particles by `order`.
     fn after_rebuild(&mut self, order: &[usize]) {
-        self.permute_wall_hist(order);
+        self.permute_per_particle(order);
         let p = &self.particles;
         let law = &self.law;
         self.pair_consts = self
@@ -178,12 +191,14 @@ impl NativeDem {
             .collect();
     }
 
-    fn permute_wall_hist(&mut self, order: &[usize]) {
+    /// Follow a re-sort or removal of the particles: wall histories and sleep states.
+    fn permute_per_particle(&mut self, order: &[usize]) {
         let old = std::mem::take(&mut self.wall_hist);
         self.wall_hist = order
             .iter()
             .flat_map(|&i| old[i * N_SLOTS..(i + 1) * N_SLOTS].iter().copied())
             .collect();
+        self.sleep.permute(order);
     }
 
     /// Remove the particles not flagged in `keep` (produced sand, for instance).
@@ -191,7 +206,7 @@ impl NativeDem {
         let old = self.pairs.harvest(&self.particles);
         let order: Vec<usize> = (0..keep.len()).filter(|&i| keep[i]).collect();
         self.particles.permute(&order);
-        self.permute_wall_hist(&order);
+        self.permute_per_particle(&order);
         let order = self.pairs.rebuild_from(&mut self.particles, &old);
         self.after_rebuild(&order);
         self.compute_forces();
@@ -258,6 +273,7 @@ impl NativeDem {
             self.pairs.skin,
         );
         dem.wall_hist = wall_hist;
+        dem.set_sleep(self.sleep.params);
         let order = dem.pairs.rebuild_from(&mut dem.particles, &contacts);
         dem.after_rebuild(&order);
         dem.compute_forces();
@@ -282,7 +298,8 @@ impl NativeDem {
             + size_of::<bool>()
             + N_SLOTS * size_of::<ContactHistory>()
             + 2 * size_of::<u32>()
-            + size_of::<Vec3>();
+            + size_of::<Vec3>()
+            + self.sleep.bytes_per_particle();
         let per_pair = 2 * size_of::<u32>()
             + size_of::<ContactHistory>()
             + size_of::<PairOut>()
@@ -326,7 +343,9 @@ impl NativeDem {
             });
         let packed = &self.packed;
         self.out.resize(self.pairs.i.len(), PairOut::default());
-        let max_ratio = self
+        let freeze = self.sleep.may_freeze(self.pairs.builds);
+        let asleep = self.sleep.asleep();
+        let (max_ratio, frozen) = self
             .pairs
             .hist
             .par_iter_mut()
@@ -336,12 +355,17 @@ impl NativeDem {
             .with_min_len(2048)
             .map(|(((h, o), pc), (&i, &j))| {
                 let (a, b) = (&packed[i as usize], &packed[j as usize]);
-                let d = [b.x[0] - a.x[0], b.x[1] - a.x[1], b.x[2] - a.x[2]];
                 let (ri, rj) = (a.r, b.r);
+                if freeze && asleep[i as usize] && asleep[j as usize] {
+                    // Both asleep, so neither moved since the buffer's force was computed:
+                    // it stands, with its overlap (2 half_delta = delta exactly).
+                    return (2.0 * o.half_delta / ri.min(rj), 1);
+                }
+                let d = [b.x[0] - a.x[0], b.x[1] - a.x[1], b.x[2] - a.x[2]];
                 let d2 = dot(d, d);
                 if h.state == ContactState::Open && d2 > (ri + rj) * (ri + rj) {
                     *o = PairOut::default();
-                    return 0.0;
+                    return (0.0, 0);
                 }
                 let dist = d2.sqrt();
                 // Thesis (3.6): delta = R_i + R_j - d
@@ -375,16 +399,18 @@ impl NativeDem {
                             m: c.m,
                             half_delta: half,
                         };
-                        delta / ri.min(rj)
+                        (delta / ri.min(rj), 0)
                     }
                     None => {
                         *o = PairOut::default();
-                        0.0
+                        (0.0, 0)
                     }
                 }
             })
-            .reduce(|| 0.0, f64::max);
+            .reduce(|| (0.0, 0u64), |x, y| (x.0.max(y.0), x.1 + y.1));
         self.max_overlap_ratio = max_ratio;
+        self.sleep
+            .record_pairs(self.pairs.builds, self.pairs.len(), frozen);
 
         // Gather per particle: gravity, external force, pairs in fixed order, walls.
         let out = &self.out;
@@ -395,6 +421,11 @@ impl NativeDem {
         let reach = self.wall_reach;
         let slots = walls.active_slots();
         let near = &self.near_walls.near;
+        self.sleep.mark_moving(&self.particles.v);
+        let sleep = &self.sleep;
+        let moving = sleep.moving();
+        let asleep = sleep.asleep();
+        let v_s2 = sleep.params.map_or(0.0, |s| s.speed * s.speed);
         let ParticleSet {
             x,
             v,
@@ -407,7 +438,8 @@ impl NativeDem {
             ..
         } = &mut self.particles;
         let (x, v, omega, r, m, f_ext) = (&*x, &*v, &*omega, &*r, &*m, &*f_ext);
-        let wall_z: Vec<(f64, f64)> = f
+        let track = sleep.params.is_some();
+        let wall_z: Vec<((f64, f64), bool, f64)> = f
             .par_iter_mut()
             .zip(torque.par_iter_mut())
             .zip(self.wall_hist.par_chunks_mut(N_SLOTS))
@@ -420,11 +452,24 @@ impl NativeDem {
                     m[i] * g[2] + f_ext[i][2],
                 ];
                 let mut tq = [0.0; 3];
-                for o in &out[pairs.row_start[i] as usize..pairs.row_start[i + 1] as usize] {
+                // L², the contact load of the sleep balance (src/dem/sleep.rs), and whether a
+                // wall in contact moves faster than v_s.
+                let mut load2 = 0.0;
+                let mut wall_moving = false;
+                // A sleeper: does an awake partner in contact (the pair gave a force) move
+                // faster than v_s?
+                let sleeping = !asleep.is_empty() && asleep[i];
+                let mut partner_moving = false;
+                let rows = pairs.row_start[i] as usize..pairs.row_start[i + 1] as usize;
+                for (o, &j) in out[rows.clone()].iter().zip(&pairs.j[rows]) {
                     let l = r[i] - o.half_delta;
                     for c in 0..3 {
                         acc[c] += o.f[c];
                         tq[c] += l * o.m[c];
+                    }
+                    if track {
+                        load2 += dot(o.f, o.f);
+                        partner_moving |= sleeping && o.half_delta != 0.0 && moving[j as usize];
                     }
                 }
                 for &k in
@@ -435,6 +480,11 @@ impl NativeDem {
                     for c in 0..3 {
                         acc[c] -= o.f[c];
                         tq[c] += l * o.m[c];
+                    }
+                    if track {
+                        load2 += dot(o.f, o.f);
+                        partner_moving |=
+                            sleeping && o.half_delta != 0.0 && moving[pairs.i[k as usize] as usize];
                     }
                 }
                 let mut fz = (0.0, 0.0);
@@ -471,6 +521,10 @@ impl NativeDem {
                             acc[k] += c.f[k];
                             tq[k] += l * c.m[k];
                         }
+                        if track {
+                            load2 += dot(c.f, c.f);
+                            wall_moving |= dot(gap.v_wall, gap.v_wall) > v_s2;
+                        }
                         match slot {
                             super::walls::TOP => fz.0 -= c.f[2],
                             super::walls::PENETROMETER => fz.1 -= c.f[2],
@@ -478,14 +532,23 @@ impl NativeDem {
                         }
                     }
                 }
+                // A wall or an awake partner in contact faster than v_s, or a push off its rest.
+                let wake =
+                    sleeping && (wall_moving || partner_moving || sleep.pushed(i, acc, tq, r[i]));
                 *fi = acc;
                 *ti = tq;
-                fz
+                (fz, wake, load2)
             })
             .collect();
         // Serial sums: deterministic whatever the thread count.
-        self.top_force = wall_z.iter().map(|w| w.0).sum();
-        self.penetrometer_force = wall_z.iter().map(|w| w.1).sum();
+        self.top_force = wall_z.iter().map(|w| w.0 .0).sum();
+        self.penetrometer_force = wall_z.iter().map(|w| w.0 .1).sum();
+        if self.sleep.n_asleep() > 0 {
+            self.sleep.wake(wall_z.iter().map(|w| w.1));
+        }
+        if track {
+            self.contact_load2 = wall_z.iter().map(|w| w.2).collect();
+        }
         let t3 = Instant::now();
         self.timers.neighbor += t1 - t0;
         self.timers.contacts += t3 - t1;
@@ -496,12 +559,13 @@ impl NativeDem {
         let h = 0.5 * self.dt;
         let p = &mut self.particles;
         let (f, t, m, r, fixed) = (&p.f, &p.torque, &p.m, &p.r, &p.fixed);
+        let asleep = self.sleep.asleep();
         p.v.par_iter_mut()
             .zip(p.omega.par_iter_mut())
             .enumerate()
             .with_min_len(4096)
             .for_each(|(i, (v, w))| {
-                if fixed[i] {
+                if fixed[i] || (!asleep.is_empty() && asleep[i]) {
                     return;
                 }
                 let a = h / m[i];
@@ -538,6 +602,16 @@ impl NativeDem {
         self.compute_forces();
         let t2 = Instant::now();
         self.kick();
+        let p = &mut self.particles;
+        self.sleep.after_step(
+            &mut p.v,
+            &mut p.omega,
+            &p.r,
+            &p.f,
+            &p.torque,
+            &self.contact_load2,
+            &p.fixed,
+        );
         self.time += dt;
         self.step += 1;
         self.timers.integrate += (t1 - t0) + t2.elapsed();
