@@ -390,7 +390,10 @@ fn shipped_cases_mesh_with_an_outlet() {
         assert!(a > 0.0, "{file}: no outlet face");
         if cells == 114 {
             let hole = PI * r_out * r_out;
-            assert!((a / hole - 1.0).abs() < 0.01, "{file}: outlet {a:e} vs hole {hole:e}");
+            assert!(
+                (a / hole - 1.0).abs() < 0.01,
+                "{file}: outlet {a:e} vs hole {hole:e}"
+            );
         }
         // Table 5-1's D50 by mass.
         let d = d50(&case);
