@@ -9,7 +9,8 @@
 //!   (src/dem/sleep.rs), at the case's `sleep_speed` and at 10 times it;
 //! - alpha equation: the same one-phase flow through the two-phase VOF (src/fluid/vof.rs) as
 //!   a tracer run of two identical phases (the fluid as reservoir and as injected fluid), vs
-//!   the baseline, which has no alpha equation;
+//!   the one-phase PISO, which has no alpha equation, both with ε frozen over each fluid step
+//!   (the VOF has no solid-flux ∂ε/∂t);
 //! - viscous force: the baseline vs the baseline with `viscous_force = false`;
 //! - dry stages: the baseline's measured CPU seconds of the exchange and the fluid per DEM
 //!   step times the DEM steps of the stages before the produce stage (their physics has no
@@ -254,16 +255,21 @@ fn run_in_pool(opts: &Options) -> Result<Report> {
         ));
     }
 
-    let mut vof = base.clone();
+    // The VOF has no solid-flux ∂ε/∂t (the case rules refuse it with two phases), so both runs
+    // of this row freeze ε over each fluid step: they differ by the alpha equation only.
+    let mut piso = base.clone();
+    piso.ddt_void_fraction = false;
+    let mut vof = piso.clone();
     vof.reservoir = Some(base.phase.clone());
     vof.reservoir_density = base.density;
     vof.reservoir_viscosity = base.viscosity;
-    let with_alpha = run("alpha equation (VOF tracer)", &vof, dem.clone())?;
+    let with_alpha = run("alpha equation (VOF tracer, ε frozen)", &vof, dem.clone())?;
+    let without_alpha = run("alpha equation skipped (PISO, ε frozen)", &piso, dem.clone())?;
     rows.push(row(
         "alpha equation",
         &with_alpha,
-        &baseline,
-        "without: the two-phase VOF (src/fluid/vof.rs) with the fluid as both phases (a tracer front entering at the inlet); with the skip: the one-phase PISO (src/fluid/piso.rs)".into(),
+        &without_alpha,
+        "without: the two-phase VOF (src/fluid/vof.rs) with the fluid as both phases (a tracer front entering at the inlet); with the skip: the one-phase PISO (src/fluid/piso.rs); both with ddt_void_fraction = false, which the VOF needs".into(),
     ));
 
     let mut dry = base.clone();
