@@ -264,7 +264,11 @@ fn run_in_pool(opts: &Options) -> Result<Report> {
     vof.reservoir_density = base.density;
     vof.reservoir_viscosity = base.viscosity;
     let with_alpha = run("alpha equation (VOF tracer, ε frozen)", &vof, dem.clone())?;
-    let without_alpha = run("alpha equation skipped (PISO, ε frozen)", &piso, dem.clone())?;
+    let without_alpha = run(
+        "alpha equation skipped (PISO, ε frozen)",
+        &piso,
+        dem.clone(),
+    )?;
     rows.push(row(
         "alpha equation",
         &with_alpha,
@@ -321,8 +325,8 @@ fn run_in_pool(opts: &Options) -> Result<Report> {
 }
 
 /// The sample after `opts.warmup` seconds of the produce stage with every skip off: read from
-/// `<sample stem>.after<warmup>s.snap` beside `--sample` if that exists, else run and written
-/// there (delete it with the sample it was made from).
+/// `<sample stem>.after<warmup>s.<hash of the stage and fluid>.snap` beside `--sample` if that
+/// exists, else run and written there (delete it with the sample it was made from).
 fn warmed(
     opts: &Options,
     case: &Case,
@@ -331,9 +335,17 @@ fn warmed(
     mut dem: NativeDem,
     dem_dt: f64,
 ) -> Result<NativeDem> {
+    // Keyed by the produce stage and fluid as well: a case changed since (a servo switched
+    // on, another inlet velocity) must not start from a sample warmed up under the old one.
+    let key = {
+        use std::hash::{Hash, Hasher};
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        format!("{stage:?}{fc:?}").hash(&mut h);
+        h.finish()
+    };
     let path = opts.sample.as_deref().map(|p| {
         let stem = p.file_stem().and_then(|x| x.to_str()).unwrap_or("sample");
-        p.with_file_name(format!("{stem}.after{}s.snap", opts.warmup))
+        p.with_file_name(format!("{stem}.after{}s.{key:016x}.snap", opts.warmup))
     });
     if let Some(p) = path.as_deref().filter(|p| p.exists()) {
         eprintln!("bench skips: reading the warmed-up sample {}", p.display());
