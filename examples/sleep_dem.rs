@@ -2,7 +2,7 @@
 //! (no fluid, walls as the snapshot left them): CPU seconds (getrusage, one thread) and the
 //! largest position difference against the same steps without sleeping, per threshold speed.
 //! Usage: cargo run --release --example sleep_dem -- SNAPSHOT STEPS DT V_S...
-//! (e.g. runs/mini-water.after0.003s.snap 5000 1e-8 1e-5 1e-4 1e-3 1e-2, the sample that
+//! (e.g. runs/mini-water.after0.003s.<hash>.snap 5000 1e-8 1e-5 1e-4 1e-3 1e-2, the sample that
 //! `grit bench skips --sample runs/mini-water.snap --warmup 3e-3` leaves)
 use grit::bench::coupled::{cpu_seconds, on_one_thread};
 use grit::dem::sleep::SleepParams;
