@@ -545,10 +545,11 @@ impl<'a, B: StageBackend> Driver<'a, B> {
             cause: cause.into(),
             fix,
         };
+        // The step in use: dem.dt, or a produce stage's own dem_dt.
         let dt_fix = format!(
-            "lower dem.dt (now {:.3e} s = {:.3} x the Rayleigh time)",
+            "lower the time step (now {:.3e} s = {:.3} x the Rayleigh time; dem.dt, or the produce stage's dem_dt)",
             d.dt(),
-            self.summary.dt_over_rayleigh
+            d.dt() / self.summary.rayleigh_time
         );
         if let Some(i) = x.iter().position(|x| !x.iter().all(|c| c.is_finite())) {
             return Err(unstable(
