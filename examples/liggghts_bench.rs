@@ -17,7 +17,7 @@ fn main() -> anyhow::Result<()> {
     let steps: u64 = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(1000);
     let t0 = Instant::now();
     let (case, dem) = if which == "ci" {
-        let case = sample_case(SampleSize::Ci.scale(), 1, "native");
+        let case = sample_case(SampleSize::Ci.scale(), 1, grit::case::DemEngine::Native);
         let upto = case
             .stages
             .iter()

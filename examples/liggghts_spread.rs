@@ -3,6 +3,7 @@
 //! standard deviation of each backend, so the tolerance (3 x the native seed-to-seed spread)
 //! can be judged against more than two seeds.
 //! `cargo run --release --features liggghts --example liggghts_spread -- ci|full N M [DIR]`
+use grit::case::DemEngine;
 use grit::liggghts::validate::{sample_case, SampleSize};
 use grit::run::{run, RunOptions};
 use std::path::PathBuf;
@@ -20,8 +21,8 @@ fn main() {
             .cloned()
             .unwrap_or_else(|| "runs/liggghts-spread".into()),
     );
-    let mut jobs: Vec<(String, u64)> = (1..=n).map(|s| ("native".to_string(), s)).collect();
-    jobs.extend((1..=m).map(|s| ("liggghts".to_string(), s)));
+    let mut jobs: Vec<(DemEngine, u64)> = (1..=n).map(|s| (DemEngine::Native, s)).collect();
+    jobs.extend((1..=m).map(|s| (DemEngine::Liggghts, s)));
     // two at a time: the machine's two cores
     let mut results = Vec::new();
     for pair in jobs.chunks(2) {
@@ -31,7 +32,7 @@ fn main() {
             .map(|(backend, seed)| {
                 let dir = dir.clone();
                 std::thread::spawn(move || {
-                    let case = sample_case(size.scale(), seed, &backend);
+                    let case = sample_case(size.scale(), seed, backend);
                     let out = dir.join(format!("{backend}-seed{seed}"));
                     let opts = RunOptions {
                         out,
@@ -39,7 +40,7 @@ fn main() {
                         progress: false,
                         quiet: true,
                     };
-                    (backend.clone(), seed, run(&case, "liggghts_spread", &opts))
+                    (backend, seed, run(&case, "liggghts_spread", &opts))
                 })
             })
             .collect();
@@ -79,7 +80,7 @@ fn main() {
                     "{backend:<10} {seed:>4} {:>11} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4}",
                     c.steps, row[0], row[1], row[2], row[3], row[4], row[5]
                 );
-                per.entry(backend.clone()).or_default().push(row);
+                per.entry(backend.to_string()).or_default().push(row);
             }
             Err(e) => println!("{backend:<10} {seed:>4} failed: {e}"),
         }

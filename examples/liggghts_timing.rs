@@ -1,7 +1,6 @@
 //! Seconds per particle-step of Debian's LIGGGHTS with the WCM (liggghts-ext), one core:
 //! a simple-cubic block of touching spheres (every neighbour in JKR contact, then all bonded).
 //! `cargo run --release --features liggghts --example liggghts_timing -- [N_PER_SIDE] [STEPS]`
-use grit::dem::DemBackend;
 use grit::liggghts::LiggghtsDem;
 use std::time::Instant;
 

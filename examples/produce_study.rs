@@ -11,6 +11,7 @@
 //! fluid.ddt_void_fraction, fluid.void_fraction_rate and fluid.void_fraction;
 //! GRIT_OVERBURDEN=Pa|none and GRIT_SERVO_GAIN=m/s override the stage's overburden_stress and
 //! servo_gain.
+use grit::dem::DemBackend;
 use grit::case::{Case, Stage};
 use grit::dem::snapshot;
 use grit::run::driver::produce::{prepare, Production};
@@ -77,16 +78,17 @@ fn main() {
         .get(2)
         .map(|s| s.parse().unwrap())
         .unwrap_or_else(|| (stage.duration.unwrap() / dem.dt).round() as u64);
-    let (mut prod, warnings) = Production::new(&case, &fc, &stage, &mut dem).unwrap();
+    let mut st = grit::dem::NativeStage::new(dem);
+    let (mut prod, warnings) = Production::new(&case, &fc, &stage, &mut st).unwrap();
     for w in warnings {
         eprintln!("warning: {w}");
     }
-    let top = dem.walls.top.clone().unwrap();
+    let top = st.dem.walls.top.clone().unwrap();
     let (z0, hole) = (top.z, top.hole_radius);
     println!(
         "{file}: {} grains, top wall z {z0:.4e} m, hole r {hole:.3e} m, {steps} steps of {:.1e} s, overburden {:?}, ddt {} ({}), {}",
-        dem.particles.len(),
-        dem.dt,
+        st.dem.particles.len(),
+        st.dem.dt,
         stage.overburden_stress,
         fc.ddt_void_fraction,
         fc.void_fraction_rate,
@@ -96,8 +98,8 @@ fn main() {
     let t0 = Instant::now();
     for step in 0..=steps {
         if step % (steps / 20).max(1) == 0 {
-            let p = &dem.particles;
-            let t = dem.walls.top.as_ref().unwrap();
+            let p = &st.dem.particles;
+            let t = st.dem.walls.top.as_ref().unwrap();
             let mut n_col = 0;
             let mut rise = f64::NEG_INFINITY;
             for i in 0..p.len() {
@@ -107,12 +109,12 @@ fn main() {
                 }
             }
             let s = prod.last_sample;
-            let row = prod.sand_row(&dem);
+            let row = prod.sand_row(&st);
             println!(
                 "{:9.4} {:10.3} {:10.4} {:6} {:10.3} {:8} {:7} {:11.3e} {:10.3e} {:11.3e} {:11.3e} {:11.3e}",
-                (step as f64) * dem.dt * 1e3,
+                (step as f64) * st.dem.dt * 1e3,
                 (t.z - z0) * 1e6,
-                dem.top_force / (PI * (case_radius(&case).powi(2) - t.hole_radius.powi(2))) / 1e6,
+                st.dem.top_force / (PI * (case_radius(&case).powi(2) - t.hole_radius.powi(2))) / 1e6,
                 n_col,
                 rise,
                 row.produced,
@@ -127,17 +129,17 @@ fn main() {
         if step == steps {
             break;
         }
-        if let Err(e) = prod.before_step(&mut dem, step) {
+        if let Err(e) = prod.before_step(&mut st, step) {
             println!("ERROR at step {step}: {e}");
             break;
         }
-        dem.advance_one();
+        st.run(1).unwrap();
     }
     // The highest grains over the hole: what holds them.
-    let counts = grit::dem::DemBackend::counts(&dem);
-    let p = &dem.particles;
-    let t = dem.walls.top.as_ref().unwrap();
-    let g = grit::dem::vec3::norm(dem.gravity);
+    let counts = st.dem.counts();
+    let p = &st.dem.particles;
+    let t = st.dem.walls.top.as_ref().unwrap();
+    let g = grit::dem::vec3::norm(st.dem.gravity);
     let mut col: Vec<usize> = (0..p.len())
         .filter(|&i| (p.x[i][0].powi(2) + p.x[i][1].powi(2)).sqrt() < t.hole_radius + p.r[i])
         .collect();
@@ -157,7 +159,7 @@ fn main() {
             p.f[i][2] / w
         );
     }
-    let row = prod.sand_row(&dem);
+    let row = prod.sand_row(&st);
     println!(
         "produced {} ({:.4} mg), deleted {}, ever {}; per class {:?}; {:.1} s",
         row.produced,

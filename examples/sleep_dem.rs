@@ -6,7 +6,7 @@
 //! `grit bench skips --sample runs/mini-water.snap --warmup 3e-3` leaves)
 use grit::bench::coupled::{cpu_seconds, on_one_thread};
 use grit::dem::sleep::SleepParams;
-use grit::dem::{snapshot, DemBackend, NativeDem};
+use grit::dem::{snapshot, NativeDem};
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();

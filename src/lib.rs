@@ -14,6 +14,7 @@ pub mod mesh;
 pub mod openfoam;
 pub mod post;
 pub mod run;
+pub mod setup;
 pub mod stress;
 pub mod sweep;
 pub mod validate;

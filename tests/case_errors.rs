@@ -2,7 +2,7 @@
 //! produce after `#^`; loading (or building the run from) it must fail with that message and
 //! never panic.
 use grit::case::Case;
-use grit::run::setup::native_from_case;
+use grit::setup::native_from_case;
 use std::path::Path;
 
 fn error_of(path: &Path) -> Option<String> {

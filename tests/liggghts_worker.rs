@@ -2,7 +2,6 @@
 //! comes back as an error with LIGGGHTS's message and the stage; external forces reach the
 //! atoms every step; cementation turns contacts into bonds and the counts see it.
 #![cfg(feature = "liggghts")]
-use grit::dem::DemBackend;
 use grit::liggghts::LiggghtsDem;
 
 fn deck(extra: &[&str]) -> Vec<String> {

@@ -312,7 +312,7 @@ fn the_case_parser_never_panics() {
                 );
                 if listed && case.particles.list.len() <= 1000 {
                     let _ = no_panic("setup", k, &text, || {
-                        grit::run::setup::native_from_case(&case).map(|_| ())
+                        grit::setup::native_from_case(&case).map(|_| ())
                     });
                     setups += 1;
                 }

@@ -7,8 +7,8 @@
 //! v_s t (t the time slept); the impact is a smooth map of that offset over the few contact
 //! times it lasts, so the bound checked at the end is v_s times the whole run time.
 use grit::case::Case;
-use grit::dem::{DemBackend, NativeDem};
-use grit::run::setup::native_from_case;
+use grit::dem::NativeDem;
+use grit::setup::native_from_case;
 
 /// FNV-1a over the bits of x, v and ω of every particle in id order.
 fn state_hash(dem: &NativeDem) -> u64 {

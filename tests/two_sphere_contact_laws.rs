@@ -3,8 +3,7 @@
 //! Hertz (thesis Eq. 3.8) and JKR in its parametric form (DESIGN.md §2), for equal and
 //! unequal radii, sphere-sphere and sphere-wall. Relative error < 1e-6.
 use grit::dem::contact::jkr;
-use grit::dem::DemBackend;
-use grit::run::setup::native_from_case;
+use grit::setup::native_from_case;
 use grit::validate::dem::{analytic_path, curve_error, two_body_case, Law, NU, W, Y};
 use std::f64::consts::PI;
 

@@ -3,7 +3,7 @@
 //! a grain in the path of the moving penetrometer is pushed aside, never inside it.
 use grit::case::Case;
 use grit::dem::walls::Penetrometer;
-use grit::run::setup::native_from_case;
+use grit::setup::native_from_case;
 
 fn one_grain(position: [f64; 3], velocity: [f64; 3]) -> Case {
     let text = format!(

@@ -12,7 +12,7 @@ use crate::case::{Case, Container, Fluid as FluidCase, ProduceStage, Stage};
 use crate::coupling::adaptive::AdaptiveStats;
 use crate::coupling::viscous_skip::ViscousSkip;
 use crate::dem::sleep::SleepStats;
-use crate::dem::{snapshot, DemBackend, NativeDem};
+use crate::dem::{snapshot, NativeDem, NativeStage};
 use crate::error::{GritError, Result};
 use crate::post::{ring_stats, ring_width, RingGeometry, RingRow};
 use crate::run::driver::produce::{prepare, Production, SandRow};
@@ -285,7 +285,8 @@ pub fn run_coupled(
 ) -> Result<CoupledRun> {
     dem.dt = dem_dt;
     let steps = (duration / dem_dt).round() as u64;
-    let (mut prod, _warnings) = Production::new(case, fc, stage, dem)?;
+    let mut st = NativeStage::new(dem.clone());
+    let (mut prod, _warnings) = Production::new(case, fc, stage, &mut st)?;
     let cells = prod.mesh().n_cells();
     let dem0 = dem.timers;
     let sleep0 = dem.sleep.stats;
@@ -293,12 +294,11 @@ pub fn run_coupled(
     let wall0 = Instant::now();
     let mut samples = Vec::new();
     let mut next_t = 0.0;
-    for step in 0..steps {
-        prod.before_step(dem, step)?;
+    prod.run(&mut st, steps, |step, _, prod, dem| {
         if step as f64 * dem_dt >= next_t * (1.0 - 1e-9) {
             next_t += period;
             let s = prod.last_sample;
-            let v = &dem.particles.v;
+            let v = dem.velocities();
             let vp = v
                 .iter()
                 .map(|v| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt())
@@ -311,8 +311,9 @@ pub fn run_coupled(
                 viscous: s.mean_viscous,
             });
         }
-        dem.advance_one();
-    }
+    })?;
+    let sand = prod.sand_row(&st);
+    *dem = st.dem;
     let wall_s = wall0.elapsed().as_secs_f64();
     let cpu_s = cpu_seconds() - cpu0;
     if dem
@@ -348,7 +349,7 @@ pub fn run_coupled(
         coupling_steps: prod.coupling_steps,
         cfd_dt: prod.fluid.dt(),
         cells,
-        sand: prod.sand_row(dem),
+        sand,
         rings,
         adaptive: prod.adaptive.as_ref().map(|a| a.stats.clone()),
         viscous: prod.viscous_skip.clone(),

@@ -11,6 +11,7 @@
 use super::coupled::{load_or_prepare, produce_stage, run_coupled, series_errors, write_report};
 pub use super::coupled::{Quantities, MINI_WATER};
 use crate::case::{Case, CouplingInterval};
+use crate::dem::NativeStage;
 use crate::error::{GritError, Result};
 use crate::post::plot::{line_plot, Series};
 use crate::run::driver::produce::{Prepared, Production, SandRow};
@@ -311,20 +312,20 @@ pub fn produce_from(case: &Case, prepared: &Prepared) -> Result<ProduceResult> {
         (Some(d), None) => (d / dem.dt).round().max(1.0) as u64,
         _ => unreachable!("validated"),
     };
-    let (mut prod, _) = Production::new(case, &fc, &stage, &mut dem)?;
+    let mut st = NativeStage::new(dem);
+    let (mut prod, _) = Production::new(case, &fc, &stage, &mut st)?;
     let t0 = Instant::now();
     let mut max_courant = 0.0f64;
-    for step in 0..steps {
-        if let Some(s) = prod.before_step(&mut dem, step)?.sample {
+    prod.run(&mut st, steps, |_, ev, _, _| {
+        if let Some(s) = &ev.sample {
             max_courant = max_courant.max(s.courant_max);
         }
-        dem.advance_one();
-    }
+    })?;
     Ok(ProduceResult {
         case: case.case.name.clone(),
         steps,
         wall_s: t0.elapsed().as_secs_f64(),
-        sand: prod.sand_row(&dem),
+        sand: prod.sand_row(&st),
         class_diameters: case.particles.classes.iter().map(|c| c.diameter).collect(),
         last: prod.last_sample,
         max_courant,

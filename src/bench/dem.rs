@@ -94,7 +94,7 @@ pub fn measure(sample: &str, dem: &mut NativeDem, threads: usize, steps: u64) ->
         let total = (tm.neighbor + tm.contacts + tm.integrate)
             .as_secs_f64()
             .max(1e-300);
-        let c = crate::dem::DemBackend::counts(d);
+        let c = d.counts();
         let per = |v: &[u32]| v.iter().map(|&x| x as f64).sum::<f64>() / n as f64;
         let ps = n as f64 * steps as f64;
         Measurement {

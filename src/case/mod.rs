@@ -386,25 +386,78 @@ pub struct History {
     pub contacts: Vec<[u64; 2]>,
 }
 
+/// The DEM engine (`backend.dem`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DemEngine {
+    /// grit's own kernel (built in).
+    #[default]
+    Native,
+    /// Debian's LIGGGHTS 3.8 with liggghts-ext (cargo feature `liggghts`).
+    Liggghts,
+}
+
+/// The fluid solver of the produce stage (`backend.fluid`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FluidEngine {
+    /// grit's own PISO / VOF (built in).
+    #[default]
+    Native,
+    /// Debian's OpenFOAM v1912 through openfoam-ext/ (cargo feature `openfoam`).
+    Openfoam,
+}
+
+impl DemEngine {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            DemEngine::Native => "native",
+            DemEngine::Liggghts => "liggghts",
+        }
+    }
+}
+
+impl FluidEngine {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FluidEngine::Native => "native",
+            FluidEngine::Openfoam => "openfoam",
+        }
+    }
+}
+
+impl std::fmt::Display for DemEngine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::fmt::Display for FluidEngine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Backends {
-    /// "native" (built in) or "liggghts" (cargo feature `liggghts`).
-    #[serde(default = "default_native")]
-    pub dem: String,
-    /// Fluid of the produce stage: "native" (built in) or "openfoam" (Debian's OpenFOAM v1912
-    /// through openfoam-ext/, cargo feature `openfoam`).
-    #[serde(default = "default_native")]
-    pub fluid: String,
+    #[serde(default)]
+    pub dem: DemEngine,
+    #[serde(default)]
+    pub fluid: FluidEngine,
+    /// MPI ranks of the LIGGGHTS worker (`mpirun -np K`; 1: no mpirun).
+    #[serde(default = "one")]
+    pub dem_ranks: usize,
 }
-fn default_native() -> String {
-    "native".into()
+fn one() -> usize {
+    1
 }
 impl Default for Backends {
     fn default() -> Self {
         Backends {
-            dem: default_native(),
-            fluid: default_native(),
+            dem: DemEngine::Native,
+            fluid: FluidEngine::Native,
+            dem_ranks: 1,
         }
     }
 }

@@ -308,25 +308,25 @@ pub fn validate(case: &Case) -> Result<()> {
             Stage::Produce(p) => super::fluid::validate_produce(&key, p)?,
         }
     }
-    if case.backend.dem != "native" && case.backend.dem != "liggghts" {
+    if case.backend.dem_ranks == 0 {
         return Err(GritError::invalid(
-            "backend.dem",
-            &case.backend.dem,
-            "must be \"native\" or \"liggghts\"",
+            "backend.dem_ranks",
+            0,
+            "must be at least 1 (the MPI ranks of the LIGGGHTS worker)",
         ));
     }
-    if case.backend.fluid != "native" && case.backend.fluid != "openfoam" {
+    if case.backend.dem_ranks > 1 && case.backend.dem == super::DemEngine::Native {
         return Err(GritError::invalid(
-            "backend.fluid",
-            &case.backend.fluid,
-            "must be \"native\" or \"openfoam\"",
+            "backend.dem_ranks",
+            case.backend.dem_ranks,
+            "MPI ranks are for backend.dem = \"liggghts\"; the native kernel uses threads (dem.threads, grit run --threads)",
         ));
     }
     if let Some(f) = &case.fluid {
         // ∂ε/∂t from the solid flux (the default) lives in the native one-phase PISO only.
         let where_not = if f.reservoir.is_some() {
             Some("the two-phase (VOF) solvers")
-        } else if case.backend.fluid == "openfoam" {
+        } else if case.backend.fluid == super::FluidEngine::Openfoam {
             Some("the OpenFOAM plugin")
         } else {
             None
@@ -401,6 +401,16 @@ fn validate_produce_needs(case: &Case) -> Result<()> {
                 format!("stages[{i}].kind"),
                 "produce",
                 "needs container.kind = \"cylinder\" (the O-grid of the sample)",
+            ));
+        }
+        let perforated = case.stages[..i]
+            .iter()
+            .any(|s| matches!(s, Stage::Perforate { .. }));
+        if case.backend.dem == super::DemEngine::Liggghts && !perforated {
+            return Err(GritError::invalid(
+                format!("stages[{i}].kind"),
+                "produce",
+                "on backend.dem = \"liggghts\" needs a perforate stage before it (the outlet is the hole the penetrometer opens in LIGGGHTS's top-wall mesh); add one, or use backend.dem = \"native\"",
             ));
         }
         let outlet = case.fluid.as_ref().and_then(|f| f.outlet_radius);

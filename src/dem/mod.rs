@@ -3,6 +3,7 @@ pub mod backend;
 pub mod contact;
 pub mod generate;
 pub mod native;
+pub mod native_stage;
 pub mod neighbor;
 pub mod params;
 pub mod particles;
@@ -11,5 +12,6 @@ pub mod snapshot;
 pub mod vec3;
 pub mod walls;
 
-pub use backend::{ContactCounts, DemBackend, Vec3};
+pub use backend::{ContactCounts, ContactRow, DemBackend, DemSeconds, Vec3};
 pub use native::NativeDem;
+pub use native_stage::NativeStage;

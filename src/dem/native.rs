@@ -1,7 +1,7 @@
 //! The native DEM kernel: velocity Verlet (thesis Eqs. 3.11-3.13), pair forces computed once
 //! per pair into a buffer and gathered per particle in a fixed order, so that the result is
 //! bit-identical for any thread count.
-use super::backend::{ContactCounts, DemBackend, Vec3};
+use super::backend::{ContactCounts, Vec3};
 use super::contact::{
     ContactHistory, ContactLaw, ContactState, Kinematics, PairConstants, DELTA_C_OVER_DELTA_D,
 };
@@ -658,8 +658,11 @@ impl NativeDem {
     }
 }
 
-impl DemBackend for NativeDem {
-    fn advance(&mut self, n_steps: u64) -> Result<()> {
+/// The kernel's own entry points (the stage driver reaches it through
+/// [`super::native_stage::NativeStage`]).
+impl NativeDem {
+    /// Advance `n_steps` steps (forces first where none were computed yet).
+    pub fn advance(&mut self, n_steps: u64) -> Result<()> {
         if self.pairs.is_empty() && self.out.is_empty() {
             self.compute_forces();
         }
@@ -668,22 +671,8 @@ impl DemBackend for NativeDem {
         }
         Ok(())
     }
-    fn time(&self) -> f64 {
-        self.time
-    }
-    fn ids(&self) -> &[u64] {
-        &self.particles.id
-    }
-    fn positions(&self) -> &[Vec3] {
-        &self.particles.x
-    }
-    fn velocities(&self) -> &[Vec3] {
-        &self.particles.v
-    }
-    fn radii(&self) -> &[f64] {
-        &self.particles.r
-    }
-    fn set_external_forces(&mut self, forces: &[Vec3]) -> Result<()> {
+    /// External (fluid) force on each particle, added every step until replaced.
+    pub fn set_external_forces(&mut self, forces: &[Vec3]) -> Result<()> {
         if forces.len() != self.particles.len() {
             return Err(crate::error::GritError::Backend {
                 backend: "native".into(),
@@ -697,7 +686,8 @@ impl DemBackend for NativeDem {
         self.particles.f_ext.copy_from_slice(forces);
         Ok(())
     }
-    fn cement(&mut self) -> Result<()> {
+    /// Cementation (WCM): every existing contact becomes a bond.
+    pub fn cement(&mut self) -> Result<()> {
         if self.law.w > 0.0 {
             let bond = |h: &mut ContactHistory| {
                 if h.state == ContactState::Jkr {
@@ -714,7 +704,8 @@ impl DemBackend for NativeDem {
         self.wall_law.cemented = true;
         Ok(())
     }
-    fn counts(&self) -> ContactCounts {
+    /// Bond and unbonded-contact counts per particle.
+    pub fn counts(&self) -> ContactCounts {
         let n = self.particles.len();
         let mut c = ContactCounts {
             n_b: vec![0; n],

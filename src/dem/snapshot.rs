@@ -42,13 +42,12 @@ pub fn load(path: &Path) -> Result<NativeDem> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dem::DemBackend;
 
     #[test]
     fn snapshot_round_trip_continues_bit_identically() {
         let case =
             crate::validate::dem::two_body_case(1e-4, Some(1.2e-4), 40.0, 0.5, 0.3, 0.1, false);
-        let (mut a, _, _) = crate::run::setup::native_from_case(&case).unwrap();
+        let (mut a, _, _) = crate::setup::native_from_case(&case).unwrap();
         a.advance(200).unwrap();
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.bin");

@@ -28,6 +28,33 @@ pub struct TopWall {
     pub hole_radius: f64,
 }
 
+/// The stress servo of the top wall (thesis Ch. 4), every step: down at `max_wall_speed`
+/// while the stress is below `approach_fraction` of the target, then
+/// `v = -clamp(gain * (target - stress) / target, -vmax, vmax)` (gain in m/s).
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Servo {
+    /// Target vertical stress [Pa].
+    pub target_stress: f64,
+    /// Approach speed and speed limit [m/s].
+    pub max_wall_speed: f64,
+    /// Proportional gain [m/s].
+    pub gain: f64,
+    pub approach_fraction: f64,
+}
+
+impl Servo {
+    /// Wall speed [m/s] (negative = down) for the measured stress.
+    pub fn speed(&self, stress: f64) -> f64 {
+        let (st, vmax) = (self.target_stress, self.max_wall_speed);
+        if stress < self.approach_fraction * st {
+            -vmax
+        } else {
+            let err = (st - stress) / st;
+            -(self.gain * err).clamp(-vmax, vmax)
+        }
+    }
+}
+
 /// Octagonal penetrometer on the z axis: prism of inradius r above z_b = apex + tip_length,
 /// octagonal pyramid from z_b down to the apex (Fig. 5.2b).
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]

@@ -1,6 +1,6 @@
-//! [`DemBackend`] on Debian's LIGGGHTS, run in a worker process.
+//! Debian's LIGGGHTS run in a worker process: commands, runs and the atoms pulled after each.
 use super::client::{Gathered, Worker};
-use crate::dem::{ContactCounts, DemBackend, Vec3};
+use crate::dem::{ContactCounts, Vec3};
 use crate::error::Result;
 use std::path::Path;
 
@@ -17,6 +17,7 @@ pub struct LiggghtsDem {
     v: Vec<Vec3>,
     f: Vec<Vec3>,
     r: Vec<f64>,
+    m: Vec<f64>,
     counts: ContactCounts,
     /// Pull the bond and contact counts after every advance (default); the stage driver
     /// turns this off and asks with [`LiggghtsDem::refresh_counts`] when it needs them.
@@ -54,6 +55,7 @@ impl LiggghtsDem {
             v: vec![],
             f: vec![],
             r: vec![],
+            m: vec![],
             counts: ContactCounts::default(),
             auto_counts: true,
         };
@@ -92,6 +94,11 @@ impl LiggghtsDem {
         &self.f
     }
 
+    /// Particle masses [kg], in the order of `ids()`.
+    pub fn masses(&self) -> &[f64] {
+        &self.m
+    }
+
     fn refresh(&mut self) -> Result<()> {
         let g = self.worker.gather()?;
         self.ids = g.tag.iter().map(|&t| t as u64).collect();
@@ -99,6 +106,7 @@ impl LiggghtsDem {
         self.v = to_vec3(&g.v);
         self.f = to_vec3(&g.f);
         self.r = g.radius;
+        self.m = g.rmass;
         if self.auto_counts {
             self.refresh_counts()?;
         }
@@ -133,8 +141,9 @@ impl LiggghtsDem {
     }
 }
 
-impl DemBackend for LiggghtsDem {
-    fn advance(&mut self, n_steps: u64) -> Result<()> {
+impl LiggghtsDem {
+    /// Advance `n_steps` steps (with LIGGGHTS's set-up where commands changed it).
+    pub fn advance(&mut self, n_steps: u64) -> Result<()> {
         if n_steps == 0 {
             return Ok(());
         }
@@ -149,31 +158,35 @@ impl DemBackend for LiggghtsDem {
         self.time += n_steps as f64 * dt;
         self.refresh()
     }
-    fn time(&self) -> f64 {
+    pub fn time(&self) -> f64 {
         self.time
     }
-    fn ids(&self) -> &[u64] {
+    pub fn ids(&self) -> &[u64] {
         &self.ids
     }
-    fn positions(&self) -> &[Vec3] {
+    pub fn positions(&self) -> &[Vec3] {
         &self.x
     }
-    fn velocities(&self) -> &[Vec3] {
+    pub fn velocities(&self) -> &[Vec3] {
         &self.v
     }
-    fn radii(&self) -> &[f64] {
+    pub fn radii(&self) -> &[f64] {
         &self.r
     }
-    fn set_external_forces(&mut self, forces: &[Vec3]) -> Result<()> {
+    /// External (fluid) force per atom, in the order of `ids()`, added every step until
+    /// replaced (`fix external pf/callback` of the extension).
+    pub fn set_external_forces(&mut self, forces: &[Vec3]) -> Result<()> {
         let tags: Vec<i32> = self.ids.iter().map(|&t| t as i32).collect();
         let flat: Vec<f64> = forces.iter().flatten().copied().collect();
         self.worker.set_external_forces(EXTERNAL_FIX, &tags, &flat)
     }
-    fn cement(&mut self) -> Result<()> {
+    /// Cementation: every existing contact (walls too) becomes a bond.
+    pub fn cement(&mut self) -> Result<()> {
         self.worker.cement(true)?;
         self.refresh_counts()
     }
-    fn counts(&self) -> ContactCounts {
+    /// The bond and contact counts last pulled.
+    pub fn counts(&self) -> ContactCounts {
         self.counts.clone()
     }
 }

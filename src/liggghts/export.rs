@@ -6,7 +6,7 @@ use super::library::extension_path;
 use super::translate::{id, num, MeshWalls, Translation};
 use crate::case::{Case, Stage};
 use crate::error::{GritError, Result};
-use crate::run::stage::Servo;
+use crate::dem::walls::Servo;
 use std::path::{Path, PathBuf};
 
 /// The deck-level form of cementation (what `grit_wcm_cement` does from the host).

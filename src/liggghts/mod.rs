@@ -29,3 +29,4 @@ pub mod worker;
 
 pub use client::Worker;
 pub use dem::LiggghtsDem;
+pub use stage::LiggghtsStage;

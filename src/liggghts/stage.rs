@@ -1,44 +1,23 @@
-//! The LIGGGHTS backend of the stage driver: a case translated by [`Translation`], run in the
+//! The LIGGGHTS backend of every stage: a case translated by [`Translation`], run in the
 //! worker process in chunks of steps, with the top wall servo and the penetrometer inside
-//! LIGGGHTS (see `translate`) and everything the outputs need pulled out after each chunk.
-//! `grit run` with `backend.dem = "liggghts"` comes here.
+//! LIGGGHTS (see `translate`), the fluid forces of the produce stage handed in through the
+//! extension's external-force fix, produced grains deleted by tag, and everything the outputs
+//! need pulled out after each chunk. `grit run` with `backend.dem = "liggghts"` drives it as
+//! a [`DemBackend`].
 use super::translate::{self, id, num, MeshWalls, Translation};
 use super::LiggghtsDem;
 use crate::case::Case;
 use crate::dem::contact::{hertz, jkr, ContactLaw};
-use crate::dem::walls::{Penetrometer, Walls};
-use crate::dem::{ContactCounts, DemBackend, Vec3};
+use crate::dem::walls::{Penetrometer, Servo, Walls};
+use crate::dem::{ContactCounts, ContactRow, DemBackend, DemSeconds, NativeDem, Vec3};
 use crate::error::{GritError, Result};
-use crate::run::driver::Driver;
-use crate::run::setup::walls_from_case;
-use crate::run::stage::{ContactRow, Servo, StageBackend};
-use crate::run::{RunOptions, RunSummary};
+use crate::setup::walls_from_case;
 use rustc_hash::FxHashMap;
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 /// Steps per `run` command: a chunk costs one round trip and one gather of all atoms.
 pub const CHUNK: u64 = 50;
-
-/// Run a case on LIGGGHTS; LIGGGHTS's files and log go to `<out>/liggghts/`.
-pub fn run(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary> {
-    translate::check(case)?;
-    std::fs::create_dir_all(&opts.out)
-        .map_err(|e| GritError::io(format!("When creating {}", opts.out.display()), e))?;
-    let out = std::path::absolute(&opts.out)
-        .map_err(|e| GritError::io(format!("When resolving {}", opts.out.display()), e))?;
-    let dir = out.join("liggghts");
-    let stage = LiggghtsStage::start(case, &dir)?;
-    let t = &stage.tr.ts;
-    let ts = crate::dem::params::TimeStep {
-        dt: t.dt,
-        rayleigh: t.rayleigh,
-        warning: t.warning.clone(),
-    };
-    let sample = stage.tr.sample;
-    Driver::new(case, origin, opts, 1, stage, ts, sample)?
-        .run_all(case.stages.len())
-        .map(|(s, _)| s)
-}
 
 pub struct LiggghtsStage {
     dem: LiggghtsDem,
@@ -61,11 +40,15 @@ pub struct LiggghtsStage {
     pen: Option<(f64, f64)>,
     meshes: MeshWalls,
     dir: PathBuf,
+    gravity: Vec3,
+    /// Wall seconds in LIGGGHTS's `run` calls.
+    run_s: f64,
 }
 
 impl LiggghtsStage {
     /// Translate the case, write its files into `dir` and start LIGGGHTS with the set-up.
     pub fn start(case: &Case, dir: &Path) -> Result<LiggghtsStage> {
+        translate::check(case)?;
         let tr = Translation::new(case, &dir.display().to_string())?;
         tr.write_files(dir)?;
         let mut dem = LiggghtsDem::start(&dir.join("log.liggghts"), &tr.setup)?;
@@ -96,6 +79,8 @@ impl LiggghtsStage {
             meshes: tr.meshes.clone(),
             tr,
             dir: dir.to_path_buf(),
+            gravity: case.dem.gravity,
+            run_s: 0.0,
         };
         s.pulled();
         Ok(s)
@@ -199,15 +184,17 @@ pub fn max_overlap_ratio(x: &[Vec3], r: &[f64]) -> f64 {
     worst
 }
 
-impl StageBackend for LiggghtsStage {
-    fn backend_name(&self) -> &'static str {
+impl DemBackend for LiggghtsStage {
+    fn name(&self) -> &'static str {
         "liggghts"
     }
     fn chunk(&self) -> u64 {
         CHUNK
     }
     fn run(&mut self, n: u64) -> Result<()> {
+        let t0 = Instant::now();
         self.dem.advance(n)?;
+        self.run_s += t0.elapsed().as_secs_f64();
         self.step += n;
         if let Some((apex, v)) = &mut self.pen {
             for _ in 0..n {
@@ -226,6 +213,16 @@ impl StageBackend for LiggghtsStage {
     fn dt(&self) -> f64 {
         self.dt
     }
+    fn set_dt(&mut self, dt: f64) -> Result<()> {
+        if dt != self.dt {
+            self.commands(vec![format!("timestep {}", num(dt))])?;
+            self.dt = dt;
+        }
+        Ok(())
+    }
+    fn gravity(&self) -> Vec3 {
+        self.gravity
+    }
     fn ids(&self) -> &[u64] {
         &self.ids
     }
@@ -241,13 +238,16 @@ impl StageBackend for LiggghtsStage {
     fn radii(&self) -> &[f64] {
         self.dem.radii()
     }
+    fn masses(&self) -> &[f64] {
+        self.dem.masses()
+    }
     fn forces(&self) -> &[Vec3] {
         self.dem.forces()
     }
     fn counts(&mut self) -> Result<ContactCounts> {
         if self.counts.is_none() {
             self.dem.refresh_counts()?;
-            self.counts = Some(DemBackend::counts(&self.dem));
+            self.counts = Some(self.dem.counts());
         }
         Ok(self.counts.clone().expect("set above"))
     }
@@ -263,25 +263,71 @@ impl StageBackend for LiggghtsStage {
             .iter()
             .position(|x| self.walls.outside(*x))
     }
+    fn set_external_forces(&mut self, forces: &[Vec3]) -> Result<()> {
+        self.dem.set_external_forces(forces)
+    }
+    fn remove(&mut self, keep: &[bool]) -> Result<()> {
+        // LIGGGHTS tags, in lines of at most 100 (input lines have a length limit)
+        let tags: Vec<String> = self
+            .dem
+            .ids()
+            .iter()
+            .zip(keep)
+            .filter(|(_, &k)| !k)
+            .map(|(t, _)| t.to_string())
+            .collect();
+        if tags.is_empty() {
+            return Ok(());
+        }
+        let mut c: Vec<String> = tags
+            .chunks(100)
+            .map(|ts| format!("group {} id {}", id::DELETE_GROUP, ts.join(" ")))
+            .collect();
+        c.push(format!(
+            "delete_atoms group {} compress no",
+            id::DELETE_GROUP
+        ));
+        c.push(format!("group {} delete", id::DELETE_GROUP));
+        self.commands(c)
+    }
     fn top_z(&self) -> Option<f64> {
         self.walls.top.as_ref().map(|t| t.z)
     }
     fn top_force(&self) -> f64 {
         self.top_force
     }
-    fn set_servo(&mut self, servo: Option<Servo>, _area: f64) -> Result<()> {
+    fn top_hole_radius(&self) -> f64 {
+        self.walls
+            .top
+            .as_ref()
+            .map(|t| t.hole_radius)
+            .unwrap_or(0.0)
+    }
+    fn set_servo(&mut self, servo: Option<Servo>, area: f64) -> Result<()> {
         if self.top_z().is_none() {
             return Ok(());
         }
         // LIGGGHTS 3.8's move/mesh keeps evaluating a redefined formula variable the old way
         // until the next set-up: `commands` makes the next run do one
-        let c = self.meshes.servo(servo.as_ref());
+        let mut c = self.meshes.stress_area(area);
+        c.extend(self.meshes.servo(servo.as_ref()));
         self.commands(c)?;
         if servo.is_none() {
             self.read_top()?; // where the servo left the wall
         }
         self.servo = servo.is_some();
         Ok(())
+    }
+    fn open_outlet(&mut self, _radius: f64) -> Result<f64> {
+        let r = self.top_hole_radius();
+        if r <= 0.0 {
+            // refused when the case is loaded (a produce stage on LIGGGHTS needs a perforation)
+            return Err(GritError::Backend {
+                backend: "liggghts".into(),
+                message: "the produce stage needs the hole the perforate stage opens in the top-wall mesh".into(),
+            });
+        }
+        Ok(r)
     }
     fn cement(&mut self) -> Result<()> {
         self.dem.worker().cement(self.wall_adhesion)?;
@@ -301,9 +347,6 @@ impl StageBackend for LiggghtsStage {
     }
     fn penetrometer_apex(&self) -> Option<f64> {
         self.pen.map(|p| p.0)
-    }
-    fn penetrometer_speed(&self) -> f64 {
-        self.pen.map(|p| p.1).unwrap_or(0.0)
     }
     fn set_penetrometer_speed(&mut self, v: f64) -> Result<()> {
         // an equal-style variable read by fix move/mesh every step (a set-up follows, see
@@ -344,5 +387,14 @@ impl StageBackend for LiggghtsStage {
             _ => ("Open", 0.0),
         };
         Ok(Some((delta, name.to_string(), f)))
+    }
+    fn seconds(&self) -> DemSeconds {
+        DemSeconds {
+            total: self.run_s,
+            contacts: 0.0,
+        }
+    }
+    fn into_native(self: Box<Self>) -> Option<NativeDem> {
+        None
     }
 }

@@ -26,8 +26,8 @@ use crate::case::{Case, Container, Stage};
 use crate::dem::params::{time_step, TimeStep};
 use crate::dem::particles::ParticleSet;
 use crate::error::{GritError, Result};
-use crate::run::setup::{particles_from_case, walls_from_case, Sample};
-use crate::run::stage::Servo;
+use crate::setup::{particles_from_case, walls_from_case, Sample};
+use crate::dem::walls::Servo;
 use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -46,6 +46,8 @@ pub mod id {
     pub const PEN_SPEED: &str = "pen_vz";
     /// The one `fix wall/gran ... mesh` LIGGGHTS allows: every mesh wall is in it.
     pub const MESH_WALL: &str = "w_mesh";
+    /// The group of produced atoms being deleted.
+    pub const DELETE_GROUP: &str = "grit_del";
 }
 
 /// File names of the deck (next to the input script, or in the run's liggghts/ folder).
@@ -482,6 +484,17 @@ impl MeshWalls {
                 meshes.join(" ")
             ));
             self.wall = true;
+        }
+    }
+
+    /// The area the top wall's stress is measured over (the loaded area once there is a
+    /// hole): the stress variable redefined where it changes.
+    pub fn stress_area(&mut self, area: f64) -> Vec<String> {
+        if area > 0.0 && area != self.area {
+            self.area = area;
+            vec![self.stress_variable()]
+        } else {
+            vec![]
         }
     }
 

@@ -826,9 +826,8 @@ impl TwoParticleCase {
     /// The native wall history is internal, so wall states are -1 (not compared); the
     /// forces tell.
     pub fn run_native(&self) -> Result<Trace> {
-        use crate::dem::DemBackend;
         let case = self.native_case();
-        let (mut dem, _, _) = crate::run::setup::native_from_case(&case)?;
+        let (mut dem, _, _) = crate::setup::native_from_case(&case)?;
         if let Geometry::ParticlePenetrometer(_) = self.geometry {
             dem.walls.penetrometer = Some(crate::dem::walls::Penetrometer {
                 inradius: PEN_INRADIUS,

@@ -26,7 +26,7 @@
 //!     says nothing about that step, so s is combined in quadrature with it:
 //!     s_eff = sqrt(s^2 + RMS_k(step_k)^2) (and step = 2/N or (1 - phi)/N over the sample).
 use super::two_particle::{compare, Comparison, TwoParticleCase};
-use crate::case::{Case, Container, Stage};
+use crate::case::{Case, Container, DemEngine, Stage};
 use crate::error::{GritError, Result};
 use crate::run::{RunOptions, RunSummary};
 use crate::validate::Report;
@@ -113,11 +113,11 @@ impl SampleSize {
 /// The sample of (b): cases/mini/perforation.toml with every class count times `scale` and
 /// the cylinder scaled by scale^(1/3) in diameter and height (same shape, same particle sizes,
 /// same penetrometer, same stage settings; settle's minimum steps halved).
-pub fn sample_case(scale: f64, seed: u64, backend: &str) -> Case {
+pub fn sample_case(scale: f64, seed: u64, backend: DemEngine) -> Case {
     let mut c = Case::mini_perforation();
     c.case.name = format!("liggghts-sample-{scale}-seed{seed}-{backend}");
     c.case.seed = seed;
-    c.backend.dem = backend.to_string();
+    c.backend.dem = backend;
     for k in &mut c.particles.classes {
         if let Some(n) = &mut k.count {
             *n = ((*n as f64 * scale).round() as u64).max(1);
@@ -230,12 +230,12 @@ pub fn sample_runs(size: SampleSize, dir: &Path) -> Result<(Vec<SampleRun>, Samp
         .collect();
     let native = std::thread::spawn(move || -> Result<Vec<SampleRun>> {
         dirs.iter()
-            .map(|(s, d)| run_sample(&sample_case(scale, *s, "native"), d))
+            .map(|(s, d)| run_sample(&sample_case(scale, *s, DemEngine::Native), d))
             .collect()
     });
     let a = SEEDS[0];
     let lig = run_sample(
-        &sample_case(scale, a, "liggghts"),
+        &sample_case(scale, a, DemEngine::Liggghts),
         &dir.join(format!("liggghts-seed{a}")),
     );
     let native = native.join().map_err(|_| GritError::Backend {

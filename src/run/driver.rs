@@ -4,12 +4,11 @@
 use super::checkpoint::{self, Checkpoint, ControlState, Cursor, Perforation, PerforationPhase};
 use super::output::{OutputDir, RunSummary, StageSummary};
 use super::progress::Progress;
-use super::setup::{native_from_case, Sample};
-use super::stage::{NativeStage, Servo, StageBackend};
-use crate::case::{Case, Stage};
+use crate::case::{Case, DemEngine, Stage};
 use crate::dem::params::TimeStep;
-use crate::dem::walls::Penetrometer;
-use crate::dem::NativeDem;
+use crate::dem::walls::{Penetrometer, Servo};
+use crate::dem::{DemBackend, NativeDem, NativeStage};
+use crate::setup::{native_from_case, Sample};
 use crate::error::{GritError, Result};
 use crate::post::{class_bonds, coordination_number, ring_stats, RingGeometry};
 use std::f64::consts::PI;
@@ -47,15 +46,38 @@ pub(crate) enum Control {
 /// Run a case with the DEM backend it names (`backend.dem`).
 pub fn run(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary> {
     produce::check_fluid_backend(case)?;
-    match case.backend.dem.as_str() {
-        "native" => run_native(case, origin, opts),
-        #[cfg(feature = "liggghts")]
-        "liggghts" => crate::liggghts::stage::run(case, origin, opts),
-        other => Err(GritError::Backend {
-            backend: other.to_string(),
-            message: "this build runs backend.dem = \"native\" only; the LIGGGHTS backend needs `cargo build --release --features liggghts` (and apt-get install liggghts libliggghts-dev libopenmpi-dev)".into(),
-        }),
+    match case.backend.dem {
+        DemEngine::Native => run_native(case, origin, opts),
+        DemEngine::Liggghts => run_liggghts(case, origin, opts),
     }
+}
+
+/// Run a case on LIGGGHTS; LIGGGHTS's files and log go to `<out>/liggghts/`.
+#[cfg(feature = "liggghts")]
+fn run_liggghts(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary> {
+    std::fs::create_dir_all(&opts.out)
+        .map_err(|e| GritError::io(format!("When creating {}", opts.out.display()), e))?;
+    let out = std::path::absolute(&opts.out)
+        .map_err(|e| GritError::io(format!("When resolving {}", opts.out.display()), e))?;
+    let stage = crate::liggghts::LiggghtsStage::start(case, &out.join("liggghts"))?;
+    let t = &stage.tr.ts;
+    let ts = TimeStep {
+        dt: t.dt,
+        rayleigh: t.rayleigh,
+        warning: t.warning.clone(),
+    };
+    let sample = stage.tr.sample;
+    Driver::new(case, origin, opts, 1, Box::new(stage), ts, sample)?
+        .run_all(case.stages.len())
+        .map(|(s, _)| s)
+}
+
+#[cfg(not(feature = "liggghts"))]
+fn run_liggghts(_: &Case, _: &str, _: &RunOptions) -> Result<RunSummary> {
+    Err(GritError::Backend {
+        backend: "liggghts".into(),
+        message: "this build runs backend.dem = \"native\" only; the LIGGGHTS backend needs `cargo build --release --features liggghts` (and apt-get install liggghts libliggghts-dev libopenmpi-dev libclang-dev)".into(),
+    })
 }
 
 /// Run `f` on a pool of `threads` worker threads (0: the case's dem.threads, or all cores);
@@ -104,7 +126,7 @@ pub fn resume(dir: &Path, threads: usize, progress: bool, quiet: bool) -> Result
         let (_, ts, sample) = native_from_case(&case)?;
         let dem = NativeStage::from_state(&c.backend)?;
         let stages = case.stages.len();
-        Driver::resumed(&case, &opts, dem, ts, sample, c)?
+        Driver::resumed(&case, &opts, Box::new(dem), ts, sample, c)?
             .run_all(stages)
             .map(|(s, _)| s)
     })
@@ -130,17 +152,17 @@ fn native_driver<'a>(
     opts: &RunOptions,
     threads: usize,
     prepared: Option<NativeDem>,
-) -> Result<Driver<'a, NativeStage>> {
+) -> Result<Driver<'a>> {
     let (dem, ts, sample) = match prepared {
         None => {
             let (mut dem, ts, sample) = native_from_case(case)?;
-            crate::dem::DemBackend::advance(&mut dem, 0)?;
+            dem.advance(0)?;
             (dem, ts, sample)
         }
         Some(mut dem) => {
             let ts = crate::dem::params::time_step(case)?;
             dem.dt = ts.dt;
-            (dem, ts, super::setup::walls_from_case(case).1)
+            (dem, ts, crate::setup::walls_from_case(case).1)
         }
     };
     Driver::new(
@@ -148,7 +170,7 @@ fn native_driver<'a>(
         origin,
         opts,
         threads,
-        NativeStage::new(dem),
+        Box::new(NativeStage::new(dem)),
         ts,
         sample,
     )
@@ -164,14 +186,14 @@ pub fn prepare(
 ) -> Result<(RunSummary, NativeDem)> {
     native_driver(case, origin, opts, rayon::current_num_threads(), None)?
         .run_all(stages)
-        .map(|(s, d)| (s, d.dem))
+        .map(|(s, d)| (s, d.into_native().expect("the native driver runs NativeStage")))
 }
 
-/// The stage loop over any [`StageBackend`]: the native kernel, or LIGGGHTS (feature
+/// The stage loop over any [`DemBackend`]: the native kernel, or LIGGGHTS (feature
 /// `liggghts`), with the same criteria, guards, watchdogs and outputs.
-pub struct Driver<'a, B: StageBackend> {
+pub struct Driver<'a> {
     case: &'a Case,
-    pub(crate) dem: B,
+    pub(crate) dem: Box<dyn DemBackend>,
     out: OutputDir,
     summary: RunSummary,
     geo_radius: f64,
@@ -190,13 +212,13 @@ pub struct Driver<'a, B: StageBackend> {
     stage_start: Instant,
 }
 
-impl<'a, B: StageBackend> Driver<'a, B> {
+impl<'a> Driver<'a> {
     pub(crate) fn new(
         case: &'a Case,
         origin: &str,
         opts: &RunOptions,
         threads: usize,
-        dem: B,
+        dem: Box<dyn DemBackend>,
         ts: TimeStep,
         sample: Sample,
     ) -> Result<Self> {
@@ -215,7 +237,7 @@ impl<'a, B: StageBackend> Driver<'a, B> {
         origin: &str,
         opts: &RunOptions,
         threads: usize,
-        dem: B,
+        dem: Box<dyn DemBackend>,
         ts: TimeStep,
         sample: Sample,
         out: OutputDir,
@@ -233,7 +255,7 @@ impl<'a, B: StageBackend> Driver<'a, B> {
         let ring_width = crate::post::ring_width(case, geo_radius);
         let summary = RunSummary {
             case: format!("{} ({origin})", case.case.name),
-            backend: dem.backend_name().into(),
+            backend: dem.name().into(),
             threads,
             dt: ts.dt,
             rayleigh_time: ts.rayleigh,
@@ -250,7 +272,7 @@ impl<'a, B: StageBackend> Driver<'a, B> {
             ts.dt,
             ts.dt / ts.rayleigh,
             ts.rayleigh,
-            dem.backend_name(),
+            dem.name(),
             opts.out.display()
         );
         Ok(Driver {
@@ -278,7 +300,7 @@ impl<'a, B: StageBackend> Driver<'a, B> {
     fn resumed(
         case: &'a Case,
         opts: &RunOptions,
-        dem: B,
+        dem: Box<dyn DemBackend>,
         ts: TimeStep,
         sample: Sample,
         c: Checkpoint,
@@ -335,7 +357,10 @@ impl<'a, B: StageBackend> Driver<'a, B> {
     }
 
     /// Run the first `stages` stages; the summary and the backend in its final state.
-    pub(crate) fn run_all(mut self, stages: usize) -> Result<(RunSummary, B)> {
+    pub(crate) fn run_all(
+        mut self,
+        stages: usize,
+    ) -> Result<(RunSummary, Box<dyn DemBackend>)> {
         let result = (|| {
             let case = self.case;
             for (index, stage) in case.stages.iter().enumerate().take(stages) {
@@ -789,7 +814,7 @@ impl<'a, B: StageBackend> Driver<'a, B> {
                 relax_steps,
                 max_steps,
             } => self.perforate(index, opening, *depth, *relax_steps, *max_steps, &mut notes)?,
-            Stage::Produce(p) => B::produce(self, index, p, &mut notes)?,
+            Stage::Produce(p) => self.produce(index, p, &mut notes)?,
             Stage::Run { steps } => {
                 let n = *steps;
                 self.run_steps(index, name, n, n, move |_, step| {

@@ -3,9 +3,7 @@ pub mod checkpoint;
 pub mod driver;
 pub mod output;
 pub mod progress;
-pub mod setup;
 pub mod skips;
-pub mod stage;
 
 pub use driver::{prepare, resume, run, run_from, RunOptions};
 pub use output::{RunSummary, StageSummary};

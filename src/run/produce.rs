@@ -36,7 +36,8 @@
 //! light-oil curve does between t2 and t3). `deleted` and `ever_produced` never drop.
 use super::{Control, Driver, RunOptions};
 use crate::case::{
-    check_dt, Case, Container, CouplingInterval, Fluid as FluidCase, ProduceStage, Stage,
+    check_dt, Case, Container, CouplingInterval, Fluid as FluidCase, FluidEngine, ProduceStage,
+    Stage,
 };
 use crate::coupling::adaptive::{AdaptiveInterval, AdaptiveStats};
 use crate::coupling::viscous_skip::ViscousSkip;
@@ -45,6 +46,7 @@ use crate::coupling::{
     VoidFractionModel,
 };
 use crate::dem::vec3::norm;
+use crate::dem::walls::Servo;
 use crate::dem::{DemBackend, NativeDem, Vec3};
 use crate::error::{GritError, Result};
 use crate::fluid::vof::NativeVof;
@@ -56,7 +58,6 @@ use crate::fluid::{sample_bcs, Convection, PisoControls, StepReport, VoidFractio
 use crate::mesh::{CellSizeCheck, CellSizeVerdict, OGridParams, PolyMesh};
 use crate::post::plot::{line_plot, Series};
 use crate::post::{ring_stats, RingRow};
-use crate::run::stage::{NativeStage, Servo};
 use rustc_hash::FxHashSet;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
@@ -321,13 +322,14 @@ pub fn sample_mesh(
 }
 
 /// The fluid of `backend.fluid` for this setup: the native PISO / VOF or the OpenFOAM plugin.
-fn fluid_backend(backend: &str, setup: &FluidSetup) -> Result<Box<dyn VofBackend>> {
+fn fluid_backend(backend: FluidEngine, setup: &FluidSetup) -> Result<Box<dyn VofBackend>> {
     match backend {
-        "native" => Ok(Box::new(NativeVof::new(setup)?)),
+        FluidEngine::Native => Ok(Box::new(NativeVof::new(setup)?)),
         #[cfg(feature = "openfoam")]
-        "openfoam" => Ok(Box::new(crate::openfoam::OpenFoamFluid::new(setup, None)?)),
-        other => Err(GritError::Backend {
-            backend: other.to_string(),
+        FluidEngine::Openfoam => Ok(Box::new(crate::openfoam::OpenFoamFluid::new(setup, None)?)),
+        #[cfg(not(feature = "openfoam"))]
+        FluidEngine::Openfoam => Err(GritError::Backend {
+            backend: backend.to_string(),
             message: NO_OPENFOAM.into(),
         }),
     }
@@ -338,8 +340,8 @@ pub const NO_OPENFOAM: &str = "this build has the native fluid only (backend.flu
 
 /// Whether this build can run the fluid backend a case names (checked before any stage).
 pub fn check_fluid_backend(case: &Case) -> Result<()> {
-    let wants = case.backend.fluid.as_str();
-    if wants == "openfoam" && !cfg!(feature = "openfoam") {
+    let wants = case.backend.fluid;
+    if wants == FluidEngine::Openfoam && !cfg!(feature = "openfoam") {
         return Err(GritError::Backend {
             backend: wants.to_string(),
             message: NO_OPENFOAM.into(),
@@ -418,7 +420,7 @@ impl Production {
         case: &Case,
         fc: &FluidCase,
         stage: &ProduceStage,
-        dem: &mut NativeDem,
+        dem: &mut dyn DemBackend,
     ) -> Result<(Self, Vec<String>)> {
         let mut warnings = Vec::new();
         let Container::Cylinder { diameter, .. } = case.container else {
@@ -428,14 +430,14 @@ impl Production {
                 "the produce stage needs a cylinder",
             ));
         };
-        let top = dem.walls.top.as_mut().ok_or_else(|| {
-            GritError::invalid(
+        let Some(z_top) = dem.top_z() else {
+            return Err(GritError::invalid(
                 "container",
                 "no top wall",
                 "the produce stage needs a top wall",
-            )
-        })?;
-        let hole_dem = top.hole_radius;
+            ));
+        };
+        let hole_dem = dem.top_hole_radius();
         let r_out = fc.outlet_radius.unwrap_or(if hole_dem > 0.0 {
             hole_dem
         } else {
@@ -445,12 +447,7 @@ impl Production {
                 .unwrap_or(0.0)
         });
         // The top wall starts at rest with its central hole; the servo (if any) moves it.
-        top.v = 0.0;
-        if top.hole_radius <= 0.0 {
-            top.hole_radius = r_out;
-        }
-        let hole_radius = top.hole_radius;
-        let z_top = top.z;
+        let hole_radius = dem.open_outlet(r_out)?;
         let servo = stage.overburden_stress.map(|st| Servo {
             target_stress: st,
             max_wall_speed: stage.servo_gain,
@@ -458,9 +455,8 @@ impl Production {
             approach_fraction: 0.0,
         });
         let loaded_area = PI * (diameter * diameter / 4.0 - hole_radius * hole_radius);
-        // The walls may have changed (the hole): forces at the current state.
-        dem.compute_forces();
-        let z_bottom = dem.walls.bottom.unwrap_or(0.0);
+        dem.set_servo(servo, loaded_area)?;
+        let z_bottom = crate::setup::walls_from_case(case).1.z_bottom;
         let height = z_top - z_bottom;
         if !(height > 0.0) {
             return Err(GritError::invalid(
@@ -503,7 +499,7 @@ impl Production {
             }
             _ => warnings.push(format!("fluid.mesh ({} cells): {check}", mesh.n_cells())),
         }
-        let dem_dt = dem.dt;
+        let dem_dt = dem.dt();
         let interval = fc.coupling_interval.initial();
         let cfd_dt = interval as f64 * dem_dt;
         if let (Some(dt), CouplingInterval::Fixed(n)) = (fc.dt, fc.coupling_interval) {
@@ -521,7 +517,7 @@ impl Production {
             } else {
                 Convection::Linear
             },
-            gravity: dem.gravity,
+            gravity: dem.gravity(),
             ddt_void_fraction: fc.ddt_void_fraction,
             void_fraction_rate: if fc.void_fraction_rate == "positions" {
                 VoidFractionRate::Positions
@@ -556,7 +552,7 @@ impl Production {
             // The pores are full of the reservoir fluid (α₁ = 0); phase 1 enters at the inlet.
             setup.alpha0 = Some(vec![0.0; nc]);
         }
-        let mut fluid = fluid_backend(&case.backend.fluid, &setup)?;
+        let mut fluid = fluid_backend(case.backend.fluid, &setup)?;
         fluid.set_viscous_stress(viscous_skip.initially_on());
         let two_phase = two.then(|| TwoPhase {
             cuts: OutletCuts::new("outlet"),
@@ -564,8 +560,7 @@ impl Production {
             alpha_range: (0.0, 0.0),
             volumes_start: [0.0; 2],
         });
-        let p = &dem.particles;
-        let initial_mass = p.m.iter().sum();
+        let initial_mass = dem.masses().iter().sum();
         Ok((
             Production {
                 fluid,
@@ -586,10 +581,10 @@ impl Production {
                 produced_h: stage.produced_height,
                 delete_h: stage.delete_height,
                 jet: fc.outlet_jet,
-                gravity: dem.gravity,
+                gravity: dem.gravity(),
                 n_classes: case.particles.classes.len(),
                 initial_mass,
-                initial_particles: p.len(),
+                initial_particles: dem.ids().len(),
                 deleted: Vec::new(),
                 ever: FxHashSet::default(),
                 ever_mass: 0.0,
@@ -617,8 +612,8 @@ impl Production {
     }
 
     /// The top wall's height now [m].
-    fn z_wall(dem: &NativeDem) -> f64 {
-        dem.walls.top.as_ref().map(|t| t.z).expect("checked in new")
+    fn z_wall(dem: &dyn DemBackend) -> f64 {
+        dem.top_z().expect("checked in new")
     }
 
     /// Height of the centre above the top surface `z_top` in units of the particle's diameter.
@@ -628,46 +623,53 @@ impl Production {
 
     /// Count the produced zone, delete the particles above `delete_height`. Returns whether
     /// a count changed.
-    fn bookkeeping(&mut self, dem: &mut NativeDem) -> bool {
+    fn bookkeeping(&mut self, dem: &mut dyn DemBackend) -> Result<bool> {
         let z_top = Self::z_wall(dem);
-        let p = &dem.particles;
+        let (x, r, id, class, m) = (
+            dem.positions(),
+            dem.radii(),
+            dem.ids(),
+            dem.classes(),
+            dem.masses(),
+        );
+        let n = x.len();
         let mut keep: Option<Vec<bool>> = None;
         let (mut n_zone, mut m_zone) = (0usize, 0.0);
-        for i in 0..p.len() {
-            let h = Self::lift(z_top, p.x[i], p.r[i]);
+        for i in 0..n {
+            let h = Self::lift(z_top, x[i], r[i]);
             if h > self.delete_h {
-                keep.get_or_insert_with(|| vec![true; p.len()])[i] = false;
+                keep.get_or_insert_with(|| vec![true; n])[i] = false;
                 self.deleted.push(Removed {
-                    id: p.id[i],
-                    class: p.class[i],
-                    mass: p.m[i],
-                    time: dem.time,
+                    id: id[i],
+                    class: class[i],
+                    mass: m[i],
+                    time: dem.time(),
                 });
-                if self.ever.insert(p.id[i]) {
-                    self.ever_mass += p.m[i];
+                if self.ever.insert(id[i]) {
+                    self.ever_mass += m[i];
                 }
             } else if h > self.produced_h {
                 n_zone += 1;
-                m_zone += p.m[i];
-                if self.ever.insert(p.id[i]) {
-                    self.ever_mass += p.m[i];
+                m_zone += m[i];
+                if self.ever.insert(id[i]) {
+                    self.ever_mass += m[i];
                 }
             }
         }
         let deleted_now = keep.is_some();
         if let Some(k) = keep {
-            dem.retain(&k);
+            dem.remove(&k)?;
         }
         let changed = deleted_now || n_zone != self.zone.0;
         self.zone = (n_zone, m_zone);
-        changed
+        Ok(changed)
     }
 
     /// The current sand counts.
-    pub fn sand_row(&self, dem: &NativeDem) -> SandRow {
+    pub fn sand_row(&self, dem: &dyn DemBackend) -> SandRow {
         let nc = self.n_classes;
         let mut row = SandRow {
-            time: dem.time,
+            time: dem.time(),
             class_count: vec![0; nc],
             class_mass: vec![0.0; nc],
             ..Default::default()
@@ -681,11 +683,11 @@ impl Production {
             }
         };
         let z_top = Self::z_wall(dem);
-        let p = &dem.particles;
-        for i in 0..p.len() {
-            let h = Self::lift(z_top, p.x[i], p.r[i]);
+        let (x, r, class, m) = (dem.positions(), dem.radii(), dem.classes(), dem.masses());
+        for i in 0..x.len() {
+            let h = Self::lift(z_top, x[i], r[i]);
             if h > self.produced_h {
-                add(&mut row, p.class[i], p.m[i]);
+                add(&mut row, class[i], m[i]);
             }
         }
         for d in &self.deleted {
@@ -702,13 +704,13 @@ impl Production {
     /// module doc).
     fn above_forces(
         &self,
-        dem: &NativeDem,
+        dem: &dyn DemBackend,
         cell: &[Option<usize>],
         forces: &mut [Vec3],
         drag: &mut [Vec3],
         pres: &mut [Vec3],
     ) -> usize {
-        let p = &dem.particles;
+        let (x, v, r) = (dem.positions(), dem.velocities(), dem.radii());
         let u_jet =
             self.fluid.patch_outflow("outlet").0 / (PI * self.hole_radius * self.hole_radius);
         // The jet is the fluid that leaves: two phases, the mixture of the outlet cells.
@@ -718,17 +720,17 @@ impl Production {
             }
             _ => (self.fluid.rho(), self.fluid.mu()),
         };
-        let d_max = p.r.iter().cloned().fold(0.0, f64::max) * 2.0;
+        let d_max = r.iter().cloned().fold(0.0, f64::max) * 2.0;
         let col = PI * self.hole_radius * self.hole_radius * self.delete_h * d_max.max(1e-30);
         let mut solid = 0.0;
         let mut above = Vec::new();
         let z_top = Self::z_wall(dem);
-        for i in 0..p.len() {
-            if p.x[i][2] > z_top && cell[i].is_none() {
+        for i in 0..x.len() {
+            if x[i][2] > z_top && cell[i].is_none() {
                 above.push(i);
-                let rho_xy = (p.x[i][0].powi(2) + p.x[i][1].powi(2)).sqrt();
+                let rho_xy = (x[i][0].powi(2) + x[i][1].powi(2)).sqrt();
                 if rho_xy < self.hole_radius {
-                    solid += 4.0 / 3.0 * PI * p.r[i].powi(3);
+                    solid += 4.0 / 3.0 * PI * r[i].powi(3);
                 }
             }
         }
@@ -737,18 +739,18 @@ impl Production {
         }
         let eps_jet = (1.0 - solid / col).clamp(self.params.eps_min, 1.0);
         for &i in &above {
-            let rho_xy = (p.x[i][0].powi(2) + p.x[i][1].powi(2)).sqrt();
+            let rho_xy = (x[i][0].powi(2) + x[i][1].powi(2)).sqrt();
             let (u_f, eps) = if rho_xy < self.hole_radius {
                 ([0.0, 0.0, u_jet], eps_jet)
             } else {
                 ([0.0; 3], 1.0)
             };
-            let vp = 4.0 / 3.0 * PI * p.r[i].powi(3);
+            let vp = 4.0 / 3.0 * PI * r[i].powi(3);
             let mut f = [0.0; 3];
             if self.params.drag {
-                let ur = [u_f[0] - p.v[i][0], u_f[1] - p.v[i][1], u_f[2] - p.v[i][2]];
+                let ur = [u_f[0] - v[i][0], u_f[1] - v[i][1], u_f[2] - v[i][2]];
                 let mag = (ur[0] * ur[0] + ur[1] * ur[1] + ur[2] * ur[2]).sqrt();
-                let b = di_felice::beta(rho, mu, 2.0 * p.r[i], eps, mag);
+                let b = di_felice::beta(rho, mu, 2.0 * r[i], eps, mag);
                 drag[i] = [b * ur[0], b * ur[1], b * ur[2]];
                 for k in 0..3 {
                     f[k] += drag[i][k];
@@ -771,18 +773,17 @@ impl Production {
     }
 
     /// One coupling step: exchange, forces to the DEM, one fluid step.
-    pub fn couple(&mut self, dem: &mut NativeDem) -> Result<CouplingSample> {
+    pub fn couple(&mut self, dem: &mut dyn DemBackend) -> Result<CouplingSample> {
         let t0 = Instant::now();
         let cpu0 = thread_cpu_seconds();
         let ex: Exchange = {
-            let p = &dem.particles;
             let mesh = self.fluid.mesh();
             self.coupler.exchange(
                 mesh,
                 Particles {
-                    x: &p.x,
-                    v: &p.v,
-                    r: &p.r,
+                    x: dem.positions(),
+                    v: dem.velocities(),
+                    r: dem.radii(),
                 },
                 FluidState::of_vof(self.fluid.as_ref()),
             )
@@ -830,12 +831,12 @@ impl Production {
             // The next period's N, and the fluid steps over it.
             self.interval = a.pick(
                 self.fluid.mesh(),
-                dem.dt,
-                &dem.particles.v,
+                dem.dt(),
+                dem.velocities(),
                 &ex.cell,
                 self.fluid.u(),
             );
-            self.fluid.set_dt(self.interval as f64 * dem.dt);
+            self.fluid.set_dt(self.interval as f64 * dem.dt());
         }
         let div_tau_s = self.fluid.viscous_stress_time().as_secs_f64();
         if self
@@ -880,7 +881,7 @@ impl Production {
         self.coupling_steps += 1;
         self.last_eps.clone_from(&ex.fields.eps);
         self.last_us.clone_from(&ex.fields.u_p_avg);
-        let np = dem.particles.len().max(1) as f64;
+        let np = dem.ids().len().max(1) as f64;
         let mean = |v: &[Vec3]| {
             v.iter()
                 .map(|f| (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt())
@@ -890,7 +891,7 @@ impl Production {
         let g = norm(self.gravity);
         let (mut drag_w, mut uplift_w) = (0.0, f64::NEG_INFINITY);
         if g > 0.0 {
-            for (i, m) in dem.particles.m.iter().enumerate() {
+            for (i, m) in dem.masses().iter().enumerate() {
                 let w = m * g;
                 drag_w += norm(drag[i]) / w;
                 let f = forces[i];
@@ -911,7 +912,7 @@ impl Production {
         if !u_max.is_finite() {
             return Err(GritError::Unstable {
                 stage: "produce".into(),
-                step: dem.step,
+                step: dem.step(),
                 sign: "the fluid velocity is NaN or infinite".into(),
                 cause: "the fluid step diverged".into(),
                 fix: format!(
@@ -922,14 +923,14 @@ impl Production {
             });
         }
         let s = CouplingSample {
-            time: dem.time,
-            dem_step: dem.step,
+            time: dem.time(),
+            dem_step: dem.step(),
             outlet_velocity: q / self.outlet_area_mesh,
             jet_velocity: q / (PI * self.hole_radius * self.hole_radius),
             u_max,
             inlet_flux: -self.fluid.patch_outflow("inlet").0,
             outlet_flux: q,
-            mean_particle_velocity: mean(&dem.particles.v),
+            mean_particle_velocity: mean(dem.velocities()),
             mean_drag: mean(&drag),
             mean_pressure: mean(&pres),
             mean_viscous: mean(&ex.viscous),
@@ -941,7 +942,7 @@ impl Production {
             continuity: rep.continuity_error,
             p_iterations: rep.p_iterations,
             top_wall_z,
-            top_stress: dem.top_force / self.loaded_area,
+            top_stress: dem.top_force() / self.loaded_area,
             mean_drag_over_weight: drag_w / np,
             max_uplift_over_weight: uplift_w.max(0.0),
         };
@@ -952,12 +953,9 @@ impl Production {
     /// Call before each DEM step `step` (0-based within the stage): production bookkeeping
     /// every step, the coupling every `interval` steps (the interval of each period: fixed, or
     /// picked by the adaptive rule at the coupling step that starts it).
-    pub fn before_step(&mut self, dem: &mut NativeDem, step: u64) -> Result<StepEvents> {
+    pub fn before_step(&mut self, dem: &mut dyn DemBackend, step: u64) -> Result<StepEvents> {
         let t0 = Instant::now();
-        let sand_changed = self.bookkeeping(dem);
-        if let Some(servo) = self.servo {
-            servo.drive(dem, self.loaded_area);
-        }
+        let sand_changed = self.bookkeeping(dem)?;
         self.max_wall_shift = self
             .max_wall_shift
             .max((Self::z_wall(dem) - self.z_mesh_top).abs());
@@ -973,6 +971,42 @@ impl Production {
             sample,
             sand_changed,
         })
+    }
+
+    /// DEM steps from stage step `step` to the next coupling step (at least 1).
+    pub fn steps_to_coupling(&self, step: u64) -> u64 {
+        self.next_coupling.saturating_sub(step).max(1)
+    }
+
+    /// The end of the stage: the servo (if any) stops, the top wall stays where it is.
+    pub fn finish(&self, dem: &mut dyn DemBackend) -> Result<()> {
+        if self.servo.is_some() {
+            dem.set_servo(None, self.loaded_area)?;
+        }
+        Ok(())
+    }
+
+    /// The coupled loop without the stage's files (the benchmarks): `steps` DEM steps of `dem`,
+    /// each step's bookkeeping and the coupling steps as in `grit run`, `observe` called with
+    /// the stage step and its events before the DEM steps that follow it.
+    pub fn run(
+        &mut self,
+        dem: &mut dyn DemBackend,
+        steps: u64,
+        mut observe: impl FnMut(u64, &StepEvents, &Production, &dyn DemBackend),
+    ) -> Result<()> {
+        let mut step = 0;
+        while step < steps {
+            let ev = self.before_step(dem, step)?;
+            observe(step, &ev, self, dem);
+            let k = dem
+                .chunk()
+                .min(self.steps_to_coupling(step))
+                .min(steps - step);
+            dem.run(k)?;
+            step += k;
+        }
+        self.finish(dem)
     }
 
     /// Fluid cells to a legacy VTK file.
@@ -1102,7 +1136,7 @@ pub fn dimensionless(rows: &[(f64, f64)], t0: f64, bins: usize) -> Option<Dimens
     Some((t_end, curve, inc))
 }
 
-impl<'a> Driver<'a, NativeStage> {
+impl<'a> Driver<'a> {
     /// The produce stage (thesis Ch. 5.3 and 6.2).
     pub(crate) fn produce(
         &mut self,
@@ -1116,9 +1150,9 @@ impl<'a> Driver<'a, NativeStage> {
             .as_ref()
             .expect("validated: produce needs [fluid]");
         if let Some(dt) = stage.dem_dt {
-            self.dem.dem.dt = dt;
+            self.dem.set_dt(dt)?;
         }
-        let dem_dt = self.dem.dem.dt;
+        let dem_dt = self.dem.dt();
         if dem_dt > 0.2 * self.summary.rayleigh_time {
             let w = format!(
                 "produce: DEM dt {dem_dt:.3e} s is {:.3} x the Rayleigh time (> 0.2)",
@@ -1132,7 +1166,7 @@ impl<'a> Driver<'a, NativeStage> {
             (Some(d), None) => (d / dem_dt).round().max(1.0) as u64,
             _ => unreachable!("validated"),
         };
-        let (mut prod, warnings) = Production::new(case, fc, stage, &mut self.dem.dem)?;
+        let (mut prod, warnings) = Production::new(case, fc, stage, self.dem.as_mut())?;
         for w in warnings {
             eprintln!("warning: {w}");
             self.summary.warnings.push(w.clone());
@@ -1173,8 +1207,8 @@ impl<'a> Driver<'a, NativeStage> {
         };
         let mut series = csv(&series_path)?;
         writeln!(series, "time,dem_step,outlet_velocity,jet_velocity,u_max,inlet_flux,outlet_flux,mean_particle_velocity,mean_drag,mean_pressure,mean_viscous,courant_mean,courant_max,n_outside,n_above,drag_balance,continuity,p_iterations,top_wall_z,top_stress,mean_drag_over_weight,max_uplift_over_weight,coupling_interval").map_err(wr(&series_path))?;
-        let t_start = self.dem.dem.time;
-        let dem_t0 = self.dem.dem.timers;
+        let t_start = self.dem.time();
+        let dem_t0 = self.dem.seconds();
         let wall0 = Instant::now();
         let every = stage.series_every;
         let vtk_every = stage.fluid_vtk_every;
@@ -1195,7 +1229,7 @@ impl<'a> Driver<'a, NativeStage> {
             if step >= total || failure.is_some() {
                 return Ok(Control::Done(String::new()));
             }
-            let ev = match prod.before_step(&mut d.dem.dem, step) {
+            let ev = match prod.before_step(d.dem.as_mut(), step) {
                 Ok(ev) => ev,
                 Err(e) => {
                     failure = Some(e);
@@ -1213,7 +1247,7 @@ impl<'a> Driver<'a, NativeStage> {
                 }
                 let k = prod.coupling_steps;
                 if ev.sand_changed || (coupled && (k - 1) % every == 0) {
-                    let row = prod.sand_row(&d.dem.dem);
+                    let row = prod.sand_row(d.dem.as_ref());
                     sand_series.push((row.time - t_start, row.produced_mass, row.deleted_mass));
                     write_sand_row(&row, &mut sand).map_err(wr(&sand_path))?;
                 }
@@ -1237,15 +1271,19 @@ impl<'a> Driver<'a, NativeStage> {
                 if coupled && (k == 1 || (vtk_every > 0 && k % vtk_every == 0)) {
                     let path = dir
                         .join("vtk")
-                        .join(format!("fluid_{:09}_produce.vtk", d.dem.dem.step));
-                    prod.write_fluid_vtk(&path, &format!("grit fluid t={:.6e}", d.dem.dem.time))?;
+                        .join(format!("fluid_{:09}_produce.vtk", d.dem.step()));
+                    prod.write_fluid_vtk(&path, &format!("grit fluid t={:.6e}", d.dem.time()))?;
                 }
                 if step % rings_every == 0 {
-                    let counts = d.dem.dem.counts();
-                    let p = &d.dem.dem.particles;
+                    let counts = d.dem.counts()?;
                     ring_series.push((
-                        d.dem.dem.time - t_start,
-                        ring_stats(&d.ring_geometry(), &p.x, &p.r, &counts),
+                        d.dem.time() - t_start,
+                        ring_stats(
+                            &d.ring_geometry(),
+                            d.dem.positions(),
+                            d.dem.radii(),
+                            &counts,
+                        ),
                     ));
                 }
                 Ok(())
@@ -1255,8 +1293,13 @@ impl<'a> Driver<'a, NativeStage> {
                 return Ok(Control::Done(String::new()));
             }
             prod.timers.output += t0.elapsed();
-            Ok(Control::Continue)
+            // Per step on a backend that steps one at a time (native), else at coupling steps.
+            Ok(Control::Within(
+                prod.steps_to_coupling(step)
+                    .min(rings_every - step % rings_every),
+            ))
         })?;
+        prod.finish(self.dem.as_mut())?;
         if let Some(w) = cuts.as_mut() {
             w.flush().map_err(wr(&cuts_path))?;
         }
@@ -1265,35 +1308,34 @@ impl<'a> Driver<'a, NativeStage> {
         }
         let wall = wall0.elapsed().as_secs_f64();
         // Final rows and files.
-        let last = prod.sand_row(&self.dem.dem);
+        let last = prod.sand_row(self.dem.as_ref());
         sand_series.push((last.time - t_start, last.produced_mass, last.deleted_mass));
         write_sand_row(&last, &mut sand).map_err(wr(&sand_path))?;
         sand.flush().map_err(wr(&sand_path))?;
         series.flush().map_err(wr(&series_path))?;
         {
-            let counts = self.dem.dem.counts();
-            let p = &self.dem.dem.particles;
+            let counts = self.dem.counts()?;
             ring_series.push((
-                self.dem.dem.time - t_start,
-                ring_stats(&self.ring_geometry(), &p.x, &p.r, &counts),
+                self.dem.time() - t_start,
+                ring_stats(
+                    &self.ring_geometry(),
+                    self.dem.positions(),
+                    self.dem.radii(),
+                    &counts,
+                ),
             ));
         }
         let path = dir
             .join("vtk")
-            .join(format!("fluid_{:09}_produce_end.vtk", self.dem.dem.step));
-        prod.write_fluid_vtk(&path, &format!("grit fluid t={:.6e}", self.dem.dem.time))?;
+            .join(format!("fluid_{:09}_produce_end.vtk", self.dem.step()));
+        prod.write_fluid_vtk(&path, &format!("grit fluid t={:.6e}", self.dem.time()))?;
         let t_end = write_dimensionless(&dir, &sand_series)?;
         write_plots(&dir, &sand_series, &ring_series)?;
-        let dt_dem = {
-            let t = self.dem.dem.timers;
-            (t.neighbor + t.contacts + t.integrate)
-                .saturating_sub(dem_t0.neighbor + dem_t0.contacts + dem_t0.integrate)
-                .as_secs_f64()
-        };
+        let dt_dem = (self.dem.seconds().total - dem_t0.total).max(0.0);
         let ex_s = prod.timers.exchange.as_secs_f64();
         let fl_s = prod.timers.fluid.as_secs_f64();
         let other = (wall - dt_dem - ex_s - fl_s).max(0.0);
-        let remaining_mass: f64 = self.dem.dem.particles.m.iter().sum();
+        let remaining_mass: f64 = self.dem.masses().iter().sum();
         let two_phase = prod.two_phase_summary(fc)?;
         if let Some(t) = &two_phase {
             notes.push(format!(
@@ -1306,7 +1348,7 @@ impl<'a> Driver<'a, NativeStage> {
             eprintln!("  produce: {}", notes[notes.len() - 1]);
         }
         let ps = ProductionSummary {
-            fluid_backend: case.backend.fluid.clone(),
+            fluid_backend: case.backend.fluid.to_string(),
             fluid: fc.phase.clone(),
             rho_f: props.rho,
             nu_f: props.nu,
@@ -1322,12 +1364,12 @@ impl<'a> Driver<'a, NativeStage> {
             coupling_interval: prod.interval,
             coupling_steps: prod.coupling_steps,
             adaptive: prod.adaptive.as_ref().map(|a| a.stats.clone()),
-            duration: self.dem.dem.time - t_start,
+            duration: self.dem.time() - t_start,
             overburden_stress: stage.overburden_stress,
             max_wall_shift: prod.max_wall_shift,
             initial_particles: prod.initial_particles,
             initial_mass: prod.initial_mass,
-            remaining_particles: self.dem.dem.particles.len(),
+            remaining_particles: self.dem.ids().len(),
             remaining_mass,
             final_sand: last.clone(),
             class_diameters: diam.clone(),
@@ -1363,10 +1405,12 @@ impl<'a> Driver<'a, NativeStage> {
             ex_s + fl_s,
             steps,
             &prod.viscous_skip,
-            crate::run::skips::ParticlesAtRest::of(
-                &self.dem.dem.sleep,
-                self.dem.dem.timers.contacts.as_secs_f64(),
-            ),
+            match self.dem.sleep() {
+                Some(sleep) => {
+                    crate::run::skips::ParticlesAtRest::of(sleep, self.dem.seconds().contacts)
+                }
+                None => crate::run::skips::ParticlesAtRest::none(self.dem.name()),
+            },
         ));
         self.summary.production = Some(ps);
         Ok(steps)

@@ -35,6 +35,14 @@ pub struct ParticlesAtRest {
 }
 
 impl ParticlesAtRest {
+    /// A backend without a sleeping set.
+    pub fn none(backend: &str) -> ParticlesAtRest {
+        ParticlesAtRest {
+            note: format!("the {backend} DEM backend has no sleeping set"),
+            ..ParticlesAtRest::default()
+        }
+    }
+
     /// From the DEM's sleeping set and the seconds of its force passes over the run.
     pub fn of(sleep: &SleepSet, force_pass_s: f64) -> ParticlesAtRest {
         let s = sleep.stats;

@@ -4,8 +4,8 @@
 use super::Report;
 use crate::case::Case;
 use crate::dem::contact::jkr;
-use crate::dem::{DemBackend, NativeDem};
-use crate::run::setup::native_from_case;
+use crate::dem::NativeDem;
+use crate::setup::native_from_case;
 use std::f64::consts::PI;
 
 pub const Y: f64 = 7e10;
