@@ -165,9 +165,21 @@ steps = 10
     dem.remove(&[true, false, true]).unwrap();
     assert_eq!(dem.ids(), &[0, 2]);
     assert_eq!(dem.positions(), &[before[0], before[2]]);
-    // the others go on as free particles (x = x0 + v t, no forces)
+    // The others go on as free particles, now pushed by a constant external (fluid) force on
+    // the first: x = x0 + v t + F t^2 / 2m (velocity Verlet is exact for constant forces).
+    let f = 1e-6;
+    dem.set_external_forces(&[[0.0, f, 0.0], [0.0; 3]]).unwrap();
+    let m = dem.masses()[0];
+    let t = 10.0 * 1e-8;
     dem.run(10).unwrap();
     let x = dem.positions();
-    assert!((x[0][2] - (before[0][2] + 1.0 * 10.0 * 1e-8)).abs() < 1e-15);
-    assert!((x[1][0] - (before[2][0] + 0.5 * 10.0 * 1e-8)).abs() < 1e-15);
+    assert!((x[0][2] - (before[0][2] + 1.0 * t)).abs() < 1e-15);
+    let dy = x[0][1] - before[0][1];
+    assert!(
+        (dy - 0.5 * f / m * t * t).abs() < 1e-9 * dy.abs(),
+        "{dy:e} vs {:e}",
+        0.5 * f / m * t * t
+    );
+    assert!((x[1][0] - (before[2][0] + 0.5 * t)).abs() < 1e-15);
+    assert_eq!(x[1][1], before[2][1]);
 }
