@@ -27,7 +27,18 @@
     pEqn as above; U = HbyA + rAU eps reconstruct((phig - pEqn.flux())/Dp)
 
   phi is the superficial (eps-weighted) volumetric flux, U the interstitial velocity,
-  p = p_rgh + rho g.x + pRef. Errors are thrown as Foam::error (throwExceptions) and handed
+  p = p_rgh + rho g.x + pRef.
+
+  ddt(eps) (continuity, ddt(eps rho, U), ddtCorr) is (eps - eps.oldTime())/dt, with
+  eps.oldTime() (gritProperties ddtVoidFraction, voidFractionRate):
+    ddtVoidFraction no:           eps (frozen over the step);
+    positions (and two phases):   the previous exchange's eps (the first step: eps);
+    solidFlux (one phase):        eps - dt div(phiS), phiS = flux((1 - eps) Us), from the
+                                  solid continuity ddt(1 - eps) + div((1 - eps) Us) = 0
+                                  (Eq. 3.13's partner), as grit's native
+                                  VoidFractionRate::SolidFlux.
+
+  Errors are thrown as Foam::error (throwExceptions) and handed
   back as strings; nothing here calls exit(). No argList is built (its destructor ends the
   process and it installs signal handlers).
 \*---------------------------------------------------------------------------*/
@@ -65,6 +76,9 @@ struct GritOf
     bool ddtCorr = true;
     // Keep ddt(eps) (continuity, ddt(eps rho, U), the alpha equation); false: eps frozen.
     bool ddtVoidFraction = true;
+    // With ddtVoidFraction: eps.oldTime() from the solid flux (one phase only), not the
+    // previous exchange.
+    bool solidFluxRate = false;
     label nCorr = 2;
     label nNonOrth = 1;
     scalar pRef = 0;
@@ -307,6 +321,36 @@ bool epsChanged(const GritOf& s)
     return false;
 }
 
+// Model A's eps.oldTime() from the solid phase's continuity (Eq. 3.13's partner,
+// ddt(1 - eps) + div((1 - eps) Us) = 0), grit's native eps_old_from_solid_flux:
+//   eps.oldTime() = eps - dt div(phiS),
+//   phiS = flux((1 - eps) Us) linear on internal faces; on the fixed-pressure (outlet)
+//   patches the owner's outflow max(((1 - eps) Us)_b . Sf, 0) (grains leave through them);
+//   none through walls and inlets.
+// eps and Us (zero-gradient) must hold this step's exchange.
+void epsOldFromSolidFlux(GritOf& s)
+{
+    const volScalarField& eps = *s.eps;
+    surfaceScalarField phiS("phiSolid", fvc::flux((scalar(1) - eps)*(*s.us)));
+    surfaceScalarField::Boundary& pb = phiS.boundaryFieldRef();
+    forAll(pb, patchi)
+    {
+        if (s.p_rgh->boundaryField()[patchi].fixesValue())
+        {
+            pb[patchi] = max(pb[patchi], scalar(0));
+        }
+        else
+        {
+            pb[patchi] = 0;
+        }
+    }
+    volScalarField& e0 = s.eps->oldTime();
+    e0.primitiveFieldRef() =
+        eps.primitiveField()
+      - s.mesh->time().deltaTValue()*fvc::surfaceIntegrate(phiS)().primitiveField();
+    e0.correctBoundaryConditions();
+}
+
 // correctPhi: project phi onto div(phi) = -ddt(eps), keeping the fixed boundary fluxes
 // (pcorr zero-gradient there) and pcorr = 0 on the fixed-pressure patches.
 void correctPhi(GritOf& s)
@@ -463,6 +507,21 @@ GritOf* grit_of_create(const char* case_dir, char* err, int err_len)
         s.pRef = gritDict.get<scalar>("pRef");
         s.ddtCorr = gritDict.get<bool>("ddtCorr");
         s.ddtVoidFraction = gritDict.get<bool>("ddtVoidFraction");
+        const word rate = gritDict.get<word>("voidFractionRate");
+        if (rate != "positions" && rate != "solidFlux")
+        {
+            FatalIOErrorInFunction(gritDict)
+                << "voidFractionRate must be positions or solidFlux, got " << rate
+                << exit(FatalIOError);
+        }
+        s.solidFluxRate = rate == "solidFlux";
+        if (s.solidFluxRate && s.twoPhase)
+        {
+            FatalIOErrorInFunction(gritDict)
+                << "voidFractionRate solidFlux is implemented for one phase only"
+                   " (two phases: positions, as grit's native VOF)"
+                << exit(FatalIOError);
+        }
         s.hRefPoint = gritDict.get<vector>("hRefPoint");
 
         const dictionary& piso = mesh.solutionDict().subDict("PISO");
@@ -693,15 +752,6 @@ int grit_of_pre_solve
         scalarField& e = s.eps->primitiveFieldRef();
         forAll(e, i) e[i] = epsIn[i];
         s.eps->correctBoundaryConditions();
-        // The first step starts from its void fraction at both time levels (no ddt(eps)
-        // kick); without ddtVoidFraction every step does (eps frozen over the step).
-        const bool frozen = s.first || !s.ddtVoidFraction;
-        if (frozen)
-        {
-            volScalarField& e0 = s.eps->oldTime();
-            e0.primitiveFieldRef() = e;
-            e0.correctBoundaryConditions();
-        }
         scalarField& k = s.ksl->primitiveFieldRef();
         vectorField& f = s.fExpl->primitiveFieldRef();
         vectorField& u = s.us->primitiveFieldRef();
@@ -715,13 +765,31 @@ int grit_of_pre_solve
         s.fExpl->correctBoundaryConditions();
         s.us->correctBoundaryConditions();
 
+        // eps.oldTime() (see the top of this file). With the previous exchange's, the first
+        // step starts from its void fraction at both time levels (no ddt(eps) kick); without
+        // ddtVoidFraction every step does (eps frozen over the step). The solid flux needs no
+        // previous exchange and holds from the first step on.
+        const bool solidFlux = s.ddtVoidFraction && s.solidFluxRate;
+        const bool frozen = !s.ddtVoidFraction || (s.first && !solidFlux);
+        if (frozen)
+        {
+            volScalarField& e0 = s.eps->oldTime();
+            e0.primitiveFieldRef() = e;
+            e0.correctBoundaryConditions();
+        }
+        else if (solidFlux)
+        {
+            epsOldFromSolidFlux(s);
+        }
+
         // Touch U so that its old time is this step's start value.
         s.U->oldTime();
         setBoundaryFlux(s);
 
-        if (frozen)
+        if (frozen || solidFlux)
         {
-            s.epsRho->oldTime() == (*s.eps)*(*s.rho);
+            // ddt(eps rho, U)'s old level follows eps.oldTime() (rho is the step start's).
+            s.epsRho->oldTime() == s.eps->oldTime()*(*s.rho);
         }
         if (s.twoPhase)
         {

@@ -16,7 +16,8 @@
 extern "C" {
 #endif
 
-#define GRIT_OF_ABI_VERSION 1
+/* 2: constant/gritProperties needs voidFractionRate (positions | solidFlux). */
+#define GRIT_OF_ABI_VERSION 2
 /* Number of doubles grit_of_post_solve writes into its report array. */
 #define GRIT_OF_REPORT_LEN 16
 

@@ -642,8 +642,10 @@ fn two_phase_production_conserves_the_injected_water_and_reports_cuts() {
 #[cfg(feature = "openfoam")]
 #[test]
 fn openfoam_fluid_backend_matches_native_in_production() {
-    // ε frozen over each fluid step: the plugin has no solid-flux ∂ε/∂t (the native default).
+    // One phase with the default solid-flux ∂ε/∂t and with ε frozen over each fluid step;
+    // two phases frozen (the two-phase solvers have no solid-flux ∂ε/∂t).
     for extra in [
+        "",
         "ddt_void_fraction = false",
         "reservoir = \"heavy_oil\"\nddt_void_fraction = false",
     ] {
@@ -698,20 +700,35 @@ fn openfoam_fluid_backend_matches_native_in_production() {
     }
 }
 
-/// The plugin refuses the native-only default ∂ε/∂t by name, in any build.
+/// The default ∂ε/∂t (solid flux) is accepted by both one-phase backends and refused by name
+/// for two phases (native VOF and the plugin's VOF have only "positions"), in any build.
 #[test]
 fn solid_flux_void_fraction_rate_is_refused_where_it_is_not_implemented() {
-    let one = format!(
-        "{}\n[backend]\nfluid = \"openfoam\"\n",
-        case_text("water", 10, 20, "")
-    );
-    let two = case_text("water", 10, 20, "reservoir = \"heavy_oil\"");
-    for (text, w) in [(one, "the OpenFOAM plugin"), (two, "the two-phase")] {
-        let e = err(&text);
+    for fluid in ["native", "openfoam"] {
+        let one = format!(
+            "{}\n[backend]\nfluid = \"{fluid}\"\n",
+            case_text("water", 10, 20, "")
+        );
+        assert!(Case::from_toml(&one, "t").is_ok(), "one phase, {fluid}");
+        let two = format!(
+            "{}\n[backend]\nfluid = \"{fluid}\"\n",
+            case_text("water", 10, 20, "reservoir = \"heavy_oil\"")
+        );
+        let e = err(&two);
         assert!(
-            e.contains("fluid.ddt_void_fraction = true") && e.contains(w),
+            e.contains("fluid.ddt_void_fraction = true") && e.contains("the two-phase"),
             "{e}"
         );
+        let two_positions = format!(
+            "{}\n[backend]\nfluid = \"{fluid}\"\n",
+            case_text(
+                "water",
+                10,
+                20,
+                "reservoir = \"heavy_oil\"\nvoid_fraction_rate = \"positions\""
+            )
+        );
+        assert!(Case::from_toml(&two_positions, "t").is_ok(), "two phases, positions, {fluid}");
     }
 }
 

@@ -323,23 +323,14 @@ pub fn validate(case: &Case) -> Result<()> {
         ));
     }
     if let Some(f) = &case.fluid {
-        // ∂ε/∂t from the solid flux (the default) lives in the native one-phase PISO only.
-        let where_not = if f.reservoir.is_some() {
-            Some("the two-phase (VOF) solvers")
-        } else if case.backend.fluid == "openfoam" {
-            Some("the OpenFOAM plugin")
-        } else {
-            None
-        };
-        if let (Some(w), true, "solid_flux") = (
-            where_not,
-            f.ddt_void_fraction,
-            f.void_fraction_rate.as_str(),
-        ) {
+        // ∂ε/∂t from the solid flux (the default) lives in the one-phase solvers (native PISO
+        // and the OpenFOAM plugin); the two-phase ones (native VOF and the plugin's VOF)
+        // difference the exchanges.
+        if f.reservoir.is_some() && f.ddt_void_fraction && f.void_fraction_rate == "solid_flux" {
             return Err(GritError::invalid(
                 "fluid.ddt_void_fraction",
                 true,
-                format!("with void_fraction_rate = \"solid_flux\" (the defaults) is implemented in the native one-phase fluid only, not in {w}: set fluid.ddt_void_fraction = false (ε frozen over each fluid step) or void_fraction_rate = \"positions\" (runs away on coarse meshes, docs/case-format.md)"),
+                format!("with void_fraction_rate = \"solid_flux\" (the defaults) is implemented in the one-phase fluid only (native and {} backends), not in the two-phase (VOF) solvers: set fluid.ddt_void_fraction = false (ε frozen over each fluid step) or void_fraction_rate = \"positions\" (runs away on coarse meshes, docs/case-format.md)", case.backend.fluid),
             ));
         }
     }

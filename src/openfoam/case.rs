@@ -14,7 +14,7 @@
 //! prescribed boundary flux (interFoam's `fixedFluxPressure`, which the InterFoam flavour
 //! writes).
 use crate::error::{GritError, Result};
-use crate::fluid::piso::Convection;
+use crate::fluid::piso::{Convection, VoidFractionRate};
 use crate::fluid::vof_setup::{FluidSetup, Phases};
 use crate::fluid::FluidBc;
 use crate::mesh::write_poly_mesh;
@@ -125,10 +125,16 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
     );
     write(dir, "constant/hRef", &s)?;
 
+    // ∂ε/∂t as the native backend of the same phase count takes it: the one-phase PISO honours
+    // void_fraction_rate; the native VOF always differences the exchanges ("positions").
+    let rate = match (&setup.phases, ctl.void_fraction_rate) {
+        (Phases::One(_), VoidFractionRate::SolidFlux) => "solidFlux",
+        _ => "positions",
+    };
     let mut s = header("dictionary", "constant", "gritProperties");
     let _ = writeln!(
         s,
-        "twoPhase        {};\ncorrectPhi      {};\npRef            {p_ref:e};\nddtCorr         {};\nddtVoidFraction {};\nhRefPoint       {};",
+        "twoPhase        {};\ncorrectPhi      {};\npRef            {p_ref:e};\nddtCorr         {};\nddtVoidFraction {};\nvoidFractionRate {rate};\nhRefPoint       {};",
         if two { "yes" } else { "no" },
         match &setup.phases {
             Phases::Two(t) if t.correct_phi => "yes",

@@ -11,7 +11,8 @@ use std::ffi::{c_char, c_double, c_int, c_void, CStr, CString};
 use std::path::PathBuf;
 use std::sync::{Mutex, MutexGuard, OnceLock};
 
-pub const ABI_VERSION: c_int = 1;
+/// 2: constant/gritProperties carries `voidFractionRate` (the plugin's ∂ε/∂t).
+pub const ABI_VERSION: c_int = 2;
 pub const REPORT_LEN: usize = 16;
 /// Debian's OpenFOAM v1912 installation (package `openfoam`).
 pub const DEBIAN_WM_PROJECT_DIR: &str = "/usr/share/openfoam";

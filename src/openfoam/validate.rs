@@ -10,6 +10,9 @@
 //!     ([`crate::fluid::vof_validate`]).
 //! (d) one-phase runs through the plugin against the native one-phase PISO (box channel with
 //!     a porous bed, O-grid sample with radial inflow).
+//! (e) model A's solid-flux ∂ε/∂t (the default `VoidFractionRate::SolidFlux`), one phase: a bed
+//!     of moving grains whose void fraction changes every step, plugin against native PISO,
+//!     and the plugin's mixture-volume balance (fluid out = fluid in - solids out).
 //!
 //! Tolerances are on differences relative to the field's scale (max |U|, max |p - p_out|,
 //! ρ_w g H); the two implementations share the discretisation, so the expected differences are
@@ -384,33 +387,21 @@ fn pressure_scale(setup: &FluidSetup, cf: &CouplingFields) -> Result<f64> {
 pub fn one_phase_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     let mut v = Vec::new();
     // Box channel with a porous bed, water.
-    let cells = size.flood_cells;
-    let mesh = box_mesh([0.0, 0.0, 0.0], [4e-3, 1e-3, 1e-3], cells)?;
-    let bcs = mesh
-        .patches
-        .iter()
-        .map(|p| match p.name.as_str() {
-            "xmin" => crate::fluid::FluidBc::uniform_inlet(&mesh, "xmin", [1e-2, 0.0, 0.0]),
-            "xmax" => Ok(crate::fluid::FluidBc::Outlet(1e5)),
-            _ => Ok(crate::fluid::FluidBc::Wall),
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let n = mesh.n_cells();
-    let mut cf = CouplingFields::clear(n);
-    for (c, x) in mesh.cell_centres.iter().enumerate() {
-        if x[0] > 1e-3 && x[0] < 3e-3 {
-            cf.eps[c] = 0.42;
-            cf.ksl[c] = 5e6;
-        }
-    }
     let ctl = PisoControls {
         dt: 1e-5,
         n_non_orth: 0,
         void_fraction_rate: VoidFractionRate::Positions,
         ..Default::default()
     };
-    let setup = FluidSetup::new(mesh, Phases::One(FluidProps::WATER), bcs, ctl);
-    v.extend(one_phase_pair("one-phase box", &setup, &cf, 50)?);
+    let setup = channel(size.flood_cells, ctl)?;
+    let mut cf = CouplingFields::clear(setup.mesh.n_cells());
+    for (c, x) in setup.mesh.cell_centres.iter().enumerate() {
+        if x[0] > 1e-3 && x[0] < 3e-3 {
+            cf.eps[c] = 0.42;
+            cf.ksl[c] = 5e6;
+        }
+    }
+    v.extend(one_phase_pair("one-phase box", &setup, |_| cf.clone(), 50)?.0);
     // O-grid sample, radial inflow (Set I water), non-orthogonal.
     let mesh = sample_mesh(if size == VofValidationSize::FULL {
         3920
@@ -429,31 +420,185 @@ pub fn one_phase_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         },
     );
     let cf = CouplingFields::uniform(n, 0.4, 8e6);
-    v.extend(one_phase_pair("one-phase O-grid", &setup, &cf, 20)?);
+    v.extend(one_phase_pair("one-phase O-grid", &setup, |_| cf.clone(), 20)?.0);
     Ok(v)
 }
 
-fn one_phase_pair(
-    label: &str,
-    setup: &FluidSetup,
-    cf: &CouplingFields,
-    steps: usize,
-) -> Result<Vec<Check>> {
-    let Phases::One(props) = setup.phases else {
-        unreachable!()
-    };
-    let mut nat = NativeFluid::new(setup.mesh.clone(), props, setup.bcs.clone(), setup.ctl)?;
-    let mut of = OpenFoamFluid::new(setup, None)?;
-    let tn = timed_steps(&mut nat, steps, |_| cf.clone())?;
-    let to = timed_steps(&mut of, steps, |_| cf.clone())?;
-    let p_out = setup
+/// The outlet pressure of a setup (0 without an outlet).
+fn outlet_p(setup: &FluidSetup) -> f64 {
+    setup
         .bcs
         .iter()
         .find_map(|b| match b {
             crate::fluid::FluidBc::Outlet(p) => Some(*p),
             _ => None,
         })
-        .unwrap_or(0.0);
+        .unwrap_or(0.0)
+}
+
+/// The box channel of (d) and (e): 4 x 1 x 1 mm, water in at 1 cm/s through xmin, out at
+/// 1e5 Pa through xmax.
+fn channel(cells: [usize; 3], ctl: PisoControls) -> Result<FluidSetup> {
+    let mesh = box_mesh([0.0, 0.0, 0.0], [4e-3, 1e-3, 1e-3], cells)?;
+    let bcs = mesh
+        .patches
+        .iter()
+        .map(|p| match p.name.as_str() {
+            "xmin" => crate::fluid::FluidBc::uniform_inlet(&mesh, "xmin", [1e-2, 0.0, 0.0]),
+            "xmax" => Ok(crate::fluid::FluidBc::Outlet(1e5)),
+            _ => Ok(crate::fluid::FluidBc::Wall),
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(FluidSetup::new(
+        mesh,
+        Phases::One(FluidProps::WATER),
+        bcs,
+        ctl,
+    ))
+}
+
+/// Step `k`'s coupling of (e): a bed from x = 1.5 mm to the outlet whose grains move at
+/// U_s = 1e-4 m/s (0.5 + 4 (y/H - 0.5), 0, 0.2 (1 - 2 z/H)) (out of the outlet on part of it,
+/// back in on the rest) and whose void fraction rises along x and by 1e-3 per step (the grains
+/// are carried off).
+pub fn moving_bed_coupling(mesh: &crate::mesh::PolyMesh, k: usize) -> CouplingFields {
+    let mut cf = CouplingFields::clear(mesh.n_cells());
+    for (c, x) in mesh.cell_centres.iter().enumerate() {
+        if x[0] > 1.5e-3 {
+            cf.eps[c] = 0.42 + 0.04 * (x[0] - 1.5e-3) / 2.5e-3 + 1e-3 * k as f64;
+            cf.ksl[c] = 5e6;
+            cf.u_p_avg[c] = [
+                1e-4 * (0.5 + 4.0 * (x[1] / 1e-3 - 0.5)),
+                0.0,
+                2e-5 * (1.0 - 2.0 * x[2] / 1e-3),
+            ];
+        }
+    }
+    cf
+}
+
+/// The solids' volume flux out of the domain Σ_outlet max(((1-ε) U_s)_owner · S_f, 0) [m³/s]
+/// (the solid flux's boundary rule, docs/case-format.md `void_fraction_rate`).
+fn solid_outflow(setup: &FluidSetup, cf: &CouplingFields) -> f64 {
+    let m = &setup.mesh;
+    let mut q = 0.0;
+    for (i, p) in m.patches.iter().enumerate() {
+        if let crate::fluid::FluidBc::Outlet(_) = setup.bcs[i] {
+            for f in p.faces() {
+                let c = m.owner[f];
+                let s = m.face_areas[f];
+                let us = cf.u_p_avg[c];
+                let d = (1.0 - cf.eps[c]) * (us[0] * s[0] + us[1] * s[1] + us[2] * s[2]);
+                q += d.max(0.0);
+            }
+        }
+    }
+    q
+}
+
+/// (e): the solid-flux ∂ε/∂t, one phase, plugin vs native PISO on the moving bed.
+///
+/// Judged: the fields against the native (tolerance 1e-6 of scale, as (b)-(d): both solve the
+/// same discretised equations to linear-solver tolerances of 1e-10), and the plugin's
+/// mixture-volume balance Σ_b φ_b + Q_solids,out = 0 against the bound its own continuity
+/// report allows, Σ_c V_c e_cont / Δt (e_cont = max_c |Δt ∇·φ + Δε| / ... per cell). Info:
+/// how far the frozen-ε solution lies from the solid-flux one (the size of the effect the
+/// comparison must resolve).
+pub fn solid_flux_checks(size: VofValidationSize) -> Result<Vec<Check>> {
+    let ctl = PisoControls {
+        dt: 1e-5,
+        n_non_orth: 0,
+        ddt_void_fraction: true,
+        void_fraction_rate: VoidFractionRate::SolidFlux,
+        ..Default::default()
+    };
+    let setup = channel(size.flood_cells, ctl)?;
+    let steps = 50;
+    let mesh = setup.mesh.clone();
+    let coupling = |k: usize| moving_bed_coupling(&mesh, k);
+    let label = format!(
+        "one-phase box, solid-flux ddt(eps), moving bed ({} cells, {steps} steps)",
+        setup.mesh.n_cells()
+    );
+    let (mut v, of, nat) = one_phase_pair(&label, &setup, coupling, steps)?;
+
+    let m = &setup.mesh;
+    let phi = VofBackend::phi(&of);
+    let out: f64 = (m.n_internal_faces()..m.n_faces()).map(|f| phi[f]).sum();
+    let q_in: f64 = (m.n_internal_faces()..m.n_faces())
+        .map(|f| (-phi[f]).max(0.0))
+        .sum();
+    let q_s = solid_outflow(&setup, &coupling(steps - 1));
+    let v_tot: f64 = m.cell_volumes.iter().sum();
+    let bound = v_tot * of.last_report().continuity_error / setup.ctl.dt;
+    let err = (out + q_s).abs();
+    v.push(judged(
+        format!("{label}: plugin mixture volume"),
+        "conservation",
+        out,
+        -q_s,
+        err / q_in,
+        bound / q_in,
+        format!(
+            "|sum_b phi_b + Q_solids_out| / Q_in (Q_in {q_in:.3e}, Q_solids_out {q_s:.3e} m3/s); \
+             tolerance: sum V * continuity error / dt"
+        ),
+    ));
+
+    // The effect to resolve: native with ε frozen over each step.
+    let Phases::One(props) = setup.phases else {
+        unreachable!()
+    };
+    let mut frozen = NativeFluid::new(
+        setup.mesh.clone(),
+        props,
+        setup.bcs.clone(),
+        PisoControls {
+            ddt_void_fraction: false,
+            ..setup.ctl
+        },
+    )?;
+    timed_steps(&mut frozen, steps, coupling)?;
+    let us = max_norm3(nat.u()).max(1e-300);
+    v.push(info(
+        format!("{label}: native frozen eps vs solid flux, U"),
+        "effect size",
+        max_diff3(frozen.u(), nat.u()) / us,
+        f64::NAN,
+        "max |dU| / max |U|: what dropping ddt(eps) changes",
+    ));
+    let p_out = outlet_p(&setup);
+    let ps = nat
+        .p()
+        .iter()
+        .map(|p| (p - p_out).abs())
+        .fold(0.0, f64::max)
+        .max(1e-300);
+    v.push(info(
+        format!("{label}: native frozen eps vs solid flux, p"),
+        "effect size",
+        max_diff(frozen.p(), nat.p()) / ps,
+        f64::NAN,
+        "max |dp| / max |p - p_out|",
+    ));
+    Ok(v)
+}
+
+/// Run the native PISO and the plugin on the same couplings; compare their fields.
+fn one_phase_pair(
+    label: &str,
+    setup: &FluidSetup,
+    coupling: impl Fn(usize) -> CouplingFields,
+    steps: usize,
+) -> Result<(Vec<Check>, OpenFoamFluid, NativeFluid)> {
+    let Phases::One(props) = setup.phases else {
+        unreachable!()
+    };
+    let mut nat = NativeFluid::new(setup.mesh.clone(), props, setup.bcs.clone(), setup.ctl)?;
+    let mut of = OpenFoamFluid::new(setup, None)?;
+    let tn = timed_steps(&mut nat, steps, &coupling)?;
+    let to = timed_steps(&mut of, steps, &coupling)?;
+    let p_out = outlet_p(setup);
     let p_scale = nat
         .p()
         .iter()
@@ -483,7 +628,7 @@ fn one_phase_pair(
         f64::NAN,
         "",
     ));
-    Ok(v)
+    Ok((v, of, nat))
 }
 
 /// A NativeFluid seen as a (one-phase) VofBackend, for [`compare_fields`].
@@ -568,5 +713,6 @@ pub fn run_all(size: VofValidationSize) -> Result<Report> {
     r.extend(dam_break_checks(size)?);
     r.extend(porous_checks(size)?);
     r.extend(one_phase_checks(size)?);
+    r.extend(solid_flux_checks(size)?);
     Ok(r)
 }
