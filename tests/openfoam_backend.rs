@@ -41,7 +41,18 @@ fn d_one_phase_plugin_matches_native_piso() {
     );
 }
 
-fn channel_setup() -> FluidSetup {
+/// Model A's solid-flux ∂ε/∂t (the shipped default) in the plugin against the native PISO on a
+/// bed of moving grains whose ε changes every step, and the plugin's mixture-volume balance.
+/// The effect the comparison must resolve (frozen ε vs solid flux) is printed with the checks.
+#[test]
+fn e_one_phase_solid_flux_ddt_eps_plugin_matches_native() {
+    assert_all_pass(
+        "solid-flux ddt(eps)",
+        validate::solid_flux_checks(VofValidationSize::REDUCED).unwrap(),
+    );
+}
+
+fn channel_setup(rate: VoidFractionRate) -> FluidSetup {
     let mesh = box_mesh([0.0, 0.0, 0.0], [4e-3, 1e-3, 1e-3], [16, 4, 4]).unwrap();
     let bcs: Vec<FluidBc> = mesh
         .patches
@@ -54,18 +65,24 @@ fn channel_setup() -> FluidSetup {
         .collect();
     let ctl = PisoControls {
         dt: 1e-5,
-        // The plugin's ∂ε/∂t is the difference of two exchanges (the native "positions").
-        void_fraction_rate: VoidFractionRate::Positions,
+        void_fraction_rate: rate,
         ..Default::default()
     };
     FluidSetup::new(mesh, Phases::One(FluidProps::WATER), bcs, ctl)
 }
 
 /// Stage by stage through the trait, with a void fraction that changes every step (a bed
-/// being eroded): the plugin tracks the native PISO to round-off.
+/// being eroded): the plugin tracks the native PISO to round-off, with ∂ε/∂t from the
+/// difference of the exchanges and from the solid flux.
 #[test]
 fn one_phase_stages_with_moving_void_fraction() {
-    let setup = channel_setup();
+    for rate in [VoidFractionRate::Positions, VoidFractionRate::SolidFlux] {
+        one_phase_stages(rate);
+    }
+}
+
+fn one_phase_stages(rate: VoidFractionRate) {
+    let setup = channel_setup(rate);
     let n = setup.mesh.n_cells();
     let mut nat = NativeFluid::new(
         setup.mesh.clone(),
@@ -106,7 +123,7 @@ fn one_phase_stages_with_moving_void_fraction() {
         .fold(0.0, f64::max);
     let pmax = nat.p().iter().map(|p| (p - 1e5).abs()).fold(0.0, f64::max);
     eprintln!(
-        "dU {du:.3e} of {umax:.3e}, dp {dp:.3e} of {pmax:.3e}; continuity {:.2e} / {:.2e}",
+        "{rate:?}: dU {du:.3e} of {umax:.3e}, dp {dp:.3e} of {pmax:.3e}; continuity {:.2e} / {:.2e}",
         nat.last_report().continuity_error,
         of.last_report().continuity_error
     );
@@ -118,7 +135,7 @@ fn one_phase_stages_with_moving_void_fraction() {
 /// Errors come back as strings and the host process (and other open cases) survive.
 #[test]
 fn plugin_errors_are_reported_not_fatal() {
-    let setup = channel_setup();
+    let setup = channel_setup(VoidFractionRate::SolidFlux);
     let n = setup.mesh.n_cells();
     let mut of = OpenFoamFluid::new(&setup, None).unwrap();
     // Out-of-order stage: refused on the Rust side.

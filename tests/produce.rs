@@ -728,7 +728,10 @@ fn solid_flux_void_fraction_rate_is_refused_where_it_is_not_implemented() {
                 "reservoir = \"heavy_oil\"\nvoid_fraction_rate = \"positions\""
             )
         );
-        assert!(Case::from_toml(&two_positions, "t").is_ok(), "two phases, positions, {fluid}");
+        assert!(
+            Case::from_toml(&two_positions, "t").is_ok(),
+            "two phases, positions, {fluid}"
+        );
     }
 }
 

@@ -330,7 +330,7 @@ pub fn validate(case: &Case) -> Result<()> {
             return Err(GritError::invalid(
                 "fluid.ddt_void_fraction",
                 true,
-                format!("with void_fraction_rate = \"solid_flux\" (the defaults) is implemented in the one-phase fluid only (native and {} backends), not in the two-phase (VOF) solvers: set fluid.ddt_void_fraction = false (ε frozen over each fluid step) or void_fraction_rate = \"positions\" (runs away on coarse meshes, docs/case-format.md)", case.backend.fluid),
+                "with void_fraction_rate = \"solid_flux\" (the defaults) is implemented in the one-phase fluid only (native and openfoam backends), not in the two-phase (VOF) solvers: set fluid.ddt_void_fraction = false (ε frozen over each fluid step) or void_fraction_rate = \"positions\" (runs away on coarse meshes, docs/case-format.md)",
             ));
         }
     }

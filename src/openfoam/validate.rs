@@ -501,7 +501,8 @@ fn solid_outflow(setup: &FluidSetup, cf: &CouplingFields) -> f64 {
 /// Judged: the fields against the native (tolerance 1e-6 of scale, as (b)-(d): both solve the
 /// same discretised equations to linear-solver tolerances of 1e-10), and the plugin's
 /// mixture-volume balance Σ_b φ_b + Q_solids,out = 0 against the bound its own continuity
-/// report allows, Σ_c V_c e_cont / Δt (e_cont = max_c |Δt ∇·φ + Δε| / ... per cell). Info:
+/// report allows, Σ_c V_c e_cont / Δt (e_cont = max_c |Δt (Σ_f φ_f)_c / V_c + ε_c - ε_old,c|,
+/// the continuity error of grit_openfoam.h's report). Info:
 /// how far the frozen-ε solution lies from the solid-flux one (the size of the effect the
 /// comparison must resolve).
 pub fn solid_flux_checks(size: VofValidationSize) -> Result<Vec<Check>> {
@@ -516,10 +517,8 @@ pub fn solid_flux_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     let steps = 50;
     let mesh = setup.mesh.clone();
     let coupling = |k: usize| moving_bed_coupling(&mesh, k);
-    let label = format!(
-        "one-phase box, solid-flux ddt(eps), moving bed ({} cells, {steps} steps)",
-        setup.mesh.n_cells()
-    );
+    // one_phase_pair appends the cell count to its comparison rows.
+    let label = format!("one-phase box, solid-flux ddt(eps), moving bed, {steps} steps");
     let (mut v, of, nat) = one_phase_pair(&label, &setup, coupling, steps)?;
 
     let m = &setup.mesh;
