@@ -142,31 +142,53 @@ fn plugin_errors_are_reported_not_fatal() {
     assert!(of.pressure_corrector().is_err());
     // A wrong-length coupling field.
     assert!(of.pre_solve(&CouplingFields::clear(3)).is_err());
-    // A case with a dictionary OpenFOAM cannot use: its FatalIOError comes back as a message.
+    // Cases with a dictionary OpenFOAM cannot use: each FatalIOError comes back as a message.
     let dir = tempfile::tempdir().unwrap();
     let broken = dir.path().join("broken");
     drop(OpenFoamFluid::new(&setup, Some(&broken)).unwrap());
-    std::fs::write(
-        broken.join("constant/gritProperties"),
-        "FoamFile { version 2.0; format ascii; class dictionary; object gritProperties; }\n",
-    )
-    .unwrap();
+    let props = broken.join("constant/gritProperties");
+    let good = std::fs::read_to_string(&props).unwrap();
+    let header =
+        "FoamFile { version 2.0; format ascii; class dictionary; object gritProperties; }\n";
+    for (text, expect) in [
+        (header.to_string(), "twoPhase"),
+        (
+            good.replace(
+                "voidFractionRate solidFlux",
+                "voidFractionRate fromPositions",
+            ),
+            "voidFractionRate must be positions or solidFlux",
+        ),
+        // The solid-flux rate exists for one phase only (grit never writes this).
+        (
+            good.replace("twoPhase        no", "twoPhase        yes"),
+            "solidFlux is implemented for one phase only",
+        ),
+    ] {
+        assert_ne!(text, good);
+        std::fs::write(&props, text).unwrap();
+        let msg = open_error(&broken);
+        eprintln!("error from OpenFOAM: {msg}");
+        assert!(msg.contains(expect), "{msg}");
+    }
+    // The first case still runs.
+    of.step(&CouplingFields::uniform(n, 0.6, 1e6)).unwrap();
+    assert!(of.u().iter().all(|u| u[0].is_finite()));
+}
+
+/// grit_of_create on a case that must fail: its error message.
+fn open_error(case: &std::path::Path) -> String {
     let api = grit::openfoam::ffi::api().unwrap();
-    let c = grit::openfoam::ffi::cstring(&broken.to_string_lossy());
+    let c = grit::openfoam::ffi::cstring(&case.to_string_lossy());
     let mut err = vec![0 as std::ffi::c_char; 1024];
     let h = {
         let _g = grit::openfoam::ffi::lock();
         // SAFETY: valid path and buffer.
         unsafe { (api.create)(c.as_ptr(), err.as_mut_ptr(), err.len() as i32) }
     };
-    assert!(h.is_null());
+    assert!(h.is_null(), "{} opened", case.display());
     // SAFETY: NUL-terminated by the plugin.
-    let msg = unsafe { std::ffi::CStr::from_ptr(err.as_ptr()) }
+    unsafe { std::ffi::CStr::from_ptr(err.as_ptr()) }
         .to_string_lossy()
-        .into_owned();
-    eprintln!("error from OpenFOAM: {msg}");
-    assert!(msg.contains("twoPhase"), "{msg}");
-    // The first case still runs.
-    of.step(&CouplingFields::uniform(n, 0.6, 1e6)).unwrap();
-    assert!(of.u().iter().all(|u| u[0].is_finite()));
+        .into_owned()
 }

@@ -733,6 +733,12 @@ fn solid_flux_void_fraction_rate_is_refused_where_it_is_not_implemented() {
             "two phases, positions, {fluid}"
         );
     }
+    // The shipped mini water case (its defaults: solid flux) runs with either fluid.
+    let mini = format!(
+        "{}\n[backend]\nfluid = \"openfoam\"\n",
+        grit::case::DEFAULT_CASE
+    );
+    assert!(Case::from_toml(&mini, "cases/mini/water.toml").is_ok());
 }
 
 #[test]
