@@ -41,7 +41,18 @@ fn d_one_phase_plugin_matches_native_piso() {
     );
 }
 
-fn channel_setup() -> FluidSetup {
+/// Model A's solid-flux ∂ε/∂t (the shipped default) in the plugin against the native PISO on a
+/// bed of moving grains whose ε changes every step, and the plugin's mixture-volume balance.
+/// The effect the comparison must resolve (frozen ε vs solid flux) is printed with the checks.
+#[test]
+fn e_one_phase_solid_flux_ddt_eps_plugin_matches_native() {
+    assert_all_pass(
+        "solid-flux ddt(eps)",
+        validate::solid_flux_checks(VofValidationSize::REDUCED).unwrap(),
+    );
+}
+
+fn channel_setup(rate: VoidFractionRate) -> FluidSetup {
     let mesh = box_mesh([0.0, 0.0, 0.0], [4e-3, 1e-3, 1e-3], [16, 4, 4]).unwrap();
     let bcs: Vec<FluidBc> = mesh
         .patches
@@ -54,18 +65,24 @@ fn channel_setup() -> FluidSetup {
         .collect();
     let ctl = PisoControls {
         dt: 1e-5,
-        // The plugin's ∂ε/∂t is the difference of two exchanges (the native "positions").
-        void_fraction_rate: VoidFractionRate::Positions,
+        void_fraction_rate: rate,
         ..Default::default()
     };
     FluidSetup::new(mesh, Phases::One(FluidProps::WATER), bcs, ctl)
 }
 
 /// Stage by stage through the trait, with a void fraction that changes every step (a bed
-/// being eroded): the plugin tracks the native PISO to round-off.
+/// being eroded): the plugin tracks the native PISO to round-off, with ∂ε/∂t from the
+/// difference of the exchanges and from the solid flux.
 #[test]
 fn one_phase_stages_with_moving_void_fraction() {
-    let setup = channel_setup();
+    for rate in [VoidFractionRate::Positions, VoidFractionRate::SolidFlux] {
+        one_phase_stages(rate);
+    }
+}
+
+fn one_phase_stages(rate: VoidFractionRate) {
+    let setup = channel_setup(rate);
     let n = setup.mesh.n_cells();
     let mut nat = NativeFluid::new(
         setup.mesh.clone(),
@@ -106,7 +123,7 @@ fn one_phase_stages_with_moving_void_fraction() {
         .fold(0.0, f64::max);
     let pmax = nat.p().iter().map(|p| (p - 1e5).abs()).fold(0.0, f64::max);
     eprintln!(
-        "dU {du:.3e} of {umax:.3e}, dp {dp:.3e} of {pmax:.3e}; continuity {:.2e} / {:.2e}",
+        "{rate:?}: dU {du:.3e} of {umax:.3e}, dp {dp:.3e} of {pmax:.3e}; continuity {:.2e} / {:.2e}",
         nat.last_report().continuity_error,
         of.last_report().continuity_error
     );
@@ -118,38 +135,60 @@ fn one_phase_stages_with_moving_void_fraction() {
 /// Errors come back as strings and the host process (and other open cases) survive.
 #[test]
 fn plugin_errors_are_reported_not_fatal() {
-    let setup = channel_setup();
+    let setup = channel_setup(VoidFractionRate::SolidFlux);
     let n = setup.mesh.n_cells();
     let mut of = OpenFoamFluid::new(&setup, None).unwrap();
     // Out-of-order stage: refused on the Rust side.
     assert!(of.pressure_corrector().is_err());
     // A wrong-length coupling field.
     assert!(of.pre_solve(&CouplingFields::clear(3)).is_err());
-    // A case with a dictionary OpenFOAM cannot use: its FatalIOError comes back as a message.
+    // Cases with a dictionary OpenFOAM cannot use: each FatalIOError comes back as a message.
     let dir = tempfile::tempdir().unwrap();
     let broken = dir.path().join("broken");
     drop(OpenFoamFluid::new(&setup, Some(&broken)).unwrap());
-    std::fs::write(
-        broken.join("constant/gritProperties"),
-        "FoamFile { version 2.0; format ascii; class dictionary; object gritProperties; }\n",
-    )
-    .unwrap();
+    let props = broken.join("constant/gritProperties");
+    let good = std::fs::read_to_string(&props).unwrap();
+    let header =
+        "FoamFile { version 2.0; format ascii; class dictionary; object gritProperties; }\n";
+    for (text, expect) in [
+        (header.to_string(), "twoPhase"),
+        (
+            good.replace(
+                "voidFractionRate solidFlux",
+                "voidFractionRate fromPositions",
+            ),
+            "voidFractionRate must be positions or solidFlux",
+        ),
+        // The solid-flux rate exists for one phase only (grit never writes this).
+        (
+            good.replace("twoPhase        no", "twoPhase        yes"),
+            "solidFlux is implemented for one phase only",
+        ),
+    ] {
+        assert_ne!(text, good);
+        std::fs::write(&props, text).unwrap();
+        let msg = open_error(&broken);
+        eprintln!("error from OpenFOAM: {msg}");
+        assert!(msg.contains(expect), "{msg}");
+    }
+    // The first case still runs.
+    of.step(&CouplingFields::uniform(n, 0.6, 1e6)).unwrap();
+    assert!(of.u().iter().all(|u| u[0].is_finite()));
+}
+
+/// grit_of_create on a case that must fail: its error message.
+fn open_error(case: &std::path::Path) -> String {
     let api = grit::openfoam::ffi::api().unwrap();
-    let c = grit::openfoam::ffi::cstring(&broken.to_string_lossy());
+    let c = grit::openfoam::ffi::cstring(&case.to_string_lossy());
     let mut err = vec![0 as std::ffi::c_char; 1024];
     let h = {
         let _g = grit::openfoam::ffi::lock();
         // SAFETY: valid path and buffer.
         unsafe { (api.create)(c.as_ptr(), err.as_mut_ptr(), err.len() as i32) }
     };
-    assert!(h.is_null());
+    assert!(h.is_null(), "{} opened", case.display());
     // SAFETY: NUL-terminated by the plugin.
-    let msg = unsafe { std::ffi::CStr::from_ptr(err.as_ptr()) }
+    unsafe { std::ffi::CStr::from_ptr(err.as_ptr()) }
         .to_string_lossy()
-        .into_owned();
-    eprintln!("error from OpenFOAM: {msg}");
-    assert!(msg.contains("twoPhase"), "{msg}");
-    // The first case still runs.
-    of.step(&CouplingFields::uniform(n, 0.6, 1e6)).unwrap();
-    assert!(of.u().iter().all(|u| u[0].is_finite()));
+        .into_owned()
 }
