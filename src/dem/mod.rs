@@ -4,6 +4,7 @@ pub mod contact;
 pub mod generate;
 pub mod native;
 pub mod neighbor;
+mod pair_force;
 pub mod params;
 pub mod particles;
 pub mod sleep;

@@ -6,6 +6,7 @@ use super::contact::{
     ContactHistory, ContactLaw, ContactState, Kinematics, PairConstants, DELTA_C_OVER_DELTA_D,
 };
 use super::neighbor::PairList;
+use super::pair_force::{self, PairOut};
 use super::particles::ParticleSet;
 use super::sleep::{SleepParams, SleepSet};
 use super::vec3::{cross, dot, scale};
@@ -13,23 +14,6 @@ use super::walls::{Walls, N_SLOTS};
 use crate::error::Result;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
-
-/// Result of one pair for the gather: force on i, n x F_t, and half the overlap.
-#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
-struct PairOut {
-    f: Vec3,
-    m: Vec3,
-    half_delta: f64,
-}
-
-/// What the pair loop reads of one particle.
-#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
-struct Packed {
-    x: Vec3,
-    r: f64,
-    v: Vec3,
-    w: Vec3,
-}
 
 /// Wall time spent in each part of the step.
 #[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
@@ -53,9 +37,9 @@ pub struct NativeDem {
     pub pairs: PairList,
     /// Per particle, N_SLOTS wall contact histories.
     wall_hist: Vec<ContactHistory>,
+    /// Per pair, its last force. An open pair's entry is zero: it is written only when the
+    /// pair is in contact or leaves contact, and emptied at every rebuild.
     out: Vec<PairOut>,
-    #[serde(skip)]
-    packed: Vec<Packed>,
     /// R*, 1/R* and the dashpot constant of each pair, set at every rebuild.
     pair_consts: Vec<PairConstants>,
     /// Vertical force of the particles on the top wall [N] (positive = pushing it up).
@@ -111,7 +95,6 @@ impl NativeDem {
             pairs: PairList::new(skin),
             wall_hist: vec![ContactHistory::default(); n * N_SLOTS],
             out: Vec::new(),
-            packed: Vec::new(),
             pair_consts: Vec::new(),
             top_force: 0.0,
             penetrometer_force: 0.0,
@@ -177,6 +160,7 @@ impl NativeDem {
     /// Follow a pair-list rebuild that re-sorted the particles by `order`.
     fn after_rebuild(&mut self, order: &[usize]) {
         self.permute_per_particle(order);
+        self.out.clear();
         let p = &self.particles;
         let law = &self.law;
         self.pair_consts = self
@@ -325,87 +309,34 @@ impl NativeDem {
         let t1 = Instant::now();
         let dt = self.dt;
         let p = &self.particles;
-        let law = self.law;
-        // Pack what the pair loop reads of each particle into one record (one bounds check
-        // and one cache line pair per neighbour instead of four arrays).
-        self.packed.resize(p.len(), Packed::default());
-        self.packed
-            .par_iter_mut()
-            .enumerate()
-            .with_min_len(4096)
-            .for_each(|(i, q)| {
-                *q = Packed {
-                    x: p.x[i],
-                    r: p.r[i],
-                    v: p.v[i],
-                    w: p.omega[i],
-                };
-            });
-        let packed = &self.packed;
         self.out.resize(self.pairs.i.len(), PairOut::default());
-        let freeze = self.sleep.may_freeze(self.pairs.builds);
-        let asleep = self.sleep.asleep();
-        let (max_ratio, frozen) = self
-            .pairs
+        let inputs = pair_force::Inputs {
+            x: &p.x,
+            r: &p.r,
+            v: &p.v,
+            w: &p.omega,
+            asleep: self.sleep.asleep(),
+            freeze: self.sleep.may_freeze(self.pairs.builds),
+            law: self.law,
+            dt,
+        };
+        const CHUNK: usize = 2048;
+        let pairs = &mut self.pairs;
+        let (max_ratio, frozen) = pairs
             .hist
-            .par_iter_mut()
-            .zip(self.out.par_iter_mut())
-            .zip(self.pair_consts.par_iter())
-            .zip(self.pairs.i.par_iter().zip(self.pairs.j.par_iter()))
-            .with_min_len(2048)
-            .map(|(((h, o), pc), (&i, &j))| {
-                let (a, b) = (&packed[i as usize], &packed[j as usize]);
-                let (ri, rj) = (a.r, b.r);
-                if freeze && asleep[i as usize] && asleep[j as usize] {
-                    // Both asleep, so neither moved since the buffer's force was computed:
-                    // it stands, with its overlap (2 half_delta = delta exactly).
-                    return (2.0 * o.half_delta / ri.min(rj), 1);
-                }
-                let d = [b.x[0] - a.x[0], b.x[1] - a.x[1], b.x[2] - a.x[2]];
-                let d2 = dot(d, d);
-                if h.state == ContactState::Open && d2 > (ri + rj) * (ri + rj) {
-                    *o = PairOut::default();
-                    return (0.0, 0);
-                }
-                let dist = d2.sqrt();
-                // Thesis (3.6): delta = R_i + R_j - d
-                let delta = ri + rj - dist;
-                let n = scale(d, 1.0 / dist);
-                let half = 0.5 * delta;
-                let (li, lj) = (ri - half, rj - half);
-                let wn = [
-                    li * a.w[0] + lj * b.w[0],
-                    li * a.w[1] + lj * b.w[1],
-                    li * a.w[2] + lj * b.w[2],
-                ];
-                let rot = cross(wn, n);
-                let v_rel = [
-                    a.v[0] - b.v[0] + rot[0],
-                    a.v[1] - b.v[1] + rot[1],
-                    a.v[2] - b.v[2] + rot[2],
-                ];
-                let kin = Kinematics {
-                    n,
-                    delta,
-                    r_eff: pc.r_eff,
-                    inv_r_eff: pc.inv_r_eff,
-                    damp_n: pc.damp_n,
-                    v_rel,
+            .par_chunks_mut(CHUNK)
+            .zip(self.out.par_chunks_mut(CHUNK))
+            .zip(self.pair_consts.par_chunks(CHUNK))
+            .zip(pairs.i.par_chunks(CHUNK).zip(pairs.j.par_chunks(CHUNK)))
+            .map(|(((hist, out), consts), (i, j))| {
+                let chunk = pair_force::Chunk {
+                    hist,
+                    out,
+                    consts,
+                    i,
+                    j,
                 };
-                match law.force(&kin, h, dt) {
-                    Some(c) => {
-                        *o = PairOut {
-                            f: c.f,
-                            m: c.m,
-                            half_delta: half,
-                        };
-                        (delta / ri.min(rj), 0)
-                    }
-                    None => {
-                        *o = PairOut::default();
-                        (0.0, 0)
-                    }
-                }
+                pair_force::run(&inputs, chunk)
             })
             .reduce(|| (0.0, 0u64), |x, y| (x.0.max(y.0), x.1 + y.1));
         self.max_overlap_ratio = max_ratio;
@@ -562,18 +493,20 @@ impl NativeDem {
         let asleep = self.sleep.asleep();
         p.v.par_iter_mut()
             .zip(p.omega.par_iter_mut())
+            .zip(f.par_iter().zip(t.par_iter()))
+            .zip(m.par_iter().zip(r.par_iter()).zip(fixed.par_iter()))
             .enumerate()
             .with_min_len(4096)
-            .for_each(|(i, (v, w))| {
-                if fixed[i] || (!asleep.is_empty() && asleep[i]) {
+            .for_each(|(i, (((v, w), (f, t)), ((&m, &r), &fixed)))| {
+                if fixed || asleep.get(i) == Some(&true) {
                     return;
                 }
-                let a = h / m[i];
+                let a = h / m;
                 // Sphere: I = 2/5 m r^2.
-                let b = h / (0.4 * m[i] * r[i] * r[i]);
+                let b = h / (0.4 * m * r * r);
                 for k in 0..3 {
-                    v[k] += a * f[i][k];
-                    w[k] += b * t[i][k];
+                    v[k] += a * f[k];
+                    w[k] += b * t[k];
                 }
             });
     }

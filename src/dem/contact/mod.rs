@@ -91,7 +91,7 @@ impl ContactLaw {
     /// Elastic normal force F_el [N] (positive = repulsive), the Coulomb reference load
     /// F_lim, the contact radius a and sqrt(a); `None` when the contact is open. Advances the
     /// state.
-    #[inline]
+    #[inline(always)]
     pub fn normal(
         &self,
         h: &mut ContactHistory,
@@ -165,7 +165,7 @@ impl ContactLaw {
     }
 
     /// Full contact force on body i from body j (or a wall).
-    #[inline]
+    #[inline(always)]
     pub fn force(&self, k: &Kinematics, h: &mut ContactHistory, dt: f64) -> Option<ContactForce> {
         let (f_el, f_lim, a, sqrt_a) = self.normal(h, k.delta, k.r_eff, k.inv_r_eff)?;
         let v_n = dot(k.v_rel, k.n);
