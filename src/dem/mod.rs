@@ -5,6 +5,7 @@ pub mod generate;
 pub mod native;
 pub mod native_stage;
 pub mod neighbor;
+mod pair_force;
 pub mod params;
 pub mod particles;
 pub mod sleep;
