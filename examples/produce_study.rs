@@ -11,9 +11,9 @@
 //! fluid.ddt_void_fraction, fluid.void_fraction_rate and fluid.void_fraction;
 //! GRIT_OVERBURDEN=Pa|none and GRIT_SERVO_GAIN=m/s override the stage's overburden_stress and
 //! servo_gain.
-use grit::dem::DemBackend;
 use grit::case::{Case, Stage};
 use grit::dem::snapshot;
+use grit::dem::DemBackend;
 use grit::run::driver::produce::{prepare, Production};
 use std::f64::consts::PI;
 use std::path::PathBuf;

@@ -79,10 +79,7 @@ fn produce_stage_runs_on_liggghts_with_either_fluid_and_writes_the_native_output
     assert_eq!(sl["backend"], "liggghts");
     let pn = sn["production"].as_object().unwrap();
     let pl = sl["production"].as_object().unwrap();
-    assert_eq!(
-        pn.keys().collect::<Vec<_>>(),
-        pl.keys().collect::<Vec<_>>()
-    );
+    assert_eq!(pn.keys().collect::<Vec<_>>(), pl.keys().collect::<Vec<_>>());
     // The fluid forces reached LIGGGHTS's grains: drag on them at every coupling step, and
     // the exchange's momentum balance holds as on native.
     let (h, rows) = numbers(&lig.join("coupling.csv"));

@@ -5,8 +5,8 @@ use super::dem::EXTERNAL_FIX;
 use super::library::extension_path;
 use super::translate::{id, num, MeshWalls, Translation};
 use crate::case::{Case, Stage};
-use crate::error::{GritError, Result};
 use crate::dem::walls::Servo;
+use crate::error::{GritError, Result};
 use std::path::{Path, PathBuf};
 
 /// The deck-level form of cementation (what `grit_wcm_cement` does from the host).

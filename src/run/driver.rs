@@ -8,9 +8,9 @@ use crate::case::{Case, DemEngine, Stage};
 use crate::dem::params::TimeStep;
 use crate::dem::walls::{Penetrometer, Servo};
 use crate::dem::{DemBackend, NativeDem, NativeStage};
-use crate::setup::{native_from_case, Sample};
 use crate::error::{GritError, Result};
 use crate::post::{class_bonds, coordination_number, ring_stats, RingGeometry};
+use crate::setup::{native_from_case, Sample};
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -186,7 +186,12 @@ pub fn prepare(
 ) -> Result<(RunSummary, NativeDem)> {
     native_driver(case, origin, opts, rayon::current_num_threads(), None)?
         .run_all(stages)
-        .map(|(s, d)| (s, d.into_native().expect("the native driver runs NativeStage")))
+        .map(|(s, d)| {
+            (
+                s,
+                d.into_native().expect("the native driver runs NativeStage"),
+            )
+        })
 }
 
 /// The stage loop over any [`DemBackend`]: the native kernel, or LIGGGHTS (feature
@@ -357,10 +362,7 @@ impl<'a> Driver<'a> {
     }
 
     /// Run the first `stages` stages; the summary and the backend in its final state.
-    pub(crate) fn run_all(
-        mut self,
-        stages: usize,
-    ) -> Result<(RunSummary, Box<dyn DemBackend>)> {
+    pub(crate) fn run_all(mut self, stages: usize) -> Result<(RunSummary, Box<dyn DemBackend>)> {
         let result = (|| {
             let case = self.case;
             for (index, stage) in case.stages.iter().enumerate().take(stages) {
