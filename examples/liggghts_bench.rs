@@ -7,7 +7,7 @@
 use grit::bench::dem::{cemented_mini, measure};
 use grit::case::Stage;
 use grit::liggghts::bench::{liggghts_seconds_per_particle_step, BenchSample};
-use grit::liggghts::validate::{sample_case, SampleSize};
+use grit::validate::liggghts::{sample_case, SampleSize};
 use grit::run::{prepare, RunOptions};
 use std::time::Instant;
 

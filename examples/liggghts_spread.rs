@@ -4,7 +4,7 @@
 //! can be judged against more than two seeds.
 //! `cargo run --release --features liggghts --example liggghts_spread -- ci|full N M [DIR]`
 use grit::case::DemEngine;
-use grit::liggghts::validate::{sample_case, SampleSize};
+use grit::validate::liggghts::{sample_case, SampleSize};
 use grit::run::{run, RunOptions};
 use std::path::PathBuf;
 

@@ -4,7 +4,7 @@
 //! perforate on both backends, statistics within 3 x the native seed spread, and the LIGGGHTS
 //! run's outputs (summary.json, rings.csv, VTK) written like the native ones.
 #![cfg(feature = "liggghts")]
-use grit::liggghts::validate::{
+use grit::validate::liggghts::{
     sample_report, sample_runs, sample_statistics, two_particle, two_particle_report, SampleSize,
 };
 

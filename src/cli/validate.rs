@@ -89,7 +89,7 @@ fn vof(reduced: bool) -> Result<bool> {
 
 #[cfg(feature = "liggghts")]
 fn liggghts(a: &ValidateArgs) -> Result<()> {
-    use grit::liggghts::validate as v;
+    use grit::validate::liggghts as v;
     let dir = a.out.clone().unwrap_or_else(v::default_dir);
     std::fs::create_dir_all(&dir)?;
     let t0 = std::time::Instant::now();

@@ -24,7 +24,6 @@ pub mod protocol;
 pub mod stage;
 pub mod translate;
 pub mod two_particle;
-pub mod validate;
 pub mod worker;
 
 pub use client::Worker;

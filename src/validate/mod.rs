@@ -1,6 +1,8 @@
 //! Validation checks: each compares the code with an analytic solution, an independent
 //! implementation or a conservation law, and says which.
 pub mod dem;
+#[cfg(feature = "liggghts")]
+pub mod liggghts;
 
 use std::fmt;
 
