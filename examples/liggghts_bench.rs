@@ -7,8 +7,8 @@
 use grit::bench::dem::{cemented_mini, measure};
 use grit::case::Stage;
 use grit::liggghts::bench::{liggghts_seconds_per_particle_step, BenchSample};
-use grit::validate::liggghts::{sample_case, SampleSize};
 use grit::run::{prepare, RunOptions};
+use grit::validate::liggghts::{sample_case, SampleSize};
 use std::time::Instant;
 
 fn main() -> anyhow::Result<()> {

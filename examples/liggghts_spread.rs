@@ -4,8 +4,8 @@
 //! can be judged against more than two seeds.
 //! `cargo run --release --features liggghts --example liggghts_spread -- ci|full N M [DIR]`
 use grit::case::DemEngine;
-use grit::validate::liggghts::{sample_case, SampleSize};
 use grit::run::{run, RunOptions};
+use grit::validate::liggghts::{sample_case, SampleSize};
 use std::path::PathBuf;
 
 fn main() {

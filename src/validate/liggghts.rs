@@ -25,9 +25,9 @@
 //!     few contacts made in the cement stage's relaxation: 0 to 2 per run) the seeds' spread
 //!     says nothing about that step, so s is combined in quadrature with it:
 //!     s_eff = sqrt(s^2 + RMS_k(step_k)^2) (and step = 2/N or (1 - phi)/N over the sample).
-use crate::liggghts::two_particle::{compare, Comparison, TwoParticleCase};
 use crate::case::{Case, Container, DemEngine, Stage};
 use crate::error::{GritError, Result};
+use crate::liggghts::two_particle::{compare, Comparison, TwoParticleCase};
 use crate::run::{RunOptions, RunSummary};
 use crate::validate::Report;
 use std::path::{Path, PathBuf};
