@@ -765,5 +765,8 @@ fn openfoam_fluid_without_the_feature_says_how_to_enable_it() {
         );
     }
     let e = err(&text.replace("fluid = \"openfoam\"", "fluid = \"fluent\""));
-    assert!(e.contains("backend.fluid = fluent"), "{e}");
+    assert!(
+        e.contains("unknown variant `fluent`, expected `native` or `openfoam`"),
+        "{e}"
+    );
 }
