@@ -224,6 +224,7 @@ mod liggghts_build {
         let w = bindgen::Builder::default()
             .header(ext.join("grit_wcm.h").display().to_string())
             .allowlist_function("grit_wcm_.*")
+            .allowlist_var("GRIT_WCM_.*")
             .dynamic_library_name("GritWcmLib")
             .dynamic_link_require_all(true)
             .layout_tests(false)

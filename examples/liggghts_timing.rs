@@ -51,7 +51,7 @@ fn main() {
     ];
     let dir = std::env::temp_dir().join("grit-liggghts-timing");
     std::fs::create_dir_all(&dir).unwrap();
-    let mut dem = LiggghtsDem::start(&dir.join("log.liggghts"), &cmds).expect("LIGGGHTS start");
+    let mut dem = LiggghtsDem::start(&dir.join("log.liggghts"), &cmds, 1).expect("LIGGGHTS start");
     let np = dem.ids().len();
     dem.advance(10).unwrap();
     for phase in ["jkr", "bonded"] {

@@ -24,16 +24,31 @@ int grit_wcm_set_external_forces(void *lmp, const char *fix_id, int n, const int
                                  const double *forces);
 /* Per-atom bond and contact counts from the pair contact history, indexed by tag:
  * n_b[tag] bonds, n_c[tag] unbonded (JKR or Hertz) contacts, for tags < len.
- * Also returns the totals of pair bonds and contacts in *n_bonds, *n_contacts. */
+ * Also returns the totals of pair bonds and contacts in *n_bonds, *n_contacts.
+ * Summed over every rank (collective). */
 int grit_wcm_counts(void *lmp, int len, int *n_b, int *n_c, long *n_bonds, long *n_contacts);
 /* Normal state (grit_wcm State: 0 none, 1 JKR, 2 bond, 3 Hertz) and contact radius of the
- * pair history entry between tags ti and tj; -1 when there is none. */
+ * pair history entry between tags ti and tj; -1 when there is none (over every rank,
+ * collective). */
 int grit_wcm_pair_state(void *lmp, int ti, int tj, double *a);
-/* State, contact radius and tangential spring of the primitive wall fix `fix_id` with atom tag. */
+/* State, contact radius and tangential spring of the primitive wall fix `fix_id` with atom
+ * tag (from the rank that owns the atom, collective); -1 when there is none. */
 int grit_wcm_wall_state(void *lmp, const char *fix_id, int tag, double *a, double *xi3);
-/* Lowest and highest node height of the mesh of fix `fix_id` (mesh/surface styles; local
- * elements: one rank). */
+/* Lowest and highest node height of the mesh of fix `fix_id` (mesh/surface styles; over
+ * every rank's elements, collective). */
 int grit_wcm_mesh_z_range(void *lmp, const char *fix_id, double *zmin, double *zmax);
+/* MPI on MPI_COMM_WORLD, for a worker started alone or by mpirun: initialise MPI unless
+ * something already has, and give this process's rank and the number of ranks. */
+int grit_wcm_mpi_init(int *rank, int *size);
+/* Broadcast n bytes from rank 0 to every rank (collective). */
+int grit_wcm_mpi_bcast(void *buf, long n);
+/* MPI_Finalize, once, after the last instance is closed. */
+void grit_wcm_mpi_finalize(void);
+/* Every atom of every rank, on rank 0 (collective): GRIT_WCM_GATHER_WIDTH doubles per atom,
+ * tag, x[3], v[3], f[3], omega[3], radius, rmass, in rank order. Returns the atom count on
+ * rank 0 and 0 on the others (negative on failure); *rows stays valid until the next call. */
+#define GRIT_WCM_GATHER_WIDTH 15
+long grit_wcm_gather(void *lmp, const double **rows);
 /* Drop the per-instance state (call before lammps_close). */
 void grit_wcm_forget(void *lmp);
 const char *grit_wcm_last_error(void);

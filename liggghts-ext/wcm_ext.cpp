@@ -32,6 +32,8 @@
 #include "pair_gran.h"
 #include "update.h"
 
+#include <algorithm>
+#include <climits>
 #include <cstring>
 #include <map>
 #include <string>
@@ -119,6 +121,18 @@ static void external_callback(void *ptr, bigint, int nlocal, int *tag, double **
     }
 }
 
+// The rank that found a per-atom or per-pair value broadcasts its n values to every rank
+// (collective); returns false when no rank found one.
+static bool from_owner(LAMMPS *lmp, bool found, double *vals, int n) {
+    int me = 0, owner = -1;
+    MPI_Comm_rank(lmp->world, &me);
+    const int mine = found ? me : -1;
+    MPI_Allreduce(&mine, &owner, 1, MPI_INT, MPI_MAX, lmp->world);
+    if (owner < 0) return false;
+    MPI_Bcast(vals, n, MPI_DOUBLE, owner, lmp->world);
+    return true;
+}
+
 static PairGran *pair_gran(LAMMPS *lmp) {
     if (!lmp->force->pair || !lmp->force->pair_style) return NULL;
     if (std::strncmp(lmp->force->pair_style, "gran", 4) != 0) return NULL;
@@ -129,7 +143,7 @@ static PairGran *pair_gran(LAMMPS *lmp) {
 
 using namespace grit_wcm;
 
-GRIT_WCM_API int grit_wcm_abi_version(void) { return 2; }
+GRIT_WCM_API int grit_wcm_abi_version(void) { return 3; }
 
 GRIT_WCM_API void grit_wcm_register(void) { register_all(); }
 
@@ -214,6 +228,11 @@ GRIT_WCM_API int grit_wcm_counts(void *ptr, int len, int *n_b, int *n_c, long *n
             }
         }
     }
+    // a pair across two ranks: each owner counted its own atom, the lower tag the pair
+    MPI_Allreduce(MPI_IN_PLACE, n_b, len, MPI_INT, MPI_SUM, lmp->world);
+    MPI_Allreduce(MPI_IN_PLACE, n_c, len, MPI_INT, MPI_SUM, lmp->world);
+    MPI_Allreduce(MPI_IN_PLACE, n_bonds, 1, MPI_LONG, MPI_SUM, lmp->world);
+    MPI_Allreduce(MPI_IN_PLACE, n_contacts, 1, MPI_LONG, MPI_SUM, lmp->world);
     return 0;
 }
 
@@ -225,19 +244,23 @@ GRIT_WCM_API int grit_wcm_pair_state(void *ptr, int ti, int tj, double *a) {
     NeighList *list = pg->list;
     const int dnum = pg->dnum();
     const int *tag = lmp->atom->tag;
-    for (int ii = 0; ii < list->inum; ++ii) {
+    double found[2] = {-1.0, 0.0};  // state, contact radius
+    for (int ii = 0; ii < list->inum && found[0] < 0; ++ii) {
         const int i = list->ilist[ii];
         const int *jlist = list->firstneigh[i];
         for (int jj = 0; jj < list->numneigh[i]; ++jj) {
             const int j = jlist[jj] & NEIGHMASK;
             if ((tag[i] == ti && tag[j] == tj) || (tag[i] == tj && tag[j] == ti)) {
                 const double *h = &pg->listgranhistory->firstdouble[i][dnum * jj];
-                if (a) *a = h[inst->pair_state_offset + 1];
-                return (int)h[inst->pair_state_offset];
+                found[0] = h[inst->pair_state_offset];
+                found[1] = h[inst->pair_state_offset + 1];
+                break;
             }
         }
     }
-    return -1;
+    if (!from_owner(lmp, found[0] >= 0, found, 2)) return -1;
+    if (a) *a = found[1];
+    return (int)found[0];
 }
 
 GRIT_WCM_API int grit_wcm_wall_state(void *ptr, const char *fix_id, int t, double *a, double *xi3) {
@@ -253,15 +276,21 @@ GRIT_WCM_API int grit_wcm_wall_state(void *ptr, const char *fix_id, int t, doubl
     const int ih = lmp->modify->find_fix(hist_id.c_str());
     if (off < 0 || ih < 0) return fail(-4, "wall has no wcm history");
     FixPropertyAtom *hist = static_cast<FixPropertyAtom *>(lmp->modify->fix[ih]);
+    double found[5] = {-1.0, 0.0, 0.0, 0.0, 0.0};  // state, contact radius, spring
     for (int i = 0; i < lmp->atom->nlocal; ++i) {
         if (lmp->atom->tag[i] != t) continue;
         const double *h = hist->array_atom[i];
-        if (a) *a = h[off + 1];
-        if (xi3 && offx >= 0)
-            for (int d = 0; d < 3; ++d) xi3[d] = h[offx + d];
-        return (int)h[off];
+        found[0] = h[off];
+        found[1] = h[off + 1];
+        if (offx >= 0)
+            for (int d = 0; d < 3; ++d) found[2 + d] = h[offx + d];
+        break;
     }
-    return -1;
+    if (!from_owner(lmp, found[0] >= 0, found, 5)) return -1;
+    if (a) *a = found[1];
+    if (xi3)
+        for (int d = 0; d < 3; ++d) xi3[d] = found[2 + d];
+    return (int)found[0];
 }
 
 GRIT_WCM_API int grit_wcm_mesh_z_range(void *ptr, const char *fix_id, double *zmin, double *zmax) {
@@ -280,9 +309,76 @@ GRIT_WCM_API int grit_wcm_mesh_z_range(void *ptr, const char *fix_id, double *zm
             if (x[2] > hi) hi = x[2];
         }
     }
-    *zmin = lo;
-    *zmax = hi;
+    MPI_Allreduce(&lo, zmin, 1, MPI_DOUBLE, MPI_MIN, lmp->world);
+    MPI_Allreduce(&hi, zmax, 1, MPI_DOUBLE, MPI_MAX, lmp->world);
     return 0;
+}
+
+GRIT_WCM_API int grit_wcm_mpi_init(int *rank, int *size) {
+    int started = 0;
+    MPI_Initialized(&started);
+    if (!started && MPI_Init(NULL, NULL) != MPI_SUCCESS) return fail(-1, "MPI_Init failed");
+    MPI_Comm_rank(MPI_COMM_WORLD, rank);
+    MPI_Comm_size(MPI_COMM_WORLD, size);
+    return 0;
+}
+
+GRIT_WCM_API int grit_wcm_mpi_bcast(void *buf, long n) {
+    char *p = static_cast<char *>(buf);
+    while (n > 0) {
+        const int part = n > INT_MAX ? INT_MAX : (int)n;
+        if (MPI_Bcast(p, part, MPI_BYTE, 0, MPI_COMM_WORLD) != MPI_SUCCESS)
+            return fail(-1, "MPI_Bcast failed");
+        p += part;
+        n -= part;
+    }
+    return 0;
+}
+
+GRIT_WCM_API void grit_wcm_mpi_finalize(void) {
+    int done = 0;
+    MPI_Finalized(&done);
+    if (!done) MPI_Finalize();
+}
+
+GRIT_WCM_API long grit_wcm_gather(void *ptr, const double **rows) {
+    LAMMPS *lmp = static_cast<LAMMPS *>(ptr);
+    Instance *inst = instance(lmp);
+    Atom *atom = lmp->atom;
+    const int W = GRIT_WCM_GATHER_WIDTH;
+    const int nlocal = atom->nlocal;
+    if ((long)W * nlocal > INT_MAX) return fail(-1, "too many atoms on one rank to gather");
+    std::vector<double> &mine = inst->gather_local;
+    mine.assign((size_t)W * nlocal, 0.0);
+    for (int i = 0; i < nlocal; ++i) {
+        double *r = &mine[(size_t)W * i];
+        r[0] = atom->tag[i];
+        for (int d = 0; d < 3; ++d) {
+            r[1 + d] = atom->x[i][d];
+            r[4 + d] = atom->v[i][d];
+            r[7 + d] = atom->f[i][d];
+            if (atom->omega) r[10 + d] = atom->omega[i][d];
+        }
+        if (atom->radius) r[13] = atom->radius[i];
+        if (atom->rmass) r[14] = atom->rmass[i];
+    }
+    int me = 0, np = 1;
+    MPI_Comm_rank(lmp->world, &me);
+    MPI_Comm_size(lmp->world, &np);
+    const int count = W * nlocal;
+    std::vector<int> counts(np), displs(np);
+    MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, lmp->world);
+    long total = 0;
+    for (int r = 0; r < np; ++r) {
+        displs[r] = (int)total;
+        total += counts[r];
+    }
+    if (me == 0 && total > INT_MAX) return fail(-2, "too many atoms to gather on rank 0");
+    if (me == 0) inst->gathered.assign((size_t)total, 0.0);
+    MPI_Gatherv(mine.data(), count, MPI_DOUBLE, me == 0 ? inst->gathered.data() : NULL,
+                counts.data(), displs.data(), MPI_DOUBLE, 0, lmp->world);
+    *rows = me == 0 ? inst->gathered.data() : NULL;
+    return me == 0 ? total / W : 0;
 }
 
 GRIT_WCM_API void grit_wcm_forget(void *ptr) { instances().erase(static_cast<LAMMPS *>(ptr)); }

@@ -14,6 +14,8 @@ struct Instance {
     bool cement_walls = true;     // whether particle-wall JKR contacts become bonds too
     int pair_state_offset = -1;   // offset of "wcm_state" in the pair contact history
     std::vector<double> fext;     // external force per atom tag, 3 per tag (index = tag)
+    std::vector<double> gather_local;  // this rank's atoms packed for grit_wcm_gather
+    std::vector<double> gathered;      // every rank's atoms (rank 0)
 };
 
 // One per LAMMPS instance, created on first use; the pointer stays valid until the

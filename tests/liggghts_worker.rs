@@ -1,10 +1,14 @@
-//! The LIGGGHTS backend as grit drives it: a LIGGGHTS error ends only the worker process and
-//! comes back as an error with LIGGGHTS's message and the stage; external forces reach the
-//! atoms every step; cementation turns contacts into bonds and the counts see it.
+//! The LIGGGHTS backend as grit drives it, on one rank and on two (`mpirun -np 2`, the box
+//! split at x = 0 so that the chains below cross the rank boundary): a LIGGGHTS error ends
+//! only the worker and comes back as an error with LIGGGHTS's message and the stage;
+//! external forces reach the atoms every step; cementation turns contacts into bonds and
+//! the counts see it, across ranks too.
 #![cfg(feature = "liggghts")]
 use grit::liggghts::LiggghtsDem;
 
-fn deck(extra: &[&str]) -> Vec<String> {
+const RANKS: [usize; 2] = [1, 2];
+
+fn deck(ranks: usize, extra: &[&str]) -> Vec<String> {
     let mut c: Vec<String> = [
         "atom_style granular",
         "atom_modify map array",
@@ -14,6 +18,11 @@ fn deck(extra: &[&str]) -> Vec<String> {
         "units si",
         "hard_particles yes",
         "region domain block -0.002 0.002 -0.002 0.002 -0.002 0.002 units box",
+        if ranks > 1 {
+            "processors * 1 1"
+        } else {
+            "# one rank"
+        },
         "create_box 1 domain",
         "neighbor 2e-5 bin",
         "neigh_modify delay 0",
@@ -35,10 +44,16 @@ fn deck(extra: &[&str]) -> Vec<String> {
 
 #[test]
 fn liggghts_error_is_reported_and_grit_lives_on() {
+    for ranks in RANKS {
+        liggghts_error_on(ranks);
+    }
+}
+
+fn liggghts_error_on(ranks: usize) {
     let d = tempfile::tempdir().unwrap();
     let log = d.path().join("log.liggghts");
-    let mut dem =
-        LiggghtsDem::start(&log, &deck(&["create_atoms 1 single 0 0 0 units box"])).unwrap();
+    let cmds = deck(ranks, &["create_atoms 1 single 0 0 0 units box"]);
+    let mut dem = LiggghtsDem::start(&log, &cmds, ranks).unwrap();
     dem.set_stage("settle");
     let err = dem
         .commands(&["fix bad all nosuchfixstyle 1".to_string()])
@@ -60,16 +75,26 @@ fn liggghts_error_is_reported_and_grit_lives_on() {
 
 #[test]
 fn external_forces_are_applied_every_step() {
+    for ranks in RANKS {
+        external_forces_on(ranks);
+    }
+}
+
+fn external_forces_on(ranks: usize) {
     let d = tempfile::tempdir().unwrap();
     let mut dem = LiggghtsDem::start(
         &d.path().join("log"),
-        &deck(&[
-            "create_atoms 1 single 0 0 0 units box",
+        &deck(
+            ranks,
+            &[
+            "create_atoms 1 single -0.001 0 0 units box",
             "create_atoms 1 single 0.001 0 0 units box",
             "set atom * diameter 2e-4 density 2500",
             "fix integr all nve/sphere",
             "fix grit_ext all external pf/callback 1 1",
-        ]),
+        ],
+        ),
+        ranks,
     )
     .unwrap();
     let m = 2500.0 * 4.0 / 3.0 * std::f64::consts::PI * 1e-12;
@@ -96,22 +121,37 @@ fn external_forces_are_applied_every_step() {
 
 #[test]
 fn cementation_makes_bonds_that_break_under_pull() {
+    for ranks in RANKS {
+        bonds_break_on(ranks);
+    }
+}
+
+fn bonds_break_on(ranks: usize) {
     let d = tempfile::tempdir().unwrap();
-    // a chain of three touching spheres (overlap 1e-8 m), no gravity
+    // a chain of three touching spheres (overlap 1e-8 m) across x = 0, no gravity
     let mut dem = LiggghtsDem::start(
         &d.path().join("log"),
-        &deck(&[
-            "create_atoms 1 single 0 0 0 units box",
-            "create_atoms 1 single 1.9999e-4 0 0 units box",
-            "create_atoms 1 single 3.9998e-4 0 0 units box",
-            "create_atoms 1 single 0.001 0.001 0.001 units box",
-            "set atom * diameter 2e-4 density 2500",
-            "fix integr all nve/sphere",
-            "fix grit_ext all external pf/callback 1 1",
-        ]),
+        &deck(
+            ranks,
+            &[
+                "create_atoms 1 single -1e-4 0 0 units box",
+                "create_atoms 1 single 0.9999e-4 0 0 units box",
+                "create_atoms 1 single 2.9998e-4 0 0 units box",
+                "create_atoms 1 single 0.001 0.001 0.001 units box",
+                "set atom * diameter 2e-4 density 2500",
+                "fix integr all nve/sphere",
+                "fix grit_ext all external pf/callback 1 1",
+            ],
+        ),
+        ranks,
     )
     .unwrap();
     dem.advance(10).unwrap();
+    let log = std::fs::read_to_string(d.path().join("log")).unwrap();
+    assert!(
+        log.contains(&format!("{ranks} by 1 by 1 MPI processor grid")),
+        "{log}"
+    );
     let c = dem.counts();
     assert_eq!(
         (c.n_c.clone(), c.n_b.clone()),
@@ -135,20 +175,29 @@ fn cementation_makes_bonds_that_break_under_pull() {
     dem.close().unwrap();
 }
 
-fn chain() -> Vec<String> {
-    deck(&[
-        "create_atoms 1 single 0 0 0 units box",
-        "create_atoms 1 single 1.9999e-4 0 0 units box",
-        "create_atoms 1 single 3.9998e-4 0 0 units box",
+fn chain(ranks: usize) -> Vec<String> {
+    deck(
+        ranks,
+        &[
+        "create_atoms 1 single -1e-4 0 0 units box",
+        "create_atoms 1 single 0.9999e-4 0 0 units box",
+        "create_atoms 1 single 2.9998e-4 0 0 units box",
         "set atom * diameter 2e-4 density 2500",
         "fix integr all nve/sphere",
-    ])
+    ],
+    )
 }
 
 #[test]
 fn cementation_from_the_deck() {
+    for ranks in RANKS {
+        deck_cementation_on(ranks);
+    }
+}
+
+fn deck_cementation_on(ranks: usize) {
     let d = tempfile::tempdir().unwrap();
-    let mut dem = LiggghtsDem::start(&d.path().join("log"), &chain()).unwrap();
+    let mut dem = LiggghtsDem::start(&d.path().join("log"), &chain(ranks), ranks).unwrap();
     dem.advance(10).unwrap();
     assert_eq!(dem.counts().n_c, vec![1, 2, 1]);
     dem.commands(&[grit::liggghts::export::CEMENT_COMMAND.to_string()])
@@ -162,7 +211,7 @@ fn cementation_from_the_deck() {
 #[test]
 fn exported_deck_runs_in_stock_liggghts() {
     let d = tempfile::tempdir().unwrap();
-    let mut cmds = chain();
+    let mut cmds = chain(1);
     cmds.push("fix grit_ext all external pf/callback 1 1".into());
     cmds.push("run 100".into());
     cmds.push(grit::liggghts::export::CEMENT_COMMAND.into());

@@ -315,14 +315,11 @@ pub fn validate(case: &Case) -> Result<()> {
             "must be at least 1 (the MPI ranks of the LIGGGHTS worker)",
         ));
     }
-    if case.backend.dem_ranks > 1 {
+    if case.backend.dem_ranks > 1 && case.backend.dem == super::DemEngine::Native {
         return Err(GritError::invalid(
             "backend.dem_ranks",
             case.backend.dem_ranks,
-            match case.backend.dem {
-                super::DemEngine::Native => "MPI ranks are for backend.dem = \"liggghts\"; the native kernel uses threads (dem.threads, grit run --threads)",
-                super::DemEngine::Liggghts => "grit run drives LIGGGHTS on one rank in this version; for K ranks export the deck (grit export liggghts CASE, then mpirun -np K) or time it with grit bench dem --backend liggghts --threads K",
-            },
+            "MPI ranks are for backend.dem = \"liggghts\"; the native kernel uses threads (dem.threads, grit run --threads)",
         ));
     }
     if let Some(f) = &case.fluid {

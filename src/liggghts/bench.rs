@@ -85,16 +85,14 @@ pub fn liggghts_seconds_per_particle_step(
     ranks: usize,
     dir: &Path,
 ) -> Result<BenchResult> {
-    let tr = Translation::with_particles(sample.case, "", sample.particles.clone(), sample.top_z)?;
+    let mut case = sample.case.clone();
+    case.backend.dem_ranks = ranks;
+    let tr = Translation::with_particles(&case, "", sample.particles.clone(), sample.top_z)?;
     tr.write_files(dir)?;
     let mut deck = String::new();
     for c in &tr.setup {
         if c.starts_with("fix grit_ext ") {
             continue;
-        }
-        if c.starts_with("read_data") && ranks > 1 {
-            // slabs along x: the default split may put every particle on one rank
-            deck += "processors * 1 1\n";
         }
         deck += c;
         deck.push('\n');

@@ -4,11 +4,13 @@
 use super::protocol::{op, Reader, Writer, ERR, OK};
 use crate::error::{GritError, Result};
 use std::collections::VecDeque;
-use std::io::{BufRead, BufReader, BufWriter};
+use std::io::{BufRead, BufReader, BufWriter, Read, Write};
+use std::os::unix::net::{UnixListener, UnixStream};
 use std::path::{Path, PathBuf};
-use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
+use std::time::Instant;
 
 const BACKEND: &str = "liggghts";
 const TAIL_LINES: usize = 40;
@@ -46,38 +48,96 @@ pub fn worker_path() -> Result<PathBuf> {
     })
 }
 
-/// A running worker with one LIGGGHTS instance.
+/// A running worker with one LIGGGHTS instance (on one or many MPI ranks).
 pub struct Worker {
     child: Child,
-    to: BufWriter<ChildStdin>,
-    from: BufReader<ChildStdout>,
+    to: BufWriter<Box<dyn Write>>,
+    from: BufReader<Box<dyn Read>>,
     stderr_tail: Arc<Mutex<VecDeque<String>>>,
     stderr_thread: Option<JoinHandle<()>>,
     log_path: PathBuf,
+    /// Folder of rank 0's socket (ranks > 1), removed with the worker.
+    _socket_dir: Option<tempfile::TempDir>,
     /// Stage name reported with errors (set by the driver).
     pub stage: String,
     last_request: String,
     dead: Option<String>,
 }
 
+/// How the worker is started on `ranks` MPI ranks: `GRIT_MPIRUN` with `{ranks}` replaced
+/// (e.g. `srun -n {ranks}` in a Slurm allocation, `mpirun -np {ranks} --hostfile hosts`),
+/// else `mpirun -np {ranks} --oversubscribe` (and `--allow-run-as-root` as root).
+pub fn launcher(ranks: usize) -> Vec<String> {
+    let template = std::env::var("GRIT_MPIRUN").unwrap_or_else(|_| {
+        let root = if unsafe { libc::geteuid() } == 0 {
+            " --allow-run-as-root"
+        } else {
+            ""
+        };
+        format!("mpirun -np {{ranks}} --oversubscribe{root}")
+    });
+    template
+        .split_whitespace()
+        .map(|w| w.replace("{ranks}", &ranks.to_string()))
+        .collect()
+}
+
+/// Seconds grit waits for rank 0 of a launched worker to connect.
+const CONNECT_TIMEOUT_S: u64 = 300;
+
 impl Worker {
-    /// Starts the worker and opens LIGGGHTS with its log in `log_path`
-    /// (`-log log_path -echo log`; screen output goes to the worker's stderr, kept as a tail
-    /// and copied to `log_path` + ".stderr").
-    pub fn spawn(log_path: &Path) -> Result<Worker> {
+    /// Starts the worker on `ranks` MPI ranks (1: a plain process) and opens LIGGGHTS with
+    /// its log in `log_path` (`-log log_path -echo log`; screen output goes to the worker's
+    /// stderr, kept as a tail and copied to `log_path` + ".stderr").
+    pub fn spawn(log_path: &Path, ranks: usize) -> Result<Worker> {
         let exe = worker_path()?;
-        let mut child = Command::new(&exe)
-            .stdin(Stdio::piped())
+        let socket_dir = if ranks > 1 {
+            Some(tempfile::Builder::new().prefix("grit-").tempdir().map_err(|e| {
+                backend_err(format!("cannot make a folder for the worker's socket: {e}"))
+            })?)
+        } else {
+            None
+        };
+        let socket = socket_dir.as_ref().map(|d| d.path().join("worker.sock"));
+        let listener = match &socket {
+            Some(p) => Some(UnixListener::bind(p).map_err(|e| {
+                backend_err(format!("cannot listen on {}: {e}", p.display()))
+            })?),
+            None => None,
+        };
+        let mut cmd = match &socket {
+            Some(p) => {
+                let words = launcher(ranks);
+                let mut c = Command::new(&words[0]);
+                c.args(&words[1..]).arg(&exe).arg("--connect").arg(p);
+                c
+            }
+            None => Command::new(&exe),
+        };
+        let mut child = cmd
+            .stdin(if socket.is_some() {
+                Stdio::null()
+            } else {
+                Stdio::piped()
+            })
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
-            .map_err(|e| backend_err(format!("cannot start {}: {e}", exe.display())))?;
+            .map_err(|e| {
+                let what = match &socket {
+                    Some(_) => format!(
+                        "the MPI launcher `{}` for backend.dem_ranks = {ranks}: {e} (apt-get install openmpi-bin, or set GRIT_MPIRUN)",
+                        launcher(ranks).join(" ")
+                    ),
+                    None => format!("{}: {e}", exe.display()),
+                };
+                backend_err(format!("cannot start {what}"))
+            })?;
         let stderr = child.stderr.take().unwrap();
         let tail = Arc::new(Mutex::new(VecDeque::new()));
         let tail2 = tail.clone();
         let copy_path = PathBuf::from(format!("{}.stderr", log_path.display()));
         let stderr_thread = std::thread::spawn(move || {
-            use std::io::Write;
             let mut copy = std::fs::File::create(copy_path).ok();
             for line in BufReader::new(stderr).lines() {
                 let Ok(line) = line else { break };
@@ -91,17 +151,39 @@ impl Worker {
                 t.push_back(line);
             }
         });
+        let stdout = child.stdout.take().unwrap();
+        let stdin = child.stdin.take();
         let mut w = Worker {
-            to: BufWriter::new(child.stdin.take().unwrap()),
-            from: BufReader::new(child.stdout.take().unwrap()),
+            // placeholders until rank 0 has connected (ranks > 1)
+            to: BufWriter::new(Box::new(std::io::sink())),
+            from: BufReader::new(Box::new(std::io::empty())),
             child,
             stderr_tail: tail,
             stderr_thread: Some(stderr_thread),
             log_path: log_path.to_path_buf(),
+            _socket_dir: socket_dir,
             stage: "start".into(),
-            last_request: String::new(),
+            last_request: "start-up".into(),
             dead: None,
         };
+        match listener {
+            Some(l) => {
+                let s = w.accept(&l)?;
+                let read = s
+                    .try_clone()
+                    .map_err(|e| backend_err(format!("worker socket: {e}")))?;
+                w.from = BufReader::new(Box::new(read));
+                w.to = BufWriter::new(Box::new(s));
+                // mpirun's stdout is the ranks' stdout: keep it drained
+                std::thread::spawn(move || {
+                    let _ = std::io::copy(&mut BufReader::new(stdout), &mut std::io::sink());
+                });
+            }
+            None => {
+                w.from = BufReader::new(Box::new(stdout));
+                w.to = BufWriter::new(Box::new(stdin.unwrap()));
+            }
+        }
         let args: Vec<String> = [
             "liggghts",
             "-log",
@@ -114,6 +196,36 @@ impl Worker {
         .collect();
         w.request(Writer::new(op::OPEN).strs(&args), "open LIGGGHTS")?;
         Ok(w)
+    }
+
+    /// Rank 0's connection, or the launcher's failure in words.
+    fn accept(&mut self, listener: &UnixListener) -> Result<UnixStream> {
+        listener
+            .set_nonblocking(true)
+            .map_err(|e| backend_err(format!("worker socket: {e}")))?;
+        let t0 = Instant::now();
+        loop {
+            match listener.accept() {
+                Ok((s, _)) => {
+                    s.set_nonblocking(false)
+                        .map_err(|e| backend_err(format!("worker socket: {e}")))?;
+                    return Ok(s);
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {}
+                Err(e) => return Err(backend_err(format!("worker socket: {e}"))),
+            }
+            if let Ok(Some(_)) = self.child.try_wait() {
+                return Err(self.died());
+            }
+            if t0.elapsed().as_secs() > CONNECT_TIMEOUT_S {
+                let _ = self.child.kill();
+                self.last_request = format!(
+                    "start-up (rank 0 did not connect within {CONNECT_TIMEOUT_S} s: it must run on grit's node)"
+                );
+                return Err(self.died());
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
     }
 
     pub fn log_path(&self) -> &Path {
@@ -322,9 +434,9 @@ impl Worker {
 
 impl Drop for Worker {
     fn drop(&mut self) {
-        // closing stdin ends the worker's loop; reap it if it is already gone
+        // SIGTERM: an MPI launcher forwards it to the ranks (SIGKILL would orphan them)
         if let Ok(None) = self.child.try_wait() {
-            let _ = self.child.kill();
+            unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) };
         }
         let _ = self.child.wait();
     }

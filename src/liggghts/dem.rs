@@ -39,10 +39,10 @@ fn to_vec3(a: &[f64]) -> Vec<Vec3> {
 }
 
 impl LiggghtsDem {
-    /// Starts a worker, runs the input commands (a whole deck: box, atoms, materials, pair
-    /// style, fixes) and pulls the atoms.
-    pub fn start(log_path: &Path, commands: &[String]) -> Result<LiggghtsDem> {
-        let mut worker = Worker::spawn(log_path)?;
+    /// Starts a worker on `ranks` MPI ranks, runs the input commands (a whole deck: box,
+    /// atoms, materials, pair style, fixes) and pulls the atoms.
+    pub fn start(log_path: &Path, commands: &[String], ranks: usize) -> Result<LiggghtsDem> {
+        let mut worker = Worker::spawn(log_path, ranks)?;
         worker.stage = "setup".into();
         worker.commands(commands)?;
         install_external(&mut worker, commands)?;

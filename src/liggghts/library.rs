@@ -5,6 +5,7 @@
 use super::ffi;
 use std::ffi::{c_char, c_void, CString};
 use std::path::{Path, PathBuf};
+use std::rc::Rc;
 
 /// Where libliggghts is: `GRIT_LIGGGHTS_LIB`, else the one build.rs found.
 pub fn liggghts_path() -> PathBuf {
@@ -59,15 +60,52 @@ impl Library {
             _libm: libm,
         })
     }
+
+    /// MPI started (unless something already did): (this rank, number of ranks) on
+    /// MPI_COMM_WORLD.
+    pub fn mpi_init(&self) -> Result<(usize, usize), String> {
+        let (mut rank, mut size) = (0, 1);
+        if unsafe { self.wcm.grit_wcm_mpi_init(&mut rank, &mut size) } != 0 {
+            return Err(self.last_ext_error());
+        }
+        Ok((rank as usize, size as usize))
+    }
+
+    /// Rank 0's `buf` on every rank (collective; `buf` already has rank 0's length).
+    pub fn bcast(&self, buf: &mut [u8]) -> Result<(), String> {
+        if unsafe {
+            self.wcm
+                .grit_wcm_mpi_bcast(buf.as_mut_ptr() as *mut c_void, buf.len() as _)
+        } != 0
+        {
+            return Err(self.last_ext_error());
+        }
+        Ok(())
+    }
+
+    pub fn mpi_finalize(&self) {
+        unsafe { self.wcm.grit_wcm_mpi_finalize() };
+    }
+
+    pub fn last_ext_error(&self) -> String {
+        unsafe {
+            let p = self.wcm.grit_wcm_last_error();
+            if p.is_null() {
+                String::new()
+            } else {
+                std::ffi::CStr::from_ptr(p).to_string_lossy().into_owned()
+            }
+        }
+    }
 }
 
-/// One LIGGGHTS instance (`lammps_open_no_mpi`).
+/// One LIGGGHTS instance (`lammps_open_no_mpi`: MPI_COMM_WORLD, one or many ranks).
 pub struct Instance {
-    pub lib: Library,
+    pub lib: Rc<Library>,
     pub handle: *mut c_void,
 }
 
-/// Per-atom state of the local atoms, sorted by tag.
+/// Per-atom state of every atom (on rank 0; empty on the others), sorted by tag.
 #[derive(Clone, Debug, Default)]
 pub struct Atoms {
     pub tag: Vec<i32>,
@@ -80,7 +118,7 @@ pub struct Atoms {
 }
 
 impl Instance {
-    pub fn open(lib: Library, args: &[String]) -> Instance {
+    pub fn open(lib: Rc<Library>, args: &[String]) -> Instance {
         let cargs: Vec<CString> = args
             .iter()
             .map(|a| CString::new(a.as_str()).unwrap())
@@ -159,20 +197,6 @@ impl Instance {
         }
     }
 
-    /// Rows of a per-atom double** array (x, v, f, omega).
-    unsafe fn rows3(&self, name: &str, n: usize) -> Vec<[f64; 3]> {
-        let p = self.atom_ptr(name) as *const *const f64;
-        if p.is_null() || n == 0 {
-            return vec![[0.0; 3]; n];
-        }
-        (0..n)
-            .map(|i| {
-                let r = *p.add(i);
-                [*r, *r.add(1), *r.add(2)]
-            })
-            .collect()
-    }
-
     unsafe fn col<T: Copy + Default>(&self, name: &str, n: usize) -> Vec<T> {
         let p = self.atom_ptr(name) as *const T;
         if p.is_null() || n == 0 {
@@ -181,31 +205,30 @@ impl Instance {
         std::slice::from_raw_parts(p, n).to_vec()
     }
 
-    pub fn gather(&self) -> Atoms {
-        let n = self.nlocal();
-        let (tag, x, v, f, om, r, m) = unsafe {
-            (
-                self.col::<i32>("id", n),
-                self.rows3("x", n),
-                self.rows3("v", n),
-                self.rows3("f", n),
-                self.rows3("omega", n),
-                self.col::<f64>("radius", n),
-                self.col::<f64>("rmass", n),
-            )
-        };
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by_key(|&i| tag[i]);
-        let flat = |a: &[[f64; 3]]| order.iter().flat_map(|&i| a[i]).collect::<Vec<f64>>();
-        Atoms {
-            tag: order.iter().map(|&i| tag[i]).collect(),
-            x: flat(&x),
-            v: flat(&v),
-            f: flat(&f),
-            omega: flat(&om),
-            radius: order.iter().map(|&i| r[i]).collect(),
-            rmass: order.iter().map(|&i| m[i]).collect(),
+    /// Every rank's atoms on rank 0 (collective: every rank calls it).
+    pub fn gather(&self) -> Result<Atoms, String> {
+        const W: usize = ffi::wcm::GRIT_WCM_GATHER_WIDTH as usize;
+        let mut rows: *const f64 = std::ptr::null();
+        let n = unsafe { self.lib.wcm.grit_wcm_gather(self.handle, &mut rows) };
+        if n < 0 {
+            return Err(self.last_ext_error());
         }
+        if n == 0 || rows.is_null() {
+            return Ok(Atoms::default());
+        }
+        let all = unsafe { std::slice::from_raw_parts(rows, n as usize * W) };
+        let mut order: Vec<&[f64]> = all.chunks_exact(W).collect();
+        order.sort_by(|a, b| a[0].total_cmp(&b[0]));
+        let flat = |k: usize| order.iter().flat_map(|r| &r[k..k + 3]).copied().collect();
+        Ok(Atoms {
+            tag: order.iter().map(|r| r[0] as i32).collect(),
+            x: flat(1),
+            v: flat(4),
+            f: flat(7),
+            omega: flat(10),
+            radius: order.iter().map(|r| r[13]).collect(),
+            rmass: order.iter().map(|r| r[14]).collect(),
+        })
     }
 
     /// Local index of the atom with this tag.
@@ -227,23 +250,8 @@ impl Instance {
         }
     }
 
-    pub fn force(&self, i: usize) -> [f64; 3] {
-        unsafe {
-            let pf = self.atom_ptr("f") as *const *const f64;
-            let r = *pf.add(i);
-            [*r, *r.add(1), *r.add(2)]
-        }
-    }
-
     pub fn last_ext_error(&self) -> String {
-        unsafe {
-            let p = self.lib.wcm.grit_wcm_last_error();
-            if p.is_null() {
-                String::new()
-            } else {
-                std::ffi::CStr::from_ptr(p).to_string_lossy().into_owned()
-            }
-        }
+        self.lib.last_ext_error()
     }
 
     pub fn close(self) {

@@ -85,18 +85,27 @@ fn short() -> io::Error {
     io::Error::new(io::ErrorKind::InvalidData, "truncated frame")
 }
 
+/// The body of one frame; `Ok(None)` at a clean end of stream.
+pub fn recv_frame(r: &mut impl Read) -> io::Result<Option<Vec<u8>>> {
+    let mut len = [0u8; 4];
+    match r.read_exact(&mut len) {
+        Ok(()) => {}
+        Err(e) if e.kind() == io::ErrorKind::UnexpectedEof => return Ok(None),
+        Err(e) => return Err(e),
+    }
+    let mut buf = vec![0u8; u32::from_le_bytes(len) as usize];
+    r.read_exact(&mut buf)?;
+    Ok(Some(buf))
+}
+
 impl Reader {
     /// Reads one frame; `Ok(None)` at a clean end of stream.
     pub fn recv(r: &mut impl Read) -> io::Result<Option<Reader>> {
-        let mut len = [0u8; 4];
-        match r.read_exact(&mut len) {
-            Ok(()) => {}
-            Err(e) if e.kind() == io::ErrorKind::UnexpectedEof => return Ok(None),
-            Err(e) => return Err(e),
-        }
-        let mut buf = vec![0u8; u32::from_le_bytes(len) as usize];
-        r.read_exact(&mut buf)?;
-        Ok(Some(Reader { buf, pos: 0 }))
+        Ok(recv_frame(r)?.map(Reader::new))
+    }
+    /// A reader over one frame's body.
+    pub fn new(buf: Vec<u8>) -> Reader {
+        Reader { buf, pos: 0 }
     }
     fn take(&mut self, n: usize) -> io::Result<&[u8]> {
         if self.pos + n > self.buf.len() {

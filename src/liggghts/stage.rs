@@ -51,7 +51,7 @@ impl LiggghtsStage {
         translate::check(case)?;
         let tr = Translation::new(case, &dir.display().to_string())?;
         tr.write_files(dir)?;
-        let mut dem = LiggghtsDem::start(&dir.join("log.liggghts"), &tr.setup)?;
+        let mut dem = LiggghtsDem::start(&dir.join("log.liggghts"), &tr.setup, case.backend.dem_ranks)?;
         dem.auto_counts = false;
         let class_of = tr
             .particles

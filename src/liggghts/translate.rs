@@ -229,6 +229,10 @@ impl Translation {
         if m.youngs_modulus > 1e9 {
             c.push("hard_particles yes".into());
         }
+        if case.backend.dem_ranks > 1 {
+            // a grid over x and y: the default split may put every particle on one rank
+            c.push("processors * * 1".into());
+        }
         c.push(format!("read_data {}", path(DATA_FILE)));
         c.push(format!(
             "neighbor {} bin",

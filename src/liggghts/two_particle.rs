@@ -420,7 +420,7 @@ impl TwoParticleCase {
     pub fn run_liggghts(&self, dir: &Path) -> Result<Trace> {
         std::fs::create_dir_all(dir)
             .map_err(|e| GritError::io(format!("When creating {}", dir.display()), e))?;
-        let mut w = Worker::spawn(&dir.join(format!("{}.log", self.name)))?;
+        let mut w = Worker::spawn(&dir.join(format!("{}.log", self.name)), 1)?;
         w.stage = format!("two-particle {}", self.name);
         let stl = dir.join(format!("{}-plane.stl", self.name));
         std::fs::write(&stl, plane_stl(MESH_HALF))

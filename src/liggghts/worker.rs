@@ -1,14 +1,79 @@
 //! The LIGGGHTS worker process (`grit-liggghts-worker`): loads libliggghts and liggghts-ext,
-//! then serves [`protocol`](super::protocol) requests from stdin. LIGGGHTS's own output
-//! (screen) goes to stderr: the protocol has fd 1 to itself, duplicated before anything is
-//! loaded. When LIGGGHTS calls exit(1) or MPI_Abort only this process dies; grit reports it.
+//! then serves [`protocol`](super::protocol) requests. Alone, it reads them from stdin and
+//! answers on stdout; started by an MPI launcher (`backend.dem_ranks` > 1) with
+//! `--connect SOCKET`, rank 0 talks to grit over that Unix socket and broadcasts every
+//! request, so that all ranks make the same (collective) LIGGGHTS calls, and only rank 0
+//! answers. LIGGGHTS's own output (screen) goes to stderr: the protocol has fd 1 to itself,
+//! duplicated before anything is loaded. When LIGGGHTS calls exit(1) or MPI_Abort only the
+//! worker dies; grit reports it.
 use super::library::{extension_path, liggghts_path, Instance, Library};
-use super::protocol::{op, Reader, Writer, ERR, OK};
+use super::protocol::{op, recv_frame, Reader, Writer, ERR, OK};
 use std::fs::File;
-use std::io::{self, Write};
+use std::io::{self, Read, Write};
 use std::os::fd::FromRawFd;
+use std::os::unix::net::UnixStream;
+use std::rc::Rc;
 
-/// Entry point of the worker binary. Returns the process exit code.
+/// Rank 0's channel to grit.
+struct Channel {
+    from: Box<dyn Read>,
+    to: io::BufWriter<Box<dyn Write>>,
+}
+
+fn channel(proto_fd: i32, socket: Option<&str>) -> io::Result<Channel> {
+    Ok(match socket {
+        Some(path) => {
+            let s = UnixStream::connect(path)?;
+            Channel {
+                from: Box::new(io::BufReader::new(s.try_clone()?)),
+                to: io::BufWriter::new(Box::new(s)),
+            }
+        }
+        None => Channel {
+            from: Box::new(io::stdin()),
+            to: io::BufWriter::new(Box::new(unsafe { File::from_raw_fd(proto_fd) })),
+        },
+    })
+}
+
+/// This process's rank when the libraries could not be loaded (no MPI to ask): the
+/// launchers' environment variables.
+fn rank_from_env() -> usize {
+    ["OMPI_COMM_WORLD_RANK", "PMI_RANK", "SLURM_PROCID"]
+        .iter()
+        .find_map(|v| std::env::var(v).ok()?.parse().ok())
+        .unwrap_or(0)
+}
+
+/// The next request on every rank: rank 0 reads it, the others get it broadcast.
+/// `Ok(None)` when grit has gone (end of stream).
+fn next_request(
+    lib: &Library,
+    size: usize,
+    chan: Option<&mut Channel>,
+) -> Result<Option<Vec<u8>>, String> {
+    // a broken stream ends the worker as grit's going does (the other ranks are told)
+    let mut frame = chan.and_then(|c| {
+        recv_frame(&mut c.from).unwrap_or_else(|e| {
+            eprintln!("grit-liggghts-worker: bad request stream: {e}");
+            None
+        })
+    });
+    if size > 1 {
+        let mut len = frame.as_ref().map_or(-1, |f| f.len() as i64).to_le_bytes();
+        lib.bcast(&mut len)?;
+        let len = i64::from_le_bytes(len);
+        if len < 0 {
+            return Ok(None);
+        }
+        let buf = frame.get_or_insert_with(|| vec![0u8; len as usize]);
+        lib.bcast(buf)?;
+    }
+    Ok(frame)
+}
+
+/// Entry point of the worker binary (`--connect SOCKET` under an MPI launcher). Returns the
+/// process exit code.
 pub fn main() -> i32 {
     // protocol channel = the original stdout; LIGGGHTS's printf/screen output -> stderr
     let proto_fd = unsafe { libc::dup(1) };
@@ -16,36 +81,78 @@ pub fn main() -> i32 {
         eprintln!("grit-liggghts-worker: cannot set up its pipes");
         return 2;
     }
-    let mut out = io::BufWriter::new(unsafe { File::from_raw_fd(proto_fd) });
-    let stdin = io::stdin();
-    let mut inp = stdin.lock();
-    let mut inst: Option<Instance> = None;
-    loop {
-        let mut req = match Reader::recv(&mut inp) {
-            Ok(Some(r)) => r,
-            Ok(None) => break,
+    let args: Vec<String> = std::env::args().collect();
+    let socket = match args.get(1).map(String::as_str) {
+        Some("--connect") if args.len() == 3 => Some(args[2].as_str()),
+        None => None,
+        _ => {
+            eprintln!("grit-liggghts-worker is started by grit (usage: grit-liggghts-worker [--connect SOCKET])");
+            return 2;
+        }
+    };
+    let loaded = Library::load(&liggghts_path(), &extension_path()).and_then(|lib| {
+        let (rank, size) = lib.mpi_init()?;
+        Ok((Rc::new(lib), rank, size))
+    });
+    let (lib, rank, size) = match loaded {
+        Ok(l) => l,
+        Err(msg) => {
+            // no MPI: rank 0 reports the failure to grit's first request, the others leave
+            if rank_from_env() == 0 {
+                if let Ok(mut c) = channel(proto_fd, socket) {
+                    let _ = recv_frame(&mut c.from);
+                    let _ = Writer::new(ERR).str(&msg).send(&mut c.to);
+                }
+            }
+            eprintln!("grit-liggghts-worker: {msg}");
+            return 3;
+        }
+    };
+    let mut chan = if rank == 0 {
+        match channel(proto_fd, socket) {
+            Ok(c) => Some(c),
             Err(e) => {
-                eprintln!("grit-liggghts-worker: bad request stream: {e}");
-                return 3;
+                eprintln!("grit-liggghts-worker: cannot reach grit: {e}");
+                return 2;
+            }
+        }
+    } else {
+        None
+    };
+    let mut inst: Option<Instance> = None;
+    let code = loop {
+        let frame = match next_request(&lib, size, chan.as_mut()) {
+            Ok(Some(f)) => f,
+            Ok(None) => break 0,
+            Err(e) => {
+                eprintln!("grit-liggghts-worker: {e}");
+                break 3;
             }
         };
-        let reply = match handle(&mut req, &mut inst) {
+        let reply = match handle(&mut Reader::new(frame), &lib, size, &mut inst) {
             Ok(Some(w)) => w,
             Ok(None) => {
-                let _ = Writer::new(OK).send(&mut out);
-                break;
+                if let Some(c) = chan.as_mut() {
+                    let _ = Writer::new(OK).send(&mut c.to);
+                }
+                break 0;
             }
             Err(msg) => Writer::new(ERR).str(&msg),
         };
-        if reply.send(&mut out).is_err() {
-            break;
+        if let Some(c) = chan.as_mut() {
+            if reply.send(&mut c.to).is_err() {
+                break 0;
+            }
         }
-    }
+    };
     if let Some(i) = inst.take() {
         i.close();
     }
-    let _ = out.flush();
-    0
+    lib.mpi_finalize();
+    if let Some(c) = chan.as_mut() {
+        let _ = c.to.flush();
+    }
+    code
 }
 
 fn io_err(e: io::Error) -> String {
@@ -57,7 +164,12 @@ fn need(inst: &Option<Instance>) -> Result<&Instance, String> {
         .ok_or_else(|| "LIGGGHTS is not open yet".to_string())
 }
 
-fn handle(req: &mut Reader, inst: &mut Option<Instance>) -> Result<Option<Writer>, String> {
+fn handle(
+    req: &mut Reader,
+    lib: &Rc<Library>,
+    ranks: usize,
+    inst: &mut Option<Instance>,
+) -> Result<Option<Writer>, String> {
     let tag = req.u8().map_err(io_err)?;
     match tag {
         op::OPEN => {
@@ -65,8 +177,7 @@ fn handle(req: &mut Reader, inst: &mut Option<Instance>) -> Result<Option<Writer
             if inst.is_some() {
                 return Err("LIGGGHTS is already open".into());
             }
-            let lib = Library::load(&liggghts_path(), &extension_path())?;
-            *inst = Some(Instance::open(lib, &args));
+            *inst = Some(Instance::open(lib.clone(), &args));
             Ok(Some(Writer::new(OK)))
         }
         op::COMMANDS => {
@@ -78,7 +189,7 @@ fn handle(req: &mut Reader, inst: &mut Option<Instance>) -> Result<Option<Writer
             Ok(Some(Writer::new(OK)))
         }
         op::GATHER => {
-            let a = need(inst)?.gather();
+            let a = need(inst)?.gather()?;
             Ok(Some(
                 Writer::new(OK)
                     .i32s(&a.tag)
@@ -176,6 +287,9 @@ fn handle(req: &mut Reader, inst: &mut Option<Instance>) -> Result<Option<Writer
             let vs = req.f64s().map_err(io_err)?;
             let record = req.i32s().map_err(io_err)?;
             let wall_fix = req.str().map_err(io_err)?;
+            if ranks > 1 {
+                return Err("a prescribed-motion trace runs on one rank (backend.dem_ranks = 1)".into());
+            }
             trace(need(inst)?, move_tag, &xs, &vs, &record, &wall_fix).map(Some)
         }
         op::FIX_VECTOR => {
@@ -248,7 +362,7 @@ fn trace(
             [vs[3 * k], vs[3 * k + 1], vs[3 * k + 2]],
         );
         i.command("run 1 pre no post no");
-        let a = i.gather();
+        let a = i.gather()?;
         for &t in record {
             let j = a
                 .tag
