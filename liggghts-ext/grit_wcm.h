@@ -40,8 +40,9 @@ int grit_wcm_mesh_z_range(void *lmp, const char *fix_id, double *zmin, double *z
 /* MPI on MPI_COMM_WORLD, for a worker started alone or by mpirun: initialise MPI unless
  * something already has, and give this process's rank and the number of ranks. */
 int grit_wcm_mpi_init(int *rank, int *size);
-/* Broadcast n bytes from rank 0 to every rank (collective). */
-int grit_wcm_mpi_bcast(void *buf, long n);
+/* Broadcast n bytes from rank 0 to every rank (collective). idle != 0: the other ranks
+ * sleep while they wait (for a request from grit) instead of spinning on a core. */
+int grit_wcm_mpi_bcast(void *buf, long n, int idle);
 /* MPI_Finalize, once, after the last instance is closed. */
 void grit_wcm_mpi_finalize(void);
 /* Every atom of every rank, on rank 0 (collective): GRIT_WCM_GATHER_WIDTH doubles per atom,

@@ -35,6 +35,7 @@
 #include <algorithm>
 #include <climits>
 #include <cstring>
+#include <unistd.h>
 #include <map>
 #include <string>
 
@@ -323,12 +324,24 @@ GRIT_WCM_API int grit_wcm_mpi_init(int *rank, int *size) {
     return 0;
 }
 
-GRIT_WCM_API int grit_wcm_mpi_bcast(void *buf, long n) {
+GRIT_WCM_API int grit_wcm_mpi_bcast(void *buf, long n, int idle) {
     char *p = static_cast<char *>(buf);
     while (n > 0) {
         const int part = n > INT_MAX ? INT_MAX : (int)n;
-        if (MPI_Bcast(p, part, MPI_BYTE, 0, MPI_COMM_WORLD) != MPI_SUCCESS)
-            return fail(-1, "MPI_Bcast failed");
+        MPI_Request req;
+        if (MPI_Ibcast(p, part, MPI_BYTE, 0, MPI_COMM_WORLD, &req) != MPI_SUCCESS)
+            return fail(-1, "MPI_Ibcast failed");
+        // waiting for grit's next request: sleep between tests instead of spinning on a
+        // core that grit's own exchange and fluid step need (up to 1 ms of latency)
+        int done = 0;
+        useconds_t nap = 20;
+        while (!done) {
+            MPI_Test(&req, &done, MPI_STATUS_IGNORE);
+            if (!done && idle) {
+                usleep(nap);
+                if (nap < 1000) nap *= 2;
+            }
+        }
         p += part;
         n -= part;
     }

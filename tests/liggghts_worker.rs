@@ -87,12 +87,12 @@ fn external_forces_on(ranks: usize) {
         &deck(
             ranks,
             &[
-            "create_atoms 1 single -0.001 0 0 units box",
-            "create_atoms 1 single 0.001 0 0 units box",
-            "set atom * diameter 2e-4 density 2500",
-            "fix integr all nve/sphere",
-            "fix grit_ext all external pf/callback 1 1",
-        ],
+                "create_atoms 1 single -0.001 0 0 units box",
+                "create_atoms 1 single 0.001 0 0 units box",
+                "set atom * diameter 2e-4 density 2500",
+                "fix integr all nve/sphere",
+                "fix grit_ext all external pf/callback 1 1",
+            ],
         ),
         ranks,
     )
@@ -179,12 +179,12 @@ fn chain(ranks: usize) -> Vec<String> {
     deck(
         ranks,
         &[
-        "create_atoms 1 single -1e-4 0 0 units box",
-        "create_atoms 1 single 0.9999e-4 0 0 units box",
-        "create_atoms 1 single 2.9998e-4 0 0 units box",
-        "set atom * diameter 2e-4 density 2500",
-        "fix integr all nve/sphere",
-    ],
+            "create_atoms 1 single -1e-4 0 0 units box",
+            "create_atoms 1 single 0.9999e-4 0 0 units box",
+            "create_atoms 1 single 2.9998e-4 0 0 units box",
+            "set atom * diameter 2e-4 density 2500",
+            "fix integr all nve/sphere",
+        ],
     )
 }
 

@@ -4,6 +4,7 @@
 //! per particle-step (load-independent on a shared machine, unlike the wall time) and the
 //! memory per particle; beside it, with `--backend native,liggghts`, Debian's LIGGGHTS on the
 //! same sample and rank count, measured in the same run.
+use super::transfer::{exchange_seconds, print as print_transfer, TransferRow};
 use crate::case::{Case, MINI_PERFORATION, MINI_PERFORATION_NAME};
 use crate::case::{Container, Stage};
 use crate::dem::walls::Side;
@@ -74,11 +75,7 @@ pub fn rss_bytes() -> (u64, u64) {
 
 /// Time `steps` steps of `dem` (advanced in place) on `threads` threads.
 pub fn measure(sample: &str, dem: &mut NativeDem, threads: usize, steps: u64) -> Measurement {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("thread pool");
-    pool.install(|| {
+    in_pool(threads, || {
         let d = dem;
         d.compute_forces();
         d.timers = Default::default();
@@ -180,6 +177,56 @@ fn liggghts_time(
     Ok((r.seconds_per_particle_step, cpu))
 }
 
+/// The coupled step's transfer through grit's worker on `ranks` ranks, beside the Rust
+/// exchange on the same particles.
+#[cfg(feature = "liggghts")]
+fn liggghts_transfer(
+    case: &Case,
+    name: &str,
+    dem: &NativeDem,
+    steps: u64,
+    ranks: usize,
+) -> anyhow::Result<TransferRow> {
+    use crate::liggghts::bench::{worker_times, BenchSample};
+    let dir = tempfile::tempdir()?;
+    let w = worker_times(
+        &BenchSample::from_native(case, dem, true),
+        steps,
+        ranks,
+        dir.path(),
+    )?;
+    let exchange = in_pool(1, || exchange_seconds(dem))?;
+    Ok(TransferRow::new(
+        name,
+        w.particles,
+        ranks,
+        w.step_s,
+        w.gather_s,
+        exchange,
+        w.scatter_s,
+    ))
+}
+
+#[cfg(not(feature = "liggghts"))]
+fn liggghts_transfer(
+    _: &Case,
+    _: &str,
+    _: &NativeDem,
+    _: u64,
+    _: usize,
+) -> anyhow::Result<TransferRow> {
+    anyhow::bail!(NO_LIGGGHTS)
+}
+
+/// `f` on a pool of `threads` threads.
+fn in_pool<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("thread pool")
+        .install(f)
+}
+
 const NO_LIGGGHTS: &str = "--backend liggghts: this grit was built without the LIGGGHTS \
     backend; build it with `cargo build --release --features liggghts` (needs Debian's liggghts \
     and libliggghts-dev)";
@@ -217,6 +264,7 @@ pub fn run(o: &Options, json: bool) -> anyhow::Result<()> {
         _ => anyhow::bail!("the mini case has a cylinder container"),
     };
     let mut rows = Vec::new();
+    let mut transfer = Vec::new();
     if o.skin_sweep {
         let r_min = mini
             .particles
@@ -235,6 +283,7 @@ pub fn run(o: &Options, json: bool) -> anyhow::Result<()> {
         for &threads in &o.threads {
             // LIGGGHTS first, from the state the native kernel starts from.
             let lig = if with_liggghts {
+                transfer.push(liggghts_transfer(case, name, dem, steps, threads)?);
                 Some(liggghts_time(case, dem, steps, threads)?)
             } else {
                 None
@@ -285,7 +334,16 @@ pub fn run(o: &Options, json: bool) -> anyhow::Result<()> {
     }
     let (_, peak) = rss_bytes();
     if json {
-        println!("{}", serde_json::to_string_pretty(&rows)?);
+        #[derive(Serialize)]
+        struct Report<'a> {
+            measurements: &'a [Measurement],
+            transfer: &'a [TransferRow],
+        }
+        let report = Report {
+            measurements: &rows,
+            transfer: &transfer,
+        };
+        println!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(());
     }
     println!(
@@ -322,6 +380,7 @@ pub fn run(o: &Options, json: bool) -> anyhow::Result<()> {
             peak as f64 / n as f64
         );
     }
+    print_transfer(&transfer);
     println!(
         "target: 5e-8 s per particle-step per core (CPU s/p-s is load-independent; ratio = \
          LIGGGHTS loop time / native wall time, same run; CPU ratio = LIGGGHTS CPU time with its \

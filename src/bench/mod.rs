@@ -5,3 +5,4 @@ pub mod coupling;
 pub mod dem;
 pub mod skips;
 pub mod tradeoff;
+pub mod transfer;

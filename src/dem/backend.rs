@@ -26,6 +26,10 @@ pub struct DemSeconds {
     pub total: f64,
     /// The contact-force passes alone (native; 0 where the backend does not say).
     pub contacts: f64,
+    /// Moving particle state out of the backend's process and external forces into it
+    /// (LIGGGHTS's gathers and force scatters; 0 native). The gathers after `run` calls are
+    /// in `total` too.
+    pub transfer: f64,
 }
 
 pub trait DemBackend {

@@ -210,6 +210,7 @@ impl DemBackend for NativeStage {
         DemSeconds {
             total: (t.neighbor + t.contacts + t.integrate).as_secs_f64(),
             contacts: t.contacts.as_secs_f64(),
+            transfer: 0.0,
         }
     }
     fn sleep(&self) -> Option<&super::sleep::SleepSet> {

@@ -176,3 +176,77 @@ pub fn liggghts_seconds_per_particle_step(
         }),
     }
 }
+
+/// Wall seconds of the parts of a coupled step that LIGGGHTS and grit's worker take, on
+/// `ranks` MPI ranks: one DEM step, one gather of every atom to grit, one scatter of the
+/// external forces.
+#[derive(Clone, Copy, Debug)]
+pub struct WorkerTimes {
+    pub ranks: usize,
+    pub particles: usize,
+    /// Per DEM step of a `run` (no gather in it).
+    pub step_s: f64,
+    /// Per gather of every atom's state into grit (median of 3).
+    pub gather_s: f64,
+    /// Per scatter of every atom's external force from grit (median of 3).
+    pub scatter_s: f64,
+}
+
+fn median3(mut f: impl FnMut() -> Result<f64>) -> Result<f64> {
+    let mut t = [f()?, f()?, f()?];
+    t.sort_by(f64::total_cmp);
+    Ok(t[1])
+}
+
+/// [`WorkerTimes`] of `sample` through grit's worker (as `grit run` drives it): started on
+/// `ranks` ranks from the sample, warmed up (and cemented if asked), then `steps` steps timed.
+/// The deck and logs stay in `dir`.
+pub fn worker_times(
+    sample: &BenchSample,
+    steps: u64,
+    ranks: usize,
+    dir: &Path,
+) -> Result<WorkerTimes> {
+    use super::LiggghtsDem;
+    use std::time::Instant;
+    let mut case = sample.case.clone();
+    case.backend.dem_ranks = ranks;
+    let tr = Translation::with_particles(
+        &case,
+        &dir.display().to_string(),
+        sample.particles.clone(),
+        sample.top_z,
+    )?;
+    tr.write_files(dir)?;
+    let mut dem = LiggghtsDem::start(&dir.join("log.worker"), &tr.setup, ranks)?;
+    dem.auto_counts = false;
+    dem.advance(10)?;
+    if sample.cemented {
+        dem.cement()?;
+        dem.advance(1)?;
+    }
+    let t0 = Instant::now();
+    dem.worker()
+        .command(&format!("run {steps} pre no post no"))?;
+    let step_s = t0.elapsed().as_secs_f64() / steps as f64;
+    let gather_s = median3(|| {
+        let t0 = Instant::now();
+        dem.gather()?;
+        Ok(t0.elapsed().as_secs_f64())
+    })?;
+    let forces = vec![[0.0; 3]; dem.ids().len()];
+    let scatter_s = median3(|| {
+        let t0 = Instant::now();
+        dem.set_external_forces(&forces)?;
+        Ok(t0.elapsed().as_secs_f64())
+    })?;
+    let particles = dem.ids().len();
+    dem.close()?;
+    Ok(WorkerTimes {
+        ranks,
+        particles,
+        step_s,
+        gather_s,
+        scatter_s,
+    })
+}

@@ -92,17 +92,23 @@ impl Worker {
     pub fn spawn(log_path: &Path, ranks: usize) -> Result<Worker> {
         let exe = worker_path()?;
         let socket_dir = if ranks > 1 {
-            Some(tempfile::Builder::new().prefix("grit-").tempdir().map_err(|e| {
-                backend_err(format!("cannot make a folder for the worker's socket: {e}"))
-            })?)
+            Some(
+                tempfile::Builder::new()
+                    .prefix("grit-")
+                    .tempdir()
+                    .map_err(|e| {
+                        backend_err(format!("cannot make a folder for the worker's socket: {e}"))
+                    })?,
+            )
         } else {
             None
         };
         let socket = socket_dir.as_ref().map(|d| d.path().join("worker.sock"));
         let listener = match &socket {
-            Some(p) => Some(UnixListener::bind(p).map_err(|e| {
-                backend_err(format!("cannot listen on {}: {e}", p.display()))
-            })?),
+            Some(p) => Some(
+                UnixListener::bind(p)
+                    .map_err(|e| backend_err(format!("cannot listen on {}: {e}", p.display())))?,
+            ),
             None => None,
         };
         let mut cmd = match &socket {

@@ -3,6 +3,7 @@ use super::client::{Gathered, Worker};
 use crate::dem::{ContactCounts, Vec3};
 use crate::error::Result;
 use std::path::Path;
+use std::time::Instant;
 
 /// Fix id of the `fix external pf/callback 1 1` that carries the host's per-atom forces.
 pub const EXTERNAL_FIX: &str = "grit_ext";
@@ -19,6 +20,8 @@ pub struct LiggghtsDem {
     r: Vec<f64>,
     m: Vec<f64>,
     counts: ContactCounts,
+    /// Wall seconds moving particle state out of LIGGGHTS (gathers) and external forces in.
+    pub transfer_s: f64,
     /// Pull the bond and contact counts after every advance (default); the stage driver
     /// turns this off and asks with [`LiggghtsDem::refresh_counts`] when it needs them.
     pub auto_counts: bool,
@@ -57,6 +60,7 @@ impl LiggghtsDem {
             r: vec![],
             m: vec![],
             counts: ContactCounts::default(),
+            transfer_s: 0.0,
             auto_counts: true,
         };
         d.refresh()?;
@@ -100,7 +104,9 @@ impl LiggghtsDem {
     }
 
     fn refresh(&mut self) -> Result<()> {
+        let t0 = Instant::now();
         let g = self.worker.gather()?;
+        self.transfer_s += t0.elapsed().as_secs_f64();
         self.ids = g.tag.iter().map(|&t| t as u64).collect();
         self.x = to_vec3(&g.x);
         self.v = to_vec3(&g.v);
@@ -178,7 +184,11 @@ impl LiggghtsDem {
     pub fn set_external_forces(&mut self, forces: &[Vec3]) -> Result<()> {
         let tags: Vec<i32> = self.ids.iter().map(|&t| t as i32).collect();
         let flat: Vec<f64> = forces.iter().flatten().copied().collect();
-        self.worker.set_external_forces(EXTERNAL_FIX, &tags, &flat)
+        let t0 = Instant::now();
+        self.worker
+            .set_external_forces(EXTERNAL_FIX, &tags, &flat)?;
+        self.transfer_s += t0.elapsed().as_secs_f64();
+        Ok(())
     }
     /// Cementation: every existing contact (walls too) becomes a bond.
     pub fn cement(&mut self) -> Result<()> {

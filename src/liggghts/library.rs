@@ -72,10 +72,14 @@ impl Library {
     }
 
     /// Rank 0's `buf` on every rank (collective; `buf` already has rank 0's length).
-    pub fn bcast(&self, buf: &mut [u8]) -> Result<(), String> {
+    /// `idle`: the other ranks sleep while they wait instead of spinning.
+    pub fn bcast(&self, buf: &mut [u8], idle: bool) -> Result<(), String> {
         if unsafe {
-            self.wcm
-                .grit_wcm_mpi_bcast(buf.as_mut_ptr() as *mut c_void, buf.len() as _)
+            self.wcm.grit_wcm_mpi_bcast(
+                buf.as_mut_ptr() as *mut c_void,
+                buf.len() as _,
+                idle as i32,
+            )
         } != 0
         {
             return Err(self.last_ext_error());

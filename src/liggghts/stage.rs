@@ -51,7 +51,8 @@ impl LiggghtsStage {
         translate::check(case)?;
         let tr = Translation::new(case, &dir.display().to_string())?;
         tr.write_files(dir)?;
-        let mut dem = LiggghtsDem::start(&dir.join("log.liggghts"), &tr.setup, case.backend.dem_ranks)?;
+        let mut dem =
+            LiggghtsDem::start(&dir.join("log.liggghts"), &tr.setup, case.backend.dem_ranks)?;
         dem.auto_counts = false;
         let class_of = tr
             .particles
@@ -392,6 +393,7 @@ impl DemBackend for LiggghtsStage {
         DemSeconds {
             total: self.run_s,
             contacts: 0.0,
+            transfer: self.dem.transfer_s,
         }
     }
     fn into_native(self: Box<Self>) -> Option<NativeDem> {

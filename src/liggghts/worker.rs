@@ -61,13 +61,13 @@ fn next_request(
     });
     if size > 1 {
         let mut len = frame.as_ref().map_or(-1, |f| f.len() as i64).to_le_bytes();
-        lib.bcast(&mut len)?;
+        lib.bcast(&mut len, true)?;
         let len = i64::from_le_bytes(len);
         if len < 0 {
             return Ok(None);
         }
         let buf = frame.get_or_insert_with(|| vec![0u8; len as usize]);
-        lib.bcast(buf)?;
+        lib.bcast(buf, false)?;
     }
     Ok(frame)
 }
@@ -288,7 +288,9 @@ fn handle(
             let record = req.i32s().map_err(io_err)?;
             let wall_fix = req.str().map_err(io_err)?;
             if ranks > 1 {
-                return Err("a prescribed-motion trace runs on one rank (backend.dem_ranks = 1)".into());
+                return Err(
+                    "a prescribed-motion trace runs on one rank (backend.dem_ranks = 1)".into(),
+                );
             }
             trace(need(inst)?, move_tag, &xs, &vs, &record, &wall_fix).map(Some)
         }
