@@ -4,15 +4,21 @@ use std::path::PathBuf;
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
 pub enum Suite {
-    /// Native DEM contact laws, restitution, energy, servo, determinism.
+    /// Native DEM kernel: Hertz, JKR and WCM force-overlap curves against the analytic ones
+    /// (sphere-sphere, equal and unequal radii, and sphere-wall), energy of an undamped Hertz
+    /// collision, restitution of a pair and at a wall, 1 vs 2 threads bit-identical.
     Dem,
-    /// Native fluid and model-A coupling: fixed bed, radial Darcy, settling, mesh convergence.
+    /// Native fluid and model-A coupling: (a) fixed bed force balance and Ergun, (b) radial
+    /// Darcy pressure profile, (c) settling velocity against Stokes (Eq. 6.4), (d) mesh
+    /// convergence (Table 6-3).
     Fluid,
     /// Debian's LIGGGHTS + liggghts-ext vs the native kernel: (a) two-body force histories,
     /// (b) a small sample through all stages (needs the `liggghts` feature).
     Liggghts,
-    /// Two-phase VOF: phase conservation and boundedness of the native VOF; with the
-    /// `openfoam` feature also the plugin against Debian's interFoam and the native solvers.
+    /// Two-phase VOF: phase conservation and boundedness of the native VOF (dam break, porous
+    /// flood); with the `openfoam` feature also the plugin and the native VOF against
+    /// Debian's interFoam (dam break) and the plugin against the native solvers (porous bed,
+    /// one phase, solid flux).
     Vof,
 }
 

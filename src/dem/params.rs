@@ -19,6 +19,16 @@ pub const DT_REFUSE_FRACTION: f64 = 1.0;
 /// Fraction of the Rayleigh time above which a warning is drawn.
 pub const DT_WARN_FRACTION: f64 = 0.2;
 
+/// A ratio such as dt / dt_r for a message: three decimals, or three significant digits in
+/// scientific notation below 1e-3 (1e-11 s is 1.29e-4 x the Rayleigh time, not 0.000 x).
+pub fn ratio_text(ratio: f64) -> String {
+    if ratio != 0.0 && ratio.abs() < 1e-3 {
+        format!("{ratio:.2e}")
+    } else {
+        format!("{ratio:.3}")
+    }
+}
+
 pub fn time_step(case: &Case) -> crate::error::Result<TimeStep> {
     let m = &case.material;
     let rayleigh = rayleigh_time(
@@ -54,5 +64,13 @@ mod tests {
         // DESIGN.md §2: with Table 5-2 and r_min = 75 um, Eq. 3.9 gives 7.76e-8 s.
         let t = rayleigh_time(75e-6, 2500.0, 7e10, 0.3);
         assert!((t - 7.76e-8).abs() < 0.005e-8, "{t}");
+    }
+
+    #[test]
+    fn tiny_ratios_are_written_in_scientific_notation() {
+        assert_eq!(ratio_text(0.2), "0.200");
+        assert_eq!(ratio_text(1e-3), "0.001");
+        assert_eq!(ratio_text(1.29e-4), "1.29e-4");
+        assert_eq!(ratio_text(0.0), "0.000");
     }
 }

@@ -271,11 +271,11 @@ impl<'a> Driver<'a> {
             ..Default::default()
         };
         eprintln!(
-            "grit: case '{}' from {origin}: {} particles, dt = {:.3e} s ({:.3} x Rayleigh time {:.3e} s), {} backend, {threads} thread(s), output in {}",
+            "grit: case '{}' from {origin}: {} particles, dt = {:.3e} s ({} x Rayleigh time {:.3e} s), {} backend, {threads} thread(s), output in {}",
             case.case.name,
             dem.ids().len(),
             ts.dt,
-            ts.dt / ts.rayleigh,
+            crate::dem::params::ratio_text(ts.dt / ts.rayleigh),
             ts.rayleigh,
             dem.name(),
             opts.out.display()
@@ -574,9 +574,9 @@ impl<'a> Driver<'a> {
         };
         // The step in use: dem.dt, or a produce stage's own dem_dt.
         let dt_fix = format!(
-            "lower the time step (now {:.3e} s = {:.3} x the Rayleigh time; dem.dt, or the produce stage's dem_dt)",
+            "lower the time step (now {:.3e} s = {} x the Rayleigh time; dem.dt, or the produce stage's dem_dt)",
             d.dt(),
-            d.dt() / self.summary.rayleigh_time
+            crate::dem::params::ratio_text(d.dt() / self.summary.rayleigh_time)
         );
         if let Some(i) = x.iter().position(|x| !x.iter().all(|c| c.is_finite())) {
             return Err(unstable(
