@@ -1,8 +1,9 @@
 //! Checkpoint and restart (`grit run --resume DIR`): a run killed with SIGKILL twice (once in
 //! the servo consolidation, once during the perforation) and resumed each time writes output
 //! bit-identical to an uninterrupted run of the same case: rings.csv, the particle and contact
-//! histories, every VTK file and summary.json but for its wall-clock fields. The reference is
-//! the uninterrupted run itself (an independent execution of the same deterministic kernel).
+//! histories, every VTK file, the ParaView collections and summary.json but for its
+//! wall-clock fields. The reference is the uninterrupted run itself (an independent execution
+//! of the same deterministic kernel).
 use grit::run::checkpoint;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -95,6 +96,18 @@ fn killed_twice_and_resumed_gives_bit_identical_output() {
         .spawn()
         .unwrap();
     kill_in(first, &cut, 1, 4000);
+    // Killed: the ParaView collections are whole, and every file they list is there.
+    for pvd in ["particles.pvd", "walls.pvd"] {
+        let text = std::fs::read_to_string(cut.join(pvd)).unwrap();
+        assert!(
+            text.ends_with("</Collection>\n</VTKFile>\n"),
+            "{pvd}: {text}"
+        );
+        for file in text.split(" file=\"").skip(1) {
+            let file = &file[..file.find('"').unwrap()];
+            assert!(cut.join(file).is_file(), "{pvd} lists {file}, not there");
+        }
+    }
     let second = grit(&["run", "--resume", &s(&cut)]).spawn().unwrap();
     kill_in(second, &cut, 3, 2000);
     let c = checkpoint::load(&cut).unwrap();
@@ -115,6 +128,9 @@ fn killed_twice_and_resumed_gives_bit_identical_output() {
         assert!(x == y, "{name} differs after kill and resume");
     }
     assert!(a.iter().any(|f| f.0 == "particle_history.csv"));
+    // The collections too: those of the killed and resumed run list the same files at the
+    // same times, once each (tests/paraview.rs checks one against the VTK files).
+    assert!(a.iter().any(|f| f.0 == "particles.pvd") && a.iter().any(|f| f.0 == "walls.pvd"));
 }
 
 #[test]

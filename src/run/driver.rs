@@ -317,6 +317,7 @@ impl<'a> Driver<'a> {
             &opts.out,
             h.every > 0 && !h.particles.is_empty(),
             h.every > 0 && !h.contacts.is_empty(),
+            dem.time(),
         )?;
         let threads = summary.threads;
         let mut d = Driver::with_output(case, &c.origin, opts, threads, dem, ts, sample, out)?;
@@ -473,7 +474,9 @@ impl<'a> Driver<'a> {
                 counts: &counts,
                 ring: &ring,
             },
-        )
+        )?;
+        let walls = super::paraview::WallScene::of(self.case, d.as_ref());
+        self.out.particles_written(d.time(), &path, &walls)
     }
 
     fn write_histories(&mut self) -> Result<()> {

@@ -2,6 +2,7 @@
 pub mod checkpoint;
 pub mod driver;
 pub mod output;
+pub mod paraview;
 pub mod progress;
 pub mod skips;
 

@@ -1,5 +1,7 @@
 //! What a run writes to its output directory: summary.json (rewritten after every stage, so
-//! it survives a failure), rings.csv, VTK particle files and the time histories.
+//! it survives a failure), rings.csv, VTK particle, wall and fluid files with their ParaView
+//! collections (particles.pvd, walls.pvd, fluid.pvd) and the time histories.
+use super::paraview::{write_walls, Collection, WallScene};
 use crate::error::{GritError, Result};
 use crate::post::RingRow;
 use serde::{Deserialize, Serialize};
@@ -64,6 +66,10 @@ pub struct OutputDir {
     rings: BufWriter<File>,
     histories: Option<BufWriter<File>>,
     contacts: Option<BufWriter<File>>,
+    /// The ParaView collections of the VTK series under `vtk/`.
+    particles_pvd: Collection,
+    walls_pvd: Collection,
+    fluid_pvd: Collection,
 }
 
 /// A CSV file with its header (`fresh`), or the one there opened for appending (a resumed run).
@@ -91,21 +97,29 @@ impl OutputDir {
     pub fn create(dir: &Path, particle_history: bool, contact_history: bool) -> Result<OutputDir> {
         std::fs::create_dir_all(dir.join("vtk"))
             .map_err(|e| GritError::io(format!("When creating {}", dir.display()), e))?;
-        Self::open(dir, particle_history, contact_history, true)
+        Self::open(dir, particle_history, contact_history, None)
     }
 
     /// The output directory of a resumed run (its CSV files already cut back to the
-    /// checkpoint): the writers append.
-    pub fn reopen(dir: &Path, particle_history: bool, contact_history: bool) -> Result<OutputDir> {
-        Self::open(dir, particle_history, contact_history, false)
+    /// checkpoint, which stands at simulated time `time`): the writers append, the ParaView
+    /// collections keep their entries up to `time`.
+    pub fn reopen(
+        dir: &Path,
+        particle_history: bool,
+        contact_history: bool,
+        time: f64,
+    ) -> Result<OutputDir> {
+        Self::open(dir, particle_history, contact_history, Some(time))
     }
 
+    /// `resumed_at`: the checkpoint's time of a resumed run, None for a fresh one.
     fn open(
         dir: &Path,
         particle_history: bool,
         contact_history: bool,
-        fresh: bool,
+        resumed_at: Option<f64>,
     ) -> Result<OutputDir> {
+        let fresh = resumed_at.is_none();
         let rings = csv(
             &dir.join("rings.csv"),
             "time,stage,label,ring,r_inner,r_outer,count,porosity,n_b,n_c,n_t",
@@ -129,12 +143,38 @@ impl OutputDir {
                 )
             })
             .transpose()?;
+        let collection = |name: &str| {
+            let pvd = dir.join(name);
+            match resumed_at {
+                None => Collection::fresh(pvd),
+                Some(t) => Collection::resumed(pvd, t),
+            }
+        };
         Ok(OutputDir {
             dir: dir.to_path_buf(),
             rings,
             histories,
             contacts,
+            particles_pvd: collection("particles.pvd")?,
+            walls_pvd: collection("walls.pvd")?,
+            fluid_pvd: collection("fluid.pvd")?,
         })
+    }
+
+    /// Record the particle file `path` (`vtk/particles_*.vtk`) of simulated time `time` in
+    /// particles.pvd, and write the walls as they stand beside it (`vtk/walls_*.vtk`, in
+    /// walls.pvd).
+    pub fn particles_written(&mut self, time: f64, path: &Path, walls: &WallScene) -> Result<()> {
+        self.particles_pvd.add(time, path)?;
+        let name = path.file_name().unwrap_or_default().to_string_lossy();
+        let walls_path = path.with_file_name(name.replacen("particles_", "walls_", 1));
+        write_walls(&walls_path, &format!("grit walls t={time:.6e}"), walls)?;
+        self.walls_pvd.add(time, &walls_path)
+    }
+
+    /// Record the fluid file `path` (`vtk/fluid_*.vtk`) of simulated time `time` in fluid.pvd.
+    pub fn fluid_written(&mut self, time: f64, path: &Path) -> Result<()> {
+        self.fluid_pvd.add(time, path)
     }
 
     pub fn rings(&mut self, time: f64, stage: &str, label: &str, rows: &[RingRow]) -> Result<()> {

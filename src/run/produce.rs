@@ -1273,6 +1273,7 @@ impl<'a> Driver<'a> {
                         .join("vtk")
                         .join(format!("fluid_{:09}_produce.vtk", d.dem.step()));
                     prod.write_fluid_vtk(&path, &format!("grit fluid t={:.6e}", d.dem.time()))?;
+                    d.out.fluid_written(d.dem.time(), &path)?;
                 }
                 if step % rings_every == 0 {
                     let counts = d.dem.counts()?;
@@ -1329,6 +1330,7 @@ impl<'a> Driver<'a> {
             .join("vtk")
             .join(format!("fluid_{:09}_produce_end.vtk", self.dem.step()));
         prod.write_fluid_vtk(&path, &format!("grit fluid t={:.6e}", self.dem.time()))?;
+        self.out.fluid_written(self.dem.time(), &path)?;
         let t_end = write_dimensionless(&dir, &sand_series)?;
         write_plots(&dir, &sand_series, &ring_series)?;
         let dt_dem = (self.dem.seconds().total - dem_t0.total).max(0.0);
