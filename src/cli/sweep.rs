@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 #[derive(Args)]
 pub struct SweepArgs {
-    /// Sweep file (TOML): a base case and parameter axes (README, "Sweeps and clusters").
+    /// Sweep file (TOML): a base case and parameter axes (docs/sweeps.md).
     pub sweep: Option<PathBuf>,
     /// Sweep directory (default: sweeps/<sweep name>).
     #[arg(long)]

@@ -29,7 +29,7 @@ pub struct ParticlesAtRest {
     pub pairs_skipped_share: f64,
     /// Wall seconds of the DEM force passes over the run (pairs, gather, sleep checks). The
     /// saving is not estimated from the skipped pairs: the checks cost time too, and
-    /// `grit bench skips` measured a net cost on the mini water case (README, "Skips").
+    /// `grit bench skips` measured a net cost on the mini water case (docs/skips.md).
     pub force_pass_s: f64,
     pub note: String,
 }
@@ -54,8 +54,8 @@ impl ParticlesAtRest {
             pairs_skipped_share: share(s.pairs_skipped, s.pair_evaluations),
             force_pass_s,
             note: match sleep.params {
-                None => "off ([dem] sleep = false, the default): its saving and error are measured by `grit bench skips` (README, \"Skips\")".into(),
-                Some(_) => "on: saving and error not measured per run (that takes the run without it): `grit bench skips` measures both against the same window without it (README, \"Skips\")".into(),
+                None => "off ([dem] sleep = false, the default): its saving and error are measured by `grit bench skips` (docs/skips.md)".into(),
+                Some(_) => "on: saving and error not measured per run (that takes the run without it): `grit bench skips` measures both against the same window without it (docs/skips.md)".into(),
             },
         }
     }
@@ -88,9 +88,9 @@ impl Skips {
                 stages: dry.iter().map(|s| s.stage.clone()).collect(),
                 dem_steps,
                 saved_s_estimate: coupled_s / produce_steps.max(1) as f64 * dem_steps as f64,
-                note: "the dry stages build no mesh and no fluid (the thesis runs them in the DEM alone, Ch. 5.2): no error, their physics has no fluid; `grit bench skips` measures the exchange + fluid CPU per DEM step this extrapolates (README, \"Skips\")".into(),
+                note: "the dry stages build no mesh and no fluid (the thesis runs them in the DEM alone, Ch. 5.2): no error, their physics has no fluid; `grit bench skips` measures the exchange + fluid CPU per DEM step this extrapolates (docs/skips.md)".into(),
             },
-            alpha_equation: "one-phase produce stage: the one-phase PISO (src/fluid/piso.rs) runs, which has no alpha equation; not measured per run (it would take a second fluid): `grit bench skips` runs the same window through the two-phase VOF and measures saving and error (README, \"Skips\")".into(),
+            alpha_equation: "one-phase produce stage: the one-phase PISO (src/fluid/piso.rs) runs, which has no alpha equation; not measured per run (it would take a second fluid): `grit bench skips` runs the same window through the two-phase VOF and measures saving and error (docs/skips.md)".into(),
             viscous_force: viscous.clone(),
             particles_at_rest,
         }
