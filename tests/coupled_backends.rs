@@ -13,10 +13,15 @@ use std::path::{Path, PathBuf};
 const CASE: &str = include_str!("cases/good/coupled.toml");
 
 fn run(dem: DemEngine, fluid: FluidEngine, dir: &Path) -> PathBuf {
+    run_on(dem, fluid, 1, dir)
+}
+
+fn run_on(dem: DemEngine, fluid: FluidEngine, ranks: usize, dir: &Path) -> PathBuf {
     let mut case = Case::from_toml(CASE, "coupled.toml").unwrap();
     case.backend.dem = dem;
     case.backend.fluid = fluid;
-    let out = dir.join(format!("{dem}-{fluid}"));
+    case.backend.dem_ranks = ranks;
+    let out = dir.join(format!("{dem}-{fluid}-{ranks}"));
     let opts = grit::run::RunOptions {
         out: out.clone(),
         threads: 1,
@@ -88,6 +93,30 @@ fn produce_stage_runs_on_liggghts_with_either_fluid_and_writes_the_native_output
     assert!(pl["max_drag_balance"].as_f64().unwrap() < 1e-9);
     // The servo is off and the wall where the perforation left it (no overburden here).
     assert_eq!(pl["max_wall_shift"].as_f64().unwrap(), 0.0);
+
+    // The same run with LIGGGHTS split over two MPI ranks: every stage, the produce stage's
+    // gathers and force scatters included, through the rank-0 worker.
+    let two = run_on(DemEngine::Liggghts, FluidEngine::Native, 2, dir.path());
+    let log = std::fs::read_to_string(two.join("liggghts/log.liggghts")).unwrap();
+    assert!(
+        log.contains("1 by 2 by 1 MPI processor grid")
+            || log.contains("2 by 1 by 1 MPI processor grid"),
+        "not on two ranks: {}",
+        log.lines()
+            .filter(|l| l.contains("processor grid"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+    assert_eq!(files(&lig), files(&two));
+    let (h2, rows2) = numbers(&two.join("coupling.csv"));
+    assert_eq!((&h, rows2.len()), (&h2, 30));
+    assert!(rows2.iter().all(|r| r[col("mean_drag")] > 0.0));
+    assert!(
+        summary(&two)["production"]["max_drag_balance"]
+            .as_f64()
+            .unwrap()
+            < 1e-9
+    );
 
     if cfg!(feature = "openfoam") {
         // Both foreign solvers stepped by grit in one run; from the same LIGGGHTS state the
