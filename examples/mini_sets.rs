@@ -6,7 +6,7 @@
 //! GRIT_DURATION=s overrides the produce stages' duration; GRIT_NO_BENCH=1 skips the sweep.
 use grit::bench::coupling::{produce_from, sweep, Options};
 use grit::case::{Case, Stage};
-use grit::run::driver::produce::prepare;
+use grit::run::production::prepare;
 use std::path::PathBuf;
 use std::time::Instant;
 

@@ -14,7 +14,7 @@
 use grit::case::{Case, Stage};
 use grit::dem::snapshot;
 use grit::dem::DemBackend;
-use grit::run::driver::produce::{prepare, Production};
+use grit::run::production::{prepare, Production};
 use std::f64::consts::PI;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -96,44 +96,17 @@ fn main() {
     );
     println!("    t[ms]  dz_wall[um] stress[MPa] n_col  max_rise[d] produced deleted  u_max[m/s] u_jet[m/s] vp_mean[m/s] drag/W_mean uplift/W_max");
     let t0 = Instant::now();
-    for step in 0..=steps {
-        if step % (steps / 20).max(1) == 0 {
-            let p = &st.dem.particles;
-            let t = st.dem.walls.top.as_ref().unwrap();
-            let mut n_col = 0;
-            let mut rise = f64::NEG_INFINITY;
-            for i in 0..p.len() {
-                if (p.x[i][0].powi(2) + p.x[i][1].powi(2)).sqrt() < t.hole_radius {
-                    n_col += 1;
-                    rise = rise.max((p.x[i][2] - t.z) / (2.0 * p.r[i]));
-                }
-            }
-            let s = prod.last_sample;
-            let row = prod.sand_row(&st);
-            println!(
-                "{:9.4} {:10.3} {:10.4} {:6} {:10.3} {:8} {:7} {:11.3e} {:10.3e} {:11.3e} {:11.3e} {:11.3e}",
-                (step as f64) * st.dem.dt * 1e3,
-                (t.z - z0) * 1e6,
-                st.dem.top_force / (PI * (case_radius(&case).powi(2) - t.hole_radius.powi(2))) / 1e6,
-                n_col,
-                rise,
-                row.produced,
-                row.deleted,
-                s.u_max,
-                s.jet_velocity,
-                s.mean_particle_velocity,
-                s.mean_drag_over_weight,
-                s.max_uplift_over_weight
-            );
+    let every = (steps / 20).max(1);
+    let r_case = case_radius(&case);
+    // The diagnostics after each 1/20's bookkeeping and coupling, and at the end.
+    let run = prod.run(&mut st, steps, |step, _, prod, dem| {
+        if step % every == 0 {
+            print_row(step, prod, dem, z0, r_case);
         }
-        if step == steps {
-            break;
-        }
-        if let Err(e) = prod.before_step(&mut st, step) {
-            println!("ERROR at step {step}: {e}");
-            break;
-        }
-        st.run(1).unwrap();
+    });
+    match run {
+        Ok(()) => print_row(steps, &prod, &st, z0, r_case),
+        Err(e) => println!("ERROR: {e}"),
     }
     // The highest grains over the hole: what holds them.
     let counts = st.dem.counts();
@@ -168,6 +141,38 @@ fn main() {
         row.ever_produced,
         row.class_count,
         t0.elapsed().as_secs_f64()
+    );
+}
+
+/// One line of the diagnostics at stage step `step` (top wall at `z0` at the start of the stage,
+/// sample radius `r_case`).
+fn print_row(step: u64, prod: &Production, dem: &dyn DemBackend, z0: f64, r_case: f64) {
+    let (x, r) = (dem.positions(), dem.radii());
+    let (z_top, hole) = (dem.top_z().unwrap(), dem.top_hole_radius());
+    let mut n_col = 0;
+    let mut rise = f64::NEG_INFINITY;
+    for i in 0..x.len() {
+        if (x[i][0].powi(2) + x[i][1].powi(2)).sqrt() < hole {
+            n_col += 1;
+            rise = rise.max((x[i][2] - z_top) / (2.0 * r[i]));
+        }
+    }
+    let s = prod.last_sample;
+    let row = prod.sand_row(dem);
+    println!(
+        "{:9.4} {:10.3} {:10.4} {:6} {:10.3} {:8} {:7} {:11.3e} {:10.3e} {:11.3e} {:11.3e} {:11.3e}",
+        (step as f64) * dem.dt() * 1e3,
+        (z_top - z0) * 1e6,
+        dem.top_force() / (PI * (r_case.powi(2) - hole.powi(2))) / 1e6,
+        n_col,
+        rise,
+        row.produced,
+        row.deleted,
+        s.u_max,
+        s.jet_velocity,
+        s.mean_particle_velocity,
+        s.mean_drag_over_weight,
+        s.max_uplift_over_weight
     );
 }
 

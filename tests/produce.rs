@@ -346,7 +346,7 @@ fn eq_3_22_breach_is_an_error_unless_downgraded() {
 /// and II meshes' outlet faces cover the hole's area (their core is laid out for it).
 #[test]
 fn shipped_cases_mesh_with_an_outlet() {
-    use grit::run::driver::produce::{d50, sample_mesh};
+    use grit::run::production::{d50, sample_mesh};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("cases");
     for (file, height, cells) in [
         ("thesis/set1-water.toml", 6.471e-3, 3920),
@@ -427,7 +427,7 @@ fn table_7_2_case_files_have_the_thesis_mobility_ratios() {
 /// increments add up to 1.
 #[test]
 fn dimensionless_curves_follow_eqs_5_7_to_5_9() {
-    use grit::run::driver::produce::dimensionless;
+    use grit::run::production::dimensionless;
     let rows = [
         (0.0, 0.0),
         (1.0, 1.0),

@@ -15,7 +15,7 @@ use crate::dem::sleep::SleepStats;
 use crate::dem::{snapshot, NativeDem, NativeStage};
 use crate::error::{GritError, Result};
 use crate::post::{ring_stats, ring_width, RingGeometry, RingRow};
-use crate::run::driver::produce::{prepare, Production, SandRow};
+use crate::run::production::{prepare, Production, SandRow};
 use crate::run::RunOptions;
 use serde::Serialize;
 use std::path::Path;

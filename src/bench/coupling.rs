@@ -14,7 +14,7 @@ use crate::case::{Case, CouplingInterval};
 use crate::dem::NativeStage;
 use crate::error::{GritError, Result};
 use crate::post::plot::{line_plot, Series};
-use crate::run::driver::produce::{Prepared, Production, SandRow};
+use crate::run::production::{CouplingSample, Prepared, Production, SandRow};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -294,7 +294,7 @@ pub struct ProduceResult {
     pub wall_s: f64,
     pub sand: SandRow,
     pub class_diameters: Vec<f64>,
-    pub last: crate::run::driver::produce::CouplingSample,
+    pub last: CouplingSample,
     pub max_courant: f64,
 }
 

@@ -1,6 +1,6 @@
-//! The stage loop: generate → settle → consolidate → cement → perforate (→ produce, later),
-//! each stage ending on its criterion or on its max-steps guard, with the watchdogs that stop
-//! an unstable run and the outputs written as the run goes.
+//! The stage loop: generate → settle → consolidate → cement → perforate → produce (the coupled
+//! stage: src/run/production/), each stage ending on its criterion or on its max-steps guard, with
+//! the watchdogs that stop an unstable run and the outputs written as the run goes.
 use super::checkpoint::{self, Checkpoint, ControlState, Cursor, Perforation, PerforationPhase};
 use super::output::{OutputDir, RunSummary, StageSummary};
 use super::progress::Progress;
@@ -9,15 +9,11 @@ use crate::dem::params::TimeStep;
 use crate::dem::walls::{Penetrometer, Servo};
 use crate::dem::{DemBackend, NativeDem, NativeStage};
 use crate::error::{GritError, Result};
-use crate::post::{class_bonds, coordination_number, ring_stats, RingGeometry};
+use crate::post::{class_bonds, coordination_number, ring_stats, RingGeometry, RingRow};
 use crate::setup::{native_from_case, Sample};
 use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-
-/// The produce stage (sand production, fluid coupling): src/run/produce.rs.
-#[path = "produce.rs"]
-pub mod produce;
 
 #[derive(Clone, Debug)]
 pub struct RunOptions {
@@ -36,16 +32,36 @@ const WATCH_EVERY: u64 = 50;
 const MAX_OVERLAP_RATIO: f64 = 0.1;
 
 /// What a stage's control says before the next steps.
-pub(crate) enum Control {
+enum Control {
     Continue,
     /// Continue, but call the control again after at most this many steps (an event is due).
     Within(u64),
     Done(String),
 }
 
+/// The driver's duties between a stage's DEM steps: the watchdogs, the periodic outputs (rings,
+/// particle VTK files, histories), the checkpoints and the progress bar.
+pub(super) struct Duties {
+    name: &'static str,
+    bar: Progress,
+    /// Particles at the start of the stage (for the particle-step count).
+    particles: f64,
+    rings_every: u64,
+    vtk_every: u64,
+    hist_every: u64,
+    checkpoint_every: u64,
+}
+
+impl Duties {
+    /// The stage's steps are over: the progress bar ends.
+    pub(super) fn finish(&self) {
+        self.bar.finish();
+    }
+}
+
 /// Run a case with the DEM backend it names (`backend.dem`).
 pub fn run(case: &Case, origin: &str, opts: &RunOptions) -> Result<RunSummary> {
-    produce::check_fluid_backend(case)?;
+    super::production::check_fluid_backend(case)?;
     match case.backend.dem {
         DemEngine::Native => run_native(case, origin, opts),
         DemEngine::Liggghts => run_liggghts(case, origin, opts),
@@ -197,10 +213,10 @@ pub fn prepare(
 /// The stage loop over any [`DemBackend`]: the native kernel, or LIGGGHTS (feature
 /// `liggghts`), with the same criteria, guards, watchdogs and outputs.
 pub struct Driver<'a> {
-    case: &'a Case,
-    pub(crate) dem: Box<dyn DemBackend>,
-    out: OutputDir,
-    summary: RunSummary,
+    pub(super) case: &'a Case,
+    pub(super) dem: Box<dyn DemBackend>,
+    pub(super) out: OutputDir,
+    pub(super) summary: RunSummary,
     geo_radius: f64,
     area: f64,
     z_bottom: f64,
@@ -415,7 +431,7 @@ impl<'a> Driver<'a> {
         }
     }
 
-    fn ring_geometry(&self) -> RingGeometry {
+    pub(super) fn ring_geometry(&self) -> RingGeometry {
         let z_top = self.dem.top_z().unwrap_or(f64::INFINITY);
         RingGeometry {
             width: self.ring_width,
@@ -425,17 +441,22 @@ impl<'a> Driver<'a> {
         }
     }
 
-    fn write_rings(&mut self, stage: &str, label: &str) -> Result<()> {
-        if self.geo_radius <= 0.0 {
-            return Ok(());
-        }
+    /// The ring statistics of the sample now.
+    pub(super) fn rings_now(&mut self) -> Result<Vec<RingRow>> {
         let counts = self.dem.counts()?;
-        let rows = ring_stats(
+        Ok(ring_stats(
             &self.ring_geometry(),
             self.dem.positions(),
             self.dem.radii(),
             &counts,
-        );
+        ))
+    }
+
+    fn write_rings(&mut self, stage: &str, label: &str) -> Result<()> {
+        if self.geo_radius <= 0.0 {
+            return Ok(());
+        }
+        let rows = self.rings_now()?;
         self.out.rings(self.dem.time(), stage, label, &rows)
     }
 
@@ -602,36 +623,99 @@ impl<'a> Driver<'a> {
         Ok(())
     }
 
-    /// Step until `control` says done, with outputs, watchdogs and progress.
+    /// The duties of stage `index` (`name`, about `expected` steps long).
+    pub(super) fn duties(&self, index: usize, name: &'static str, expected: u64) -> Duties {
+        let o = &self.case.output;
+        Duties {
+            name,
+            bar: Progress::new(self.progress, self.quiet, name, expected.max(1)),
+            particles: self.dem.ids().len() as f64,
+            rings_every: o.rings_every,
+            vtk_every: o.vtk_every,
+            hist_every: o.history.every,
+            // The produce stage's coupled state is not in a checkpoint: none inside it.
+            checkpoint_every: match self.case.stages[index] {
+                Stage::Produce(_) => 0,
+                _ => o.checkpoint_every,
+            },
+        }
+    }
+
+    /// DEM steps from stage step `step` to the next watchdog check, periodic output or
+    /// checkpoint (at least 1).
+    pub(super) fn steps_to_duty(&self, duties: &Duties, step: u64) -> u64 {
+        let s0 = self.dem.step();
+        let to_next = |every: u64, at: u64| {
+            if every > 0 {
+                every - at % every
+            } else {
+                u64::MAX
+            }
+        };
+        to_next(WATCH_EVERY, step)
+            .min(to_next(duties.rings_every, s0))
+            .min(to_next(duties.vtk_every, s0))
+            .min(to_next(duties.hist_every, s0))
+            .min(to_next(duties.checkpoint_every, s0))
+    }
+
+    /// The duties after the DEM steps from stage step `from` to stage step `to`.
+    pub(super) fn after_steps(&mut self, duties: &Duties, from: u64, to: u64) -> Result<()> {
+        let name = duties.name;
+        self.particle_steps += duties.particles * (to - from) as f64;
+        if to.is_multiple_of(WATCH_EVERY) {
+            self.watch(name)?;
+        }
+        let s = self.dem.step();
+        if duties.rings_every > 0 && s.is_multiple_of(duties.rings_every) {
+            self.write_rings(name, "periodic")?;
+        }
+        if duties.vtk_every > 0 && s.is_multiple_of(duties.vtk_every) {
+            self.write_vtk(name)?;
+        }
+        if duties.hist_every > 0 && s.is_multiple_of(duties.hist_every) {
+            self.write_histories()?;
+        }
+        self.cursor.step = to;
+        if duties.checkpoint_every > 0 && s.is_multiple_of(duties.checkpoint_every) {
+            self.checkpoint()?;
+        }
+        if to / 200 != from / 200 {
+            duties.bar.update(
+                to,
+                &format!(
+                    "t={:.4e} s stress={:.3e} Pa rms={:.2e} m/s",
+                    self.dem.time(),
+                    self.stress(),
+                    self.dem.rms_speed()
+                ),
+            );
+        }
+        Ok(())
+    }
+
+    /// Step until `control` says done, with the duties between the steps.
     fn run_steps(
         &mut self,
         index: usize,
-        name: &str,
+        name: &'static str,
         max_steps: u64,
         expected: u64,
         mut control: impl FnMut(&mut Self, u64) -> Result<Control>,
     ) -> Result<(u64, String)> {
-        let bar = Progress::new(self.progress, self.quiet, name, expected.max(1));
-        let o = &self.case.output;
-        let (rings_every, vtk_every, hist_every) = (o.rings_every, o.vtk_every, o.history.every);
-        // The produce stage's coupled state is not in a checkpoint: none inside it.
-        let checkpoint_every = match self.case.stages[index] {
-            Stage::Produce(_) => 0,
-            _ => o.checkpoint_every,
-        };
-        let n = self.dem.ids().len() as f64;
+        let duties = self.duties(index, name, expected);
         let mut step = self.cursor.step;
         loop {
             let hint = match control(self, step)? {
                 Control::Done(note) => {
-                    bar.finish();
+                    duties.finish();
                     return Ok((step, note));
                 }
                 Control::Continue => u64::MAX,
                 Control::Within(k) => k.max(1),
             };
             if step >= max_steps {
-                bar.finish();
+                duties.finish();
                 return Err(GritError::StageGuard {
                     stage: name.into(),
                     index,
@@ -645,57 +729,16 @@ impl<'a> Driver<'a> {
                 });
             }
             // As many steps as the backend likes, up to the next event, output or watchdog.
-            let s0 = self.dem.step();
-            let to_next = |every: u64, at: u64| {
-                if every > 0 {
-                    every - at % every
-                } else {
-                    u64::MAX
-                }
-            };
             let k = self
                 .dem
                 .chunk()
                 .min(hint)
                 .min(max_steps - step)
-                .min(to_next(WATCH_EVERY, step))
-                .min(to_next(rings_every, s0))
-                .min(to_next(vtk_every, s0))
-                .min(to_next(hist_every, s0))
-                .min(to_next(checkpoint_every, s0))
+                .min(self.steps_to_duty(&duties, step))
                 .max(1);
             self.dem.run(k)?;
-            let before = step;
+            self.after_steps(&duties, step, step + k)?;
             step += k;
-            self.particle_steps += n * k as f64;
-            if step.is_multiple_of(WATCH_EVERY) {
-                self.watch(name)?;
-            }
-            let s = self.dem.step();
-            if rings_every > 0 && s.is_multiple_of(rings_every) {
-                self.write_rings(name, "periodic")?;
-            }
-            if vtk_every > 0 && s.is_multiple_of(vtk_every) {
-                self.write_vtk(name)?;
-            }
-            if hist_every > 0 && s.is_multiple_of(hist_every) {
-                self.write_histories()?;
-            }
-            self.cursor.step = step;
-            if checkpoint_every > 0 && s.is_multiple_of(checkpoint_every) {
-                self.checkpoint()?;
-            }
-            if step / 200 != before / 200 {
-                bar.update(
-                    step,
-                    &format!(
-                        "t={:.4e} s stress={:.3e} Pa rms={:.2e} m/s",
-                        self.dem.time(),
-                        self.stress(),
-                        self.dem.rms_speed()
-                    ),
-                );
-            }
         }
     }
 

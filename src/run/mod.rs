@@ -1,7 +1,9 @@
-//! Running a case: the stage driver, its outputs and the progress bar.
+//! Running a case: the stage driver, the coupled produce stage, their outputs and the progress
+//! bar.
 pub mod checkpoint;
 pub mod driver;
 pub mod output;
+pub mod production;
 pub mod progress;
 pub mod skips;
 

@@ -52,7 +52,7 @@ pub struct RunSummary {
     pub perforation_delta_n_b_percent: Vec<f64>,
     /// The produce stage: fluid, mesh, produced sand, time shares (src/run/produce.rs).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub production: Option<super::driver::produce::ProductionSummary>,
+    pub production: Option<super::production::ProductionSummary>,
     /// Work left out because the scene does not need it (src/run/skips.rs).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub skips: Option<super::skips::Skips>,

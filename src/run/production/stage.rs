@@ -1,0 +1,264 @@
+//! The produce stage as `grit run` drives it: the coupling loop with the stage's files, the
+//! driver's watchdogs, periodic outputs and progress around the DEM steps, then the final files
+//! and the stage's part of summary.json. And the stages before it, for the benchmarks.
+use super::outputs::StageSeries;
+use super::{CouplingHooks, Production, ProductionSummary, StepEvents};
+use crate::case::{Case, ProduceStage, Stage};
+use crate::dem::{DemBackend, NativeDem};
+use crate::error::Result;
+use crate::run::driver::{Driver, Duties};
+use crate::run::{RunOptions, RunSummary};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// `grit run`'s side of the coupling loop: the stage's series and fluid VTK files as the loop
+/// goes, and the driver's duties between the DEM steps.
+struct StageHooks<'d, 'a> {
+    driver: &'d mut Driver<'a>,
+    duties: Duties,
+    series: StageSeries,
+    dir: PathBuf,
+    /// Coupling steps between two rows of coupling.csv (`series_every`) and between two fluid
+    /// VTK files (`fluid_vtk_every`, 0: the first and the last only).
+    series_every: u64,
+    vtk_every: u64,
+    /// DEM steps between two points of the ring series (rings_time.csv, the ring plots).
+    rings_every: u64,
+    /// Largest Courant number, drag balance, fluid speed and mean particle speed over the
+    /// coupling steps.
+    max_courant: f64,
+    max_balance: f64,
+    max_u: f64,
+    max_vp: f64,
+}
+
+impl CouplingHooks for StageHooks<'_, '_> {
+    fn dem(&mut self) -> &mut dyn DemBackend {
+        self.driver.dem.as_mut()
+    }
+
+    fn before_steps(&mut self, step: u64, ev: &StepEvents, prod: &Production) -> Result<u64> {
+        let d = &mut *self.driver;
+        let coupled = ev.sample.is_some();
+        if let Some(s) = &ev.sample {
+            self.max_courant = self.max_courant.max(s.courant_max);
+            self.max_balance = self.max_balance.max(s.drag_balance);
+            self.max_u = self.max_u.max(s.u_max);
+            self.max_vp = self.max_vp.max(s.mean_particle_velocity);
+        }
+        let k = prod.coupling_steps;
+        let every = self.series_every;
+        if ev.sand_changed || (coupled && (k - 1) % every == 0) {
+            self.series.sand_row(&prod.sand_row(d.dem.as_ref()))?;
+        }
+        if let Some(s) = ev.sample.as_ref().filter(|_| (k - 1) % every == 0) {
+            self.series.coupling_row(s, prod)?;
+        }
+        if coupled && (k == 1 || (self.vtk_every > 0 && k % self.vtk_every == 0)) {
+            let path = self
+                .dir
+                .join("vtk")
+                .join(format!("fluid_{:09}_produce.vtk", d.dem.step()));
+            prod.write_fluid_vtk(&path, &format!("grit fluid t={:.6e}", d.dem.time()))?;
+        }
+        let rings_every = self.rings_every;
+        if step % rings_every == 0 {
+            self.series.rings(d.dem.time(), d.rings_now()?);
+        }
+        Ok((rings_every - step % rings_every).min(d.steps_to_duty(&self.duties, step)))
+    }
+
+    fn after_steps(&mut self, from: u64, to: u64) -> Result<()> {
+        self.driver.after_steps(&self.duties, from, to)
+    }
+}
+
+impl<'a> Driver<'a> {
+    /// The produce stage (thesis Ch. 5.3 and 6.2).
+    pub(in crate::run) fn produce(
+        &mut self,
+        index: usize,
+        stage: &ProduceStage,
+        notes: &mut Vec<String>,
+    ) -> Result<u64> {
+        let case = self.case;
+        let fc = case
+            .fluid
+            .as_ref()
+            .expect("validated: produce needs [fluid]");
+        if let Some(dt) = stage.dem_dt {
+            self.dem.set_dt(dt)?;
+        }
+        let dem_dt = self.dem.dt();
+        if dem_dt > 0.2 * self.summary.rayleigh_time {
+            let w = format!(
+                "produce: DEM dt {dem_dt:.3e} s is {:.3} x the Rayleigh time (> 0.2)",
+                dem_dt / self.summary.rayleigh_time
+            );
+            eprintln!("warning: {w}");
+            self.summary.warnings.push(w);
+        }
+        let total = match (stage.duration, stage.steps) {
+            (_, Some(s)) => s,
+            (Some(d), None) => (d / dem_dt).round().max(1.0) as u64,
+            _ => unreachable!("validated"),
+        };
+        let (mut prod, warnings) = Production::new(case, fc, stage, self.dem.as_mut())?;
+        for w in warnings {
+            eprintln!("warning: {w}");
+            self.summary.warnings.push(w.clone());
+            notes.push(w);
+        }
+        let props = fc.props()?;
+        eprintln!(
+            "  produce: {} fluid, {}{} ({} kg/m^3, nu {:.3e} m^2/s), inlet {:.3e} m/s, outlet {:.3e} Pa; O-grid {} cells {:?}, outlet r {:.3e} m; DEM dt {dem_dt:.3e} s, CFD dt {:.3e} s (N = {}); {total} DEM steps",
+            case.backend.fluid, fc.phase, fc.reservoir.as_ref().map_or(String::new(), |r| format!(" into {r}")), props.rho, props.nu, fc.inlet_velocity, fc.outlet_pressure,
+            prod.mesh().n_cells(), prod.mesh_counts, prod.hole_radius(), prod.fluid.dt(), prod.interval
+        );
+        notes.push(prod.cell_check.to_string());
+        let dir = self.out.dir.clone();
+        let diam: Vec<f64> = case.particles.classes.iter().map(|c| c.diameter).collect();
+        let t_start = self.dem.time();
+        let dem_t0 = self.dem.seconds();
+        let wall0 = Instant::now();
+        let mut hooks = StageHooks {
+            series: StageSeries::create(&dir, t_start, &diam, &prod)?,
+            duties: self.duties(index, "produce", total),
+            dir: dir.clone(),
+            series_every: stage.series_every,
+            vtk_every: stage.fluid_vtk_every,
+            rings_every: if case.output.rings_every > 0 {
+                case.output.rings_every
+            } else {
+                (total / 20).max(1)
+            },
+            max_courant: 0.0,
+            max_balance: 0.0,
+            max_u: 0.0,
+            max_vp: 0.0,
+            driver: self,
+        };
+        let looped = prod.advance(total, &mut hooks);
+        hooks.duties.finish();
+        looped?;
+        let StageHooks {
+            mut series,
+            max_courant,
+            max_balance,
+            max_u,
+            max_vp,
+            ..
+        } = hooks;
+        let steps = total;
+        let wall = wall0.elapsed().as_secs_f64();
+        // Final rows and files.
+        let last = prod.sand_row(self.dem.as_ref());
+        series.sand_row(&last)?;
+        series.rings(self.dem.time(), self.rings_now()?);
+        let path = dir
+            .join("vtk")
+            .join(format!("fluid_{:09}_produce_end.vtk", self.dem.step()));
+        prod.write_fluid_vtk(&path, &format!("grit fluid t={:.6e}", self.dem.time()))?;
+        let t_end = series.finish(&dir)?;
+        let dt_dem = (self.dem.seconds().total - dem_t0.total).max(0.0);
+        let ex_s = prod.timers.exchange.as_secs_f64();
+        let fl_s = prod.timers.fluid.as_secs_f64();
+        let other = (wall - dt_dem - ex_s - fl_s).max(0.0);
+        let remaining_mass: f64 = self.dem.masses().iter().sum();
+        let two_phase = prod.two_phase_summary(fc)?;
+        if let Some(t) = &two_phase {
+            notes.push(format!(
+                "two-phase {} -> {}: M = {:.4} (nu ratio; mu ratio {:.4}); breakthrough {}; final water cut {:.4}, oil cut {:.4} (cumulative {:.4}, {:.4}); alpha in [{:.3e}, {:.6}]",
+                t.injected, t.reservoir, t.mobility_ratio, t.mobility_ratio_dynamic,
+                t.breakthrough_time.map_or("none".to_string(), |b| format!("at {b:.5} s")),
+                t.final_water_cut, t.final_oil_cut, t.cumulative_water_cut, t.cumulative_oil_cut,
+                t.alpha_min, t.alpha_max
+            ));
+            eprintln!("  produce: {}", notes[notes.len() - 1]);
+        }
+        let ps = ProductionSummary {
+            fluid_backend: case.backend.fluid.to_string(),
+            fluid: fc.phase.clone(),
+            rho_f: props.rho,
+            nu_f: props.nu,
+            inlet_velocity: fc.inlet_velocity,
+            outlet_pressure: fc.outlet_pressure,
+            mesh_cells: prod.mesh().n_cells(),
+            mesh_counts: prod.mesh_counts,
+            outlet_radius: prod.hole_radius(),
+            outlet_area_mesh: prod.outlet_area_mesh(),
+            cell_check: prod.cell_check.to_string(),
+            dem_dt,
+            cfd_dt: prod.fluid.dt(),
+            coupling_interval: prod.interval,
+            coupling_steps: prod.coupling_steps,
+            adaptive: prod.adaptive.as_ref().map(|a| a.stats.clone()),
+            duration: self.dem.time() - t_start,
+            overburden_stress: stage.overburden_stress,
+            max_wall_shift: prod.max_wall_shift,
+            initial_particles: prod.initial_particles,
+            initial_mass: prod.initial_mass,
+            remaining_particles: self.dem.ids().len(),
+            remaining_mass,
+            final_sand: last.clone(),
+            class_diameters: diam.clone(),
+            t_end: t_end.map(|t| t + t_start),
+            max_courant,
+            max_drag_balance: max_balance,
+            max_u,
+            max_mean_particle_velocity: max_vp,
+            wall_s: wall,
+            dem_s: dt_dem,
+            exchange_s: ex_s,
+            fluid_s: fl_s,
+            other_s: other,
+            share_dem: dt_dem / wall,
+            share_exchange: ex_s / wall,
+            share_fluid: fl_s / wall,
+            share_other: other / wall,
+            two_phase,
+        };
+        notes.push(format!(
+            "produced {} particles, {:.4e} kg ({:.4} mg; {} deleted, {} ever produced) of {:.4e} kg; per class {:?}",
+            last.produced, last.produced_mass, last.produced_mass * 1e6, last.deleted, last.ever_produced,
+            prod.initial_mass, last.class_count
+        ));
+        notes.push(format!(
+            "time shares: DEM {:.1} %, exchange {:.1} %, fluid {:.1} %, other {:.1} % of {wall:.1} s",
+            100.0 * ps.share_dem, 100.0 * ps.share_exchange, 100.0 * ps.share_fluid, 100.0 * ps.share_other
+        ));
+        eprintln!("  produce: {}", notes[notes.len() - 2]);
+        eprintln!("  produce: {}", notes[notes.len() - 1]);
+        self.summary.skips = Some(crate::run::skips::Skips::of(
+            &self.summary.stages,
+            ex_s + fl_s,
+            steps,
+            &prod.viscous_skip,
+            match self.dem.sleep() {
+                Some(sleep) => {
+                    crate::run::skips::ParticlesAtRest::of(sleep, self.dem.seconds().contacts)
+                }
+                None => crate::run::skips::ParticlesAtRest::none(self.dem.name()),
+            },
+        ));
+        self.summary.production = Some(ps);
+        Ok(steps)
+    }
+}
+
+/// A sample prepared by the stages before the first produce stage.
+pub struct Prepared {
+    pub dem: NativeDem,
+    pub summary: RunSummary,
+}
+
+/// Run the stages of `case` before its first produce stage (for `grit bench coupling`).
+pub fn prepare(case: &Case, origin: &str, opts: &RunOptions) -> Result<Prepared> {
+    let first = case
+        .stages
+        .iter()
+        .position(|s| matches!(s, Stage::Produce(_)))
+        .unwrap_or(case.stages.len());
+    let (summary, dem) = crate::run::prepare(case, origin, opts, first)?;
+    Ok(Prepared { dem, summary })
+}
