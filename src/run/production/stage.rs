@@ -48,13 +48,13 @@ impl CouplingHooks for StageHooks<'_, '_> {
         }
         let k = prod.coupling_steps;
         let every = self.series_every;
-        if ev.sand_changed || (coupled && (k - 1) % every == 0) {
+        if ev.sand_changed || (coupled && (k - 1).is_multiple_of(every)) {
             self.series.sand_row(&prod.sand_row(d.dem.as_ref()))?;
         }
-        if let Some(s) = ev.sample.as_ref().filter(|_| (k - 1) % every == 0) {
+        if let Some(s) = ev.sample.as_ref().filter(|_| (k - 1).is_multiple_of(every)) {
             self.series.coupling_row(s, prod)?;
         }
-        if coupled && (k == 1 || (self.vtk_every > 0 && k % self.vtk_every == 0)) {
+        if coupled && (k == 1 || (self.vtk_every > 0 && k.is_multiple_of(self.vtk_every))) {
             let path = self
                 .dir
                 .join("vtk")
@@ -62,7 +62,7 @@ impl CouplingHooks for StageHooks<'_, '_> {
             prod.write_fluid_vtk(&path, &format!("grit fluid t={:.6e}", d.dem.time()))?;
         }
         let rings_every = self.rings_every;
-        if step % rings_every == 0 {
+        if step.is_multiple_of(rings_every) {
             self.series.rings(d.dem.time(), d.rings_now()?);
         }
         Ok((rings_every - step % rings_every).min(d.steps_to_duty(&self.duties, step)))
