@@ -1,8 +1,10 @@
-//! Running a case: the stage driver, its outputs and the progress bar.
+//! Running a case: the stage driver, the coupled produce stage, their outputs and the progress
+//! bar.
 pub mod checkpoint;
 pub mod driver;
 pub mod output;
 pub mod paraview;
+pub mod production;
 pub mod progress;
 pub mod skips;
 
