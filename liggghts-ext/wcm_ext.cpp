@@ -360,7 +360,11 @@ GRIT_WCM_API long grit_wcm_gather(void *ptr, const double **rows) {
     Atom *atom = lmp->atom;
     const int W = GRIT_WCM_GATHER_WIDTH;
     const int nlocal = atom->nlocal;
-    if ((long)W * nlocal > INT_MAX) return fail(-1, "too many atoms on one rank to gather");
+    // MPI counts are ints: every rank learns the total and gives up together
+    long total = (long)W * nlocal;
+    MPI_Allreduce(MPI_IN_PLACE, &total, 1, MPI_LONG, MPI_SUM, lmp->world);
+    if (total > INT_MAX)
+        return fail(-1, "too many atoms to gather on rank 0 (at most 2^31 / 15 = 1.4e8)");
     std::vector<double> &mine = inst->gather_local;
     mine.assign((size_t)W * nlocal, 0.0);
     for (int i = 0; i < nlocal; ++i) {
@@ -381,12 +385,10 @@ GRIT_WCM_API long grit_wcm_gather(void *ptr, const double **rows) {
     const int count = W * nlocal;
     std::vector<int> counts(np), displs(np);
     MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, lmp->world);
-    long total = 0;
-    for (int r = 0; r < np; ++r) {
-        displs[r] = (int)total;
-        total += counts[r];
+    for (int r = 0, at = 0; r < np; ++r) {
+        displs[r] = at;
+        at += counts[r];
     }
-    if (me == 0 && total > INT_MAX) return fail(-2, "too many atoms to gather on rank 0");
     if (me == 0) inst->gathered.assign((size_t)total, 0.0);
     MPI_Gatherv(mine.data(), count, MPI_DOUBLE, me == 0 ? inst->gathered.data() : NULL,
                 counts.data(), displs.data(), MPI_DOUBLE, 0, lmp->world);
