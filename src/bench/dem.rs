@@ -4,7 +4,7 @@
 //! per particle-step (load-independent on a shared machine, unlike the wall time) and the
 //! memory per particle; beside it, with `--backend native,liggghts`, Debian's LIGGGHTS on the
 //! same sample and rank count, measured in the same run.
-use super::transfer::{exchange_seconds, print as print_transfer, TransferRow};
+use super::transfer::{print as print_transfer, TransferRow};
 use crate::case::{Case, MINI_PERFORATION, MINI_PERFORATION_NAME};
 use crate::case::{Container, Stage};
 use crate::dem::walls::Side;
@@ -187,6 +187,7 @@ fn liggghts_transfer(
     steps: u64,
     ranks: usize,
 ) -> anyhow::Result<TransferRow> {
+    use super::transfer::exchange_seconds;
     use crate::liggghts::bench::{worker_times, BenchSample};
     let dir = tempfile::tempdir()?;
     let w = worker_times(

@@ -60,6 +60,9 @@ pub struct ProductionSummary {
     pub exchange_s: f64,
     pub fluid_s: f64,
     pub other_s: f64,
+    /// Moving the grains out of the DEM backend's process and the forces in (LIGGGHTS's
+    /// gathers, inside `dem_s`, and force scatters, inside `exchange_s`; 0 on native).
+    pub transfer_s: f64,
     pub share_dem: f64,
     pub share_exchange: f64,
     pub share_fluid: f64,

@@ -162,7 +162,9 @@ impl<'a> Driver<'a> {
         prod.write_fluid_vtk(&path, &format!("grit fluid t={:.6e}", self.dem.time()))?;
         self.out.fluid_written(self.dem.time(), &path)?;
         let t_end = series.finish(&dir)?;
-        let dt_dem = (self.dem.seconds().total - dem_t0.total).max(0.0);
+        let dem_t1 = self.dem.seconds();
+        let dt_dem = (dem_t1.total - dem_t0.total).max(0.0);
+        let transfer = (dem_t1.transfer - dem_t0.transfer).max(0.0);
         let ex_s = prod.timers.exchange.as_secs_f64();
         let fl_s = prod.timers.fluid.as_secs_f64();
         let other = (wall - dt_dem - ex_s - fl_s).max(0.0);
@@ -214,6 +216,7 @@ impl<'a> Driver<'a> {
             exchange_s: ex_s,
             fluid_s: fl_s,
             other_s: other,
+            transfer_s: transfer,
             share_dem: dt_dem / wall,
             share_exchange: ex_s / wall,
             share_fluid: fl_s / wall,
@@ -226,8 +229,13 @@ impl<'a> Driver<'a> {
             prod.initial_mass, last.class_count
         ));
         notes.push(format!(
-            "time shares: DEM {:.1} %, exchange {:.1} %, fluid {:.1} %, other {:.1} % of {wall:.1} s",
-            100.0 * ps.share_dem, 100.0 * ps.share_exchange, 100.0 * ps.share_fluid, 100.0 * ps.share_other
+            "time shares: DEM {:.1} %, exchange {:.1} %, fluid {:.1} %, other {:.1} % of {wall:.1} s{}",
+            100.0 * ps.share_dem, 100.0 * ps.share_exchange, 100.0 * ps.share_fluid, 100.0 * ps.share_other,
+            if transfer > 0.0 {
+                format!(" (moving grains and forces between grit and the DEM process {:.1} %)", 100.0 * transfer / wall)
+            } else {
+                String::new()
+            }
         ));
         eprintln!("  produce: {}", notes[notes.len() - 2]);
         eprintln!("  produce: {}", notes[notes.len() - 1]);
