@@ -19,7 +19,8 @@ void grit_wcm_register(void);
 int grit_wcm_cement(void *lmp, int include_walls);
 int grit_wcm_is_cemented_c(void *lmp);
 /* External per-atom forces by atom tag (3 per entry, n entries), added every step by
- * `fix ID group external pf/callback 1 1` (fix_id) until replaced. */
+ * `fix ID group external pf/callback 1 1` (fix_id) until replaced; they act from the next
+ * half-step on (the total force of the last step takes the difference at once). */
 int grit_wcm_set_external_forces(void *lmp, const char *fix_id, int n, const int *tags,
                                  const double *forces);
 /* Per-atom bond and contact counts from the pair contact history, indexed by tag:
@@ -31,12 +32,23 @@ int grit_wcm_counts(void *lmp, int len, int *n_b, int *n_c, long *n_bonds, long 
  * pair history entry between tags ti and tj; -1 when there is none (over every rank,
  * collective). */
 int grit_wcm_pair_state(void *lmp, int ti, int tj, double *a);
+/* Set the normal state of the pair history entries between tags ti[k] and tj[k] to
+ * states[k] (0-3 as above) where the pair is in contact (state not 0); every rank's
+ * entries (collective). Returns the number of pairs set, each counted once, or a negative
+ * code. The forces follow the new states from the next force evaluation on. */
+long grit_wcm_set_pair_states(void *lmp, int n, const int *ti, const int *tj, const int *states);
 /* State, contact radius and tangential spring of the primitive wall fix `fix_id` with atom
  * tag (from the rank that owns the atom, collective); -1 when there is none. */
 int grit_wcm_wall_state(void *lmp, const char *fix_id, int tag, double *a, double *xi3);
 /* Lowest and highest node height of the mesh of fix `fix_id` (mesh/surface styles; over
  * every rank's elements, collective). */
 int grit_wcm_mesh_z_range(void *lmp, const char *fix_id, double *zmin, double *zmax);
+/* The force and torque totals of every mesh/surface/stress fix (what f_ID[1..6] read):
+ * mode 0 sets them to zero on this rank, mode 1 sums them over the ranks (collective).
+ * LIGGGHTS's run set-up adds this rank's wall forces to the totals the last step left, so
+ * a run whose set-up should give the totals of the current state goes: mode 0, `run 0`,
+ * mode 1, then `run N pre no`. */
+int grit_wcm_mesh_stress(void *lmp, int mode);
 /* MPI on MPI_COMM_WORLD, for a worker started alone or by mpirun: initialise MPI unless
  * something already has, and give this process's rank and the number of ranks. */
 int grit_wcm_mpi_init(int *rank, int *size);

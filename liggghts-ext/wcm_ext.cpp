@@ -19,6 +19,8 @@
 #include "error.h"
 #include "fix_external.h"
 #include "fix_mesh.h"
+#include "fix_mesh_surface.h"
+#include "mesh_module_stress.h"
 #include "abstract_mesh.h"
 #include "fix_property_atom.h"
 #include "fix_property_global.h"
@@ -144,7 +146,7 @@ static PairGran *pair_gran(LAMMPS *lmp) {
 
 using namespace grit_wcm;
 
-GRIT_WCM_API int grit_wcm_abi_version(void) { return 3; }
+GRIT_WCM_API int grit_wcm_abi_version(void) { return 4; }
 
 GRIT_WCM_API void grit_wcm_register(void) { register_all(); }
 
@@ -184,13 +186,27 @@ GRIT_WCM_API int grit_wcm_set_external_forces(void *ptr, const char *fix_id, int
     if (std::strcmp(fix->style, "external") != 0)
         return fail(-2, std::string("fix ") + fix_id + " is not of style external");
     int maxtag = 0;
-    for (int k = 0; k < n; ++k)
-        if (tags[k] > maxtag) maxtag = tags[k];
-    inst->fext.assign(3 * (size_t)(maxtag + 1), 0.0);
     for (int k = 0; k < n; ++k) {
         if (tags[k] < 0) return fail(-3, "negative atom tag");
-        for (int d = 0; d < 3; ++d) inst->fext[3 * (size_t)tags[k] + d] = forces[3 * k + d];
+        if (tags[k] > maxtag) maxtag = tags[k];
     }
+    std::vector<double> fext(3 * (size_t)(maxtag + 1), 0.0);
+    for (int k = 0; k < n; ++k)
+        for (int d = 0; d < 3; ++d) fext[3 * (size_t)tags[k] + d] = forces[3 * k + d];
+    // The new forces act from the next half-step on: the total force of the last step
+    // carries the old ones (a run without set-up integrates with it first), so it takes
+    // the difference now; a set-up recomputes it with the new ones anyway.
+    const std::vector<double> &old = inst->fext;
+    Atom *atom = lmp->atom;
+    for (int i = 0; i < atom->nlocal; ++i) {
+        const size_t t = (size_t)atom->tag[i];
+        for (int d = 0; d < 3; ++d) {
+            const double was = 3 * t + d < old.size() ? old[3 * t + d] : 0.0;
+            const double now = 3 * t + d < fext.size() ? fext[3 * t + d] : 0.0;
+            atom->f[i][d] += now - was;
+        }
+    }
+    inst->fext.swap(fext);
     static_cast<FixExternal *>(fix)->set_callback(&external_callback, inst);
     return 0;
 }
@@ -264,6 +280,42 @@ GRIT_WCM_API int grit_wcm_pair_state(void *ptr, int ti, int tj, double *a) {
     return (int)found[0];
 }
 
+GRIT_WCM_API long grit_wcm_set_pair_states(void *ptr, int n, const int *ti, const int *tj,
+                                           const int *states) {
+    LAMMPS *lmp = static_cast<LAMMPS *>(ptr);
+    Instance *inst = instance(lmp);
+    PairGran *pg = pair_gran(lmp);
+    if (!pg || inst->pair_state_offset < 0 || !pg->list || !pg->listgranhistory)
+        return fail(-1, "the pair style is not gran with the wcm model (no pair history)");
+    std::map<std::pair<int, int>, int> want;
+    for (int k = 0; k < n; ++k) {
+        if (states[k] < grit_wcm::NONE || states[k] > grit_wcm::HERTZ) return fail(-2, "pair state out of range");
+        want[std::make_pair(std::min(ti[k], tj[k]), std::max(ti[k], tj[k]))] = states[k];
+    }
+    NeighList *list = pg->list;
+    const int dnum = pg->dnum();
+    const int *tag = lmp->atom->tag;
+    const int nlocal = lmp->atom->nlocal;
+    long set = 0;
+    for (int ii = 0; ii < list->inum; ++ii) {
+        const int i = list->ilist[ii];
+        const int *jlist = list->firstneigh[i];
+        for (int jj = 0; jj < list->numneigh[i]; ++jj) {
+            const int j = jlist[jj] & NEIGHMASK;
+            const std::pair<int, int> key(std::min(tag[i], tag[j]), std::max(tag[i], tag[j]));
+            const std::map<std::pair<int, int>, int>::const_iterator w = want.find(key);
+            if (w == want.end()) continue;
+            double *h = &pg->listgranhistory->firstdouble[i][dnum * jj];
+            if ((int)h[inst->pair_state_offset] == grit_wcm::NONE) continue;
+            h[inst->pair_state_offset] = w->second;
+            // newton off: a pair across ranks sits in both ranks' lists; count it once
+            if (j < nlocal || tag[i] < tag[j]) ++set;
+        }
+    }
+    MPI_Allreduce(MPI_IN_PLACE, &set, 1, MPI_LONG, MPI_SUM, lmp->world);
+    return set;
+}
+
 GRIT_WCM_API int grit_wcm_wall_state(void *ptr, const char *fix_id, int t, double *a, double *xi3) {
     LAMMPS *lmp = static_cast<LAMMPS *>(ptr);
     const int ifix = lmp->modify->find_fix(fix_id);
@@ -312,6 +364,26 @@ GRIT_WCM_API int grit_wcm_mesh_z_range(void *ptr, const char *fix_id, double *zm
     }
     MPI_Allreduce(&lo, zmin, 1, MPI_DOUBLE, MPI_MIN, lmp->world);
     MPI_Allreduce(&hi, zmax, 1, MPI_DOUBLE, MPI_MAX, lmp->world);
+    return 0;
+}
+
+GRIT_WCM_API int grit_wcm_mesh_stress(void *ptr, int mode) {
+    LAMMPS *lmp = static_cast<LAMMPS *>(ptr);
+    Modify *modify = lmp->modify;
+    for (int k = 0; k < modify->nfix; ++k) {
+        Fix *fix = modify->fix[k];
+        if (std::strncmp(fix->style, "mesh/surface", 12) != 0) continue;
+        MeshModuleStress *s =
+            dynamic_cast<MeshModuleStress *>(static_cast<FixMeshSurface *>(fix)->get_module("stress"));
+        if (!s) continue;
+        double *f = s->f_total_ptr(), *t = s->torque_total_ptr();
+        if (mode == 0) {
+            for (int d = 0; d < 3; ++d) f[d] = t[d] = 0.0;
+        } else {
+            MPI_Allreduce(MPI_IN_PLACE, f, 3, MPI_DOUBLE, MPI_SUM, lmp->world);
+            MPI_Allreduce(MPI_IN_PLACE, t, 3, MPI_DOUBLE, MPI_SUM, lmp->world);
+        }
+    }
     return 0;
 }
 

@@ -394,17 +394,31 @@ fn validate_produce_needs(case: &Case) -> Result<()> {
                 "needs container.kind = \"cylinder\" (the O-grid of the sample)",
             ));
         }
-        let perforated = case.stages[..i]
-            .iter()
-            .any(|s| matches!(s, Stage::Perforate { .. }));
-        if case.backend.dem == super::DemEngine::Liggghts && !perforated {
-            return Err(GritError::invalid(
-                format!("stages[{i}].kind"),
-                "produce",
-                "on backend.dem = \"liggghts\" needs a perforate stage before it (the outlet is the hole the penetrometer opens in LIGGGHTS's top-wall mesh); add one, or use backend.dem = \"native\"",
-            ));
-        }
         let outlet = case.fluid.as_ref().and_then(|f| f.outlet_radius);
+        if case.backend.dem == super::DemEngine::Liggghts {
+            // the outlet is the hole of LIGGGHTS's top-wall mesh: the penetrometer's
+            let hole = case
+                .penetrometer
+                .as_ref()
+                .map(|p| p.inradius / (std::f64::consts::PI / 8.0).cos());
+            match (hole, outlet) {
+                (None, _) => {
+                    return Err(GritError::invalid(
+                        format!("stages[{i}].kind"),
+                        "produce",
+                        "on backend.dem = \"liggghts\" needs a [penetrometer]: the outlet is the hole of its size in LIGGGHTS's top-wall mesh (a perforate stage pushes it through, else the produce stage opens it); add one, or use backend.dem = \"native\"",
+                    ))
+                }
+                (Some(h), Some(r)) if (r - h).abs() > 1e-9 * h => {
+                    return Err(GritError::invalid(
+                        "fluid.outlet_radius",
+                        r,
+                        format!("on backend.dem = \"liggghts\" the outlet is the top-wall mesh's hole, the penetrometer's circumradius {h:.6e} m: leave fluid.outlet_radius out, or use backend.dem = \"native\""),
+                    ))
+                }
+                _ => {}
+            }
+        }
         if case.penetrometer.is_none() && outlet.is_none() {
             return Err(GritError::invalid(
                 format!("stages[{i}].kind"),

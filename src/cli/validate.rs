@@ -15,6 +15,12 @@ pub enum Suite {
     /// Debian's LIGGGHTS + liggghts-ext vs the native kernel: (a) two-body force histories,
     /// (b) a small sample through all stages (needs the `liggghts` feature).
     Liggghts,
+    /// The four backend pairs (native or LIGGGHTS DEM x native or OpenFOAM fluid) through one
+    /// produce window from the same perforated sample: (a) positions, drag, pressure force and
+    /// fluid fields against native+native over 5 coupling steps (1e-6 of scale); (b) with
+    /// `--sample full`, produced mass, ring porosity and N_b after 0.3 ms within 3 x the spread
+    /// of three native seeds (needs the `liggghts` and `openfoam` features).
+    Coupled,
     /// Two-phase VOF: phase conservation and boundedness of the native VOF (dam break, porous
     /// flood); with the `openfoam` feature also the plugin and the native VOF against
     /// Debian's interFoam (dam break) and the plugin against the native solvers (porous bed,
@@ -35,10 +41,12 @@ pub enum Sample {
 #[derive(Args)]
 pub struct ValidateArgs {
     pub suite: Suite,
-    /// liggghts: size of the sample of part (b).
+    /// liggghts: size of the sample of part (b); coupled: ci = about 1100 grains and the
+    /// short window only, full = about 2200 grains with the long window and three seeds.
     #[arg(long, value_enum, default_value_t = Sample::Full)]
     pub sample: Sample,
-    /// liggghts: folder for the runs and LIGGGHTS logs (default runs/validate-liggghts).
+    /// liggghts, coupled: folder for the runs and LIGGGHTS logs (default
+    /// runs/validate-liggghts, runs/validate-coupled).
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// vof: the CI sizes (24 x 24 dam break, 100 steps; 500-cell flood) instead of the full
@@ -60,6 +68,7 @@ pub fn main(a: ValidateArgs) -> Result<()> {
             report.passed()
         }
         Suite::Liggghts => return liggghts(&a),
+        Suite::Coupled => return coupled(&a),
         Suite::Vof => vof(a.reduced)?,
     };
     if !passed {
@@ -91,6 +100,44 @@ fn vof(reduced: bool) -> Result<bool> {
     println!("{report}");
     println!("({:.1} s)", t0.elapsed().as_secs_f64());
     Ok(report.passed())
+}
+
+fn coupled(a: &ValidateArgs) -> Result<()> {
+    use grit::validate::coupled as v;
+    let size = match a.sample {
+        Sample::Full => v::Size::Full,
+        Sample::Ci => v::Size::Ci,
+        Sample::None => bail!("grit validate coupled has no sample-less form: --sample ci or full"),
+    };
+    let dir = a.out.clone().unwrap_or_else(v::default_dir);
+    let t0 = std::time::Instant::now();
+    let (starts, runs) = v::run_all(size, &dir)?;
+    let (ra, ta) = v::short_report(&runs, &starts[0]);
+    println!("{ta}");
+    println!("{ra}\n");
+    let mut ok = ra.passed();
+    let stats = v::long_statistics(&runs);
+    let (rb, tb) = v::long_report(&stats, &runs);
+    println!("{tb}");
+    if !stats.is_empty() {
+        println!("{rb}");
+        ok &= rb.passed();
+    }
+    let prep: Vec<String> = starts.iter().map(|s| format!("{:.1}", s.wall_s)).collect();
+    println!(
+        "({} grains; native preparation {} s; {:.1} s in all; runs in {})",
+        starts[0].particles.len(),
+        prep.join(" / "),
+        t0.elapsed().as_secs_f64(),
+        dir.display()
+    );
+    if !ok {
+        bail!(
+            "validation failed (runs and LIGGGHTS logs in {})",
+            dir.display()
+        );
+    }
+    Ok(())
 }
 
 #[cfg(feature = "liggghts")]

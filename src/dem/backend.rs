@@ -3,6 +3,7 @@
 //! by the native kernel ([`super::native_stage::NativeStage`]) and, behind the `liggghts`
 //! feature, by Debian's LIGGGHTS (`liggghts::LiggghtsStage`). The walls, the top-wall servo
 //! and the penetrometer belong to the backend; the stage driver only commands them.
+use super::contact::ContactState;
 use super::walls::{Penetrometer, Servo};
 use crate::error::Result;
 
@@ -80,7 +81,7 @@ pub trait DemBackend {
     fn outside(&self) -> Option<usize>;
 
     /// External (fluid) force on each particle, in the order of `ids()`, added every step
-    /// until replaced.
+    /// until replaced, from the next half-step on (the total force takes the difference).
     fn set_external_forces(&mut self, forces: &[Vec3]) -> Result<()>;
     /// Remove the particles whose `keep` entry is false (produced sand above the outlet).
     fn remove(&mut self, keep: &[bool]) -> Result<()>;
@@ -101,6 +102,13 @@ pub trait DemBackend {
 
     /// Cementation (WCM): every existing contact becomes a bond.
     fn cement(&mut self) -> Result<()>;
+
+    /// Set the normal state of the particle pairs `(id a, id b, state)` that are in contact
+    /// (pairs out of contact are left as they are), and evaluate the forces of the current
+    /// state anew for them without advancing any contact history (as LIGGGHTS's run set-up
+    /// does). Returns the number of pairs set. A run that starts from another run's particles
+    /// with its contacts formed afresh gives them back their bond states so.
+    fn set_pair_states(&mut self, states: &[(u64, u64, ContactState)]) -> Result<usize>;
 
     /// Put the penetrometer in (apex at `geometry.apex_z`, moving at `geometry.v`) and open a
     /// hole of `hole_radius` in the top wall.

@@ -193,7 +193,7 @@ impl NativeDem {
         self.permute_per_particle(&order);
         let order = self.pairs.rebuild_from(&mut self.particles, &old);
         self.after_rebuild(&order);
-        self.compute_forces();
+        self.refresh_forces();
     }
 
     /// A copy of this sample repeated `nx` x `ny` times in x and y with `pitch` between the
@@ -604,7 +604,8 @@ impl NativeDem {
         }
         Ok(())
     }
-    /// External (fluid) force on each particle, added every step until replaced.
+    /// External (fluid) force on each particle, added every step until replaced, from the
+    /// next half-step on.
     pub fn set_external_forces(&mut self, forces: &[Vec3]) -> Result<()> {
         if forces.len() != self.particles.len() {
             return Err(crate::error::GritError::Backend {
@@ -616,7 +617,15 @@ impl NativeDem {
                 ),
             });
         }
-        self.particles.f_ext.copy_from_slice(forces);
+        // they act from the next half-step on: the total force of the last step takes the
+        // difference (as liggghts-ext's external-force fix does)
+        let p = &mut self.particles;
+        for ((f, old), new) in p.f.iter_mut().zip(&p.f_ext).zip(forces) {
+            for k in 0..3 {
+                f[k] += new[k] - old[k];
+            }
+        }
+        p.f_ext.copy_from_slice(forces);
         Ok(())
     }
     /// Cementation (WCM): every existing contact becomes a bond.
@@ -636,6 +645,49 @@ impl NativeDem {
         self.law.cemented = true;
         self.wall_law.cemented = true;
         Ok(())
+    }
+    /// Set the normal state of the listed pairs (ids) that are in contact and evaluate the
+    /// forces anew at the current state with the contact histories left as they were (what
+    /// LIGGGHTS's run set-up does). Returns the number of pairs set.
+    pub fn set_pair_states(&mut self, states: &[(u64, u64, ContactState)]) -> usize {
+        let key = |a: u64, b: u64| (a.min(b), a.max(b));
+        let want: rustc_hash::FxHashMap<(u64, u64), ContactState> =
+            states.iter().map(|&(a, b, s)| (key(a, b), s)).collect();
+        let id = &self.particles.id;
+        let mut set = 0;
+        for k in 0..self.pairs.len() {
+            let (i, j) = (self.pairs.i[k] as usize, self.pairs.j[k] as usize);
+            let Some(&s) = want.get(&key(id[i], id[j])) else {
+                continue;
+            };
+            let h = &mut self.pairs.hist[k];
+            if h.state == ContactState::Open {
+                continue;
+            }
+            // a bond breaks at C, an original JKR contact at D (see `cement`)
+            match (h.state, s) {
+                (ContactState::Jkr, ContactState::Bond) => h.delta_break *= DELTA_C_OVER_DELTA_D,
+                (ContactState::Bond, ContactState::Jkr) => h.delta_break /= DELTA_C_OVER_DELTA_D,
+                _ => {}
+            }
+            h.state = s;
+            set += 1;
+        }
+        self.refresh_forces();
+        set
+    }
+
+    /// Forces and torques anew at the current state with the contact histories left as they
+    /// were: between steps, after the walls or the particles changed (LIGGGHTS's run set-up
+    /// evaluates them so too).
+    pub fn refresh_forces(&mut self) {
+        if self.pairs.needs_rebuild(&self.particles.x) {
+            self.rebuild();
+        }
+        let (pairs, walls) = (self.pairs.hist.clone(), self.wall_hist.clone());
+        self.compute_forces();
+        self.pairs.hist = pairs;
+        self.wall_hist = walls;
     }
     /// Bond and unbonded-contact counts per particle.
     pub fn counts(&self) -> ContactCounts {

@@ -154,11 +154,14 @@ impl DemBackend for NativeStage {
             top.hole_radius = radius;
         }
         let r = top.hole_radius;
-        self.dem.compute_forces();
+        self.dem.refresh_forces();
         Ok(r)
     }
     fn cement(&mut self) -> Result<()> {
         self.dem.cement()
+    }
+    fn set_pair_states(&mut self, states: &[(u64, u64, ContactState)]) -> Result<usize> {
+        Ok(self.dem.set_pair_states(states))
     }
     fn insert_penetrometer(&mut self, geometry: &Penetrometer, hole_radius: f64) -> Result<()> {
         if let Some(t) = &mut self.dem.walls.top {

@@ -360,6 +360,16 @@ impl Worker {
         Ok((r.f64().map_err(e)?, r.f64().map_err(e)?))
     }
 
+    /// The mesh/surface/stress force totals: zero on each rank (`sum` false) or summed over
+    /// the ranks (see grit_wcm.h, `grit_wcm_mesh_stress`).
+    pub fn mesh_stress(&mut self, sum: bool) -> Result<()> {
+        self.request(
+            Writer::new(op::MESH_STRESS).u8(sum as u8),
+            "resetting the mesh force totals",
+        )
+        .map(|_| ())
+    }
+
     pub fn set_external_forces(
         &mut self,
         fix_id: &str,
@@ -401,6 +411,19 @@ impl Worker {
         )?;
         let e = |e: std::io::Error| backend_err(e.to_string());
         Ok((r.i64().map_err(e)?, r.f64().map_err(e)?))
+    }
+
+    /// Set the normal state of the listed pairs (tags) where they are in contact; the number
+    /// of pairs set.
+    pub fn set_pair_states(&mut self, ti: &[i32], tj: &[i32], states: &[i32]) -> Result<i64> {
+        let mut r = self.request(
+            Writer::new(op::SET_PAIR_STATES)
+                .i32s(ti)
+                .i32s(tj)
+                .i32s(states),
+            "setting pair states",
+        )?;
+        r.i64().map_err(|e| backend_err(e.to_string()))
     }
 
     /// Prescribed-motion trace (see the worker): per step forces and positions of `record`

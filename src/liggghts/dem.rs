@@ -80,6 +80,12 @@ impl LiggghtsDem {
         self.refresh()
     }
 
+    /// Make the next run start with LIGGGHTS's set-up (forces evaluated anew, e.g. after
+    /// contact states were changed through the extension).
+    pub fn set_up_next_run(&mut self) {
+        self.setup_needed = true;
+    }
+
     pub fn worker(&mut self) -> &mut Worker {
         &mut self.worker
     }
@@ -154,13 +160,18 @@ impl LiggghtsDem {
             return Ok(());
         }
         let dt = self.worker.global("dt")?;
-        let cmd = if self.setup_needed {
-            format!("run {n_steps}")
-        } else {
-            format!("run {n_steps} pre no post no")
-        };
-        self.worker.command(&cmd)?;
-        self.setup_needed = false;
+        if self.setup_needed {
+            // The set-up apart: LIGGGHTS's adds this rank's wall forces to the mesh force
+            // totals the last step left, and the top wall's servo reads them on the first
+            // step (about twice the stress on one rank); from zero and summed over the ranks
+            // they are the totals of the state the set-up evaluates, as on native.
+            self.worker.mesh_stress(false)?;
+            self.worker.command("run 0 post no")?;
+            self.worker.mesh_stress(true)?;
+            self.setup_needed = false;
+        }
+        self.worker
+            .command(&format!("run {n_steps} pre no post no"))?;
         self.time += n_steps as f64 * dt;
         self.refresh()
     }

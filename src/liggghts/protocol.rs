@@ -18,6 +18,8 @@ pub mod op {
     pub const CLOSE: u8 = 11;
     pub const FIX_VECTOR: u8 = 12;
     pub const MESH_Z: u8 = 13;
+    pub const SET_PAIR_STATES: u8 = 14;
+    pub const MESH_STRESS: u8 = 15;
 }
 pub const OK: u8 = 0;
 pub const ERR: u8 = 1;

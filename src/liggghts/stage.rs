@@ -7,7 +7,8 @@
 use super::translate::{self, id, num, MeshWalls, Translation};
 use super::LiggghtsDem;
 use crate::case::Case;
-use crate::dem::contact::{hertz, jkr, ContactLaw};
+use crate::dem::contact::{hertz, jkr, ContactLaw, ContactState};
+use crate::dem::particles::ParticleSet;
 use crate::dem::walls::{Penetrometer, Servo, Walls};
 use crate::dem::{ContactCounts, ContactRow, DemBackend, DemSeconds, NativeDem, Vec3};
 use crate::error::{GritError, Result};
@@ -50,6 +51,23 @@ impl LiggghtsStage {
     pub fn start(case: &Case, dir: &Path) -> Result<LiggghtsStage> {
         translate::check(case)?;
         let tr = Translation::new(case, &dir.display().to_string())?;
+        Self::start_translated(case, dir, tr)
+    }
+
+    /// The same from a given particle state (ids, positions, velocities, spins, radii) with
+    /// the top wall at `top_z`, contacts formed afresh: a run on another backend's sample.
+    pub fn start_from(
+        case: &Case,
+        dir: &Path,
+        particles: ParticleSet,
+        top_z: Option<f64>,
+    ) -> Result<LiggghtsStage> {
+        translate::check(case)?;
+        let tr = Translation::with_particles(case, &dir.display().to_string(), particles, top_z)?;
+        Self::start_translated(case, dir, tr)
+    }
+
+    fn start_translated(case: &Case, dir: &Path, tr: Translation) -> Result<LiggghtsStage> {
         tr.write_files(dir)?;
         let mut dem =
             LiggghtsDem::start(&dir.join("log.liggghts"), &tr.setup, case.backend.dem_ranks)?;
@@ -61,7 +79,10 @@ impl LiggghtsStage {
             .copied()
             .zip(tr.particles.class.iter().copied())
             .collect();
-        let (walls, _) = walls_from_case(case);
+        let (mut walls, _) = walls_from_case(case);
+        if let (Some(t), Some(z)) = (&mut walls.top, tr.top_z) {
+            t.z = z;
+        }
         let mut s = LiggghtsStage {
             dem,
             wall_adhesion: case.dem.wall_adhesion,
@@ -319,21 +340,48 @@ impl DemBackend for LiggghtsStage {
         self.servo = servo.is_some();
         Ok(())
     }
-    fn open_outlet(&mut self, _radius: f64) -> Result<f64> {
-        let r = self.top_hole_radius();
-        if r <= 0.0 {
-            // refused when the case is loaded (a produce stage on LIGGGHTS needs a perforation)
-            return Err(GritError::Backend {
-                backend: "liggghts".into(),
-                message: "the produce stage needs the hole the perforate stage opens in the top-wall mesh".into(),
-            });
+    fn open_outlet(&mut self, radius: f64) -> Result<f64> {
+        if self.top_hole_radius() <= 0.0 {
+            // the hole is in the plate's mesh: the plug leaves it, at the plate's radius
+            let hole = self.meshes.hole_radius();
+            if hole <= 0.0 {
+                // refused when the case is loaded (a produce stage on LIGGGHTS needs the
+                // penetrometer's holed plate)
+                return Err(GritError::Backend {
+                    backend: "liggghts".into(),
+                    message: "the produce stage needs a hole in the top-wall mesh: give the case a [penetrometer] (its hole is the outlet)".into(),
+                });
+            }
+            if (radius - hole).abs() > 1e-9 * hole {
+                return Err(GritError::invalid(
+                    "fluid.outlet_radius",
+                    radius,
+                    format!("LIGGGHTS's top plate has the penetrometer's hole, r = {hole:.6e} m: leave fluid.outlet_radius out, or set it to that"),
+                ));
+            }
+            let c = self.meshes.open_hole();
+            self.commands(c)?;
+            if let Some(t) = &mut self.walls.top {
+                t.hole_radius = hole;
+            }
         }
-        Ok(r)
+        Ok(self.top_hole_radius())
     }
     fn cement(&mut self) -> Result<()> {
         self.dem.worker().cement(self.wall_adhesion)?;
         self.counts = None;
         Ok(())
+    }
+    fn set_pair_states(&mut self, states: &[(u64, u64, ContactState)]) -> Result<usize> {
+        let tag = |id: u64| id as i32 + 1;
+        let ti: Vec<i32> = states.iter().map(|s| tag(s.0)).collect();
+        let tj: Vec<i32> = states.iter().map(|s| tag(s.1)).collect();
+        let st: Vec<i32> = states.iter().map(|s| s.2 as i32).collect();
+        let set = self.dem.worker().set_pair_states(&ti, &tj, &st)?;
+        // the next run starts with LIGGGHTS's set-up: the forces anew, no history written
+        self.dem.set_up_next_run();
+        self.counts = None;
+        Ok(set as usize)
     }
     fn insert_penetrometer(&mut self, geometry: &Penetrometer, hole_radius: f64) -> Result<()> {
         if let Some(t) = &mut self.walls.top {

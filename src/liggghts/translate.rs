@@ -333,6 +333,7 @@ impl Translation {
                     let hole = p.inradius / (PI / 8.0).cos();
                     files.push((TOP_HOLE_STL.into(), holed_plate_stl(hole, outer)));
                     files.push((TOP_PLUG_STL.into(), plug_stl(hole)));
+                    meshes.hole = hole;
                     c.extend(meshes.setup(&path(TOP_HOLE_STL), Some(&path(TOP_PLUG_STL)), &f(z)));
                 }
                 None => {
@@ -410,6 +411,8 @@ pub struct MeshWalls {
     plug: bool,
     pen: bool,
     wall: bool,
+    /// Circumradius of the plate's hole [m] (0: none).
+    hole: f64,
 }
 
 impl MeshWalls {
@@ -527,12 +530,7 @@ impl MeshWalls {
     pub fn penetrometer_insert(&mut self, apex_z: &str, v: f64) -> Vec<String> {
         let mut c = Vec::new();
         self.unwall(&mut c);
-        if self.plug {
-            c.push(format!("unfix {}", id::PLUG_MOVE));
-            c.push(format!("unfix {}", id::PLUG_MESH));
-            self.plug = false;
-            c.push(self.stress_variable());
-        }
+        self.remove_plug(&mut c);
         c.push(format!("variable {} equal {}", id::PEN_SPEED, f(v)));
         c.push(format!(
             "fix {} all mesh/surface file {} type 2 move 0 0 {apex_z}",
@@ -548,6 +546,32 @@ impl MeshWalls {
         self.pen = true;
         self.rewall(&mut c);
         c
+    }
+
+    fn remove_plug(&mut self, c: &mut Vec<String>) {
+        if self.plug {
+            c.push(format!("unfix {}", id::PLUG_MOVE));
+            c.push(format!("unfix {}", id::PLUG_MESH));
+            self.plug = false;
+            c.push(self.stress_variable());
+        }
+    }
+
+    /// The plug leaves the top plate (an outlet without a perforation stage); nothing where
+    /// it is out already.
+    pub fn open_hole(&mut self) -> Vec<String> {
+        let mut c = Vec::new();
+        if self.plug {
+            self.unwall(&mut c);
+            self.remove_plug(&mut c);
+            self.rewall(&mut c);
+        }
+        c
+    }
+
+    /// Circumradius of the top plate's hole [m] (0: a plate without one).
+    pub fn hole_radius(&self) -> f64 {
+        self.hole
     }
 
     /// New penetrometer speed (an equal-style variable fix move/mesh reads every step).

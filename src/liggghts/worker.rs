@@ -259,6 +259,28 @@ fn handle(
             let s = unsafe { i.lib.wcm.grit_wcm_pair_state(i.handle, ti, tj, &mut a) };
             Ok(Some(Writer::new(OK).i64(s as i64).f64(a)))
         }
+        op::SET_PAIR_STATES => {
+            let ti = req.i32s().map_err(io_err)?;
+            let tj = req.i32s().map_err(io_err)?;
+            let states = req.i32s().map_err(io_err)?;
+            let i = need(inst)?;
+            if tj.len() != ti.len() || states.len() != ti.len() {
+                return Err("pair states: one state per pair of tags".into());
+            }
+            let set = unsafe {
+                i.lib.wcm.grit_wcm_set_pair_states(
+                    i.handle,
+                    ti.len() as i32,
+                    ti.as_ptr(),
+                    tj.as_ptr(),
+                    states.as_ptr(),
+                )
+            };
+            if set < 0 {
+                return Err(i.last_ext_error());
+            }
+            Ok(Some(Writer::new(OK).i64(set as i64)))
+        }
         op::WALL_STATE => {
             let fix = req.str().map_err(io_err)?;
             let t = req.i64().map_err(io_err)? as i32;
@@ -324,6 +346,14 @@ fn handle(
                 return Err(i.last_ext_error());
             }
             Ok(Some(Writer::new(OK).f64(lo).f64(hi)))
+        }
+        op::MESH_STRESS => {
+            let mode = req.u8().map_err(io_err)?;
+            let i = need(inst)?;
+            if unsafe { i.lib.wcm.grit_wcm_mesh_stress(i.handle, mode as i32) } != 0 {
+                return Err(i.last_ext_error());
+            }
+            Ok(Some(Writer::new(OK)))
         }
         op::CLOSE => {
             if let Some(i) = inst.take() {

@@ -1,5 +1,6 @@
 //! Validation checks: each compares the code with an analytic solution, an independent
 //! implementation or a conservation law, and says which.
+pub mod coupled;
 pub mod dem;
 #[cfg(feature = "liggghts")]
 pub mod liggghts;

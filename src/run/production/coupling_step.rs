@@ -251,6 +251,8 @@ impl Production {
             max_uplift_over_weight: uplift_w.max(0.0),
         };
         self.last_sample = s;
+        self.last_drag = drag;
+        self.last_pressure = pres;
         Ok(s)
     }
 }

@@ -117,6 +117,10 @@ pub struct Production {
     last_eps: Vec<f64>,
     last_us: Vec<Vec3>,
     pub last_sample: CouplingSample,
+    /// The last coupling step's drag and pressure-gradient force on each particle, in the
+    /// order of the DEM's `ids()` then.
+    pub last_drag: Vec<Vec3>,
+    pub last_pressure: Vec<Vec3>,
     zone: (usize, f64),
     pub cell_check: CellSizeCheck,
     pub mesh_counts: [usize; 4],
@@ -301,6 +305,8 @@ impl Production {
                 last_eps: vec![1.0; nc],
                 last_us: vec![[0.0; 3]; nc],
                 last_sample: CouplingSample::default(),
+                last_drag: Vec::new(),
+                last_pressure: Vec::new(),
                 zone: (0, 0.0),
                 cell_check: check,
                 mesh_counts: [og.n_core, og.n_transition, og.n_outer, og.n_z],
