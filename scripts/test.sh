@@ -32,3 +32,5 @@ cargo build --release --features "$FEATURES" --all-targets
 cargo test --release --features "$FEATURES"
 ./target/release/grit validate dem
 ./target/release/grit validate vof --reduced
+# the four DEM x fluid backend pairs and LIGGGHTS on 2 ranks from one perforated sample (about 3 min)
+./target/release/grit validate coupled --sample ci --out "$(mktemp -d)"

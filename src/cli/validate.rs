@@ -15,8 +15,9 @@ pub enum Suite {
     /// Debian's LIGGGHTS + liggghts-ext vs the native kernel: (a) two-body force histories,
     /// (b) a small sample through all stages (needs the `liggghts` feature).
     Liggghts,
-    /// The four backend pairs (native or LIGGGHTS DEM x native or OpenFOAM fluid) through one
-    /// produce window from the same perforated sample: (a) positions, drag, pressure force and
+    /// The four backend pairs (native or LIGGGHTS DEM x native or OpenFOAM fluid), and
+    /// LIGGGHTS on 2 MPI ranks with OpenFOAM, through one produce window from the same
+    /// perforated sample: (a) positions, drag, pressure force and
     /// fluid fields against native+native over 5 coupling steps (1e-6 of scale); (b) with
     /// `--sample full`, produced mass, ring porosity and N_b after 0.3 ms within 3 x the spread
     /// of three native seeds (needs the `liggghts` and `openfoam` features).

@@ -1,6 +1,6 @@
 //! `grit validate coupled`: the four backend pairs (native or LIGGGHTS DEM, native or
-//! OpenFOAM fluid) through one produce window from the same perforated sample, the cross-check
-//! the native kernel exists for.
+//! OpenFOAM fluid), and LIGGGHTS on two MPI ranks with OpenFOAM, through one produce window
+//! from the same perforated sample: the cross-check the native kernel exists for.
 //!
 //! The start. A reduced cases/mini/water.toml (every class count times `scale`, the cylinder
 //! and the fill height times scale^(1/3), the CFD core cells and the hole kept at their size)
@@ -86,16 +86,34 @@ impl Size {
     }
 }
 
-/// The backend pairs, native + native first (the reference of the short window).
-pub const PAIRS: [(DemEngine, FluidEngine); 4] = [
-    (DemEngine::Native, FluidEngine::Native),
-    (DemEngine::Native, FluidEngine::Openfoam),
-    (DemEngine::Liggghts, FluidEngine::Native),
-    (DemEngine::Liggghts, FluidEngine::Openfoam),
+/// One backend pair: the DEM (on `ranks` MPI ranks for LIGGGHTS) and the fluid.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pair {
+    pub dem: DemEngine,
+    pub ranks: usize,
+    pub fluid: FluidEngine,
+}
+
+const fn pair(dem: DemEngine, ranks: usize, fluid: FluidEngine) -> Pair {
+    Pair { dem, ranks, fluid }
+}
+
+/// The backend pairs, native + native first (the reference of the short window); the last
+/// runs LIGGGHTS on two MPI ranks (its domain split at x = 0, y = 0 through the hole).
+pub const PAIRS: [Pair; 5] = [
+    pair(DemEngine::Native, 1, FluidEngine::Native),
+    pair(DemEngine::Native, 1, FluidEngine::Openfoam),
+    pair(DemEngine::Liggghts, 1, FluidEngine::Native),
+    pair(DemEngine::Liggghts, 1, FluidEngine::Openfoam),
+    pair(DemEngine::Liggghts, 2, FluidEngine::Openfoam),
 ];
 
-fn pair_name(p: (DemEngine, FluidEngine)) -> String {
-    format!("{}+{}", p.0, p.1)
+fn pair_name(p: Pair) -> String {
+    if p.ranks > 1 {
+        format!("{}x{}+{}", p.dem, p.ranks, p.fluid)
+    } else {
+        format!("{}+{}", p.dem, p.fluid)
+    }
 }
 
 /// The reduced mini water case of `seed`, every stage on the native kernel; its produce
@@ -308,7 +326,7 @@ pub struct Snapshot {
 
 /// One pair's run.
 pub struct PairRun {
-    pub pair: (DemEngine, FluidEngine),
+    pub pair: Pair,
     pub seed: u64,
     /// The perturbed start of [`Start::perturbed`] (native + native).
     pub control: bool,
@@ -344,18 +362,24 @@ fn write_short(path: &Path, short: &[Snapshot]) -> Result<()> {
         .map_err(|e| GritError::io(format!("When writing {}", path.display()), e))
 }
 
+impl PairRun {
+    /// The pair's name, or the control's.
+    pub fn label(&self) -> String {
+        if self.control {
+            format!("control ({CONTROL_EPS:.0e} r)")
+        } else {
+            pair_name(self.pair)
+        }
+    }
+}
+
 /// The produce stage of `case` (steps set to `steps`) on `pair` from `start`.
-pub fn run_pair(
-    case: &Case,
-    pair: (DemEngine, FluidEngine),
-    start: &Start,
-    size: Size,
-    dir: &Path,
-) -> Result<PairRun> {
+pub fn run_pair(case: &Case, pair: Pair, start: &Start, size: Size, dir: &Path) -> Result<PairRun> {
     let t0 = Instant::now();
     let mut case = case.clone();
-    case.backend.dem = pair.0;
-    case.backend.fluid = pair.1;
+    case.backend.dem = pair.dem;
+    case.backend.fluid = pair.fluid;
+    case.backend.dem_ranks = pair.ranks;
     let stage = case
         .stages
         .iter()
@@ -372,7 +396,7 @@ pub fn run_pair(
     let steps = size.steps(interval);
     std::fs::create_dir_all(dir)
         .map_err(|e| GritError::io(format!("When creating {}", dir.display()), e))?;
-    let mut dem = dem_backend(pair.0, &case, start, dir)?;
+    let mut dem = dem_backend(pair.dem, &case, start, dir)?;
     if let Some(dt) = stage.dem_dt {
         dem.set_dt(dt)?;
     }
@@ -437,7 +461,7 @@ pub fn run_all(size: Size, dir: &Path) -> Result<(Vec<Start>, Vec<PairRun>)> {
     for &seed in size.seeds() {
         let case = sample_case(size, seed);
         let start = prepare(&case, &dir.join(format!("prepare-seed{seed}")))?;
-        let pairs: &[(DemEngine, FluidEngine)] = if seed == SEEDS[0] {
+        let pairs: &[Pair] = if seed == SEEDS[0] {
             &PAIRS
         } else {
             &PAIRS[..1]
@@ -548,11 +572,7 @@ pub fn short_report(runs: &[PairRun], start: &Start) -> (Report, String) {
     );
     for run in runs.iter().filter(|x| x.seed == start.seed) {
         let d = short_differences(reference, run, r_mean);
-        let name = if run.control {
-            format!("control ({CONTROL_EPS:.0e} r)")
-        } else {
-            pair_name(run.pair)
-        };
+        let name = run.label();
         for (k, (row, snap)) in d.iter().zip(&run.short).enumerate() {
             t += &format!(
                 "{:<18} {:>5} {:>6} {:>8}  {}\n",
@@ -748,11 +768,14 @@ pub fn long_report(stats: &[Statistic], runs: &[PairRun]) -> (Report, String) {
             s.tolerance,
         );
     }
+    if stats.is_empty() {
+        t.clear();
+    }
     for run in runs {
         t += &format!(
-            "seed {} {:<18} {} DEM steps, {} grains produced, {:.1} s wall\n",
+            "seed {} {:<20} {} DEM steps, {} grains produced, {:.1} s wall\n",
             run.seed,
-            pair_name(run.pair),
+            run.label(),
             run.steps,
             run.produced,
             run.wall_s
