@@ -279,7 +279,7 @@ fn handle(
             if set < 0 {
                 return Err(i.last_ext_error());
             }
-            Ok(Some(Writer::new(OK).i64(set as i64)))
+            Ok(Some(Writer::new(OK).i64(set)))
         }
         op::WALL_STATE => {
             let fix = req.str().map_err(io_err)?;
