@@ -279,28 +279,24 @@ impl Walls {
         (g.delta >= -reach).then_some(g)
     }
 
-    /// The top wall once it has a hole: a plate of zero thickness at z = t.z with a circular
-    /// hole on the axis, touched from below or above (sand produced through the hole can settle
-    /// on it, Ch. 6), the hole's rim an edge. The gap is the distance from the centre to the
-    /// nearest point of the plate (the plane outside the hole, or the rim circle).
+    /// The top wall once it has a hole: a plate of zero thickness at z = t.z with a hole on
+    /// the axis, a regular [`HOLE_SIDES`]-gon with its vertices on the circle of
+    /// `hole_radius` (the first on +x: LIGGGHTS's plate mesh has the same hole), touched from
+    /// below or above (sand produced through the hole can settle on it, Ch. 6), the hole's rim
+    /// an edge. The gap is the distance from the centre to the nearest point of the plate (the
+    /// plane outside the hole, or the rim).
     fn holed_plate(t: &TopWall, x: Vec3, r: f64, reach: f64) -> Option<WallGap> {
-        let rho = (x[0] * x[0] + x[1] * x[1]).sqrt();
         let dz = x[2] - t.z;
-        let (dist, n) = if rho >= t.hole_radius {
-            (dz.abs(), [0.0, 0.0, if dz > 0.0 { -1.0 } else { 1.0 }])
-        } else {
-            // Nearest point on the rim: (hole_radius x/rho, hole_radius y/rho, t.z).
-            let (ex, ey) = if rho > 0.0 {
-                (x[0] / rho, x[1] / rho)
-            } else {
-                (1.0, 0.0)
-            };
-            let d = [(t.hole_radius - rho) * ex, (t.hole_radius - rho) * ey, -dz];
-            let l = norm(d);
-            if l == 0.0 {
-                return None;
+        let (dist, n) = match hole_rim(t.hole_radius, x[0], x[1]) {
+            None => (dz.abs(), [0.0, 0.0, if dz > 0.0 { -1.0 } else { 1.0 }]),
+            Some(q) => {
+                let d = [q[0] - x[0], q[1] - x[1], -dz];
+                let l = norm(d);
+                if l == 0.0 {
+                    return None;
+                }
+                (l, scale(d, 1.0 / l))
             }
-            (l, scale(d, 1.0 / l))
         };
         let delta = r - dist;
         (delta >= -reach).then_some(WallGap {
@@ -384,6 +380,33 @@ impl Walls {
     }
 }
 
+/// Sides of the regular polygon of the top wall's hole (see [`Walls::holed_plate`]).
+pub const HOLE_SIDES: usize = 32;
+
+/// Where (x, y) is inside the top wall's hole: the nearest point (x, y) of its rim. None:
+/// outside the hole, under or over the plate. Inside a regular polygon the nearest rim point
+/// lies on the edge of the point's own sector (between the rays through its two vertices).
+fn hole_rim(hole_radius: f64, x: f64, y: f64) -> Option<[f64; 2]> {
+    let n = HOLE_SIDES as f64;
+    let sector = 2.0 * PI / n;
+    let k = (y.atan2(x).rem_euclid(2.0 * PI) / sector)
+        .floor()
+        .min(n - 1.0);
+    let mid = (k + 0.5) * sector;
+    if x * mid.cos() + y * mid.sin() >= hole_radius * (0.5 * sector).cos() {
+        return None;
+    }
+    let (a0, a1) = (k * sector, (k + 1.0) * sector);
+    let v0 = [hole_radius * a0.cos(), hole_radius * a0.sin()];
+    let e = [
+        hole_radius * a1.cos() - v0[0],
+        hole_radius * a1.sin() - v0[1],
+    ];
+    let s =
+        (((x - v0[0]) * e[0] + (y - v0[1]) * e[1]) / (e[0] * e[0] + e[1] * e[1])).clamp(0.0, 1.0);
+    Some([v0[0] + s * e[0], v0[1] + s * e[1]])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -408,13 +431,30 @@ mod tests {
         assert!((g.delta - 0.06).abs() < 1e-12 && g.n == [0.0, 0.0, -1.0]);
         // Inside the hole, far from the rim: no contact.
         assert!(w.gap(TOP, [0.1, 0.0, 1.0], r, 0.0).is_none());
-        // Inside the hole next to the rim, at the plate's height: the rim pushes inward.
+        // Inside the hole next to the rim, at the plate's height: the rim pushes inward. On
+        // the +x axis (a vertex's ray) the nearest rim point is on the first edge, whose
+        // normal is at a = pi/32: the distance is 0.05 cos(a).
+        let a = PI / 32.0;
         let g = w.gap(TOP, [0.45, 0.0, 1.0], r, 0.0).unwrap();
-        assert!((g.delta - 0.05).abs() < 1e-12 && (g.n[0] - 1.0).abs() < 1e-12);
-        // Diagonal to the rim: distance sqrt(0.03^2 + 0.04^2) = 0.05.
+        assert!((g.delta - (0.1 - 0.05 * a.cos())).abs() < 1e-12);
+        assert!((g.n[0] - a.cos()).abs() < 1e-12 && (g.n[1] - a.sin()).abs() < 1e-12);
+        // Diagonal to the rim: distance sqrt((0.03 cos a)^2 + 0.04^2).
         let g = w.gap(TOP, [0.47, 0.0, 1.04], r, 0.0).unwrap();
-        assert!((g.delta - 0.05).abs() < 1e-12);
-        assert!((g.n[0] - 0.6).abs() < 1e-12 && (g.n[2] + 0.8).abs() < 1e-12);
+        let h = 0.03 * a.cos();
+        let d = (h * h + 0.04 * 0.04).sqrt();
+        assert!((g.delta - (0.1 - d)).abs() < 1e-12);
+        assert!((g.n[0] - h * a.cos() / d).abs() < 1e-12 && (g.n[2] + 0.04 / d).abs() < 1e-12);
+        // Mid-edge of the 32-gon: the rim is the apothem 0.5 cos(a) from the axis.
+        let g = w
+            .gap(TOP, [0.45 * a.cos(), 0.45 * a.sin(), 1.0], r, 0.0)
+            .unwrap();
+        assert!((g.delta - (0.1 - (0.5 * a.cos() - 0.45))).abs() < 1e-12);
+        assert!((g.n[0] - a.cos()).abs() < 1e-12 && (g.n[1] - a.sin()).abs() < 1e-12);
+        // Just outside the apothem but inside the circle, below the plate: the plane.
+        let g = w
+            .gap(TOP, [0.499 * a.cos(), 0.499 * a.sin(), 0.95], r, 0.0)
+            .unwrap();
+        assert!((g.delta - 0.05).abs() < 1e-12 && g.n == [0.0, 0.0, 1.0]);
         // Above a holed plate is not outside the container; above a plain piston it is.
         assert!(!w.outside([0.8, 0.0, 1.2]));
         let mut piston = w.clone();

@@ -25,7 +25,7 @@ use super::dem::EXTERNAL_FIX;
 use crate::case::{Case, Container, Stage};
 use crate::dem::params::{time_step, TimeStep};
 use crate::dem::particles::ParticleSet;
-use crate::dem::walls::Servo;
+use crate::dem::walls::{Servo, HOLE_SIDES};
 use crate::error::{GritError, Result};
 use crate::setup::{particles_from_case, walls_from_case, Sample};
 use std::f64::consts::PI;
@@ -56,9 +56,6 @@ pub const TOP_PLATE_STL: &str = "top_plate.stl";
 pub const TOP_HOLE_STL: &str = "top_hole.stl";
 pub const TOP_PLUG_STL: &str = "top_plug.stl";
 pub const PENETROMETER_STL: &str = "penetrometer.stl";
-
-/// Sides of the regular polygon of the hole in the top plate.
-const HOLE_SIDES: usize = 32;
 
 /// A case translated for LIGGGHTS.
 pub struct Translation {
