@@ -387,6 +387,11 @@ pub const HOLE_SIDES: usize = 32;
 /// outside the hole, under or over the plate. Inside a regular polygon the nearest rim point
 /// lies on the edge of the point's own sector (between the rays through its two vertices).
 fn hole_rim(hole_radius: f64, x: f64, y: f64) -> Option<[f64; 2]> {
+    // beyond the circle through the vertices is beyond the polygon (no trigonometry for the
+    // grains under the plate)
+    if x * x + y * y >= hole_radius * hole_radius {
+        return None;
+    }
     let n = HOLE_SIDES as f64;
     let sector = 2.0 * PI / n;
     let k = (y.atan2(x).rem_euclid(2.0 * PI) / sector)
