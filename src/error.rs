@@ -62,3 +62,19 @@ impl GritError {
         }
     }
 }
+
+/// A backend's state as bytes for a checkpoint (`who`: the backend, for the message).
+pub fn encode_state<T: serde::Serialize>(who: &str, state: &T) -> Result<Vec<u8>> {
+    bincode::serialize(state).map_err(|e| GritError::Backend {
+        backend: who.into(),
+        message: format!("cannot serialise the state for a checkpoint: {e}"),
+    })
+}
+
+/// The state [`encode_state`] wrote.
+pub fn decode_state<T: serde::de::DeserializeOwned>(who: &str, bytes: &[u8]) -> Result<T> {
+    bincode::deserialize(bytes).map_err(|e| GritError::Backend {
+        backend: who.into(),
+        message: format!("the checkpoint's state does not read back: {e}"),
+    })
+}

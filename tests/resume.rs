@@ -1,16 +1,19 @@
 //! Checkpoint and restart (`grit run --resume DIR`): a run killed with SIGKILL twice (once in
-//! the servo consolidation, once during the perforation) and resumed each time writes output
-//! bit-identical to an uninterrupted run of the same case: rings.csv, the particle and contact
-//! histories, every VTK file, the ParaView collections and summary.json but for its
-//! wall-clock fields. The reference is the uninterrupted run itself (an independent execution
-//! of the same deterministic kernel).
+//! the servo consolidation, once during the perforation; or twice in the produce stage) and
+//! resumed each time writes output bit-identical to an uninterrupted run of the same case:
+//! rings.csv, the particle and contact histories, sand.csv, coupling.csv, every VTK file
+//! (particles and fluid), the ParaView collections and summary.json but for its wall-clock
+//! fields. The reference is the uninterrupted run itself (an independent execution of the
+//! same deterministic kernel).
 use grit::run::checkpoint;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn case() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cases/good/resume.toml")
+fn case_file(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/cases/good")
+        .join(name)
 }
 
 fn grit(args: &[&str]) -> Command {
@@ -64,12 +67,7 @@ fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
             let mut bytes = std::fs::read(p).unwrap();
             if name == "summary.json" {
                 let mut v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
-                v.as_object_mut()
-                    .unwrap()
-                    .remove("seconds_per_particle_step");
-                for s in v["stages"].as_array_mut().unwrap() {
-                    s.as_object_mut().unwrap().remove("wall_clock_s");
-                }
+                strip_wall_clock(&mut v);
                 bytes = serde_json::to_vec_pretty(&v).unwrap();
             }
             (name, bytes)
@@ -77,8 +75,44 @@ fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
         .collect()
 }
 
+/// Remove the wall-clock fields (seconds `*_s`, time shares `share_*` and the produce stage's
+/// note of them, seconds per particle-step) from a summary at every depth.
+fn strip_wall_clock(v: &mut serde_json::Value) {
+    match v {
+        serde_json::Value::Object(m) => {
+            m.retain(|k, _| {
+                !(k.ends_with("_s")
+                    || k.ends_with("_s_estimate")
+                    || k.starts_with("share_")
+                    || k == "seconds_per_particle_step")
+            });
+            m.values_mut().for_each(strip_wall_clock);
+        }
+        serde_json::Value::Array(a) => {
+            a.retain(|x| !x.as_str().is_some_and(|s| s.starts_with("time shares:")));
+            a.iter_mut().for_each(strip_wall_clock)
+        }
+        _ => {}
+    }
+}
+
+/// The outputs of `whole` and `cut` are the same files with the same bytes.
+fn assert_same_outputs(whole: &Path, cut: &Path) -> Vec<String> {
+    let (a, b) = (outputs(whole), outputs(cut));
+    assert_eq!(
+        a.iter().map(|f| &f.0).collect::<Vec<_>>(),
+        b.iter().map(|f| &f.0).collect::<Vec<_>>(),
+        "the same files"
+    );
+    for ((name, x), (_, y)) in a.iter().zip(&b) {
+        assert!(x == y, "{name} differs after kill and resume");
+    }
+    a.into_iter().map(|f| f.0).collect()
+}
+
 #[test]
 fn killed_twice_and_resumed_gives_bit_identical_output() {
+    let case = || case_file("resume.toml");
     let tmp = tempfile::tempdir().unwrap();
     let (whole, cut) = (tmp.path().join("whole"), tmp.path().join("cut"));
     let s = |p: &Path| p.to_str().unwrap().to_string();
@@ -118,19 +152,55 @@ fn killed_twice_and_resumed_gives_bit_identical_output() {
     let ok = grit(&["run", "--resume", &s(&cut)]).status().unwrap();
     assert!(ok.success());
 
-    let (a, b) = (outputs(&whole), outputs(&cut));
-    assert_eq!(
-        a.iter().map(|f| &f.0).collect::<Vec<_>>(),
-        b.iter().map(|f| &f.0).collect::<Vec<_>>(),
-        "the same files"
-    );
-    for ((name, x), (_, y)) in a.iter().zip(&b) {
-        assert!(x == y, "{name} differs after kill and resume");
-    }
-    assert!(a.iter().any(|f| f.0 == "particle_history.csv"));
+    let files = assert_same_outputs(&whole, &cut);
+    assert!(files.iter().any(|f| f == "particle_history.csv"));
     // The collections too: those of the killed and resumed run list the same files at the
     // same times, once each (tests/paraview.rs checks one against the VTK files).
-    assert!(a.iter().any(|f| f.0 == "particles.pvd") && a.iter().any(|f| f.0 == "walls.pvd"));
+    assert!(files.iter().any(|f| f == "particles.pvd") && files.iter().any(|f| f == "walls.pvd"));
+}
+
+#[test]
+fn killed_twice_in_production_and_resumed_gives_bit_identical_output() {
+    let case = case_file("resume-produce.toml");
+    let tmp = tempfile::tempdir().unwrap();
+    let (whole, cut) = (tmp.path().join("whole"), tmp.path().join("cut"));
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let ok = grit(&["run", &s(&case), "--out", &s(&whole)])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+
+    // Stage 5 is the produce stage (12 000 steps): killed after step 3000 and after 8000.
+    let first = grit(&["run", &s(&case), "--out", &s(&cut)])
+        .spawn()
+        .unwrap();
+    kill_in(first, &cut, 5, 3000);
+    let c = checkpoint::load(&cut).unwrap();
+    assert!(
+        c.stage_state.is_some(),
+        "a produce checkpoint keeps the stage"
+    );
+    let second = grit(&["run", "--resume", &s(&cut)]).spawn().unwrap();
+    kill_in(second, &cut, 5, 8000);
+    let ok = grit(&["run", "--resume", &s(&cut)]).status().unwrap();
+    assert!(ok.success());
+
+    let files = assert_same_outputs(&whole, &cut);
+    for f in ["sand.csv", "coupling.csv", "fluid.pvd", "rings_time.csv"] {
+        assert!(files.iter().any(|g| g == f), "{f} written");
+    }
+    // The run the comparison is about: the adaptive rule picked N, the viscous force was
+    // dropped after its window, the servo moved the wall.
+    let v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(whole.join("summary.json")).unwrap()).unwrap();
+    assert!(
+        v["production"]["adaptive"]["coupling_steps"]
+            .as_u64()
+            .unwrap()
+            > 10
+    );
+    assert_eq!(v["skips"]["viscous_force"]["skipped"], true);
+    assert!(v["production"]["max_wall_shift"].as_f64().unwrap() > 0.0);
 }
 
 #[test]

@@ -14,7 +14,7 @@
 //! top surface (in the outlet jet, outside the mesh) have no cell and do not enter.
 use crate::dem::Vec3;
 use crate::mesh::PolyMesh;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Which bound set N.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -25,7 +25,7 @@ enum Limit {
 }
 
 /// The rule and what it picked over a run.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct AdaptiveInterval {
     pub max: u64,
     pub climent_ratio: f64,
@@ -47,8 +47,8 @@ pub struct AdaptiveStats {
     pub by_max: u64,
     /// Coupling steps at which even N = 1 broke a bound (the DEM step is too large for it).
     pub violated_at_one: u64,
-    #[serde(skip)]
-    sum_n: u64,
+    /// Sum of the N picked (mean_n's numerator).
+    pub sum_n: u64,
 }
 
 impl AdaptiveInterval {

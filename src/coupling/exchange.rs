@@ -214,6 +214,14 @@ impl Coupler {
     pub fn locator(&self) -> &CellLocator {
         &self.locator
     }
+    /// The cell of each particle at the last exchange (where the next search starts): a
+    /// checkpoint keeps them.
+    pub fn last_cells(&self) -> &[Option<usize>] {
+        &self.cells
+    }
+    pub fn set_last_cells(&mut self, cells: Vec<Option<usize>>) {
+        self.cells = cells;
+    }
 
     /// Deposit weights (cell, fraction of the particle volume) of one particle.
     fn weights(&self, mesh: &PolyMesh, x: Vec3, r: f64, centre: usize) -> Vec<(usize, f64)> {

@@ -30,8 +30,8 @@ pub struct ViscousSkip {
     pub steps_without: u64,
     /// Measured seconds of ∇·τ per fluid step in the window, times `steps_without`.
     pub saved_s: f64,
-    #[serde(skip)]
-    window_s: f64,
+    /// Measured seconds of ∇·τ over the window.
+    pub window_s: f64,
 }
 
 impl ViscousSkip {

@@ -4,7 +4,7 @@ use super::backend::{ContactCounts, ContactRow, DemBackend, DemSeconds, Vec3};
 use super::contact::ContactState;
 use super::walls::{Penetrometer, Servo};
 use super::NativeDem;
-use crate::error::{GritError, Result};
+use crate::error::{decode_state, encode_state, GritError, Result};
 
 pub struct NativeStage {
     pub dem: NativeDem,
@@ -19,10 +19,7 @@ impl NativeStage {
 
     /// The state [`DemBackend::save_state`] wrote.
     pub fn from_state(bytes: &[u8]) -> Result<Self> {
-        let (dem, servo) = bincode::deserialize(bytes).map_err(|e| GritError::Backend {
-            backend: "native".into(),
-            message: format!("the checkpoint's DEM state does not read back: {e}"),
-        })?;
+        let (dem, servo) = decode_state("native DEM", bytes)?;
         Ok(NativeStage { dem, servo })
     }
 }
@@ -32,12 +29,7 @@ impl DemBackend for NativeStage {
         "native"
     }
     fn save_state(&self) -> Option<Result<Vec<u8>>> {
-        Some(
-            bincode::serialize(&(&self.dem, &self.servo)).map_err(|e| GritError::Backend {
-                backend: "native".into(),
-                message: format!("cannot serialise the DEM state: {e}"),
-            }),
-        )
+        Some(encode_state("native DEM", &(&self.dem, &self.servo)))
     }
     fn chunk(&self) -> u64 {
         1

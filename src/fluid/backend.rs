@@ -75,7 +75,7 @@ impl CouplingFields {
 }
 
 /// What one fluid step did.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StepReport {
     pub time: f64,
     pub step: u64,

@@ -79,7 +79,7 @@ impl SolverControls {
 }
 
 /// What a linear solve did.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SolveStats {
     pub initial_residual: f64,
     pub final_residual: f64,

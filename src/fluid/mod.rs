@@ -4,6 +4,7 @@
 pub mod backend;
 pub mod matrix;
 pub mod piso;
+mod state;
 pub mod validate;
 pub mod vof;
 pub mod vof_cases;

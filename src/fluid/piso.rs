@@ -237,6 +237,31 @@ pub struct NativeFluid {
     first_step: bool,
 }
 
+super::state::solver_state!(NativeFluid, "native fluid", PisoState {
+    time: f64,
+    step: u64,
+    u: Vec<Vec3>,
+    u_b: Vec<Vec3>,
+    p_rgh: Vec<f64>,
+    p_rgh_b: Vec<f64>,
+    p_ref: f64,
+    p_sngrad_b: Vec<f64>,
+    phi: Vec<f64>,
+    eps: Vec<f64>,
+    eps_old: Vec<f64>,
+    u_old: Vec<Vec3>,
+    phi_old: Vec<f64>,
+    ksl: Vec<f64>,
+    f_explicit: Vec<Vec3>,
+    u_p_avg: Vec<Vec3>,
+    p_full: Vec<f64>,
+    grad_p: Vec<Vec3>,
+    div_tau: Vec<Vec3>,
+    viscous_stress: bool,
+    report: StepReport,
+    first_step: bool,
+});
+
 impl NativeFluid {
     /// A fluid at rest (hydrostatic pressure referred to the outlet value), ε = 1.
     /// `bcs[i]` is the condition of `mesh.patches[i]`.

@@ -149,6 +149,43 @@ pub struct VofSolver {
     report: StepReport,
 }
 
+super::state::solver_state!(VofSolver, "native VOF", VofState {
+    time: f64,
+    step: u64,
+    first: bool,
+    eps_changed_last: bool,
+    u: Vec<Vec3>,
+    u_b: Vec<Vec3>,
+    u_old: Vec<Vec3>,
+    u_b_old: Vec<Vec3>,
+    p_rgh: Vec<f64>,
+    p_rgh_b: Vec<f64>,
+    p_grad_b: Vec<f64>,
+    alpha: Vec<f64>,
+    alpha_b: Vec<f64>,
+    eps: Vec<f64>,
+    eps_old: Vec<f64>,
+    rho: Vec<f64>,
+    rho_b: Vec<f64>,
+    mu: Vec<f64>,
+    mu_b: Vec<f64>,
+    eps_rho: Vec<f64>,
+    eps_rho_old: Vec<f64>,
+    phi: Vec<f64>,
+    phi_old: Vec<f64>,
+    alpha_phi: Vec<f64>,
+    phi_alpha: Vec<f64>,
+    rho_phi: Vec<f64>,
+    nhatf: Vec<f64>,
+    ksl: Vec<f64>,
+    us: Vec<Vec3>,
+    f_explicit: Vec<Vec3>,
+    p_full: Vec<f64>,
+    grad_p: Vec<Vec3>,
+    div_tau: Vec<Vec3>,
+    report: StepReport,
+});
+
 impl VofSolver {
     pub fn new(setup: &FluidSetup) -> Result<Self> {
         setup.check()?;
@@ -1641,6 +1678,28 @@ impl VofBackend for NativeVof {
         match self {
             NativeVof::One { fluid, .. } => fluid.eps(),
             NativeVof::Two(s) => &s.eps,
+        }
+    }
+    fn save_state(&self) -> Option<Result<Vec<u8>>> {
+        let (two, state) = match self {
+            NativeVof::One { fluid, .. } => (false, fluid.save_state()),
+            NativeVof::Two(s) => (true, s.save_state()),
+        };
+        Some(state.and_then(|b| crate::error::encode_state("native fluid", &(two, b))))
+    }
+    fn load_state(&mut self, state: &[u8]) -> Result<()> {
+        let (two, b): (bool, Vec<u8>) = crate::error::decode_state("native fluid", state)?;
+        match self {
+            NativeVof::One { fluid, .. } if !two => fluid.load_state(&b),
+            NativeVof::Two(s) if two => s.load_state(&b),
+            _ => Err(GritError::Backend {
+                backend: "native fluid".into(),
+                message: format!(
+                    "the checkpoint is of a {}-phase fluid, the case has {}",
+                    if two { "two" } else { "one" },
+                    if two { "one" } else { "two" }
+                ),
+            }),
         }
     }
 }

@@ -124,7 +124,7 @@ pub fn mobility_ratio_dynamic(injected: FluidProps, displaced: FluidProps) -> f6
 }
 
 /// One sample of [`OutletCuts`].
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CutSample {
     pub time: f64,
     /// Volume produced through the outlet in this step [m³] (net outflow, total and phase 1).
@@ -140,7 +140,7 @@ pub struct CutSample {
 }
 
 /// Produced volumes and cuts at one outlet patch, sampled after every fluid step.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct OutletCuts {
     pub patch: String,
     pub samples: Vec<CutSample>,

@@ -298,6 +298,19 @@ pub trait VofBackend: super::FluidBackend {
     fn mu_cells(&self) -> &[f64];
     /// Void fraction of the last step per cell.
     fn eps(&self) -> &[f64];
+    /// The fluid's state for a checkpoint inside the produce stage (src/fluid/state.rs);
+    /// None: this backend does not checkpoint, and a run killed in the stage resumes at its
+    /// start.
+    fn save_state(&self) -> Option<Result<Vec<u8>>> {
+        None
+    }
+    /// Continue from the state [`VofBackend::save_state`] wrote.
+    fn load_state(&mut self, _state: &[u8]) -> Result<()> {
+        Err(GritError::Backend {
+            backend: "fluid".into(),
+            message: "this fluid backend does not continue from a checkpoint".into(),
+        })
+    }
     /// Volume of each phase in the domain, [Σ ε α V, Σ ε (1-α) V] [m³] (one phase: [Σ ε V, 0]).
     fn phase_volumes(&self) -> [f64; 2] {
         let m = self.mesh();

@@ -1,7 +1,7 @@
 //! Annular rings around the sample axis (Fig. 5.3): per ring the particle count, porosity
 //! (Eqs. 5.5-5.6) and the mean bond, contact and total contact numbers (Eqs. 5.1-5.3).
 use crate::dem::{ContactCounts, Vec3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// Rings of equal width from the axis out to the sample radius, between two heights.
@@ -43,7 +43,7 @@ pub fn ring_width(case: &crate::case::Case, radius: f64) -> f64 {
     }
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RingRow {
     pub ring: usize,
     pub r_inner: f64,

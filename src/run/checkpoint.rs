@@ -1,7 +1,8 @@
 //! Checkpoints of a native run (`DIR/checkpoint.bin`, for `grit run --resume DIR`): the case,
 //! the driver's place in the stage list (stage, step, the stage control's own state), the
-//! summary so far, the lengths of the CSV files written so far and the backend's full state
-//! (the native DEM with its contact histories, bonds, walls and servo). Written atomically
+//! summary so far, the lengths of the CSV files written so far, the backend's full state
+//! (the native DEM with its contact histories, bonds, walls and servo) and, inside a produce
+//! stage on the native fluid, the stage's coupled state. Written atomically
 //! (write, fsync, rename), so a run killed at any moment leaves the previous checkpoint or the
 //! new one, never half of one. A resumed run truncates the CSV files to the recorded lengths
 //! and continues; its output is bit-identical to an uninterrupted run's (tests/resume.rs), but
@@ -13,7 +14,7 @@ use std::io::{BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 /// Format tag: bump when the layout of [`Checkpoint`] or of a backend state changes.
-const MAGIC: &str = "grit-checkpoint-v2";
+const MAGIC: &str = "grit-checkpoint-v3";
 pub const FILE: &str = "checkpoint.bin";
 
 /// Where the stage loop stands.
@@ -81,8 +82,11 @@ pub struct Checkpoint {
     pub elapsed_s: f64,
     /// Every CSV file of the output directory and its length in bytes.
     pub files: Vec<(String, u64)>,
-    /// The backend's state ([`super::stage::StageBackend::save_state`]).
+    /// The DEM backend's state ([`crate::dem::DemBackend::save_state`]).
     pub backend: Vec<u8>,
+    /// Inside a produce stage: the stage's own state (its fluid, coupler, sand bookkeeping
+    /// and series; src/run/production/resume.rs).
+    pub stage_state: Option<Vec<u8>>,
 }
 
 fn io<'a>(what: &str, path: &'a Path) -> impl Fn(std::io::Error) -> GritError + 'a {
@@ -146,7 +150,7 @@ pub fn load(dir: &Path) -> Result<Checkpoint> {
     let f = std::fs::File::open(&path).map_err(|e| {
         if e.kind() == std::io::ErrorKind::NotFound {
             bad(format!(
-                "no checkpoint in {}: the run finished (see summary.json), never reached its first checkpoint (output.checkpoint_every steps), or ran in a produce stage or on a backend that does not checkpoint; run the case again with --out",
+                "no checkpoint in {}: the run finished (see summary.json), never reached its first checkpoint (output.checkpoint_every steps), or ran on a backend that does not checkpoint (LIGGGHTS); run the case again with --out",
                 dir.display()
             ))
         } else {

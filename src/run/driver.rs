@@ -57,6 +57,11 @@ impl Duties {
     pub(super) fn finish(&self) {
         self.bar.finish();
     }
+    /// No checkpoints in this stage (its state cannot be saved: a run killed in it resumes
+    /// from the checkpoint at its start).
+    pub(super) fn without_checkpoints(&mut self) {
+        self.checkpoint_every = 0;
+    }
 }
 
 /// Run a case with the DEM backend it names (`backend.dem`).
@@ -229,8 +234,10 @@ pub struct Driver<'a> {
     elapsed_before: f64,
     particle_steps: f64,
     origin: String,
-    cursor: Cursor,
+    pub(super) cursor: Cursor,
     stage_start: Instant,
+    /// The produce stage's own state from the checkpoint a resumed run started from.
+    pub(super) stage_state: Option<Vec<u8>>,
 }
 
 impl<'a> Driver<'a> {
@@ -314,6 +321,7 @@ impl<'a> Driver<'a> {
             origin: origin.to_string(),
             cursor: Cursor::default(),
             stage_start: Instant::now(),
+            stage_state: None,
         })
     }
 
@@ -348,11 +356,13 @@ impl<'a> Driver<'a> {
             d.dem.time()
         );
         d.cursor = c.cursor;
+        d.stage_state = c.stage_state;
         Ok(d)
     }
 
-    /// Write a checkpoint of the run as it stands (nothing for a backend that cannot).
-    fn checkpoint(&mut self) -> Result<()> {
+    /// Write a checkpoint of the run as it stands, with the state of the stage under way if
+    /// it keeps one of its own (nothing for a backend that cannot).
+    fn checkpoint(&mut self, stage_state: Option<Vec<u8>>) -> Result<()> {
         let Some(state) = self.dem.save_state() else {
             return Ok(());
         };
@@ -370,6 +380,7 @@ impl<'a> Driver<'a> {
                 elapsed_s: self.elapsed_s(),
                 files: checkpoint::csv_lengths(&self.out.dir)?,
                 backend: state?,
+                stage_state,
             },
         )
     }
@@ -626,8 +637,8 @@ impl<'a> Driver<'a> {
         Ok(())
     }
 
-    /// The duties of stage `index` (`name`, about `expected` steps long).
-    pub(super) fn duties(&self, index: usize, name: &'static str, expected: u64) -> Duties {
+    /// The duties of stage `name` (about `expected` steps long).
+    pub(super) fn duties(&self, name: &'static str, expected: u64) -> Duties {
         let o = &self.case.output;
         Duties {
             name,
@@ -636,11 +647,7 @@ impl<'a> Driver<'a> {
             rings_every: o.rings_every,
             vtk_every: o.vtk_every,
             hist_every: o.history.every,
-            // The produce stage's coupled state is not in a checkpoint: none inside it.
-            checkpoint_every: match self.case.stages[index] {
-                Stage::Produce(_) => 0,
-                _ => o.checkpoint_every,
-            },
+            checkpoint_every: o.checkpoint_every,
         }
     }
 
@@ -662,8 +669,15 @@ impl<'a> Driver<'a> {
             .min(to_next(duties.checkpoint_every, s0))
     }
 
-    /// The duties after the DEM steps from stage step `from` to stage step `to`.
-    pub(super) fn after_steps(&mut self, duties: &Duties, from: u64, to: u64) -> Result<()> {
+    /// The duties after the DEM steps from stage step `from` to stage step `to`;
+    /// `stage_state`: the state the stage keeps of its own for a checkpoint, if any.
+    pub(super) fn after_steps(
+        &mut self,
+        duties: &Duties,
+        from: u64,
+        to: u64,
+        stage_state: &mut dyn FnMut() -> Result<Option<Vec<u8>>>,
+    ) -> Result<()> {
         let name = duties.name;
         self.particle_steps += duties.particles * (to - from) as f64;
         if to.is_multiple_of(WATCH_EVERY) {
@@ -681,7 +695,8 @@ impl<'a> Driver<'a> {
         }
         self.cursor.step = to;
         if duties.checkpoint_every > 0 && s.is_multiple_of(duties.checkpoint_every) {
-            self.checkpoint()?;
+            let state = stage_state()?;
+            self.checkpoint(state)?;
         }
         if to / 200 != from / 200 {
             duties.bar.update(
@@ -706,7 +721,7 @@ impl<'a> Driver<'a> {
         expected: u64,
         mut control: impl FnMut(&mut Self, u64) -> Result<Control>,
     ) -> Result<(u64, String)> {
-        let duties = self.duties(index, name, expected);
+        let duties = self.duties(name, expected);
         let mut step = self.cursor.step;
         loop {
             let hint = match control(self, step)? {
@@ -740,7 +755,7 @@ impl<'a> Driver<'a> {
                 .min(self.steps_to_duty(&duties, step))
                 .max(1);
             self.dem.run(k)?;
-            self.after_steps(&duties, step, step + k)?;
+            self.after_steps(&duties, step, step + k, &mut || Ok(None))?;
             step += k;
         }
     }
@@ -755,10 +770,10 @@ impl<'a> Driver<'a> {
                 ..Cursor::default()
             };
         }
-        // A checkpoint before each stage (a run killed in a stage that writes none, produce,
-        // resumes from its start).
+        // A checkpoint before each stage (a run killed in a stage that writes none, produce
+        // on the OpenFOAM fluid, resumes from its start).
         if !self.cursor.started && index > 0 && self.case.output.checkpoint_every > 0 {
-            self.checkpoint()?;
+            self.checkpoint(None)?;
         }
         // The stage's opening actions, once (a resumed run has them in its checkpoint).
         let opening = !self.cursor.started;
@@ -862,7 +877,7 @@ impl<'a> Driver<'a> {
                 relax_steps,
                 max_steps,
             } => self.perforate(index, opening, *depth, *relax_steps, *max_steps, &mut notes)?,
-            Stage::Produce(p) => self.produce(index, p, &mut notes)?,
+            Stage::Produce(p) => self.produce(p, &mut notes)?,
             Stage::Run { steps } => {
                 let n = *steps;
                 self.run_steps(index, name, n, n, move |_, step| {

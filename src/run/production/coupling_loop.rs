@@ -23,7 +23,7 @@ pub trait CouplingHooks {
     /// steps that follow it: the most DEM steps to run before the next call.
     fn before_steps(&mut self, step: u64, events: &StepEvents, prod: &Production) -> Result<u64>;
     /// After the DEM steps from stage step `from` to stage step `to`.
-    fn after_steps(&mut self, from: u64, to: u64) -> Result<()>;
+    fn after_steps(&mut self, from: u64, to: u64, prod: &Production) -> Result<()>;
 }
 
 /// Hooks that only observe: `observe` gets the stage step, its events, the coupled state and
@@ -41,26 +41,32 @@ impl<F: FnMut(u64, &StepEvents, &Production, &dyn DemBackend)> CouplingHooks for
         (self.observe)(step, events, prod, &*self.dem);
         Ok(u64::MAX)
     }
-    fn after_steps(&mut self, _: u64, _: u64) -> Result<()> {
+    fn after_steps(&mut self, _: u64, _: u64, _: &Production) -> Result<()> {
         Ok(())
     }
 }
 
 impl Production {
-    /// The coupled loop: `steps` DEM steps of the hooks' DEM from the start of the stage. Before
+    /// The coupled loop: the hooks' DEM from stage step `from` (0, or where a checkpoint stood)
+    /// to stage step `steps`. Before
     /// each DEM step the production bookkeeping, and every `interval` steps the coupling step
     /// (the interval of each period: fixed, or picked by the adaptive rule at the coupling step
     /// that starts it); the DEM runs as many steps at once as its backend likes, up to the next
     /// coupling step and the hooks' limit. At the end (also after a failure) the servo, if
     /// any, stops.
-    pub fn advance(&mut self, steps: u64, hooks: &mut impl CouplingHooks) -> Result<()> {
-        let looped = self.advance_steps(steps, hooks);
+    pub fn advance(&mut self, from: u64, steps: u64, hooks: &mut impl CouplingHooks) -> Result<()> {
+        let looped = self.advance_steps(from, steps, hooks);
         let finished = self.finish(hooks.dem());
         looped.and(finished)
     }
 
-    fn advance_steps(&mut self, steps: u64, hooks: &mut impl CouplingHooks) -> Result<()> {
-        let mut step = 0;
+    fn advance_steps(
+        &mut self,
+        from: u64,
+        steps: u64,
+        hooks: &mut impl CouplingHooks,
+    ) -> Result<()> {
+        let mut step = from;
         while step < steps {
             let events = self.before_step(hooks.dem(), step)?;
             let within = hooks.before_steps(step, &events, self)?;
@@ -71,7 +77,7 @@ impl Production {
                 .min(within)
                 .min(steps - step);
             dem.run(k)?;
-            hooks.after_steps(step, step + k)?;
+            hooks.after_steps(step, step + k, self)?;
             step += k;
         }
         Ok(())
@@ -85,7 +91,7 @@ impl Production {
         steps: u64,
         observe: impl FnMut(u64, &StepEvents, &Production, &dyn DemBackend),
     ) -> Result<()> {
-        self.advance(steps, &mut Observed { dem, observe })
+        self.advance(0, steps, &mut Observed { dem, observe })
     }
 
     /// Before DEM step `step` (0-based within the stage): the production bookkeeping, and the
@@ -94,7 +100,7 @@ impl Production {
         let sand_changed = self.bookkeeping(dem)?;
         self.max_wall_shift = self
             .max_wall_shift
-            .max((Self::z_wall(dem) - self.z_mesh_top).abs());
+            .max((Self::z_wall(dem) - self.opening.z_top).abs());
         let sample = if step >= self.next_coupling {
             let s = self.couple(dem)?;
             self.next_coupling = step + self.interval;

@@ -12,7 +12,7 @@ use std::f64::consts::PI;
 use std::time::{Duration, Instant};
 
 /// One row of coupling.csv: the state at a coupling step (thesis Figs. 6.5, 6.10-6.12).
-#[derive(Clone, Copy, Debug, Default, Serialize)]
+#[derive(Clone, Copy, Debug, Default, Serialize, serde::Deserialize)]
 pub struct CouplingSample {
     pub time: f64,
     pub dem_step: u64,
@@ -55,7 +55,7 @@ pub struct CouplingSample {
 }
 
 /// Wall time per part of the coupled stage.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, Serialize, serde::Deserialize)]
 pub struct StageTimers {
     pub exchange: Duration,
     pub fluid: Duration,
@@ -230,7 +230,7 @@ impl Production {
             time: dem.time(),
             dem_step: dem.step(),
             outlet_velocity: q / self.outlet_area_mesh,
-            jet_velocity: q / (PI * self.hole_radius * self.hole_radius),
+            jet_velocity: q / (PI * self.opening.hole_radius * self.opening.hole_radius),
             u_max,
             inlet_flux: -self.fluid.patch_outflow("inlet").0,
             outlet_flux: q,

@@ -46,6 +46,7 @@ mod coupling_loop;
 mod coupling_step;
 mod outlet_jet;
 mod outputs;
+mod resume;
 mod sample_fluid;
 mod sand;
 mod stage;
@@ -72,6 +73,7 @@ use crate::fluid::{sample_bcs, Convection, PisoControls, VoidFractionRate};
 use crate::mesh::{CellSizeCheck, CellSizeVerdict, PolyMesh};
 use rustc_hash::FxHashSet;
 use sample_fluid::fluid_backend;
+use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use two_phase::TwoPhase;
 
@@ -92,14 +94,14 @@ pub struct Production {
     /// DEM step (within the stage) of the next coupling step.
     next_coupling: u64,
     pub viscous_skip: ViscousSkip,
-    /// Top of the mesh: the top wall's height at the start of the stage.
-    z_mesh_top: f64,
+    /// The top wall's height at the start of the stage (the top of the mesh), the outlet
+    /// radius of the mesh and the DEM's hole radius.
+    opening: Opening,
     /// The top wall's stress servo, if any.
     servo: Option<Servo>,
     /// The top wall's area under load, π (R² - r_hole²) [m²].
     loaded_area: f64,
     pub max_wall_shift: f64,
-    hole_radius: f64,
     outlet_area_mesh: f64,
     produced_h: f64,
     delete_h: f64,
@@ -126,22 +128,24 @@ pub struct Production {
     pub mesh_counts: [usize; 4],
 }
 
+/// Where the stage opened: the top wall's height (the mesh top), the outlet radius of the
+/// mesh and the hole's radius in the DEM.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+pub(super) struct Opening {
+    z_top: f64,
+    r_out: f64,
+    hole_radius: f64,
+}
+
 impl Production {
-    /// Mesh the sample, check Eq. 3.22, start the fluid at rest and the coupler.
+    /// Open the outlet in the DEM, start the top wall's servo, mesh the sample, check Eq.
+    /// 3.22, start the fluid at rest and the coupler.
     pub fn new(
         case: &Case,
         fc: &FluidCase,
         stage: &ProduceStage,
         dem: &mut dyn DemBackend,
     ) -> Result<(Self, Vec<String>)> {
-        let mut warnings = Vec::new();
-        let Container::Cylinder { diameter, .. } = case.container else {
-            return Err(GritError::invalid(
-                "container.kind",
-                "not cylinder",
-                "the produce stage needs a cylinder",
-            ));
-        };
         let Some(z_top) = dem.top_z() else {
             return Err(GritError::invalid(
                 "container",
@@ -160,6 +164,38 @@ impl Production {
         });
         // The top wall starts at rest with its central hole; the servo (if any) moves it.
         let hole_radius = dem.open_outlet(r_out)?;
+        let opening = Opening {
+            z_top,
+            r_out,
+            hole_radius,
+        };
+        let built = Self::build(case, fc, stage, dem, opening)?;
+        dem.set_servo(built.0.servo, built.0.loaded_area)?;
+        Ok(built)
+    }
+
+    /// The stage as it opened at `opening`, with the fluid at rest: the mesh, the fluid
+    /// backend, the coupler and the servo (not yet started in the DEM).
+    fn build(
+        case: &Case,
+        fc: &FluidCase,
+        stage: &ProduceStage,
+        dem: &dyn DemBackend,
+        opening: Opening,
+    ) -> Result<(Self, Vec<String>)> {
+        let mut warnings = Vec::new();
+        let Container::Cylinder { diameter, .. } = case.container else {
+            return Err(GritError::invalid(
+                "container.kind",
+                "not cylinder",
+                "the produce stage needs a cylinder",
+            ));
+        };
+        let Opening {
+            z_top,
+            r_out,
+            hole_radius,
+        } = opening;
         let servo = stage.overburden_stress.map(|st| Servo {
             target_stress: st,
             max_wall_speed: stage.servo_gain,
@@ -167,7 +203,6 @@ impl Production {
             approach_fraction: 0.0,
         });
         let loaded_area = PI * (diameter * diameter / 4.0 - hole_radius * hole_radius);
-        dem.set_servo(servo, loaded_area)?;
         let z_bottom = crate::setup::walls_from_case(case).1.z_bottom;
         let height = z_top - z_bottom;
         if !(height > 0.0) {
@@ -284,11 +319,10 @@ impl Production {
                 adaptive,
                 next_coupling: 0,
                 viscous_skip,
-                z_mesh_top: z_top,
+                opening,
                 servo,
                 loaded_area,
                 max_wall_shift: 0.0,
-                hole_radius,
                 outlet_area_mesh,
                 produced_h: stage.produced_height,
                 delete_h: stage.delete_height,
@@ -322,7 +356,7 @@ impl Production {
         self.outlet_area_mesh
     }
     pub fn hole_radius(&self) -> f64 {
-        self.hole_radius
+        self.opening.hole_radius
     }
 
     /// The top wall's height now [m].

@@ -20,8 +20,8 @@ impl Production {
         pres: &mut [Vec3],
     ) -> usize {
         let (x, v, r) = (dem.positions(), dem.velocities(), dem.radii());
-        let u_jet =
-            self.fluid.patch_outflow("outlet").0 / (PI * self.hole_radius * self.hole_radius);
+        let u_jet = self.fluid.patch_outflow("outlet").0
+            / (PI * self.opening.hole_radius * self.opening.hole_radius);
         // The jet is the fluid that leaves: two phases, the mixture of the outlet cells.
         let (rho, mu) = match (self.fluid.phases(), &self.last_cut) {
             (Phases::Two(t), Some(c)) => {
@@ -30,7 +30,11 @@ impl Production {
             _ => (self.fluid.rho(), self.fluid.mu()),
         };
         let d_max = r.iter().cloned().fold(0.0, f64::max) * 2.0;
-        let col = PI * self.hole_radius * self.hole_radius * self.delete_h * d_max.max(1e-30);
+        let col = PI
+            * self.opening.hole_radius
+            * self.opening.hole_radius
+            * self.delete_h
+            * d_max.max(1e-30);
         let mut solid = 0.0;
         let mut above = Vec::new();
         let z_top = Self::z_wall(dem);
@@ -38,7 +42,7 @@ impl Production {
             if x[i][2] > z_top && cell[i].is_none() {
                 above.push(i);
                 let rho_xy = (x[i][0].powi(2) + x[i][1].powi(2)).sqrt();
-                if rho_xy < self.hole_radius {
+                if rho_xy < self.opening.hole_radius {
                     solid += 4.0 / 3.0 * PI * r[i].powi(3);
                 }
             }
@@ -49,7 +53,7 @@ impl Production {
         let eps_jet = (1.0 - solid / col).clamp(self.params.eps_min, 1.0);
         for &i in &above {
             let rho_xy = (x[i][0].powi(2) + x[i][1].powi(2)).sqrt();
-            let (u_f, eps) = if rho_xy < self.hole_radius {
+            let (u_f, eps) = if rho_xy < self.opening.hole_radius {
                 ([0.0, 0.0, u_jet], eps_jet)
             } else {
                 ([0.0; 3], 1.0)

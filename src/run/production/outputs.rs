@@ -82,6 +82,17 @@ impl CsvFile {
         let w = csv(&path)?;
         Ok(CsvFile { path, w })
     }
+    /// The file as a checkpoint left it (cut back to its length then), for more rows.
+    fn append(path: PathBuf) -> Result<Self> {
+        let f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&path)
+            .map_err(|e| GritError::io(format!("When reopening {}", path.display()), e))?;
+        Ok(CsvFile {
+            path,
+            w: BufWriter::new(f),
+        })
+    }
     /// Write with `f`; an error names the file.
     fn write(&mut self, f: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>) -> Result<()> {
         f(&mut self.w).map_err(wr(&self.path))
@@ -95,10 +106,16 @@ impl CsvFile {
 /// loop goes, and the produced mass and the ring statistics over time, kept for the curves and
 /// plots of the end. Times in the kept series are from the start of the stage.
 pub(super) struct StageSeries {
-    t_start: f64,
+    kept: KeptSeries,
     sand_csv: CsvFile,
     coupling_csv: CsvFile,
     cuts_csv: Option<CsvFile>,
+}
+
+/// The series kept for the end of the stage (a checkpoint holds them).
+#[derive(Clone, Serialize, Deserialize)]
+pub(super) struct KeptSeries {
+    t_start: f64,
     /// (t, produced mass, deleted mass).
     sand: Vec<(f64, f64, f64)>,
     rings: Vec<(f64, Vec<RingRow>)>,
@@ -135,19 +152,53 @@ impl StageSeries {
         let mut coupling_csv = CsvFile::create(dir.join("coupling.csv"))?;
         coupling_csv.write(|w| writeln!(w, "time,dem_step,outlet_velocity,jet_velocity,u_max,inlet_flux,outlet_flux,mean_particle_velocity,mean_drag,mean_pressure,mean_viscous,courant_mean,courant_max,n_outside,n_above,drag_balance,continuity,p_iterations,top_wall_z,top_stress,mean_drag_over_weight,max_uplift_over_weight,coupling_interval"))?;
         Ok(StageSeries {
-            t_start,
+            kept: KeptSeries {
+                t_start,
+                sand: Vec::new(),
+                rings: Vec::new(),
+            },
             sand_csv,
             coupling_csv,
             cuts_csv,
-            sand: Vec::new(),
-            rings: Vec::new(),
         })
+    }
+
+    /// The series of a checkpoint: its kept points, and the files in `dir` (cut back to the
+    /// checkpoint) reopened for more rows.
+    pub(super) fn reopen(dir: &Path, kept: KeptSeries, prod: &Production) -> Result<Self> {
+        Ok(StageSeries {
+            kept,
+            sand_csv: CsvFile::append(dir.join("sand.csv"))?,
+            coupling_csv: CsvFile::append(dir.join("coupling.csv"))?,
+            cuts_csv: match prod.cuts_header() {
+                Some(_) => Some(CsvFile::append(dir.join("cuts.csv"))?),
+                None => None,
+            },
+        })
+    }
+
+    /// The simulated time the stage started at [s].
+    pub(super) fn t_start(&self) -> f64 {
+        self.kept.t_start
+    }
+
+    /// Flush the files (before a checkpoint records their lengths); the kept series.
+    pub(super) fn flush(&mut self) -> Result<&KeptSeries> {
+        if let Some(c) = self.cuts_csv.as_mut() {
+            c.flush()?;
+        }
+        self.sand_csv.flush()?;
+        self.coupling_csv.flush()?;
+        Ok(&self.kept)
     }
 
     /// A row of sand.csv, and its point of the produced-mass series.
     pub(super) fn sand_row(&mut self, row: &SandRow) -> Result<()> {
-        self.sand
-            .push((row.time - self.t_start, row.produced_mass, row.deleted_mass));
+        self.kept.sand.push((
+            row.time - self.kept.t_start,
+            row.produced_mass,
+            row.deleted_mass,
+        ));
         self.sand_csv.write(|w| write_sand_row(row, w))
     }
 
@@ -175,19 +226,15 @@ impl StageSeries {
 
     /// The ring statistics at time `time`.
     pub(super) fn rings(&mut self, time: f64, rows: Vec<RingRow>) {
-        self.rings.push((time - self.t_start, rows));
+        self.kept.rings.push((time - self.kept.t_start, rows));
     }
 
     /// Flush the files, write the dimensionless curves, rings_time.csv and the plots into
     /// `dir`; t_end of Eq. 5.7 (from the start of the stage), if any sand came out.
     pub(super) fn finish(mut self, dir: &Path) -> Result<Option<f64>> {
-        if let Some(c) = self.cuts_csv.as_mut() {
-            c.flush()?;
-        }
-        self.sand_csv.flush()?;
-        self.coupling_csv.flush()?;
-        let t_end = write_dimensionless(dir, &self.sand)?;
-        write_plots(dir, &self.sand, &self.rings)?;
+        self.flush()?;
+        let t_end = write_dimensionless(dir, &self.kept.sand)?;
+        write_plots(dir, &self.kept.sand, &self.kept.rings)?;
         Ok(t_end)
     }
 }

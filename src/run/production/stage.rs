@@ -1,15 +1,61 @@
 //! The produce stage as `grit run` drives it: the coupling loop with the stage's files, the
 //! driver's watchdogs, periodic outputs and progress around the DEM steps, then the final files
 //! and the stage's part of summary.json. And the stages before it, for the benchmarks.
-use super::outputs::StageSeries;
+use super::outputs::{KeptSeries, StageSeries};
 use super::{CouplingHooks, Production, ProductionSummary, StepEvents};
 use crate::case::{Case, ProduceStage, Stage};
-use crate::dem::{DemBackend, NativeDem};
-use crate::error::Result;
+use crate::dem::{DemBackend, DemSeconds, NativeDem};
+use crate::error::{decode_state, encode_state, GritError, Result};
 use crate::run::driver::{Driver, Duties};
 use crate::run::{RunOptions, RunSummary};
+use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 use std::time::Instant;
+
+const WHO: &str = "produce stage";
+
+/// Largest Courant number, drag balance, fluid speed and mean particle speed over the
+/// coupling steps so far.
+#[derive(Clone, Copy, Default, Serialize, Deserialize)]
+struct Maxima {
+    courant: f64,
+    balance: f64,
+    u: f64,
+    vp: f64,
+}
+
+/// Wall-clock, DEM and transfer seconds of the stage [s].
+#[derive(Clone, Copy, Default, Serialize, Deserialize)]
+struct Spent {
+    wall: f64,
+    dem: f64,
+    transfer: f64,
+}
+
+/// The stage's clock: what it spent before a resume, and since.
+struct Clock {
+    before: Spent,
+    wall0: Instant,
+    dem0: DemSeconds,
+}
+
+impl Clock {
+    fn start(before: Spent, dem: &dyn DemBackend) -> Self {
+        Clock {
+            before,
+            wall0: Instant::now(),
+            dem0: dem.seconds(),
+        }
+    }
+    fn spent(&self, dem: &dyn DemBackend) -> Spent {
+        let s = dem.seconds();
+        Spent {
+            wall: self.before.wall + self.wall0.elapsed().as_secs_f64(),
+            dem: self.before.dem + (s.total - self.dem0.total).max(0.0),
+            transfer: self.before.transfer + (s.transfer - self.dem0.transfer).max(0.0),
+        }
+    }
+}
 
 /// `grit run`'s side of the coupling loop: the stage's series and fluid VTK files as the loop
 /// goes, and the driver's duties between the DEM steps.
@@ -24,12 +70,8 @@ struct StageHooks<'d, 'a> {
     vtk_every: u64,
     /// DEM steps between two points of the ring series (rings_time.csv, the ring plots).
     rings_every: u64,
-    /// Largest Courant number, drag balance, fluid speed and mean particle speed over the
-    /// coupling steps.
-    max_courant: f64,
-    max_balance: f64,
-    max_u: f64,
-    max_vp: f64,
+    max: Maxima,
+    clock: Clock,
 }
 
 impl CouplingHooks for StageHooks<'_, '_> {
@@ -41,10 +83,11 @@ impl CouplingHooks for StageHooks<'_, '_> {
         let d = &mut *self.driver;
         let coupled = ev.sample.is_some();
         if let Some(s) = &ev.sample {
-            self.max_courant = self.max_courant.max(s.courant_max);
-            self.max_balance = self.max_balance.max(s.drag_balance);
-            self.max_u = self.max_u.max(s.u_max);
-            self.max_vp = self.max_vp.max(s.mean_particle_velocity);
+            let m = &mut self.max;
+            m.courant = m.courant.max(s.courant_max);
+            m.balance = m.balance.max(s.drag_balance);
+            m.u = m.u.max(s.u_max);
+            m.vp = m.vp.max(s.mean_particle_velocity);
         }
         let k = prod.coupling_steps;
         let every = self.series_every;
@@ -69,8 +112,26 @@ impl CouplingHooks for StageHooks<'_, '_> {
         Ok((rings_every - step % rings_every).min(d.steps_to_duty(&self.duties, step)))
     }
 
-    fn after_steps(&mut self, from: u64, to: u64) -> Result<()> {
-        self.driver.after_steps(&self.duties, from, to)
+    fn after_steps(&mut self, from: u64, to: u64, prod: &Production) -> Result<()> {
+        let StageHooks {
+            driver,
+            duties,
+            series,
+            max,
+            clock,
+            ..
+        } = self;
+        let spent = clock.spent(driver.dem.as_ref());
+        driver.after_steps(duties, from, to, &mut || {
+            let kept = series.flush()?;
+            let Some(state) = prod.save_state() else {
+                return Err(GritError::Backend {
+                    backend: WHO.into(),
+                    message: "the fluid backend keeps no checkpoint state".into(),
+                });
+            };
+            encode_state(WHO, &(state?, kept, *max, spent)).map(Some)
+        })
     }
 }
 
@@ -78,7 +139,6 @@ impl<'a> Driver<'a> {
     /// The produce stage (thesis Ch. 5.3 and 6.2).
     pub(in crate::run) fn produce(
         &mut self,
-        index: usize,
         stage: &ProduceStage,
         notes: &mut Vec<String>,
     ) -> Result<u64> {
@@ -87,11 +147,15 @@ impl<'a> Driver<'a> {
             .fluid
             .as_ref()
             .expect("validated: produce needs [fluid]");
-        if let Some(dt) = stage.dem_dt {
+        // A resumed run continues from the stage's state in its checkpoint; the DEM has its
+        // step size, open outlet and servo, and the summary and notes their opening entries.
+        let resumed = self.stage_state.take();
+        let opening = resumed.is_none();
+        if let (Some(dt), true) = (stage.dem_dt, opening) {
             self.dem.set_dt(dt)?;
         }
         let dem_dt = self.dem.dt();
-        if dem_dt > 0.2 * self.summary.rayleigh_time {
+        if opening && dem_dt > 0.2 * self.summary.rayleigh_time {
             let w = format!(
                 "produce: DEM dt {dem_dt:.3e} s is {:.3} x the Rayleigh time (> 0.2)",
                 dem_dt / self.summary.rayleigh_time
@@ -104,27 +168,59 @@ impl<'a> Driver<'a> {
             (Some(d), None) => (d / dem_dt).round().max(1.0) as u64,
             _ => unreachable!("validated"),
         };
-        let (mut prod, warnings) = Production::new(case, fc, stage, self.dem.as_mut())?;
-        for w in warnings {
-            eprintln!("warning: {w}");
-            self.summary.warnings.push(w.clone());
-            notes.push(w);
-        }
+        let (mut prod, kept) = match resumed {
+            Some(bytes) => {
+                let (state, kept, max, spent): (Vec<u8>, KeptSeries, Maxima, Spent) =
+                    decode_state(WHO, &bytes)?;
+                let prod = Production::resume(case, fc, stage, self.dem.as_ref(), &state)?;
+                (prod, Some((kept, max, spent)))
+            }
+            None if self.cursor.step == 0 => {
+                let (prod, warnings) = Production::new(case, fc, stage, self.dem.as_mut())?;
+                for w in warnings {
+                    eprintln!("warning: {w}");
+                    self.summary.warnings.push(w.clone());
+                    self.cursor.notes.push(w);
+                }
+                self.cursor.notes.push(prod.cell_check.to_string());
+                (prod, None)
+            }
+            None => {
+                return Err(GritError::Backend {
+                    backend: WHO.into(),
+                    message: format!(
+                        "the checkpoint stands at step {} of the stage but holds no state of it: resume it with the grit that wrote it",
+                        self.cursor.step
+                    ),
+                })
+            }
+        };
         let props = fc.props()?;
         eprintln!(
             "  produce: {} fluid, {}{} ({} kg/m^3, nu {:.3e} m^2/s), inlet {:.3e} m/s, outlet {:.3e} Pa; O-grid {} cells {:?}, outlet r {:.3e} m; DEM dt {dem_dt:.3e} s, CFD dt {:.3e} s (N = {}); {total} DEM steps",
             case.backend.fluid, fc.phase, fc.reservoir.as_ref().map_or(String::new(), |r| format!(" into {r}")), props.rho, props.nu, fc.inlet_velocity, fc.outlet_pressure,
             prod.mesh().n_cells(), prod.mesh_counts, prod.hole_radius(), prod.fluid.dt(), prod.interval
         );
-        notes.push(prod.cell_check.to_string());
         let dir = self.out.dir.clone();
         let diam: Vec<f64> = case.particles.classes.iter().map(|c| c.diameter).collect();
-        let t_start = self.dem.time();
-        let dem_t0 = self.dem.seconds();
-        let wall0 = Instant::now();
+        let (series, max, spent) = match kept {
+            Some((kept, max, spent)) => (StageSeries::reopen(&dir, kept, &prod)?, max, spent),
+            None => (
+                StageSeries::create(&dir, self.dem.time(), &diam, &prod)?,
+                Maxima::default(),
+                Spent::default(),
+            ),
+        };
+        let t_start = series.t_start();
+        let clock = Clock::start(spent, self.dem.as_ref());
+        let mut duties = self.duties("produce", total);
+        if prod.fluid.save_state().is_none() {
+            duties.without_checkpoints();
+        }
+        let from = self.cursor.step;
         let mut hooks = StageHooks {
-            series: StageSeries::create(&dir, t_start, &diam, &prod)?,
-            duties: self.duties(index, "produce", total),
+            series,
+            duties,
             dir: dir.clone(),
             series_every: stage.series_every,
             vtk_every: stage.fluid_vtk_every,
@@ -133,25 +229,19 @@ impl<'a> Driver<'a> {
             } else {
                 (total / 20).max(1)
             },
-            max_courant: 0.0,
-            max_balance: 0.0,
-            max_u: 0.0,
-            max_vp: 0.0,
+            max,
+            clock,
             driver: self,
         };
-        let looped = prod.advance(total, &mut hooks);
+        let looped = prod.advance(from, total, &mut hooks);
         hooks.duties.finish();
         looped?;
+        let spent = hooks.clock.spent(hooks.driver.dem.as_ref());
         let StageHooks {
-            mut series,
-            max_courant,
-            max_balance,
-            max_u,
-            max_vp,
-            ..
+            mut series, max, ..
         } = hooks;
+        let (wall, dt_dem, transfer) = (spent.wall, spent.dem, spent.transfer);
         let steps = total;
-        let wall = wall0.elapsed().as_secs_f64();
         // Final rows and files.
         let last = prod.sand_row(self.dem.as_ref());
         series.sand_row(&last)?;
@@ -162,9 +252,6 @@ impl<'a> Driver<'a> {
         prod.write_fluid_vtk(&path, &format!("grit fluid t={:.6e}", self.dem.time()))?;
         self.out.fluid_written(self.dem.time(), &path)?;
         let t_end = series.finish(&dir)?;
-        let dem_t1 = self.dem.seconds();
-        let dt_dem = (dem_t1.total - dem_t0.total).max(0.0);
-        let transfer = (dem_t1.transfer - dem_t0.transfer).max(0.0);
         let ex_s = prod.timers.exchange.as_secs_f64();
         let fl_s = prod.timers.fluid.as_secs_f64();
         let other = (wall - dt_dem - ex_s - fl_s).max(0.0);
@@ -207,10 +294,10 @@ impl<'a> Driver<'a> {
             final_sand: last.clone(),
             class_diameters: diam.clone(),
             t_end: t_end.map(|t| t + t_start),
-            max_courant,
-            max_drag_balance: max_balance,
-            max_u,
-            max_mean_particle_velocity: max_vp,
+            max_courant: max.courant,
+            max_drag_balance: max.balance,
+            max_u: max.u,
+            max_mean_particle_velocity: max.vp,
             wall_s: wall,
             dem_s: dt_dem,
             exchange_s: ex_s,

@@ -9,6 +9,7 @@ use crate::fluid::vof_cuts::{
 use serde::{Deserialize, Serialize};
 
 /// Two-phase bookkeeping of the produce stage: the cuts at the outlet after every fluid step.
+#[derive(Clone, Serialize, Deserialize)]
 pub(super) struct TwoPhase {
     pub(super) cuts: OutletCuts,
     /// The case's fluid names, phase 1 (injected) and phase 2 (reservoir).
