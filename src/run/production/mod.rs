@@ -41,7 +41,7 @@
 //! fluid forces above the outlet; `sand.rs`: the produced-sand bookkeeping; `two_phase.rs`: the
 //! cuts of a two-phase run; `sample_fluid.rs`: the mesh and the fluid backend; `outputs.rs`:
 //! the stage's files and its part of summary.json; `stage.rs`: the stage as `grit run` drives
-//! it.
+//! it; `resume.rs`: the stage's state in a checkpoint.
 mod coupling_loop;
 mod coupling_step;
 mod outlet_jet;
