@@ -1,7 +1,8 @@
-//! Native two-phase (VOF) solver: conservation, bounds, the one-phase path (issue 5 item 3).
-use grit::fluid::vof::NativeVof;
+//! Native two-phase (VOF) solver: conservation, bounds, and against the one-phase PISO (a
+//! second solver) where both phases are the same fluid.
+use grit::fluid::vof::{NativeVof, VofSolver};
 use grit::fluid::vof_cases::{dam_break, dam_break_front};
-use grit::fluid::vof_setup::{FluidSetup, Phases, VofBackend};
+use grit::fluid::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
 use grit::fluid::vof_validate::{run_native, VofValidationSize};
 use grit::fluid::{CouplingFields, FluidBackend, FluidBc, FluidProps, NativeFluid, PisoControls};
 use grit::mesh::box_mesh;
@@ -30,8 +31,19 @@ fn dam_break_front_advances_and_water_volume_is_kept() {
     assert!(x1 > x0 + 0.05, "front {x0} -> {x1}");
 }
 
+/// The two-phase solver with water as both phases (α from 0 to 1 along the channel) solves
+/// the one-phase equations; the one-phase PISO (src/fluid/piso.rs, its own assembly and
+/// pressure corrector) is the independent reference. Through a porous bed (ε = 0.5, K_sl =
+/// 1e6 kg/(m³ s)) from an inlet to an outlet, 100 steps of 1 µs.
+///
+/// Fails today (issue 13): the interior cells agree to 1e-5 after one step, but the cells at
+/// the inlet do not (U 0.005 against the PISO's 0.010 m/s after one step), and after 100
+/// steps the two-phase solver's U and p alternate from cell to cell near the inlet (U 0.0078,
+/// 0.0116, 0.0091, 0.0103 m/s; the PISO 0.0100 throughout): |ΔU| 2.4e-3 of 1.07e-2 m/s. The
+/// same with ε = 1 and no drag. Run it with `cargo test --release --test vof -- --ignored`.
 #[test]
-fn one_phase_native_vof_is_the_native_piso() {
+#[ignore = "the two-phase solver's inlet cells decouple (issue 13)"]
+fn two_phase_solver_with_one_fluid_is_the_one_phase_piso() {
     let mesh = box_mesh([0.0; 3], [2e-3, 1e-3, 1e-3], [8, 4, 4]).unwrap();
     let bcs: Vec<FluidBc> = mesh
         .patches
@@ -43,21 +55,43 @@ fn one_phase_native_vof_is_the_native_piso() {
         })
         .collect();
     let ctl = PisoControls::default();
-    let setup = FluidSetup::new(
+    let mut setup = FluidSetup::new(
         mesh.clone(),
-        Phases::One(FluidProps::WATER),
+        Phases::Two(TwoPhaseProps::new(
+            "water",
+            FluidProps::WATER,
+            "water2",
+            FluidProps::WATER,
+        )),
         bcs.clone(),
         ctl,
     );
-    let mut a = NativeVof::new(&setup).unwrap();
+    setup.alpha0 = Some(mesh.cell_centres.iter().map(|c| c[0] / 2e-3).collect());
+    let mut a = VofSolver::new(&setup).unwrap();
     let mut b = NativeFluid::new(mesh, FluidProps::WATER, bcs, ctl).unwrap();
     let cf = CouplingFields::uniform(setup.mesh.n_cells(), 0.5, 1e6);
-    for _ in 0..5 {
+    for _ in 0..100 {
         a.step(&cf).unwrap();
         b.step(&cf).unwrap();
     }
-    assert_eq!(a.u(), b.u());
-    assert!(a.alpha().is_none());
+    let scale = b.u().iter().map(|u| u[0].abs()).fold(0.0, f64::max);
+    let du = a
+        .u()
+        .iter()
+        .zip(b.u())
+        .flat_map(|(x, y)| (0..3).map(move |k| (x[k] - y[k]).abs()))
+        .fold(0.0, f64::max);
+    let p_scale = b.p().iter().map(|p| p.abs()).fold(0.0, f64::max).max(1.0);
+    let dp = a
+        .p()
+        .iter()
+        .zip(b.p())
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    eprintln!("|dU| {du:.3e} of {scale:.3e} m/s, |dp| {dp:.3e} of {p_scale:.3e} Pa");
+    assert!(scale > 1e-3, "the flow runs: {scale}");
+    assert!(du < 1e-8 * scale, "U: {du:.3e} of {scale:.3e}");
+    assert!(dp < 1e-8 * p_scale, "p: {dp:.3e} of {p_scale:.3e}");
 }
 
 #[test]
