@@ -1,7 +1,8 @@
 //! Two-body normal force against overlap, loading and unloading, through the native kernel's
 //! force pass (particles placed, `compute_forces` called), against the analytic curves:
-//! Hertz (thesis Eq. 3.8) and JKR in its parametric form (DESIGN.md §2), for equal and
-//! unequal radii, sphere-sphere and sphere-wall. Relative error < 1e-6.
+//! Hertz (thesis Eq. 3.8) and JKR in Maugis's dimensionless closed form in the contact radius
+//! (`validate::dem::maugis`, written apart from the kernel's src/dem/contact/jkr.rs), for
+//! equal and unequal radii, sphere-sphere and sphere-wall. Relative error < 1e-6.
 use grit::dem::contact::jkr;
 use grit::setup::native_from_case;
 use grit::validate::dem::{analytic_path, curve_error, two_body_case, Law, NU, W, Y};

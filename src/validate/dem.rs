@@ -1,9 +1,8 @@
 //! `grit validate dem`: the native contact laws against their analytic curves (Hertz Eq. 3.8,
-//! JKR in parametric form, WCM break at C), energy conservation and restitution of a binary
+//! JKR in Maugis's closed form, WCM break at C), energy conservation and restitution of a binary
 //! collision, and determinism across thread counts.
 use super::Report;
 use crate::case::Case;
-use crate::dem::contact::jkr;
 use crate::dem::NativeDem;
 use crate::setup::native_from_case;
 use std::f64::consts::PI;
@@ -75,6 +74,52 @@ fn place_and_measure(dem: &mut NativeDem, pair: bool, delta: f64) -> f64 {
     }
 }
 
+/// JKR in Maugis's dimensionless variables (Maugis 2000, "Contact, Adhesion and Rupture of
+/// Elastic Solids", Ch. 5), written here apart from the kernel's src/dem/contact/jkr.rs: with
+/// K = 4 Y*/3, a = Ā (π w R*²/K)^(1/3), δ = Δ̄ a*²/R*, F = P̄ π w R*,
+///   P̄ = Ā³ - √(6 Ā³),   Δ̄ = Ā² - (2/3) √(6 Ā).
+/// Point C (largest tension, dP̄/dĀ = 0): Ā³ = 3/2, P̄ = -3/2; point D (smallest overlap,
+/// dΔ̄/dĀ = 0): Ā³ = 1/6, P̄ = -5/6; snap-in at Δ̄ = 0: Ā³ = 8/3, P̄ = -4/3.
+pub mod maugis {
+    use std::f64::consts::PI;
+
+    /// Contact-radius, overlap and force scales a*, δ* = a*²/R*, P* = π w R*.
+    pub struct Scales {
+        pub a: f64,
+        pub delta: f64,
+        pub force: f64,
+    }
+
+    pub fn scales(r_eff: f64, y_eff: f64, w: f64) -> Scales {
+        let k = 4.0 * y_eff / 3.0;
+        let a = (PI * w * r_eff * r_eff / k).cbrt();
+        Scales {
+            a,
+            delta: a * a / r_eff,
+            force: PI * w * r_eff,
+        }
+    }
+
+    /// (Δ̄, P̄) at Ā.
+    pub fn point(a: f64) -> (f64, f64) {
+        (
+            a * a - 2.0 / 3.0 * (6.0 * a).sqrt(),
+            a * a * a - (6.0 * a * a * a).sqrt(),
+        )
+    }
+
+    /// Ā at points C and D and at snap-in (Δ̄ = 0).
+    pub fn a_c() -> f64 {
+        1.5f64.cbrt()
+    }
+    pub fn a_d() -> f64 {
+        (1.0f64 / 6.0).cbrt()
+    }
+    pub fn a_snap_in() -> f64 {
+        (8.0f64 / 3.0).cbrt()
+    }
+}
+
 /// The contact laws a curve check can follow.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Law {
@@ -100,7 +145,12 @@ pub struct CurvePoint {
 pub fn analytic_path(law: Law, r_eff: f64) -> Vec<CurvePoint> {
     let e = Y / (2.0 * (1.0 - NU * NU));
     let hertz = |d: f64| 4.0 / 3.0 * e * r_eff.sqrt() * d.powf(1.5);
-    let jkr_pt = |a: f64| (jkr::overlap(a, r_eff, e, W), jkr::force(a, r_eff, e, W));
+    let sc = maugis::scales(r_eff, e, W);
+    // (δ, F) at contact radius a.
+    let jkr_pt = |a: f64| {
+        let (d, f) = maugis::point(a / sc.a);
+        (d * sc.delta, f * sc.force)
+    };
     let pt = |delta, expected| CurvePoint {
         delta,
         expected,
@@ -121,9 +171,9 @@ pub fn analytic_path(law: Law, r_eff: f64) -> Vec<CurvePoint> {
             v.push(pt(-1e-3 * d_max, 0.0));
         }
         Law::Jkr | Law::Wcm => {
-            let a0 = (2.0 * PI * W * r_eff * r_eff / e).cbrt();
-            let (ac, ad) = (jkr::a_c(r_eff, e, W), jkr::a_d(r_eff, e, W));
-            let (dc, dd) = (jkr::overlap(ac, r_eff, e, W), jkr::overlap(ad, r_eff, e, W));
+            let a0 = maugis::a_snap_in() * sc.a;
+            let (ac, ad) = (maugis::a_c() * sc.a, maugis::a_d() * sc.a);
+            let (dc, dd) = (jkr_pt(ac).0, jkr_pt(ad).0);
             v.push(pt(0.5 * dd, 0.0));
             // Point A: snap-in at delta = 0 with F = -(8/9) 1.5 pi w R*.
             v.push(pt(0.0, -8.0 / 9.0 * 1.5 * PI * W * r_eff));
@@ -320,4 +370,26 @@ pub fn run_all() -> Report {
         0.0,
     );
     r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::maugis;
+
+    /// The reference's textbook points: C at P̄ = -3/2 with dP̄/dĀ = 0, D at P̄ = -5/6 with
+    /// dΔ̄/dĀ = 0, snap-in at Δ̄ = 0 with P̄ = -4/3 (Maugis 2000, Ch. 5).
+    #[test]
+    fn maugis_reference_has_the_textbook_points() {
+        let slope = |f: &dyn Fn(f64) -> f64, a: f64| {
+            (f(a * (1.0 + 1e-6)) - f(a * (1.0 - 1e-6))) / (2e-6 * a)
+        };
+        let p = |a: f64| maugis::point(a).1;
+        let d = |a: f64| maugis::point(a).0;
+        assert!((p(maugis::a_c()) + 1.5).abs() < 1e-14);
+        assert!(slope(&p, maugis::a_c()).abs() < 1e-9);
+        assert!((p(maugis::a_d()) + 5.0 / 6.0).abs() < 1e-14);
+        assert!(slope(&d, maugis::a_d()).abs() < 1e-9);
+        assert!(d(maugis::a_snap_in()).abs() < 1e-14);
+        assert!((p(maugis::a_snap_in()) + 4.0 / 3.0).abs() < 1e-14);
+    }
 }
