@@ -269,6 +269,47 @@ fn top_wall_follows_the_overburden_servo() {
     assert_eq!(rows, steps / 10);
 }
 
+/// Loaded: the servo sample (tests/cases/good/servo.toml, 300 grains consolidated to 1 MPa)
+/// produced in water with `overburden_stress` 1.5 MPa. The servo must press the top wall
+/// down until the grains carry 1.5 MPa, and hold it there: the stress of the coupling rows
+/// starts at the consolidation's 1 MPa, and over the second half of the stage stays within 2 %
+/// of the target (the servo is proportional: its error decays, nothing holds it off target).
+#[test]
+fn overburden_servo_loads_the_sample_to_its_target_and_holds_it() {
+    let base = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cases/good/servo.toml"),
+    )
+    .unwrap();
+    let text = format!(
+        "{base}\n[[stages]]\nkind = \"produce\"\nsteps = 6000\noverburden_stress = 1.5e6\nservo_gain = 1.0\nseries_every = 1\n\n\
+         [fluid]\nphase = \"water\"\ninlet_velocity = 1e-3\noutlet_pressure = 1e6\ncoupling_interval = 50\noutlet_radius = 0.3e-3\n\
+         [fluid.mesh]\nn_core = 3\nn_transition = 1\nn_outer = 1\nn_z = 1\ncell_check = \"warn\"\n"
+    );
+    let (_, out, _dir) = run(&text);
+    let csv = std::fs::read_to_string(out.join("coupling.csv")).unwrap();
+    let mut lines = csv.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let c = head.iter().position(|h| *h == "top_stress").unwrap();
+    let stress: Vec<f64> = lines
+        .map(|l| l.split(',').nth(c).unwrap().parse().unwrap())
+        .collect();
+    let target = 1.5e6;
+    assert!(
+        (stress[0] - 1e6).abs() < 0.1e6,
+        "starts at the consolidation's stress: {:e}",
+        stress[0]
+    );
+    let held = &stress[stress.len() / 2..];
+    let worst = held
+        .iter()
+        .map(|s| (s - target).abs() / target)
+        .fold(0.0, f64::max);
+    assert!(
+        worst < 0.02,
+        "held within {worst:.3e} of the target: {held:?}"
+    );
+}
+
 fn err(text: &str) -> String {
     Case::from_toml(text, "t").unwrap_err().to_string()
 }
