@@ -491,6 +491,30 @@ impl Case {
             .expect("the embedded case is valid")
     }
 
+    /// The same sample at `scale` times its grain count, at the same packing: every class's
+    /// count times `scale`, the cylinder and the generate stage's fill height times its cube
+    /// root, which is returned. No periodic output (rings, VTK): a reduced sample is a check.
+    pub fn scaled(&mut self, scale: f64) -> f64 {
+        for k in &mut self.particles.classes {
+            if let Some(n) = &mut k.count {
+                *n = ((*n as f64 * scale).round() as u64).max(1);
+            }
+        }
+        let l = scale.cbrt();
+        if let Container::Cylinder { diameter, height } = &mut self.container {
+            *diameter *= l;
+            *height *= l;
+        }
+        for s in &mut self.stages {
+            if let Stage::Generate { fill_height, .. } = s {
+                *fill_height *= l;
+            }
+        }
+        self.output.rings_every = 0;
+        self.output.vtk_every = 0;
+        l
+    }
+
     /// Smallest particle radius of the case [m].
     pub fn min_radius(&self) -> f64 {
         self.radii_iter().fold(f64::INFINITY, f64::min)

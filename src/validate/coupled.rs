@@ -26,7 +26,7 @@
 //!     as in `grit validate liggghts` (b): RMS over rings (or the sample value) of the pairwise
 //!     seed differences s, combined in quadrature with the step of one grain or one contact,
 //!     tolerance 3 s.
-use crate::case::{Case, Container, CouplingInterval, DemEngine, FluidEngine, Stage};
+use crate::case::{Case, CouplingInterval, DemEngine, FluidEngine, Stage};
 use crate::dem::contact::ContactState;
 use crate::dem::particles::ParticleSet;
 use crate::dem::{DemBackend, NativeDem, NativeStage, Vec3};
@@ -123,21 +123,7 @@ pub fn sample_case(size: Size, seed: u64) -> Case {
     let mut c = Case::embedded_default();
     c.case.name = format!("coupled-sample-{scale}-seed{seed}");
     c.case.seed = seed;
-    for k in &mut c.particles.classes {
-        if let Some(n) = &mut k.count {
-            *n = ((*n as f64 * scale).round() as u64).max(1);
-        }
-    }
-    let l = scale.cbrt();
-    if let Container::Cylinder { diameter, height } = &mut c.container {
-        *diameter *= l;
-        *height *= l;
-    }
-    for s in &mut c.stages {
-        if let Stage::Generate { fill_height, .. } = s {
-            *fill_height *= l;
-        }
-    }
+    let l = c.scaled(scale);
     if let Some(f) = &mut c.fluid {
         // N = 10 (the thesis's Set II; Set I's 100 in the case file): the short window is
         // over before a difference of round-off has grown past 1e-6, and N = 10 samples it
@@ -149,8 +135,6 @@ pub fn sample_case(size: Size, seed: u64) -> Case {
         m.transition_fraction = m.transition_fraction.map(|x| x / l);
         m.n_outer = m.n_outer.map(|n| ((n as f64 * l).round() as usize).max(1));
     }
-    c.output.rings_every = 0;
-    c.output.vtk_every = 0;
     c
 }
 

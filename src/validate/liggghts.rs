@@ -25,7 +25,7 @@
 //!     few contacts made in the cement stage's relaxation: 0 to 2 per run) the seeds' spread
 //!     says nothing about that step, so s is combined in quadrature with it:
 //!     s_eff = sqrt(s^2 + RMS_k(step_k)^2) (and step = 2/N or (1 - phi)/N over the sample).
-use crate::case::{Case, Container, DemEngine, Stage};
+use crate::case::{Case, DemEngine, Stage};
 use crate::error::{GritError, Result};
 use crate::liggghts::two_particle::{compare, Comparison, TwoParticleCase};
 use crate::run::{RunOptions, RunSummary};
@@ -118,25 +118,12 @@ pub fn sample_case(scale: f64, seed: u64, backend: DemEngine) -> Case {
     c.case.name = format!("liggghts-sample-{scale}-seed{seed}-{backend}");
     c.case.seed = seed;
     c.backend.dem = backend;
-    for k in &mut c.particles.classes {
-        if let Some(n) = &mut k.count {
-            *n = ((*n as f64 * scale).round() as u64).max(1);
-        }
-    }
-    let l = scale.cbrt();
-    if let Container::Cylinder { diameter, height } = &mut c.container {
-        *diameter *= l;
-        *height *= l;
-    }
+    c.scaled(scale);
     for s in &mut c.stages {
-        match s {
-            Stage::Generate { fill_height, .. } => *fill_height *= l,
-            Stage::Settle { min_steps, .. } => *min_steps /= 2,
-            _ => {}
+        if let Stage::Settle { min_steps, .. } = s {
+            *min_steps /= 2;
         }
     }
-    c.output.rings_every = 0;
-    c.output.vtk_every = 0;
     c
 }
 
