@@ -14,7 +14,7 @@ fn two_body_histories_native_vs_liggghts() {
     let results = two_particle(d.path()).unwrap();
     let (report, table) = two_particle_report(&results);
     println!("{table}\n{report}");
-    assert_eq!(results.len(), 21);
+    assert_eq!(results.len(), 21 + 4);
     assert!(report.passed(), "{report}");
 }
 

@@ -426,25 +426,28 @@ impl Worker {
         r.i64().map_err(|e| backend_err(e.to_string()))
     }
 
-    /// Prescribed-motion trace (see the worker): per step forces and positions of `record`
-    /// (3 values each) and the contact state.
+    /// Prescribed-motion trace (see the worker): per step forces, positions and torques of
+    /// `record` (3 values each) and the contact state.
     pub fn trace(
         &mut self,
         move_tag: i32,
         xs: &[f64],
         vs: &[f64],
+        ws: &[f64],
         record: &[i32],
         wall_fix: &str,
-    ) -> Result<(Vec<f64>, Vec<f64>, Vec<i32>)> {
+    ) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<i32>)> {
         let w = Writer::new(op::TRACE)
             .i64(move_tag as i64)
             .f64s(xs)
             .f64s(vs)
+            .f64s(ws)
             .i32s(record)
             .str(wall_fix);
         let mut r = self.request(w, "a prescribed-motion trace")?;
         let e = |e: std::io::Error| backend_err(e.to_string());
         Ok((
+            r.f64s().map_err(e)?,
             r.f64s().map_err(e)?,
             r.f64s().map_err(e)?,
             r.i32s().map_err(e)?,

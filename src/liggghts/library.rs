@@ -242,15 +242,27 @@ impl Instance {
         t.iter().position(|&x| x == tag)
     }
 
-    /// Overwrite position and velocity of one local atom in LIGGGHTS's arrays.
-    pub fn put_xv(&self, i: usize, x: [f64; 3], v: [f64; 3]) {
+    /// Overwrite position, velocity and angular velocity ω of one local atom in LIGGGHTS's
+    /// arrays.
+    pub fn put_xvw(&self, i: usize, x: [f64; 3], v: [f64; 3], w: [f64; 3]) {
         unsafe {
             let px = self.atom_ptr("x") as *const *mut f64;
             let pv = self.atom_ptr("v") as *const *mut f64;
+            let pw = self.atom_ptr("omega") as *const *mut f64;
             for d in 0..3 {
                 *(*px.add(i)).add(d) = x[d];
                 *(*pv.add(i)).add(d) = v[d];
+                *(*pw.add(i)).add(d) = w[d];
             }
+        }
+    }
+
+    /// Torque of local atom `i` [N m].
+    pub fn torque(&self, i: usize) -> [f64; 3] {
+        unsafe {
+            let pt = self.atom_ptr("torque") as *const *const f64;
+            let t = *pt.add(i);
+            [*t, *t.add(1), *t.add(2)]
         }
     }
 

@@ -307,6 +307,7 @@ fn handle(
             let move_tag = req.i64().map_err(io_err)? as i32;
             let xs = req.f64s().map_err(io_err)?;
             let vs = req.f64s().map_err(io_err)?;
+            let ws = req.f64s().map_err(io_err)?;
             let record = req.i32s().map_err(io_err)?;
             let wall_fix = req.str().map_err(io_err)?;
             if ranks > 1 {
@@ -314,7 +315,7 @@ fn handle(
                     "a prescribed-motion trace runs on one rank (backend.dem_ranks = 1)".into(),
                 );
             }
-            trace(need(inst)?, move_tag, &xs, &vs, &record, &wall_fix).map(Some)
+            trace(need(inst)?, move_tag, [&xs, &vs, &ws], &record, &wall_fix).map(Some)
         }
         op::FIX_VECTOR => {
             let ids = req.strs().map_err(io_err)?;
@@ -365,34 +366,33 @@ fn handle(
     }
 }
 
-/// Prescribed motion of one atom, one LIGGGHTS step per entry: set x and v of `move_tag`,
-/// `run 1 pre no post no`, record x and f of the `record` atoms and the contact state (pair
-/// state between record[0] and record[1], or the state in wall fix `wall_fix`).
+/// Prescribed motion of one atom, one LIGGGHTS step per entry: set x, v and ω of `move_tag`
+/// (`xvw`: the three per-step arrays), `run 1 pre no post no`, record x, f and torque of the
+/// `record` atoms and the contact state (pair state between record[0] and record[1], or the
+/// state in wall fix `wall_fix`). One rank: the atoms are local.
 fn trace(
     i: &Instance,
     move_tag: i32,
-    xs: &[f64],
-    vs: &[f64],
+    xvw: [&[f64]; 3],
     record: &[i32],
     wall_fix: &str,
 ) -> Result<Writer, String> {
-    if xs.len() != vs.len() || !xs.len().is_multiple_of(3) {
-        return Err("trace: xs and vs need 3 values per step".into());
+    let [xs, vs, ws] = xvw;
+    if xs.len() != vs.len() || xs.len() != ws.len() || !xs.len().is_multiple_of(3) {
+        return Err("trace: xs, vs and ws need 3 values per step".into());
     }
     let steps = xs.len() / 3;
     let mut fo = Vec::with_capacity(steps * 3 * record.len());
     let mut xo = Vec::with_capacity(steps * 3 * record.len());
+    let mut to = Vec::with_capacity(steps * 3 * record.len());
     let mut st = Vec::with_capacity(steps);
     let cfix = std::ffi::CString::new(wall_fix).unwrap();
     for k in 0..steps {
         let m = i
             .local_index(move_tag)
             .ok_or_else(|| format!("trace: no atom with tag {move_tag}"))?;
-        i.put_xv(
-            m,
-            [xs[3 * k], xs[3 * k + 1], xs[3 * k + 2]],
-            [vs[3 * k], vs[3 * k + 1], vs[3 * k + 2]],
-        );
+        let at = |a: &[f64]| [a[3 * k], a[3 * k + 1], a[3 * k + 2]];
+        i.put_xvw(m, at(xs), at(vs), at(ws));
         i.command("run 1 pre no post no");
         let a = i.gather()?;
         for &t in record {
@@ -403,6 +403,10 @@ fn trace(
                 .ok_or_else(|| format!("trace: no atom with tag {t}"))?;
             fo.extend_from_slice(&a.f[3 * j..3 * j + 3]);
             xo.extend_from_slice(&a.x[3 * j..3 * j + 3]);
+            let l = i
+                .local_index(t)
+                .ok_or_else(|| format!("trace: no local atom with tag {t}"))?;
+            to.extend_from_slice(&i.torque(l));
         }
         let s = unsafe {
             if !wall_fix.is_empty() {
@@ -423,5 +427,5 @@ fn trace(
         };
         st.push(s);
     }
-    Ok(Writer::new(OK).f64s(&fo).f64s(&xo).i32s(&st))
+    Ok(Writer::new(OK).f64s(&fo).f64s(&xo).f64s(&to).i32s(&st))
 }

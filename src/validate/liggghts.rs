@@ -37,16 +37,18 @@ pub const TWO_PARTICLE_TOL: f64 = 1e-9;
 /// Tolerance of the sample statistics, in units of the native seed-to-seed spread.
 pub const SPREAD_FACTOR: f64 = 3.0;
 
-/// (a): every standard history through LIGGGHTS and the native kernel; logs in `dir`.
-pub fn two_particle(dir: &Path) -> Result<Vec<(TwoParticleCase, Comparison, Comparison)>> {
+/// (a): every standard history and every rotation history through LIGGGHTS and the native
+/// kernel (and, without rotation, the independent law); logs in `dir`.
+pub fn two_particle(dir: &Path) -> Result<Vec<(TwoParticleCase, Comparison, Option<Comparison>)>> {
     TwoParticleCase::standard_set()
         .into_iter()
+        .chain(TwoParticleCase::rotation_set())
         .map(|case| {
             let lig = case.run_liggghts(dir)?;
             let native = case.run_native()?;
-            let reference = case.reference();
             let vs_native = compare(&case.name, &lig, &native);
-            let vs_reference = compare(&case.name, &lig, &reference);
+            let vs_reference =
+                (case.spin == 0.0).then(|| compare(&case.name, &lig, &case.reference()));
             Ok((case, vs_native, vs_reference))
         })
         .collect()
@@ -54,19 +56,26 @@ pub fn two_particle(dir: &Path) -> Result<Vec<(TwoParticleCase, Comparison, Comp
 
 /// The table and checks of (a).
 pub fn two_particle_report(
-    results: &[(TwoParticleCase, Comparison, Comparison)],
+    results: &[(TwoParticleCase, Comparison, Option<Comparison>)],
 ) -> (Report, String) {
     let mut r = Report::new(
         "grit validate liggghts (a): two-body histories, LIGGGHTS + liggghts-ext vs native kernel",
     );
     let mut t = format!(
-        "{:<10} {:>6} {:>14} {:>14} {:>10} {:>14}\n",
-        "history", "steps", "F_n vs native", "F_t vs native", "states", "F_n vs law"
+        "{:<15} {:>6} {:>14} {:>14} {:>14} {:>8} {:>12}\n",
+        "history", "steps", "F_n vs native", "F_t vs native", "T vs native", "states", "F_n vs law"
     );
     for (case, n, a) in results {
         t += &format!(
-            "{:<10} {:>6} {:>14.2e} {:>14.2e} {:>10} {:>14.2e}\n",
-            case.name, n.steps, n.normal_rel, n.tangential_rel, n.state_mismatches, a.normal_rel
+            "{:<15} {:>6} {:>14.2e} {:>14.2e} {:>14.2e} {:>8} {:>12}\n",
+            case.name,
+            n.steps,
+            n.normal_rel,
+            n.tangential_rel,
+            n.torque_rel,
+            n.state_mismatches,
+            a.as_ref()
+                .map_or("-".to_string(), |a| format!("{:.2e}", a.normal_rel))
         );
         let what = "native NativeDem::compute_forces on the same prescribed motion";
         r.check(
@@ -82,9 +91,18 @@ pub fn two_particle_report(
             TWO_PARTICLE_TOL,
         );
         r.check(
+            &format!(
+                "{}: torque on the moving body, max |dT| / max |T|",
+                case.name
+            ),
+            what,
+            n.torque_rel,
+            TWO_PARTICLE_TOL,
+        );
+        r.check(
             &format!("{}: steps with another contact state", case.name),
             "native pair state; independent law for walls",
-            (n.state_mismatches + a.state_mismatches) as f64,
+            (n.state_mismatches + a.as_ref().map_or(0, |a| a.state_mismatches)) as f64,
             0.0,
         );
     }
