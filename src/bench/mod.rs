@@ -3,6 +3,7 @@
 pub mod coupled;
 pub mod coupling;
 pub mod dem;
+pub mod memory;
 pub mod skips;
 pub mod tradeoff;
 pub mod transfer;

@@ -15,6 +15,9 @@ pub enum Target {
     /// Each skip (particles at rest, alpha equation, viscous force, dry stages) against the
     /// same produce window without it: CPU time saved and the error it makes.
     Skips,
+    /// This machine's memory: STREAM copy and triad bandwidth on each of --threads, and the
+    /// latency of a dependent load (the yardstick of the DEM kernel's speed).
+    Memory,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -38,7 +41,7 @@ pub struct BenchArgs {
     /// dem: steps per large-sample measurement (the mini sample runs 5 times as many).
     #[arg(long, default_value_t = 200)]
     pub steps: u64,
-    /// dem: thread counts (LIGGGHTS: MPI ranks) to time.
+    /// dem, memory: thread counts (LIGGGHTS: MPI ranks) to time.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     pub threads: Vec<usize>,
     /// dem: kernels to time side by side on the same samples in one run (liggghts needs the
@@ -68,6 +71,9 @@ pub struct BenchArgs {
     /// tradeoff: error budget [%] on the largest relative series error.
     #[arg(long, default_value_t = 5.0)]
     pub budget: f64,
+    /// memory: size of each array [MiB] (far above the caches).
+    #[arg(long, default_value_t = 256)]
+    pub array_mib: usize,
     /// tradeoff: Young's-modulus scale factors to offer, comma-separated (each prepares its
     /// own sample; "1" offers none).
     #[arg(long, value_delimiter = ',', default_value = "0.1")]
@@ -131,6 +137,13 @@ pub fn main(a: BenchArgs) -> Result<()> {
                 (o.case_text, o.origin) = read_case(p)?;
             }
             print(&grit::bench::skips::run(&o)?, a.json)
+        }
+        Target::Memory => {
+            let o = grit::bench::memory::Options {
+                array_mib: a.array_mib,
+                threads: a.threads,
+            };
+            print(&grit::bench::memory::run(&o)?, a.json)
         }
     }
 }
