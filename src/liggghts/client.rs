@@ -426,8 +426,7 @@ impl Worker {
         r.i64().map_err(|e| backend_err(e.to_string()))
     }
 
-    /// Prescribed-motion trace (see the worker): per step forces, positions and torques of
-    /// `record` (3 values each) and the contact state.
+    /// Prescribed-motion trace (see the worker).
     pub fn trace(
         &mut self,
         move_tag: i32,
@@ -436,7 +435,7 @@ impl Worker {
         ws: &[f64],
         record: &[i32],
         wall_fix: &str,
-    ) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<i32>)> {
+    ) -> Result<TraceRows> {
         let w = Writer::new(op::TRACE)
             .i64(move_tag as i64)
             .f64s(xs)
@@ -446,12 +445,12 @@ impl Worker {
             .str(wall_fix);
         let mut r = self.request(w, "a prescribed-motion trace")?;
         let e = |e: std::io::Error| backend_err(e.to_string());
-        Ok((
-            r.f64s().map_err(e)?,
-            r.f64s().map_err(e)?,
-            r.f64s().map_err(e)?,
-            r.i32s().map_err(e)?,
-        ))
+        Ok(TraceRows {
+            f: r.f64s().map_err(e)?,
+            x: r.f64s().map_err(e)?,
+            torque: r.f64s().map_err(e)?,
+            state: r.i32s().map_err(e)?,
+        })
     }
 
     /// Closes LIGGGHTS and waits for the worker.
@@ -476,6 +475,15 @@ impl Drop for Worker {
 
 /// Local atoms sorted by tag, flat arrays (3 per atom for vectors).
 #[derive(Clone, Debug, Default)]
+/// A prescribed-motion trace: per step the force, position and torque of each recorded atom
+/// (3 values each, in the order asked for) and the contact state.
+pub struct TraceRows {
+    pub f: Vec<f64>,
+    pub x: Vec<f64>,
+    pub torque: Vec<f64>,
+    pub state: Vec<i32>,
+}
+
 pub struct Gathered {
     pub tag: Vec<i32>,
     pub x: Vec<f64>,

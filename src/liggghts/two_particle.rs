@@ -153,6 +153,10 @@ pub struct TwoParticleCase {
     pub speed: f64,
     /// Tangential sliding speed [m/s] (exercises the tangential spring and its limit).
     pub slide: f64,
+    /// Spin of the moving body [rad/s], about an axis oblique to the normal and the slide
+    /// (the contact point then moves by ω × lever too, and the tangential force has a torque
+    /// arm on both bodies); 0 in the standard set.
+    pub spin: f64,
     /// Maximum overlap of the first loading [m].
     pub delta_max: f64,
 }
@@ -166,6 +170,8 @@ pub struct Trace {
     pub f_normal: Vec<f64>,
     /// Tangential force [N] on the moving body.
     pub f_tangential: Vec<[f64; 3]>,
+    /// Torque [N m] on the moving body (empty: not computed, the independent law).
+    pub torque: Vec<[f64; 3]>,
     /// Contact state after the step (0 none, 1 JKR, 2 bond, 3 Hertz).
     pub state: Vec<i32>,
 }
@@ -176,6 +182,8 @@ pub struct Trace {
 pub struct Step {
     pub x: [f64; 3],
     pub v: [f64; 3],
+    /// Angular velocity [rad/s].
+    pub w: [f64; 3],
     pub cement_before: bool,
 }
 
@@ -239,11 +247,51 @@ impl TwoParticleCase {
                     dt: 1e-9,
                     speed: 0.1,
                     slide: 0.02,
+                    spin: 0.0,
                     delta_max: 2e-7,
                 });
             }
         }
         v
+    }
+
+    /// Histories with the moving body spinning (300 rad/s: a surface speed of 0.02 m/s, the
+    /// slide's): Hertz and WCM, particle-particle and particle-wall. Compared with the native
+    /// kernel, torques included; the independent law has no rotation.
+    pub fn rotation_set() -> Vec<TwoParticleCase> {
+        Self::standard_set()
+            .into_iter()
+            .filter(|c| {
+                matches!(
+                    c.geometry,
+                    Geometry::ParticleParticle | Geometry::ParticleWall
+                ) && c.law != Law::Jkr
+            })
+            .map(|c| TwoParticleCase {
+                name: format!("{}-spin", c.name),
+                spin: 300.0,
+                ..c
+            })
+            .collect()
+    }
+
+    /// The spin axis: oblique to the normal n (from the fixed body to the moving one), the
+    /// slide direction t and n × t.
+    fn spin_axis(&self) -> [f64; 3] {
+        let (n, t) = match wall_frame(self.geometry) {
+            None => ([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
+            Some((_, n, t)) => (n, t),
+        };
+        let b = [
+            n[1] * t[2] - n[2] * t[1],
+            n[2] * t[0] - n[0] * t[2],
+            n[0] * t[1] - n[1] * t[0],
+        ];
+        unit([
+            0.3 * n[0] + 0.5 * t[0] + 0.8 * b[0],
+            0.3 * n[1] + 0.5 * t[1] + 0.8 * b[1],
+            0.3 * n[2] + 0.5 * t[2] + 0.8 * b[2],
+        ])
     }
 
     /// Effective radius R* (R_i for a wall).
@@ -287,6 +335,12 @@ impl TwoParticleCase {
         ];
         let mut out = Vec::new();
         let mut t = 0.0;
+        let axis = self.spin_axis();
+        let w = [
+            self.spin * axis[0],
+            self.spin * axis[1],
+            self.spin * axis[2],
+        ];
         for (k, &(from, to)) in phases.iter().enumerate() {
             let n = ((to - from).abs() / step_len).round() as usize;
             let sign = if to > from { 1.0 } else { -1.0 };
@@ -319,6 +373,7 @@ impl TwoParticleCase {
                 out.push(Step {
                     x,
                     v,
+                    w,
                     cement_before: self.law == Law::Wcm && k == 1 && s == 0,
                 });
             }
@@ -461,10 +516,15 @@ impl TwoParticleCase {
             }
             let xs: Vec<f64> = motion[start..end].iter().flat_map(|s| s.x).collect();
             let vs: Vec<f64> = motion[start..end].iter().flat_map(|s| s.v).collect();
-            let (f, x, st) = w.trace(move_tag, &xs, &vs, &record, wall_fix)?;
+            let ws: Vec<f64> = motion[start..end].iter().flat_map(|s| s.w).collect();
+            let rows = w.trace(move_tag, &xs, &vs, &ws, &record, wall_fix)?;
+            let (f, x, tq, st) = (rows.f, rows.x, rows.torque, rows.state);
             let nrec = record.len();
             for k in 0..(end - start) {
                 let fm = [f[3 * nrec * k], f[3 * nrec * k + 1], f[3 * nrec * k + 2]];
+                trace
+                    .torque
+                    .push([tq[3 * nrec * k], tq[3 * nrec * k + 1], tq[3 * nrec * k + 2]]);
                 let xm = [x[3 * nrec * k], x[3 * nrec * k + 1], x[3 * nrec * k + 2]];
                 // en from the moving body towards the fixed one
                 let (delta, en) = match self.geometry {
@@ -709,11 +769,16 @@ pub struct Comparison {
     pub state_mismatches: usize,
     /// max |delta_a - delta_b| [m]
     pub delta_abs: f64,
+    /// max |T_a - T_b| / max |T_b| on the moving body (0 where a side has no torques)
+    pub torque_rel: f64,
 }
 
 impl Comparison {
     pub fn passes(&self, tol: f64) -> bool {
-        self.normal_rel <= tol && self.tangential_rel <= tol && self.state_mismatches == 0
+        self.normal_rel <= tol
+            && self.tangential_rel <= tol
+            && self.torque_rel <= tol
+            && self.state_mismatches == 0
     }
 }
 
@@ -729,7 +794,13 @@ pub fn compare(name: &str, a: &Trace, b: &Trace) -> Comparison {
         tangential_rel: 0.0,
         state_mismatches: a.delta.len().abs_diff(b.delta.len()),
         delta_abs: 0.0,
+        torque_rel: 0.0,
     };
+    let qmax = b.torque.iter().fold(0.0f64, |m, x| m.max(norm(*x)));
+    for (ta, tb) in a.torque.iter().zip(&b.torque) {
+        let d = [ta[0] - tb[0], ta[1] - tb[1], ta[2] - tb[2]];
+        c.torque_rel = c.torque_rel.max(norm(d) / qmax.max(f64::MIN_POSITIVE));
+    }
     for k in 0..n {
         c.normal_rel = c
             .normal_rel
@@ -851,7 +922,7 @@ impl TwoParticleCase {
                     .expect("moving body");
             p.x[m] = s.x;
             p.v[m] = s.v;
-            p.omega[m] = [0.0; 3];
+            p.omega[m] = s.w;
             if pair {
                 let i = p.id.iter().position(|&q| q == 0).expect("fixed body");
                 p.x[i] = [0.0; 3];
@@ -865,6 +936,7 @@ impl TwoParticleCase {
                     .position(|&q| q == moving_id)
                     .expect("moving body");
             let (xm, fm) = (p.x[m], p.f[m]);
+            trace.torque.push(p.torque[m]);
             let (delta, en) = if pair {
                 let i = p.id.iter().position(|&q| q == 0).expect("fixed body");
                 let d = [p.x[i][0] - xm[0], p.x[i][1] - xm[1], p.x[i][2] - xm[2]];
