@@ -232,7 +232,6 @@ pub struct NativeFluid {
     div_tau_time: std::time::Duration,
     // Scratch between stages.
     ueqn: Option<MomentumEqn>,
-    rau: Vec<f64>,
     report: StepReport,
     first_step: bool,
 }
@@ -343,7 +342,6 @@ impl NativeFluid {
             viscous_stress: true,
             div_tau_time: std::time::Duration::ZERO,
             ueqn: None,
-            rau: vec![0.0; nc],
             report: StepReport::default(),
             first_step: true,
         };
@@ -1132,7 +1130,6 @@ impl FluidBackend for NativeFluid {
                 self.u[c] = sub(hbya[c], scale(gp[c], rau[c] * self.eps[c]));
             }
             self.correct_u_boundary();
-            self.rau = rau;
             self.check_finite("the pressure corrector")?;
         }
         self.ueqn = None;
