@@ -50,12 +50,13 @@ fn numbers(path: &Path) -> (String, Vec<Vec<f64>>) {
     (h, rows)
 }
 
-/// The names of the run's files, LIGGGHTS's own folder left out, VTK step numbers cut off.
+/// The names of the run's files, LIGGGHTS's own folder and the native end state (sample.bin:
+/// LIGGGHTS keeps none) left out, VTK step numbers cut off.
 fn files(out: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n != "liggghts")
+        .filter(|n| n != "liggghts" && n != grit::run::checkpoint::SAMPLE)
         .collect();
     v.sort();
     v

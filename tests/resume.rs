@@ -51,13 +51,14 @@ fn kill_in(mut child: Child, dir: &Path, stage: usize, step: u64) {
     }
 }
 
-/// Every output file of a run directory, summary.json without its wall-clock fields.
+/// Every output file of a run directory, summary.json without its wall-clock fields (the end
+/// state, sample.bin, left out: it holds the run's wall-clock time).
 fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .unwrap()
         .chain(std::fs::read_dir(dir.join("vtk")).unwrap())
         .map(|e| e.unwrap().path())
-        .filter(|p| p.is_file())
+        .filter(|p| p.is_file() && !p.ends_with(checkpoint::SAMPLE))
         .collect();
     files.sort();
     files
@@ -123,6 +124,10 @@ fn killed_twice_and_resumed_gives_bit_identical_output() {
     assert!(
         !checkpoint::path(&whole).exists(),
         "a finished run keeps no checkpoint"
+    );
+    assert!(
+        whole.join(checkpoint::SAMPLE).exists(),
+        "a finished run keeps its end state"
     );
 
     // Stage 1 is the consolidation (servo wall), stage 3 the perforation (penetrometer).
@@ -214,4 +219,116 @@ fn resume_without_a_checkpoint_says_why() {
     assert!(!out.status.success());
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("no checkpoint in"), "{e}");
+}
+
+/// resume-produce.toml without its produce stage and fluid: the sample it prepares, named
+/// `name`, on seed `seed`.
+fn preparation(dir: &Path, name: &str, seed: i64) -> PathBuf {
+    let text = std::fs::read_to_string(case_file("resume-produce.toml")).unwrap();
+    let mut v: toml::Value = toml::from_str(&text).unwrap();
+    let t = v.as_table_mut().unwrap();
+    t.remove("fluid");
+    let stages = t["stages"].as_array_mut().unwrap();
+    assert_eq!(stages.pop().unwrap()["kind"].as_str(), Some("produce"));
+    t["case"]["name"] = name.into();
+    t["case"]["seed"] = seed.into();
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, toml::to_string(&v).unwrap()).unwrap();
+    path
+}
+
+/// The rows of a CSV file after its header.
+fn rows(path: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines().skip(1).map(str::to_string).collect()
+}
+
+/// A case that goes on from another run's sample (`grit run CASE --from DIR`) writes the
+/// outputs of its remaining stages bit-identical to those of the whole case run at once; the
+/// reference is the whole run.
+#[test]
+fn a_case_run_from_a_prepared_sample_goes_on_as_the_whole_case() {
+    let tmp = tempfile::tempdir().unwrap();
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let (prep, from, whole) = (
+        tmp.path().join("prep"),
+        tmp.path().join("from"),
+        tmp.path().join("whole"),
+    );
+    let case = case_file("resume-produce.toml");
+    let prep_case = preparation(tmp.path(), "prepared", 3);
+    for args in [
+        vec!["run".to_string(), s(&prep_case), "--out".into(), s(&prep)],
+        vec![
+            "run".into(),
+            s(&case),
+            "--out".into(),
+            s(&from),
+            "--from".into(),
+            s(&prep),
+        ],
+        vec!["run".into(), s(&case), "--out".into(), s(&whole)],
+    ] {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        assert!(grit(&args).status().unwrap().success(), "{args:?}");
+    }
+    for f in ["sand.csv", "coupling.csv", "rings_time.csv", "fluid.pvd"] {
+        assert!(
+            std::fs::read(from.join(f)).unwrap() == std::fs::read(whole.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
+    // rings.csv: the produce stage's rows of the whole run.
+    let (a, b) = (
+        rows(&from.join("rings.csv")),
+        rows(&whole.join("rings.csv")),
+    );
+    assert!(!a.is_empty() && a.iter().all(|r| r.contains("produce")));
+    assert_eq!(a, b[b.len() - a.len()..]);
+    // Every VTK file of the continued run is the whole run's file of that name.
+    let vtk: Vec<_> = std::fs::read_dir(from.join("vtk")).unwrap().collect();
+    assert!(vtk.len() > 2);
+    for e in vtk {
+        let name = e.unwrap().file_name();
+        assert!(
+            std::fs::read(from.join("vtk").join(&name)).unwrap()
+                == std::fs::read(whole.join("vtk").join(&name)).unwrap(),
+            "{name:?} differs"
+        );
+    }
+    // The summary: the same stages (the first five copied from the sample) and production.
+    let summary = |d: &Path| {
+        let mut v: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(d.join("summary.json")).unwrap()).unwrap();
+        strip_wall_clock(&mut v);
+        v
+    };
+    let (a, b) = (summary(&from), summary(&whole));
+    for key in [
+        "stages",
+        "production",
+        "perforation_delta_n_b_percent",
+        "skips",
+    ] {
+        assert_eq!(a[key], b[key], "summary.json: {key}");
+    }
+    assert!(a["sample_from"].as_str().unwrap().contains("'prepared'"));
+
+    // A case whose first stages are not the prepared run's, on the same sample (here another
+    // seed), is refused in words that name what differs.
+    let other = tmp.path().join("other-seed.toml");
+    let text = std::fs::read_to_string(&case).unwrap();
+    std::fs::write(&other, text.replacen("seed = 3", "seed = 4", 1)).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_grit"))
+        .args(["run", &s(&other), "--from", &s(&prep), "--quiet"])
+        .arg("--out")
+        .arg(tmp.path().join("refused"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("cannot go on from the sample") && e.contains("[case] seed"),
+        "{e}"
+    );
 }

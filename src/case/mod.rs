@@ -352,6 +352,13 @@ pub struct Output {
     /// steps (0: none).
     #[serde(default = "default_checkpoint_every")]
     pub checkpoint_every: u64,
+    /// A finished native run keeps its end state in `sample.bin`, for runs of other cases
+    /// that go on from it (`grit run CASE --from DIR`).
+    #[serde(default = "default_keep_sample")]
+    pub keep_sample: bool,
+}
+fn default_keep_sample() -> bool {
+    true
 }
 fn default_ring_width() -> f64 {
     1.0
@@ -368,6 +375,7 @@ impl Default for Output {
             ring_width: None,
             history: History::default(),
             checkpoint_every: default_checkpoint_every(),
+            keep_sample: default_keep_sample(),
         }
     }
 }
@@ -513,6 +521,58 @@ impl Case {
         self.output.rings_every = 0;
         self.output.vtk_every = 0;
         l
+    }
+
+    /// Why a run of this case cannot go on from the end state of a finished run of
+    /// `prepared` (`grit run --from`), if it cannot: this case's first stages must be
+    /// `prepared`'s stages, with the same seed, material, particles, container, DEM settings
+    /// and penetrometer (its name, fluid, output and later stages may differ).
+    pub fn continues(&self, prepared: &Case) -> std::result::Result<(), String> {
+        fn same<T: Serialize>(a: &T, b: &T) -> bool {
+            toml::Value::try_from(a).ok() == toml::Value::try_from(b).ok()
+        }
+        let mut differ = Vec::new();
+        for (name, ok) in [
+            ("[case] seed", self.case.seed == prepared.case.seed),
+            ("[material]", same(&self.material, &prepared.material)),
+            ("[particles]", same(&self.particles, &prepared.particles)),
+            ("[container]", same(&self.container, &prepared.container)),
+            ("[dem]", same(&self.dem, &prepared.dem)),
+            (
+                "[penetrometer]",
+                same(&self.penetrometer, &prepared.penetrometer),
+            ),
+        ] {
+            if !ok {
+                differ.push(name.to_string());
+            }
+        }
+        let k = prepared.stages.len();
+        if self.stages.len() <= k {
+            return Err(format!(
+                "the prepared run has {k} stages and this case {}: a case that goes on from it needs more stages than it",
+                self.stages.len()
+            ));
+        }
+        for (i, (a, b)) in self.stages.iter().zip(&prepared.stages).enumerate() {
+            if !same(a, b) {
+                differ.push(format!(
+                    "stage {} ({} here, {} there)",
+                    i + 1,
+                    a.name(),
+                    b.name()
+                ));
+            }
+        }
+        if differ.is_empty() {
+            Ok(())
+        } else {
+            Err(format!(
+                "it differs from the prepared case '{}' in {}: the sample would not be the one this case describes",
+                prepared.case.name,
+                differ.join(", ")
+            ))
+        }
     }
 
     /// Smallest particle radius of the case [m].

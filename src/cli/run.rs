@@ -19,6 +19,10 @@ pub struct RunArgs {
     /// Continue the run whose output directory (with its checkpoint.bin) this is.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["case", "out"])]
     pub resume: Option<PathBuf>,
+    /// Go on from the end state of a finished run of a case this one begins with (its
+    /// sample.bin): the stages that run did are not run again.
+    #[arg(long, value_name = "DIR", conflicts_with = "resume")]
+    pub from: Option<PathBuf>,
 }
 
 pub fn main(a: RunArgs) -> Result<()> {
@@ -39,7 +43,10 @@ pub fn main(a: RunArgs) -> Result<()> {
         progress,
         quiet: a.quiet,
     };
-    let s = grit::run::run(&case, &origin, &opts)?;
+    let s = match &a.from {
+        Some(dir) => grit::run::run_from_sample(&case, &origin, &opts, dir)?,
+        None => grit::run::run(&case, &origin, &opts)?,
+    };
     done(&s, &out);
     Ok(())
 }

@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 /// Format tag: bump when the layout of [`Checkpoint`] or of a backend state changes.
 const MAGIC: &str = "grit-checkpoint-v3";
 pub const FILE: &str = "checkpoint.bin";
+pub const SAMPLE: &str = "sample.bin";
 
 /// Where the stage loop stands.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
@@ -128,8 +129,13 @@ pub fn path(dir: &Path) -> PathBuf {
 }
 
 pub fn save(dir: &Path, c: &Checkpoint) -> Result<()> {
-    let path = path(dir);
-    let tmp = dir.join(format!("{FILE}.tmp"));
+    save_as(dir, FILE, c)
+}
+
+/// Write `c` to `dir/file` atomically.
+fn save_as(dir: &Path, file: &str, c: &Checkpoint) -> Result<()> {
+    let path = dir.join(file);
+    let tmp = dir.join(format!("{file}.tmp"));
     let err = io("writing checkpoint", &path);
     {
         let mut w = BufWriter::new(std::fs::File::create(&tmp).map_err(&err)?);
@@ -141,18 +147,41 @@ pub fn save(dir: &Path, c: &Checkpoint) -> Result<()> {
     std::fs::rename(&tmp, &path).map_err(err)
 }
 
+/// The end state of a finished run, for runs that go on from it (`grit run --from`): a
+/// checkpoint whose cursor stands past the last stage.
+pub fn save_sample(dir: &Path, c: &Checkpoint) -> Result<()> {
+    save_as(dir, SAMPLE, c)
+}
+
 pub fn load(dir: &Path) -> Result<Checkpoint> {
-    let path = path(dir);
+    load_file(
+        &path(dir),
+        &format!(
+            "no checkpoint in {}: the run finished (see summary.json), never reached its first checkpoint (output.checkpoint_every steps), or ran on a backend that does not checkpoint (LIGGGHTS); run the case again with --out",
+            dir.display()
+        ),
+    )
+}
+
+/// The end state a finished run of another case kept in `dir` ([`save_sample`]).
+pub fn load_sample(dir: &Path) -> Result<Checkpoint> {
+    load_file(
+        &dir.join(SAMPLE),
+        &format!(
+            "no {SAMPLE} in {}: the run there has not finished, ran on a backend that does not checkpoint (LIGGGHTS), or had output.keep_sample = false",
+            dir.display()
+        ),
+    )
+}
+
+fn load_file(path: &Path, missing: &str) -> Result<Checkpoint> {
     let bad = |m: String| GritError::CaseFile {
         path: path.display().to_string(),
         message: m,
     };
-    let f = std::fs::File::open(&path).map_err(|e| {
+    let f = std::fs::File::open(path).map_err(|e| {
         if e.kind() == std::io::ErrorKind::NotFound {
-            bad(format!(
-                "no checkpoint in {}: the run finished (see summary.json), never reached its first checkpoint (output.checkpoint_every steps), or ran on a backend that does not checkpoint (LIGGGHTS); run the case again with --out",
-                dir.display()
-            ))
+            bad(missing.to_string())
         } else {
             GritError::io(format!("When reading {}", path.display()), e)
         }
@@ -161,7 +190,7 @@ pub fn load(dir: &Path) -> Result<Checkpoint> {
         .map_err(|e| bad(format!("not a grit checkpoint ({e})")))?;
     if magic != MAGIC {
         return Err(bad(format!(
-            "checkpoint format {magic}, this grit reads {MAGIC}: resume it with the grit that wrote it"
+            "checkpoint format {magic}, this grit reads {MAGIC}: use the grit that wrote it"
         )));
     }
     Ok(c)

@@ -153,6 +153,54 @@ pub fn resume(dir: &Path, threads: usize, progress: bool, quiet: bool) -> Result
     })
 }
 
+/// Run `case` from the end state that a finished native run of another case kept in `from`
+/// (`grit run CASE --from DIR`, `sample.bin`): the stages that case ran are taken as done
+/// (their summaries are copied), provided this case begins with them on the same sample
+/// ([`Case::continues`]); the remaining stages run into `opts.out`.
+pub fn run_from_sample(
+    case: &Case,
+    origin: &str,
+    opts: &RunOptions,
+    from: &Path,
+) -> Result<RunSummary> {
+    let c = checkpoint::load_sample(from)?;
+    let prepared = Case::from_toml(&c.case_toml, &c.origin)?;
+    let refuse = |m: String| GritError::CaseFile {
+        path: origin.to_string(),
+        message: format!("cannot go on from the sample in {}: {m}", from.display()),
+    };
+    if case.backend.dem != DemEngine::Native {
+        return Err(refuse(
+            "a sample is a native DEM state; set backend.dem = \"native\" (LIGGGHTS starts from its own generated sample)".into(),
+        ));
+    }
+    case.continues(&prepared).map_err(refuse)?;
+    let before = c.summary()?;
+    in_pool(opts.threads, case, |threads| {
+        let ts = crate::dem::params::time_step(case)?;
+        let sample = crate::setup::walls_from_case(case).1;
+        let dem = NativeStage::from_state(&c.backend)?;
+        let mut d = Driver::new(case, origin, opts, threads, Box::new(dem), ts, sample)?;
+        d.summary.stages = before.stages;
+        d.summary.perforation_delta_n_b_percent = before.perforation_delta_n_b_percent;
+        d.summary.sample_from = Some(format!(
+            "stages 1-{} are those of the run of case '{}' in {}, taken from its {}",
+            c.cursor.stage,
+            prepared.case.name,
+            from.display(),
+            checkpoint::SAMPLE
+        ));
+        d.cursor.stage = c.cursor.stage;
+        eprintln!(
+            "grit: stages 1-{} from the sample in {}, t = {:.6e} s",
+            c.cursor.stage,
+            from.display(),
+            d.dem.time()
+        );
+        d.run_all(case.stages.len()).map(|(s, _)| s)
+    })
+}
+
 /// Run the stages of `case` from a native DEM state that earlier stages prepared ([`prepare`];
 /// `grit stress` runs one stage so, again and again). The DEM step is the case's.
 pub fn run_from(
@@ -363,15 +411,24 @@ impl<'a> Driver<'a> {
     /// Write a checkpoint of the run as it stands, with the state of the stage under way if
     /// it keeps one of its own (nothing for a backend that cannot).
     fn checkpoint(&mut self, stage_state: Option<Vec<u8>>) -> Result<()> {
-        let Some(state) = self.dem.save_state() else {
-            return Ok(());
-        };
-        self.out.flush()?;
         let mut cursor = self.cursor.clone();
         cursor.stage_wall_s += self.stage_start.elapsed().as_secs_f64();
-        checkpoint::save(
-            &self.out.dir,
-            &Checkpoint {
+        match self.state_at(cursor, stage_state) {
+            Some(c) => checkpoint::save(&self.out.dir, &c?),
+            None => Ok(()),
+        }
+    }
+
+    /// The run's state as a checkpoint with the given cursor (None: the backend keeps none).
+    fn state_at(
+        &mut self,
+        cursor: Cursor,
+        stage_state: Option<Vec<u8>>,
+    ) -> Option<Result<Checkpoint>> {
+        let state = self.dem.save_state()?;
+        Some((|| {
+            self.out.flush()?;
+            Ok(Checkpoint {
                 case_toml: toml::to_string(self.case).expect("a case serialises"),
                 origin: self.origin.clone(),
                 cursor,
@@ -381,8 +438,23 @@ impl<'a> Driver<'a> {
                 files: checkpoint::csv_lengths(&self.out.dir)?,
                 backend: state?,
                 stage_state,
-            },
-        )
+            })
+        })())
+    }
+
+    /// A finished run keeps its end state (`output.keep_sample`) for cases that go on from it.
+    fn keep_sample(&mut self) -> Result<()> {
+        if !self.case.output.keep_sample {
+            return Ok(());
+        }
+        let cursor = Cursor {
+            stage: self.case.stages.len(),
+            ..Default::default()
+        };
+        match self.state_at(cursor, None) {
+            Some(c) => checkpoint::save_sample(&self.out.dir, &c?),
+            None => Ok(()),
+        }
     }
 
     fn elapsed_s(&self) -> f64 {
@@ -406,6 +478,9 @@ impl<'a> Driver<'a> {
                 self.summary.status = "done".into();
                 self.out.summary(&self.summary)?;
                 self.out.flush()?;
+                if stages == self.case.stages.len() {
+                    self.keep_sample()?;
+                }
                 checkpoint::remove(&self.out.dir);
                 Ok((self.summary, self.dem))
             }

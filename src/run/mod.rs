@@ -8,5 +8,5 @@ pub mod production;
 pub mod progress;
 pub mod skips;
 
-pub use driver::{prepare, resume, run, run_from, RunOptions};
+pub use driver::{prepare, resume, run, run_from, run_from_sample, RunOptions};
 pub use output::{RunSummary, StageSummary};

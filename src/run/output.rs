@@ -58,6 +58,9 @@ pub struct RunSummary {
     /// Work left out because the scene does not need it (src/run/skips.rs).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub skips: Option<super::skips::Skips>,
+    /// Where the stages before this run's first came from (`grit run --from`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sample_from: Option<String>,
     pub status: String,
 }
 
