@@ -195,7 +195,7 @@ fn killed_twice_in_production_and_resumed_gives_bit_identical_output() {
         assert!(files.iter().any(|g| g == f), "{f} written");
     }
     // The run the comparison is about: the adaptive rule picked N, the viscous force was
-    // dropped after its window, the servo moved the wall.
+    // dropped after its window, the servo moved the wall ...
     let v: serde_json::Value =
         serde_json::from_slice(&std::fs::read(whole.join("summary.json")).unwrap()).unwrap();
     assert!(
@@ -206,6 +206,9 @@ fn killed_twice_in_production_and_resumed_gives_bit_identical_output() {
     );
     assert_eq!(v["skips"]["viscous_force"]["skipped"], true);
     assert!(v["production"]["max_wall_shift"].as_f64().unwrap() > 0.0);
+    // ... and the fluid domain followed it (a resumed run puts its mesh where it was).
+    assert_eq!(v["production"]["mesh_follows_wall"], true);
+    assert!(v["production"]["compaction_volume"].as_f64().unwrap() > 0.0);
 }
 
 #[test]

@@ -82,6 +82,12 @@ pub struct Fluid {
     /// and buoyancy from it. false: particles above the top surface feel no fluid at all.
     #[serde(default = "yes")]
     pub outlet_jet: bool,
+    /// The fluid domain follows the servo's top wall: at every coupling step the mesh is
+    /// stretched in z from the bottom wall to the wall as it stands, so the pore fluid the
+    /// compaction squeezes out leaves through the outlet. false (the thesis's CFDEM): the mesh
+    /// stays at the wall's height at the stage's start.
+    #[serde(default)]
+    pub mesh_follows_wall: bool,
     /// Keep the ∂ε/∂t terms of model A (continuity and ddt(ε U)), the default. false: ε is
     /// frozen over each fluid step (grains displace no fluid).
     #[serde(default = "yes")]
@@ -385,6 +391,22 @@ pub fn validate_fluid(f: &Fluid, dem_dt: Option<f64>) -> Result<()> {
             "given",
             "needs fluid.reservoir (the fluid in the pores at the start)",
         ));
+    }
+    if f.mesh_follows_wall {
+        if f.reservoir.is_some() {
+            return Err(GritError::invalid(
+                "fluid.mesh_follows_wall",
+                true,
+                "works with one phase only (the two-phase solver keeps its mesh fixed): drop it or fluid.reservoir",
+            ));
+        }
+        if f.ddt_void_fraction && f.void_fraction_rate == "positions" {
+            return Err(GritError::invalid(
+                "fluid.mesh_follows_wall",
+                true,
+                "needs void_fraction_rate = \"solid_flux\" (ε of two exchanges on two meshes has no ∂ε/∂t)",
+            ));
+        }
     }
     if !(f.c_alpha.is_finite() && f.c_alpha >= 0.0) {
         return Err(GritError::invalid(

@@ -442,6 +442,13 @@ fn validate_produce_needs(case: &Case) -> Result<()> {
             _ => None,
         });
         super::fluid::validate_fluid(f, dem_dt.flatten())?;
+        if f.mesh_follows_wall && case.backend.fluid != super::FluidEngine::Native {
+            return Err(GritError::invalid(
+                "fluid.mesh_follows_wall",
+                true,
+                "needs backend.fluid = \"native\" (the OpenFOAM plugin's mesh is fixed)",
+            ));
+        }
         if let Container::Cylinder { diameter, .. } = case.container {
             let r_out = outlet.unwrap_or_else(|| {
                 case.penetrometer

@@ -216,6 +216,11 @@ impl Coupler {
     }
     /// The cell of each particle at the last exchange (where the next search starts): a
     /// checkpoint keeps them.
+    /// Locate in `mesh` from now on (the same cells, moved: the fluid domain follows the top
+    /// wall).
+    pub fn set_mesh(&mut self, mesh: &PolyMesh) {
+        self.locator = CellLocator::new(mesh);
+    }
     pub fn last_cells(&self) -> &[Option<usize>] {
         &self.cells
     }

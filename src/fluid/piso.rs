@@ -223,6 +223,12 @@ pub struct NativeFluid {
     ksl: Vec<f64>,
     f_explicit: Vec<Vec3>,
     u_p_avg: Vec<Vec3>,
+    /// Over the coming step ([`NativeFluid::move_mesh`]; zero on a mesh at rest): how far each
+    /// patch's physical wall moves [m] (the servo's top wall, and the outlet in it), the volume
+    /// each face sweeps, (x_f' - x_f)·S' [m³], and the cells' volumes at the step's start.
+    wall_shift: Vec<Vec3>,
+    mesh_swept: Vec<f64>,
+    v_old: Vec<f64>,
     // Derived outputs.
     p_full: Vec<f64>,
     grad_p: Vec<Vec3>,
@@ -253,6 +259,9 @@ super::state::solver_state!(NativeFluid, "native fluid", PisoState {
     ksl: Vec<f64>,
     f_explicit: Vec<Vec3>,
     u_p_avg: Vec<Vec3>,
+    wall_shift: Vec<Vec3>,
+    mesh_swept: Vec<f64>,
+    v_old: Vec<f64>,
     p_full: Vec<f64>,
     grad_p: Vec<Vec3>,
     div_tau: Vec<Vec3>,
@@ -313,7 +322,9 @@ impl NativeFluid {
                 bidx[f - nif] = k;
             }
         }
+        let bcs_len = bcs.len();
         let mut s = NativeFluid {
+            v_old: mesh.cell_volumes.clone(),
             mesh,
             props,
             ctl,
@@ -336,6 +347,8 @@ impl NativeFluid {
             ksl: vec![0.0; nc],
             f_explicit: vec![ZERO; nc],
             u_p_avg: vec![ZERO; nc],
+            wall_shift: vec![ZERO; bcs_len],
+            mesh_swept: vec![0.0; nf],
             p_full: vec![0.0; nc],
             grad_p: vec![ZERO; nc],
             div_tau: vec![ZERO; nc],
@@ -371,6 +384,40 @@ impl NativeFluid {
         s.set_boundary_flux();
         s.update_outputs();
         Ok(s)
+    }
+
+    /// Move the mesh's points to `points` (same cells and faces) over the coming step, each
+    /// patch's wall moving by `wall_shift` [m] (the servo's top wall, and the outlet in it,
+    /// when the fluid domain follows that wall). The fields stay per cell; the step then
+    /// convects momentum with the flux relative to the mesh (φ - ε φ_mesh, φ_mesh = (x_f' -
+    /// x_f)·S' / Δt, exact for the affine motion of a follow-the-wall mesh) and takes ddt(ε U)
+    /// from the old cell volumes. Continuity needs nothing more: in absolute fluxes the mixture
+    /// flux ε φ + (1-ε) φ_s stays divergence-free on any mesh, and a moving wall carries
+    /// ε U_w·S of fluid and (1-ε) U_w·S of grains (Eqs. 3.10-3.11 on a moving control volume).
+    pub fn move_mesh(&mut self, points: Vec<Vec3>, wall_shift: &[Vec3]) -> Result<()> {
+        if wall_shift.len() != self.mesh.patches.len() {
+            return Err(GritError::invalid(
+                "fluid mesh motion",
+                wall_shift.len(),
+                format!("one wall shift per patch ({})", self.mesh.patches.len()),
+            ));
+        }
+        let moved = self.mesh.with_points(points)?;
+        for f in 0..moved.n_faces() {
+            self.mesh_swept[f] = dot(
+                sub(moved.face_centres[f], self.mesh.face_centres[f]),
+                moved.face_areas[f],
+            );
+        }
+        self.v_old.copy_from_slice(&self.mesh.cell_volumes);
+        self.mesh = moved;
+        self.wall_shift.copy_from_slice(wall_shift);
+        Ok(())
+    }
+
+    /// The velocity of patch `p`'s wall over the coming step [m/s].
+    fn wall_velocity(&self, p: usize) -> Vec3 {
+        scale(self.wall_shift[p], 1.0 / self.ctl.dt)
     }
 
     fn rho_gh(&self, x: Vec3) -> f64 {
@@ -435,7 +482,7 @@ impl NativeFluid {
             let c = self.mesh.owner[f];
             self.u_b[b] = match &self.bcs[self.bpatch[b]] {
                 FluidBc::Inlet(v) => v[self.bidx[b]],
-                FluidBc::Wall => ZERO,
+                FluidBc::Wall => self.wall_velocity(self.bpatch[b]),
                 FluidBc::Slip => {
                     let n = scale(self.mesh.face_areas[f], 1.0 / self.mesh.mag_sf[f]);
                     sub(self.u[c], scale(n, dot(self.u[c], n)))
@@ -459,15 +506,18 @@ impl NativeFluid {
     fn fixed_p(&self, b: usize) -> bool {
         matches!(self.bcs[self.bpatch[b]], FluidBc::Outlet(_))
     }
-    /// Boundary fluxes of fixed-velocity and wall patches: φ_b = ε_b U_b · S (ε zero-gradient).
+    /// Boundary fluxes of fixed-velocity and wall patches: φ_b = ε_b U_b · S (ε zero-gradient;
+    /// a moving wall carries its fluid with it).
     fn set_boundary_flux(&mut self) {
         let nif = self.mesh.n_internal_faces();
         for b in 0..self.u_b.len() {
             let f = nif + b;
             let c = self.mesh.owner[f];
             self.phi[f] = match &self.bcs[self.bpatch[b]] {
-                FluidBc::Inlet(_) => self.eps[c] * dot(self.u_b[b], self.mesh.face_areas[f]),
-                FluidBc::Wall | FluidBc::Slip => 0.0,
+                FluidBc::Inlet(_) | FluidBc::Wall => {
+                    self.eps[c] * dot(self.u_b[b], self.mesh.face_areas[f])
+                }
+                FluidBc::Slip => 0.0,
                 FluidBc::Outlet(_) => self.phi[f],
             };
         }
@@ -563,8 +613,9 @@ impl NativeFluid {
         for f in 0..nif {
             let (o, n) = (m.owner[f], m.neighbour[f]);
             let w = m.weights[f];
-            // Convection ρ div(φ, U).
-            let phi = rho * self.phi[f];
+            // Convection ρ div(φ - ε φ_mesh, U): the flux relative to the (moving) mesh.
+            let ef = w * self.eps[o] + (1.0 - w) * self.eps[n];
+            let phi = rho * (self.phi[f] - ef * self.mesh_swept[f] / dt);
             let wc = match self.ctl.convection {
                 Convection::Linear => w,
                 Convection::Upwind => {
@@ -603,7 +654,7 @@ impl NativeFluid {
             let c = m.owner[f];
             let gamma = mu * self.eps[c];
             let cb = gamma * m.mag_sf[f] * m.delta_coeffs[f];
-            let phi = rho * self.phi[f];
+            let phi = rho * (self.phi[f] - self.eps[c] * self.mesh_swept[f] / dt);
             match &self.bcs[self.bpatch[b]] {
                 FluidBc::Inlet(_) | FluidBc::Wall => {
                     let ub = self.u_b[b];
@@ -629,9 +680,10 @@ impl NativeFluid {
             // ddt(ε, U), implicit Euler.
             let a = rho * self.eps[c] * v / dt;
             eq.m.diag[c] += a;
+            // The old level in the cell's volume at the step's start (moving mesh).
             axpy(
                 &mut eq.source[c],
-                rho * self.eps_old[c] * v / dt,
+                rho * self.eps_old[c] * self.v_old[c] / dt,
                 self.u_old[c],
             );
             // Implicit drag Sp(K_sl) and its explicit partner K_sl U_s + f_explicit.
@@ -809,12 +861,20 @@ impl NativeFluid {
             out[o] += q;
             out[n] -= q;
         }
+        // Boundary faces: grains move with a wall (the servo's top wall when the mesh follows
+        // it) and leave through the outlet (the hole in that wall) only outwards of it.
         for b in 0..m.n_boundary_faces() {
-            if let FluidBc::Outlet(_) = self.bcs[self.bpatch[b]] {
-                let f = nif + b;
-                let o = m.owner[f];
-                out[o] += dot(solid(o), m.face_areas[f]).max(0.0);
-            }
+            let f = nif + b;
+            let o = m.owner[f];
+            let uw = self.wall_velocity(self.bpatch[b]);
+            let wall = scale(uw, 1.0 - c.eps[o]);
+            out[o] += match self.bcs[self.bpatch[b]] {
+                FluidBc::Outlet(_) => {
+                    dot(wall, m.face_areas[f]) + dot(sub(solid(o), wall), m.face_areas[f]).max(0.0)
+                }
+                FluidBc::Wall => dot(wall, m.face_areas[f]),
+                FluidBc::Inlet(_) | FluidBc::Slip => 0.0,
+            };
         }
         let dt = self.ctl.dt;
         for k in 0..m.n_cells() {
@@ -1137,6 +1197,10 @@ impl FluidBackend for NativeFluid {
     }
 
     fn post_solve(&mut self) -> Result<StepReport> {
+        // The mesh rests until it is moved again.
+        self.mesh_swept.iter_mut().for_each(|v| *v = 0.0);
+        self.wall_shift.iter_mut().for_each(|v| *v = ZERO);
+        self.v_old.copy_from_slice(&self.mesh.cell_volumes);
         self.update_outputs();
         self.courant();
         self.report.continuity_error = self.continuity_error();

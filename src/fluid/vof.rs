@@ -1687,6 +1687,15 @@ impl VofBackend for NativeVof {
         };
         Some(state.and_then(|b| crate::error::encode_state("native fluid", &(two, b))))
     }
+    fn move_mesh(&mut self, points: Vec<Vec3>, wall_shift: &[Vec3]) -> Result<()> {
+        match self {
+            NativeVof::One { fluid, .. } => fluid.move_mesh(points, wall_shift),
+            NativeVof::Two(_) => Err(GritError::Backend {
+                backend: "native fluid".into(),
+                message: super::vof_setup::MESH_FIXED.into(),
+            }),
+        }
+    }
     fn load_state(&mut self, state: &[u8]) -> Result<()> {
         let (two, b): (bool, Vec<u8>) = crate::error::decode_state("native fluid", state)?;
         match self {

@@ -279,6 +279,9 @@ impl FluidSetup {
     }
 }
 
+/// Why a fluid backend keeps its mesh where it was built.
+pub const MESH_FIXED: &str = "this fluid solver keeps its mesh fixed (only the native one-phase PISO follows the top wall): set fluid.mesh_follows_wall = false";
+
 /// What a two-phase-capable backend hands out beyond [`super::FluidBackend`]: the phase
 /// fraction, the face fluxes (for cuts at the outlet), mixture properties per cell.
 pub trait VofBackend: super::FluidBackend {
@@ -309,6 +312,14 @@ pub trait VofBackend: super::FluidBackend {
         Err(GritError::Backend {
             backend: "fluid".into(),
             message: "this fluid backend does not continue from a checkpoint".into(),
+        })
+    }
+    /// Move the mesh's points over the coming step, each patch's wall by its shift
+    /// ([`super::NativeFluid::move_mesh`]: the fluid domain follows the servo's top wall).
+    fn move_mesh(&mut self, _points: Vec<Vec3>, _wall_shift: &[Vec3]) -> Result<()> {
+        Err(GritError::Backend {
+            backend: "fluid".into(),
+            message: MESH_FIXED.into(),
         })
     }
     /// Volume of each phase in the domain, [Σ ε α V, Σ ε (1-α) V] [m³] (one phase: [Σ ε V, 0]).

@@ -97,6 +97,24 @@ pub struct PolyMesh {
 
 impl PolyMesh {
     /// Build a mesh from raw polyMesh lists and compute its geometry. Checks the addressing.
+    /// The same cells and faces on moved points (the geometry computed anew).
+    pub fn with_points(&self, points: Vec<Vec3>) -> Result<Self> {
+        if points.len() != self.points.len() {
+            return Err(GritError::invalid(
+                "moved mesh points",
+                points.len(),
+                format!("the mesh has {} points", self.points.len()),
+            ));
+        }
+        PolyMesh::new(
+            points,
+            self.faces.clone(),
+            self.owner.clone(),
+            self.neighbour.clone(),
+            self.patches.clone(),
+        )
+    }
+
     pub fn new(
         points: Vec<Vec3>,
         faces: Vec<Vec<usize>>,

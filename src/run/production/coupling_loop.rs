@@ -100,7 +100,7 @@ impl Production {
         let sand_changed = self.bookkeeping(dem)?;
         self.max_wall_shift = self
             .max_wall_shift
-            .max((Self::z_wall(dem) - self.opening.z_top).abs());
+            .max((Self::z_wall(dem) - self.mesh_top()).abs());
         let sample = if step >= self.next_coupling {
             let s = self.couple(dem)?;
             self.next_coupling = step + self.interval;

@@ -80,6 +80,7 @@ impl Production {
     pub(super) fn couple(&mut self, dem: &mut dyn DemBackend) -> Result<CouplingSample> {
         let t0 = Instant::now();
         let cpu0 = thread_cpu_seconds();
+        self.follow_wall(dem)?;
         let ex: Exchange = {
             let mesh = self.fluid.mesh();
             self.coupler.exchange(
@@ -207,6 +208,9 @@ impl Production {
         }
         let top_wall_z = Self::z_wall(dem);
         let q = self.fluid.patch_outflow("outlet").0;
+        let q_in = -self.fluid.patch_outflow("inlet").0;
+        self.flow_volumes[0] += q_in * self.fluid.dt();
+        self.flow_volumes[1] += q * self.fluid.dt();
         let u_max = self
             .fluid
             .u()
@@ -232,7 +236,7 @@ impl Production {
             outlet_velocity: q / self.outlet_area_mesh,
             jet_velocity: q / (PI * self.opening.hole_radius * self.opening.hole_radius),
             u_max,
-            inlet_flux: -self.fluid.patch_outflow("inlet").0,
+            inlet_flux: q_in,
             outlet_flux: q,
             mean_particle_velocity: mean(dem.velocities()),
             mean_drag: mean(&drag),

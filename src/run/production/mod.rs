@@ -4,12 +4,13 @@
 //! to the top wall, outlet of the hole's radius on the top wall). With `overburden_stress`
 //! (Table 4-1: 1 MPa) the top wall keeps that stress on the sample through a proportional servo
 //! (the consolidation's, [`Servo`]); without it the wall stays where the perforation left it.
-//! The mesh stays at the initial height: the servo moves the wall by microns (elastic
-//! compaction and the expansion of the damaged zone, `max_wall_shift` in summary.json) against
-//! top cells a millimetre high, so the wall's motion is sub-cell and the fixed mesh keeps the
-//! PISO step's fixed cell volumes (a moving mesh would need a mesh-flux term in continuity).
-//! The produced zone and the outlet jet are measured from the wall as it is now; grains in the
-//! sliver between the wall and the mesh top are in a cell and see that cell's fluid.
+//! The mesh stays at that height (the thesis's CFDEM), or follows the wall with
+//! `fluid.mesh_follows_wall` (`mesh_motion.rs`). The servo recompacts the perforated sample
+//! by far more than its elastic strain (mini water: 144 µm, 7 % of its height, in 3 ms), and
+//! on the fixed mesh the pore fluid that squeezes out stays in the sliver between the wall
+//! and the mesh top instead of leaving through the outlet (docs/reproduction.md measures the
+//! difference). The produced zone and the outlet jet are measured from the wall as it is now;
+//! grains in the sliver between the wall and the mesh top are in a cell and see its fluid.
 //! Every N DEM steps
 //! (N = `fluid.coupling_interval`, CFD Δt = N DEM Δt):
 //! 1. the model-A exchange (void fraction, Di Felice drag with implicit K_sl, -V∇p, V∇·τ) from
@@ -44,6 +45,7 @@
 //! it; `resume.rs`: the stage's state in a checkpoint.
 mod coupling_loop;
 mod coupling_step;
+mod mesh_motion;
 mod outlet_jet;
 mod outputs;
 mod resume;
@@ -102,6 +104,10 @@ pub struct Production {
     /// The top wall's area under load, π (R² - r_hole²) [m²].
     loaded_area: f64,
     pub max_wall_shift: f64,
+    /// `fluid.mesh_follows_wall`: the mesh's motion with the top wall.
+    mesh_motion: Option<mesh_motion::MeshMotion>,
+    /// Fluid volume in through the inlet and out through the outlet so far [m³].
+    pub flow_volumes: [f64; 2],
     outlet_area_mesh: f64,
     produced_h: f64,
     delete_h: f64,
@@ -292,6 +298,9 @@ impl Production {
             eps_min: fc.eps_min,
         };
         let coupler = Coupler::new(&mesh, params);
+        let mesh_motion = fc
+            .mesh_follows_wall
+            .then(|| mesh_motion::MeshMotion::new(&mesh, z_bottom, z_top));
         let nc = mesh.n_cells();
         let two = phases.is_two_phase();
         let mut setup = FluidSetup::new(mesh, phases, bcs, ctl);
@@ -323,6 +332,8 @@ impl Production {
                 servo,
                 loaded_area,
                 max_wall_shift: 0.0,
+                mesh_motion,
+                flow_volumes: [0.0; 2],
                 outlet_area_mesh,
                 produced_h: stage.produced_height,
                 delete_h: stage.delete_height,

@@ -37,9 +37,17 @@ pub struct ProductionSummary {
 
     pub duration: f64,
     /// The servo's target stress [Pa] (None: fixed top wall) and the largest distance of the
-    /// top wall from the mesh top during the stage [m].
+    /// top wall from the mesh top during the stage [m] (with the mesh following the wall: how
+    /// far it moved within a coupling interval).
     pub overburden_stress: Option<f64>,
     pub max_wall_shift: f64,
+    /// `fluid.mesh_follows_wall`; the sample volume the top wall's motion took off [m³]
+    /// (loaded area x descent), and the fluid in through the inlet and out through the outlet
+    /// over the stage [m³].
+    pub mesh_follows_wall: bool,
+    pub compaction_volume: f64,
+    pub inlet_volume: f64,
+    pub outlet_volume: f64,
     pub initial_particles: usize,
     pub initial_mass: f64,
     pub remaining_particles: usize,

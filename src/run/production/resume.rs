@@ -28,6 +28,8 @@ struct Saved {
     next_coupling: u64,
     viscous_skip: ViscousSkip,
     max_wall_shift: f64,
+    mesh_top: f64,
+    flow_volumes: [f64; 2],
     initial_mass: f64,
     initial_particles: usize,
     deleted: Vec<Removed>,
@@ -63,6 +65,8 @@ impl Production {
                     next_coupling: self.next_coupling,
                     viscous_skip: self.viscous_skip.clone(),
                     max_wall_shift: self.max_wall_shift,
+                    mesh_top: self.mesh_top(),
+                    flow_volumes: self.flow_volumes,
                     initial_mass: self.initial_mass,
                     initial_particles: self.initial_particles,
                     deleted: self.deleted.clone(),
@@ -92,6 +96,8 @@ impl Production {
     ) -> Result<Self> {
         let s: Saved = decode_state(WHO, state)?;
         let (mut p, _) = Self::build(case, fc, stage, dem, s.opening)?;
+        // The mesh where the checkpoint's was (then the fluid's state, which says it rests).
+        p.move_mesh_to(s.mesh_top, false)?;
         p.fluid.load_state(&s.fluid)?;
         p.fluid.set_viscous_stress(s.viscous_force);
         p.params.viscous_force = s.viscous_force;
@@ -104,6 +110,7 @@ impl Production {
         p.next_coupling = s.next_coupling;
         p.viscous_skip = s.viscous_skip;
         p.max_wall_shift = s.max_wall_shift;
+        p.flow_volumes = s.flow_volumes;
         p.initial_mass = s.initial_mass;
         p.initial_particles = s.initial_particles;
         p.deleted = s.deleted;

@@ -267,6 +267,17 @@ impl<'a> Driver<'a> {
             ));
             eprintln!("  produce: {}", notes[notes.len() - 1]);
         }
+        let compaction = prod.compaction_volume(self.dem.as_ref());
+        let [v_in, v_out] = prod.flow_volumes;
+        notes.push(format!(
+            "volumes: the top wall's motion took {compaction:.4e} m^3 off the sample; fluid in through the inlet {v_in:.4e} m^3, out through the outlet {v_out:.4e} m^3 ({})",
+            if fc.mesh_follows_wall {
+                "the mesh followed the wall"
+            } else {
+                "the mesh stayed at the stage's start: the fluid the compaction squeezes out stays under the mesh top; fluid.mesh_follows_wall = true sends it through the outlet"
+            }
+        ));
+        eprintln!("  produce: {}", notes[notes.len() - 1]);
         let ps = ProductionSummary {
             fluid_backend: case.backend.fluid.to_string(),
             fluid: fc.phase.clone(),
@@ -287,6 +298,10 @@ impl<'a> Driver<'a> {
             duration: self.dem.time() - t_start,
             overburden_stress: stage.overburden_stress,
             max_wall_shift: prod.max_wall_shift,
+            mesh_follows_wall: fc.mesh_follows_wall,
+            compaction_volume: compaction,
+            inlet_volume: v_in,
+            outlet_volume: v_out,
             initial_particles: prod.initial_particles,
             initial_mass: prod.initial_mass,
             remaining_particles: self.dem.ids().len(),
