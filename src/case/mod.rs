@@ -470,6 +470,53 @@ impl Default for Backends {
     }
 }
 
+/// Set `key` ("a.b.c", array elements by index) in a TOML document, making tables on the way.
+fn set_key(
+    doc: &mut toml::Value,
+    key: &str,
+    value: toml::Value,
+) -> std::result::Result<(), String> {
+    let parts: Vec<&str> = key.split('.').collect();
+    let mut at = doc;
+    for (i, part) in parts.iter().enumerate() {
+        let last = i + 1 == parts.len();
+        at = match at {
+            toml::Value::Table(t) => {
+                if last {
+                    t.insert(part.to_string(), value);
+                    return Ok(());
+                }
+                t.entry(part.to_string())
+                    .or_insert_with(|| toml::Value::Table(Default::default()))
+            }
+            toml::Value::Array(a) => {
+                let n = a.len();
+                let k: usize = part.parse().map_err(|_| {
+                    format!(
+                        "'{part}' indexes a list: use its position, 0 to {}",
+                        n.saturating_sub(1)
+                    )
+                })?;
+                let slot = a
+                    .get_mut(k)
+                    .ok_or_else(|| format!("the list has {n} entries, no entry {k}"))?;
+                if last {
+                    *slot = value;
+                    return Ok(());
+                }
+                slot
+            }
+            _ => {
+                return Err(format!(
+                    "'{}' is a value, not a table",
+                    parts[..i].join(".")
+                ))
+            }
+        };
+    }
+    Ok(())
+}
+
 impl Case {
     /// Parse and validate a case from TOML text; `origin` names the source in errors.
     pub fn from_toml(text: &str, origin: &str) -> Result<Case> {
@@ -482,6 +529,39 @@ impl Case {
             message: e.to_string(),
         })?;
         Ok(case)
+    }
+
+    /// Parse a case from TOML text with `settings` ("key.path=value", e.g.
+    /// `fluid.mesh_follows_wall=true`, `case.seed=2`, `stages.5.duration=1e-3`) applied over
+    /// it, then validate it; the value is TOML (a bare word is taken as a string). `origin`
+    /// names the source in errors (say the settings in it).
+    pub fn from_toml_with(text: &str, origin: &str, settings: &[String]) -> Result<Case> {
+        if settings.is_empty() {
+            return Case::from_toml(text, origin);
+        }
+        let bad = |m: String| GritError::CaseFile {
+            path: origin.to_string(),
+            message: m,
+        };
+        let mut doc: toml::Value = toml::from_str(text).map_err(|e| GritError::CaseFile {
+            path: origin.to_string(),
+            message: describe_toml_error(text, &e),
+        })?;
+        for setting in settings {
+            let (key, value) = setting.split_once('=').ok_or_else(|| {
+                bad(format!(
+                    "--set {setting}: write KEY=VALUE, e.g. --set fluid.mesh_follows_wall=true"
+                ))
+            })?;
+            let value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+                .ok()
+                .and_then(|mut t| t.remove("v"))
+                .unwrap_or_else(|| toml::Value::String(value.to_string()));
+            set_key(&mut doc, key.trim(), value)
+                .map_err(|m| bad(format!("--set {setting}: {m}")))?;
+        }
+        let text = toml::to_string(&doc).expect("a TOML value serialises");
+        Case::from_toml(&text, origin)
     }
 
     pub fn load(path: &Path) -> Result<Case> {
@@ -621,5 +701,38 @@ fn describe_toml_error(text: &str, e: &toml::de::Error) -> String {
             format!("line {line}: {msg} (in `{quoted}`)")
         }
         None => msg,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `--set` writes into tables, list entries and new keys, and the result is validated.
+    #[test]
+    fn settings_override_the_case_file() {
+        let set = |s: &[&str]| {
+            let v: Vec<String> = s.iter().map(|s| s.to_string()).collect();
+            Case::from_toml_with(DEFAULT_CASE, "water", &v)
+        };
+        let c = set(&[
+            "case.seed=2",
+            "stages.5.duration=1e-3",
+            "fluid.phase=heavy_oil",
+            "fluid.mesh_follows_wall=true",
+        ])
+        .unwrap();
+        assert_eq!(c.case.seed, 2);
+        assert!(c.fluid.as_ref().unwrap().mesh_follows_wall);
+        assert_eq!(c.fluid.as_ref().unwrap().phase, "heavy_oil");
+        match &c.stages[5] {
+            Stage::Produce(p) => assert_eq!(p.duration, Some(1e-3)),
+            s => panic!("stage 5 is {}", s.name()),
+        }
+        let e = |s: &[&str]| set(s).unwrap_err().to_string();
+        assert!(e(&["case.seed"]).contains("write KEY=VALUE"));
+        assert!(e(&["stages.9.kind=cement"]).contains("no entry 9"));
+        assert!(e(&["case.seed.x=1"]).contains("'case.seed' is a value"));
+        assert!(e(&["material.density=-1"]).contains("material.density"));
     }
 }

@@ -23,6 +23,10 @@ pub struct RunArgs {
     /// sample.bin): the stages that run did are not run again.
     #[arg(long, value_name = "DIR", conflicts_with = "resume")]
     pub from: Option<PathBuf>,
+    /// Set a key of the case, KEY=VALUE (repeatable): e.g. --set case.seed=2,
+    /// --set fluid.mesh_follows_wall=true, --set stages.5.duration=1e-3 (0-based).
+    #[arg(long = "set", value_name = "KEY=VALUE", conflicts_with = "resume")]
+    pub settings: Vec<String>,
 }
 
 pub fn main(a: RunArgs) -> Result<()> {
@@ -32,7 +36,7 @@ pub fn main(a: RunArgs) -> Result<()> {
         done(&s, dir);
         return Ok(());
     }
-    let (case, origin) = super::case_or_default(a.case.as_deref())?;
+    let (case, origin) = super::case_or_default(a.case.as_deref(), &a.settings)?;
     let out = a
         .out
         .clone()

@@ -37,7 +37,7 @@ pub struct StressArgs {
 }
 
 pub fn main(a: StressArgs) -> Result<()> {
-    let (case, origin) = super::case_or_default(a.case.as_deref())?;
+    let (case, origin) = super::case_or_default(a.case.as_deref(), &[])?;
     let out = a
         .out
         .clone()
