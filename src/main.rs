@@ -27,6 +27,9 @@ enum Command {
     Sweep(cli::sweep::SweepArgs),
     /// Stability map of a stage: dt / Rayleigh time, penetrometer speed, inlet velocity, N.
     Stress(cli::stress::StressArgs),
+    /// The thesis's figures and tables of a finished run (ring profiles, N_b per class,
+    /// produced sand), into RUN_DIR/report/.
+    Report(cli::report::ReportArgs),
 }
 
 fn main() {
@@ -39,6 +42,7 @@ fn main() {
         Command::Export(a) => cli::export::main(a),
         Command::Sweep(a) => cli::sweep::main(a),
         Command::Stress(a) => cli::stress::main(a),
+        Command::Report(a) => cli::report::main(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

@@ -315,7 +315,51 @@ fn a_case_run_from_a_prepared_sample_goes_on_as_the_whole_case() {
     ] {
         assert_eq!(a[key], b[key], "summary.json: {key}");
     }
-    assert!(a["sample_from"].as_str().unwrap().contains("'prepared'"));
+    assert_eq!(
+        Path::new(a["sample_from"].as_str().unwrap()),
+        std::path::absolute(&prep).unwrap()
+    );
+
+    // grit report of the continued run: the ring profiles before and after the perforation
+    // come from the prepared run's rings.csv, after production from its own; the figures
+    // are written.
+    let report = Command::new(env!("CARGO_BIN_EXE_grit"))
+        .args(["report", &s(&from)])
+        .output()
+        .unwrap();
+    assert!(report.status.success(), "{report:?}");
+    let md = std::fs::read_to_string(from.join("report/report.md")).unwrap();
+    let ring1 = |dir: &Path, stage: &str, label: &str| -> String {
+        let text = std::fs::read_to_string(dir.join("rings.csv")).unwrap();
+        let f: Vec<String> = text
+            .lines()
+            .find(|l| l.contains(&format!(",{stage},{label},1,")))
+            .unwrap()
+            .split(',')
+            .map(str::to_string)
+            .collect();
+        let porosity: f64 = f[7].parse().unwrap();
+        format!("{porosity:.4}")
+    };
+    let row = md.lines().find(|l| l.starts_with("| 1 |")).unwrap();
+    let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+    assert_eq!(cells[3], ring1(&prep, "perforate", "start"), "{row}");
+    assert_eq!(cells[5], ring1(&prep, "perforate", "end"), "{row}");
+    assert_eq!(cells[7], ring1(&from, "produce", "end"), "{row}");
+    for png in [
+        "rings_porosity.png",
+        "rings_nb.png",
+        "delta_nb.png",
+        "sand.png",
+    ] {
+        assert!(from.join("report").join(png).is_file(), "{png}");
+    }
+    let out = Command::new(env!("CARGO_BIN_EXE_grit"))
+        .args(["report", &s(tmp.path())])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && e.contains("case.toml"), "{e}");
 
     // A case whose first stages are not the prepared run's, on the same sample (here another
     // seed), is refused in words that name what differs.

@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod cases;
 pub mod export;
+pub mod report;
 pub mod run;
 pub mod stress;
 pub mod sweep;

@@ -183,17 +183,17 @@ pub fn run_from_sample(
         let mut d = Driver::new(case, origin, opts, threads, Box::new(dem), ts, sample)?;
         d.summary.stages = before.stages;
         d.summary.perforation_delta_n_b_percent = before.perforation_delta_n_b_percent;
-        d.summary.sample_from = Some(format!(
-            "stages 1-{} are those of the run of case '{}' in {}, taken from its {}",
-            c.cursor.stage,
-            prepared.case.name,
-            from.display(),
-            checkpoint::SAMPLE
-        ));
+        d.summary.sample_from = Some(
+            std::path::absolute(from)
+                .unwrap_or_else(|_| from.to_path_buf())
+                .display()
+                .to_string(),
+        );
         d.cursor.stage = c.cursor.stage;
         eprintln!(
-            "grit: stages 1-{} from the sample in {}, t = {:.6e} s",
+            "grit: stages 1-{} from the sample of case '{}' in {}, t = {:.6e} s",
             c.cursor.stage,
+            prepared.case.name,
             from.display(),
             d.dem.time()
         );
@@ -304,6 +304,10 @@ impl<'a> Driver<'a> {
             h.every > 0 && !h.particles.is_empty(),
             h.every > 0 && !h.contacts.is_empty(),
         )?;
+        // The case as resolved (defaults and --set applied), for the reader and `grit report`.
+        let path = out.dir.join("case.toml");
+        std::fs::write(&path, toml::to_string(case).expect("a case serialises"))
+            .map_err(|e| GritError::io(format!("When writing {}", path.display()), e))?;
         Self::with_output(case, origin, opts, threads, dem, ts, sample, out)
     }
 

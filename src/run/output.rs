@@ -58,7 +58,8 @@ pub struct RunSummary {
     /// Work left out because the scene does not need it (src/run/skips.rs).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub skips: Option<super::skips::Skips>,
-    /// Where the stages before this run's first came from (`grit run --from`).
+    /// The run directory whose end state (sample.bin) this run went on from (`grit run
+    /// --from`): the stages before this run's first are that run's, and so are their rings.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sample_from: Option<String>,
     pub status: String,

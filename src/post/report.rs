@@ -1,0 +1,308 @@
+//! `grit report RUN_DIR`: the figures and tables a thesis reader looks for, from a run's own
+//! files (case.toml, summary.json, rings.csv, sand.csv), into RUN_DIR/report/:
+//! - `rings_porosity.png`, `rings_nb.png`: porosity (Eq. 5.6) and mean N_b per ring against
+//!   the ring's mid radius, before the perforation, after it and after production (Figs.
+//!   5.5-5.7, 5.16);
+//! - `delta_nb.png`: the change of mean N_b per size class over the perforation (Eq. 5.4,
+//!   Table 5-3);
+//! - `sand.png`, `sand_classes.png`: cumulative produced sand against time, and the produced
+//!   mass per size class at the end (Figs. 5.17-5.18, Table 6-4);
+//! - `report.md`: the same numbers as tables (Tables 5-3, 5-4 and the produced sand).
+use super::plot::{line_plot, Series};
+use crate::case::Case;
+use crate::error::{GritError, Result};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// One row of rings.csv.
+#[derive(Clone, Debug)]
+struct Ring {
+    stage: String,
+    label: String,
+    ring: usize,
+    r_mid: f64,
+    porosity: f64,
+    n_b: f64,
+}
+
+/// The ring profiles a report compares: (name, stage, label).
+const PROFILES: [(&str, &str, &str); 3] = [
+    ("before perforation", "perforate", "start"),
+    ("after perforation", "perforate", "end"),
+    ("after production", "produce", "end"),
+];
+
+fn bad(path: &Path, m: impl std::fmt::Display) -> GritError {
+    GritError::CaseFile {
+        path: path.display().to_string(),
+        message: m.to_string(),
+    }
+}
+
+fn read(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| {
+        GritError::io(
+            format!(
+                "When reading {} (grit report needs a run directory written by grit run)",
+                path.display()
+            ),
+            e,
+        )
+    })
+}
+
+/// The rows of a CSV file as (header, rows of fields).
+fn csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<String>>)> {
+    let text = read(path)?;
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .ok_or_else(|| bad(path, "empty file"))?
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .filter(|l| !l.is_empty())
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    Ok((header, rows))
+}
+
+fn number(path: &Path, s: &str) -> Result<f64> {
+    s.parse()
+        .map_err(|_| bad(path, format!("'{s}' is not a number")))
+}
+
+fn rings(path: &Path) -> Result<Vec<Ring>> {
+    let (h, rows) = csv(path)?;
+    let col = |name: &str| {
+        h.iter()
+            .position(|c| c == name)
+            .ok_or_else(|| bad(path, format!("no column '{name}'")))
+    };
+    let (st, la, ri, r0, r1, po, nb) = (
+        col("stage")?,
+        col("label")?,
+        col("ring")?,
+        col("r_inner")?,
+        col("r_outer")?,
+        col("porosity")?,
+        col("n_b")?,
+    );
+    rows.iter()
+        .map(|r| {
+            Ok(Ring {
+                stage: r[st].clone(),
+                label: r[la].clone(),
+                ring: number(path, &r[ri])? as usize,
+                r_mid: 0.5 * (number(path, &r[r0])? + number(path, &r[r1])?),
+                porosity: number(path, &r[po])?,
+                n_b: number(path, &r[nb])?,
+            })
+        })
+        .collect()
+}
+
+/// What `grit report` wrote.
+pub struct Report {
+    pub dir: PathBuf,
+    pub files: Vec<String>,
+}
+
+/// Write the report of the run in `run` into `run/report/`.
+pub fn write(run: &Path) -> Result<Report> {
+    let case = Case::load(&run.join("case.toml"))?;
+    let dir = run.join("report");
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| GritError::io(format!("When creating {}", dir.display()), e))?;
+    let diameters_mm: Vec<f64> = case
+        .particles
+        .classes
+        .iter()
+        .map(|c| c.diameter * 1e3)
+        .collect();
+    let summary: serde_json::Value = serde_json::from_str(&read(&run.join("summary.json"))?)
+        .map_err(|e| bad(&run.join("summary.json"), e))?;
+    let mut md = format!(
+        "# Report of {}\n\nCase '{}' ({}), {} particles, status: {}.\n",
+        run.display(),
+        case.case.name,
+        summary["case"].as_str().unwrap_or("?"),
+        summary["particles"],
+        summary["status"].as_str().unwrap_or("?")
+    );
+    let mut files = vec!["report.md".to_string()];
+
+    // Rings: porosity and N_b against radius, per profile; a run that went on from another's
+    // sample has the earlier stages' rings there.
+    let mut all = rings(&run.join("rings.csv"))?;
+    if let Some(from) = summary["sample_from"].as_str() {
+        let path = Path::new(from).join("rings.csv");
+        let _ = writeln!(md, "\nStages before this run's first: the run in {from}.");
+        all.splice(0..0, rings(&path)?);
+    }
+    let profiles: Vec<(&str, Vec<&Ring>)> = PROFILES
+        .iter()
+        .filter_map(|(name, stage, label)| {
+            let rows: Vec<&Ring> = all
+                .iter()
+                .filter(|r| r.stage == *stage && r.label == *label)
+                .collect();
+            (!rows.is_empty()).then_some((*name, rows))
+        })
+        .collect();
+    if !profiles.is_empty() {
+        let series = |f: &dyn Fn(&Ring) -> f64| -> Vec<Series> {
+            profiles
+                .iter()
+                .map(|(name, rows)| {
+                    Series::line(*name, rows.iter().map(|r| (r.r_mid * 1e3, f(r))).collect())
+                        .with_markers()
+                })
+                .collect()
+        };
+        line_plot(
+            &dir.join("rings_porosity.png"),
+            &format!("{}: ring porosity", case.case.name),
+            "ring mid radius [mm]",
+            "porosity [-]",
+            &series(&|r| r.porosity),
+        )?;
+        line_plot(
+            &dir.join("rings_nb.png"),
+            &format!("{}: ring bond number", case.case.name),
+            "ring mid radius [mm]",
+            "mean N_b [-]",
+            &series(&|r| r.n_b),
+        )?;
+        files.extend(["rings_porosity.png".into(), "rings_nb.png".into()]);
+        let _ = write!(
+            md,
+            "\n## Rings (Table 5-4, Figs. 5.5-5.7)\n\n| ring | mid radius [mm] |"
+        );
+        for (name, _) in &profiles {
+            let _ = write!(md, " porosity {name} | N_b {name} |");
+        }
+        let _ = write!(md, "\n|---|---|");
+        for _ in &profiles {
+            md.push_str("---|---|");
+        }
+        md.push('\n');
+        for (k, r) in profiles[0].1.iter().enumerate() {
+            let _ = write!(md, "| {} | {:.3} |", r.ring, r.r_mid * 1e3);
+            for (_, rows) in &profiles {
+                match rows.get(k) {
+                    Some(q) => {
+                        let _ = write!(md, " {:.4} | {:.3} |", q.porosity, q.n_b);
+                    }
+                    None => md.push_str(" | |"),
+                }
+            }
+            md.push('\n');
+        }
+    }
+
+    // Table 5-3: N_b per class over the perforation.
+    if let Some(dnb) = summary["perforation_delta_n_b_percent"].as_array() {
+        let d: Vec<f64> = dnb.iter().filter_map(|v| v.as_f64()).collect();
+        if d.len() == diameters_mm.len() && !d.is_empty() {
+            line_plot(
+                &dir.join("delta_nb.png"),
+                &format!(
+                    "{}: change of mean N_b over the perforation",
+                    case.case.name
+                ),
+                "particle diameter [mm]",
+                "change of mean N_b [%]",
+                &[Series::line(
+                    "Eq. 5.4",
+                    diameters_mm
+                        .iter()
+                        .copied()
+                        .zip(d.iter().copied())
+                        .collect(),
+                )
+                .with_markers()],
+            )?;
+            files.push("delta_nb.png".into());
+            md.push_str("\n## N_b per size class over the perforation (Table 5-3, Eq. 5.4)\n\n| d [mm] | change of mean N_b [%] |\n|---|---|\n");
+            for (di, x) in diameters_mm.iter().zip(&d) {
+                let _ = writeln!(md, "| {di:.3} | {x:.2} |");
+            }
+        }
+    }
+
+    // Produced sand.
+    let sand_path = run.join("sand.csv");
+    if sand_path.exists() {
+        let (h, rows) = csv(&sand_path)?;
+        let col = |name: &str| {
+            h.iter()
+                .position(|c| c == name)
+                .ok_or_else(|| bad(&sand_path, format!("no column '{name}'")))
+        };
+        let (tc, mc, dc) = (col("time")?, col("produced_mass")?, col("deleted_mass")?);
+        let mass_cols: Vec<usize> = (0..h.len()).filter(|&i| h[i].starts_with("m_")).collect();
+        let t0 = match rows.first() {
+            Some(r) => number(&sand_path, &r[tc])?,
+            None => 0.0,
+        };
+        let mut produced = Vec::new();
+        let mut deleted = Vec::new();
+        for r in &rows {
+            let t = (number(&sand_path, &r[tc])? - t0) * 1e3;
+            produced.push((t, number(&sand_path, &r[mc])? * 1e6));
+            deleted.push((t, number(&sand_path, &r[dc])? * 1e6));
+        }
+        line_plot(
+            &dir.join("sand.png"),
+            &format!("{}: produced sand", case.case.name),
+            "time in produce stage [ms]",
+            "mass [mg]",
+            &[
+                Series::line("produced (zone + deleted)", produced.clone()),
+                Series::line("deleted (escaped)", deleted),
+            ],
+        )?;
+        files.push("sand.png".into());
+        if let Some(last) = rows.last() {
+            let per_class: Vec<f64> = mass_cols
+                .iter()
+                .map(|&i| number(&sand_path, &last[i]).map(|m| m * 1e6))
+                .collect::<Result<_>>()?;
+            if per_class.len() == diameters_mm.len() {
+                line_plot(
+                    &dir.join("sand_classes.png"),
+                    &format!("{}: produced mass per size class", case.case.name),
+                    "particle diameter [mm]",
+                    "produced mass [mg]",
+                    &[Series::line(
+                        "at the end",
+                        diameters_mm
+                            .iter()
+                            .copied()
+                            .zip(per_class.iter().copied())
+                            .collect(),
+                    )
+                    .with_markers()],
+                )?;
+                files.push("sand_classes.png".into());
+            }
+            let total: f64 = per_class.iter().sum();
+            let _ = write!(
+                md,
+                "\n## Produced sand (Table 6-4)\n\n{:.4} mg in {:.4} ms of production.\n\n| d [mm] | mass [mg] | share [%] |\n|---|---|---|\n",
+                produced.last().map_or(0.0, |p| p.1),
+                produced.last().map_or(0.0, |p| p.0)
+            );
+            for (di, m) in diameters_mm.iter().zip(&per_class) {
+                let share = if total > 0.0 { 100.0 * m / total } else { 0.0 };
+                let _ = writeln!(md, "| {di:.3} | {m:.4} | {share:.1} |");
+            }
+        }
+    }
+    let path = dir.join("report.md");
+    std::fs::write(&path, md)
+        .map_err(|e| GritError::io(format!("When writing {}", path.display()), e))?;
+    Ok(Report { dir, files })
+}
