@@ -344,8 +344,13 @@ fn a_case_run_from_a_prepared_sample_goes_on_as_the_whole_case() {
     let row = md.lines().find(|l| l.starts_with("| 1 |")).unwrap();
     let cells: Vec<&str> = row.split('|').map(str::trim).collect();
     assert_eq!(cells[3], ring1(&prep, "perforate", "start"), "{row}");
-    assert_eq!(cells[5], ring1(&prep, "perforate", "end"), "{row}");
-    assert_eq!(cells[7], ring1(&from, "produce", "end"), "{row}");
+    assert_eq!(
+        cells[5],
+        ring1(&prep, "perforate", "full_penetration"),
+        "{row}"
+    );
+    assert_eq!(cells[7], ring1(&prep, "perforate", "end"), "{row}");
+    assert_eq!(cells[9], ring1(&from, "produce", "end"), "{row}");
     for png in [
         "rings_porosity.png",
         "rings_nb.png",

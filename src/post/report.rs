@@ -1,8 +1,8 @@
 //! `grit report RUN_DIR`: the figures and tables a thesis reader looks for, from a run's own
 //! files (case.toml, summary.json, rings.csv, sand.csv), into RUN_DIR/report/:
 //! - `rings_porosity.png`, `rings_nb.png`: porosity (Eq. 5.6) and mean N_b per ring against
-//!   the ring's mid radius, before the perforation, after it and after production (Figs.
-//!   5.5-5.7, 5.16);
+//!   the ring's mid radius, before the perforation, at full penetration, after it and after
+//!   production (Figs. 5.5-5.7, 5.16), and the porosity change per ring (Table 5-4);
 //! - `delta_nb.png`: the change of mean N_b per size class over the perforation (Eq. 5.4,
 //!   Table 5-3);
 //! - `sand.png`, `sand_classes.png`: cumulative produced sand against time, and the produced
@@ -26,8 +26,9 @@ struct Ring {
 }
 
 /// The ring profiles a report compares: (name, stage, label).
-const PROFILES: [(&str, &str, &str); 3] = [
+const PROFILES: [(&str, &str, &str); 4] = [
     ("before perforation", "perforate", "start"),
+    ("at full penetration", "perforate", "full_penetration"),
     ("after perforation", "perforate", "end"),
     ("after production", "produce", "end"),
 ];
@@ -199,6 +200,34 @@ pub fn write(run: &Path) -> Result<Report> {
                 }
             }
             md.push('\n');
+        }
+        // Table 5-4: the change against the first profile, as Eq. 5.4 for porosity.
+        if profiles.len() > 1 {
+            md.push_str("\n## Porosity change per ring (Table 5-4: 100 (φ - φ_0) / φ_0, φ_0 the first profile)\n\n| ring |");
+            for (name, _) in &profiles[1..] {
+                let _ = write!(md, " Δφ {name} [%] |");
+            }
+            md.push_str("\n|---|");
+            for _ in &profiles[1..] {
+                md.push_str("---|");
+            }
+            md.push('\n');
+            for (k, r0) in profiles[0].1.iter().enumerate() {
+                let _ = write!(md, "| {} |", r0.ring);
+                for (_, rows) in &profiles[1..] {
+                    match rows.get(k) {
+                        Some(q) if r0.porosity > 0.0 => {
+                            let _ = write!(
+                                md,
+                                " {:.1} |",
+                                100.0 * (q.porosity - r0.porosity) / r0.porosity
+                            );
+                        }
+                        _ => md.push_str(" |"),
+                    }
+                }
+                md.push('\n');
+            }
         }
     }
 
