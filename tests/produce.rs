@@ -143,7 +143,10 @@ fn coupled_run_conserves_momentum_and_mass_and_counts_sand() {
         p["remaining_particles"].as_u64().unwrap() + 1,
         p["initial_particles"].as_u64().unwrap()
     );
-    // Momentum: at every coupling step the fluid's drag reaction is minus the particles' drag.
+    // The exchange's bookkeeping: at every coupling step the fluid's drag source (K_sl and the
+    // explicit part, at the exchange's U) is minus the particles' drag. It holds by the
+    // implicit/explicit split's construction; the conservation law that can fail is
+    // tests/momentum.rs (the wall pressure against the grains' drag).
     let balance = p["max_drag_balance"].as_f64().unwrap();
     assert!(balance < 1e-10, "drag balance {balance:e}");
     assert_eq!(p["coupling_steps"], steps / n);
