@@ -84,8 +84,8 @@ fn the_fluid_carries_the_grains_drag_reaction_to_its_walls() {
     let mut wall_force = [0.0; 3];
     for f in nif..m.n_faces() {
         let p = fluid.boundary_p(f);
-        for k in 0..3 {
-            wall_force[k] += eps * p * m.face_areas[f][k];
+        for (w, s) in wall_force.iter_mut().zip(m.face_areas[f]) {
+            *w += eps * p * s;
         }
     }
     assert!(
