@@ -111,13 +111,6 @@ impl Translation {
     ) -> Result<Translation> {
         Translation::check_dir(dir)?;
         let ts = time_step(case)?;
-        if particles.fixed.iter().any(|&x| x) {
-            return Err(GritError::invalid(
-                "particles.list[].fixed",
-                true,
-                "prescribed-motion particles are not translated for the liggghts backend; use backend.dem = \"native\"",
-            ));
-        }
         let (_, sample) = walls_from_case(case);
         let r_max = particles.r.iter().cloned().fold(0.0, f64::max);
         let m = &case.material;
@@ -345,7 +338,7 @@ impl Translation {
                 penetrometer_stl(p.inradius, p.tip_length, p.length),
             ));
         }
-        c.push("fix integr all nve/sphere".into());
+        c.extend(integration(&particles));
         c.push(format!("fix {EXTERNAL_FIX} all external pf/callback 1 1"));
         c.push("thermo_style custom step atoms ke".into());
         c.push("thermo_modify lost error norm no".into());
@@ -588,6 +581,34 @@ impl MeshWalls {
 }
 
 /// LIGGGHTS data file (atom_style granular: id type diameter density x y z), tags = id + 1.
+/// The time integration: nve/sphere for the free particles; a particle with prescribed
+/// motion (`fixed = true`) moves at its velocity whatever the forces, as on the native kernel:
+/// LIGGGHTS's `fix move linear` on a group of its own, outside the integrator's group.
+fn integration(p: &ParticleSet) -> Vec<String> {
+    let fixed: Vec<usize> = (0..p.len()).filter(|&i| p.fixed[i]).collect();
+    if fixed.is_empty() {
+        return vec!["fix integr all nve/sphere".into()];
+    }
+    let tags: Vec<String> = fixed.iter().map(|&i| (p.id[i] + 1).to_string()).collect();
+    let mut c = vec![
+        "# prescribed motion (particles.list[].fixed): fix move linear, no integration".into(),
+        format!("group grit_fixed id {}", tags.join(" ")),
+        "group grit_free subtract all grit_fixed".into(),
+        "fix integr grit_free nve/sphere".into(),
+    ];
+    for (&i, tag) in fixed.iter().zip(&tags) {
+        let v = p.v[i];
+        c.push(format!("group grit_fixed_{tag} id {tag}"));
+        c.push(format!(
+            "fix grit_move_{tag} grit_fixed_{tag} move linear {} {} {}",
+            f(v[0]),
+            f(v[1]),
+            f(v[2])
+        ));
+    }
+    c
+}
+
 fn data_file(case: &Case, p: &ParticleSet, lo: [f64; 3], hi: [f64; 3]) -> String {
     let mut s = format!(
         "LIGGGHTS data file of grit case '{}' (tag = grit id + 1)\n\n{} atoms\n2 atom types\n\n{} {} xlo xhi\n{} {} ylo yhi\n{} {} zlo zhi\n\nAtoms\n\n",
