@@ -1,16 +1,33 @@
 use anyhow::Result;
 use clap::Args;
-use std::path::PathBuf;
+use grit::case::Case;
+use std::path::{Path, PathBuf};
 
 #[derive(Args)]
 pub struct ReportArgs {
-    /// A run's output directory (with case.toml, summary.json, rings.csv; sand.csv if it
-    /// produced).
+    /// A run's output directory (with case.toml or sample.bin, summary.json, rings.csv;
+    /// sand.csv if it produced).
     pub run: PathBuf,
 }
 
 pub fn main(a: ReportArgs) -> Result<()> {
-    let r = grit::post::report::write(&a.run)?;
+    let case = run_case(&a.run)?;
+    let r = grit::post::report::write(&a.run, &case)?;
     eprintln!("grit report: {} in {}", r.files.join(", "), r.dir.display());
     Ok(())
+}
+
+/// The case a run ran: its case.toml, else the one in its end state (sample.bin).
+fn run_case(run: &Path) -> Result<Case> {
+    let path = run.join("case.toml");
+    if path.exists() {
+        return Ok(Case::load(&path)?);
+    }
+    let c = grit::run::checkpoint::load_sample(run).map_err(|e| {
+        anyhow::anyhow!(
+            "{}: no case.toml, and {e} (is it a run directory of grit run?)",
+            run.display()
+        )
+    })?;
+    Ok(Case::from_toml(&c.case_toml, &c.origin)?)
 }

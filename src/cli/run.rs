@@ -30,10 +30,11 @@ pub struct RunArgs {
 }
 
 pub fn main(a: RunArgs) -> Result<()> {
+    let start = std::time::Instant::now();
     let progress = std::io::stderr().is_terminal();
     if let Some(dir) = &a.resume {
         let s = grit::run::resume(dir, a.threads, progress, a.quiet)?;
-        done(&s, dir);
+        done(&s, dir, start);
         return Ok(());
     }
     let (case, origin) = super::case_or_default(a.case.as_deref(), &a.settings)?;
@@ -51,14 +52,16 @@ pub fn main(a: RunArgs) -> Result<()> {
         Some(dir) => grit::run::run_from_sample(&case, &origin, &opts, dir)?,
         None => grit::run::run(&case, &origin, &opts)?,
     };
-    done(&s, &out);
+    done(&s, &out, start);
     Ok(())
 }
 
-fn done(s: &grit::run::RunSummary, out: &std::path::Path) {
+/// The end line: the wall-clock time of this invocation (a run that went on from another's
+/// sample lists that run's stages in summary.json too, a resumed one its time before the kill).
+fn done(s: &grit::run::RunSummary, out: &std::path::Path, start: std::time::Instant) {
     eprintln!(
         "grit: done in {:.1} s ({:.3e} s per particle-step); summary.json, rings.csv and vtk/ in {}",
-        s.stages.iter().map(|s| s.wall_clock_s).sum::<f64>(),
+        start.elapsed().as_secs_f64(),
         s.seconds_per_particle_step,
         out.display()
     );

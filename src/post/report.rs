@@ -1,5 +1,5 @@
 //! `grit report RUN_DIR`: the figures and tables a thesis reader looks for, from a run's own
-//! files (case.toml, summary.json, rings.csv, sand.csv), into RUN_DIR/report/:
+//! files (its case, summary.json, rings.csv, sand.csv), into RUN_DIR/report/:
 //! - `rings_porosity.png`, `rings_nb.png`: porosity (Eq. 5.6) and mean N_b per ring against
 //!   the ring's mid radius, before the perforation, at full penetration, after it and after
 //!   production (Figs. 5.5-5.7, 5.16), and the porosity change per ring (Table 5-4);
@@ -110,9 +110,8 @@ pub struct Report {
     pub files: Vec<String>,
 }
 
-/// Write the report of the run in `run` into `run/report/`.
-pub fn write(run: &Path) -> Result<Report> {
-    let case = Case::load(&run.join("case.toml"))?;
+/// Write the report of the run in `run`, a run of `case`, into `run/report/`.
+pub fn write(run: &Path, case: &Case) -> Result<Report> {
     let dir = run.join("report");
     std::fs::create_dir_all(&dir)
         .map_err(|e| GritError::io(format!("When creating {}", dir.display()), e))?;
@@ -139,8 +138,15 @@ pub fn write(run: &Path) -> Result<Report> {
     let mut all = rings(&run.join("rings.csv"))?;
     if let Some(from) = summary["sample_from"].as_str() {
         let path = Path::new(from).join("rings.csv");
-        let _ = writeln!(md, "\nStages before this run's first: the run in {from}.");
-        all.splice(0..0, rings(&path)?);
+        if path.is_file() {
+            let _ = writeln!(md, "\nStages before this run's first: the run in {from}.");
+            all.splice(0..0, rings(&path)?);
+        } else {
+            let _ = writeln!(
+                md,
+                "\nStages before this run's first came from another run's sample ({from}); its rings.csv is not there, so the profiles before production are missing."
+            );
+        }
     }
     let profiles: Vec<(&str, Vec<&Ring>)> = PROFILES
         .iter()

@@ -6,7 +6,7 @@
 //! (the consolidation's, [`Servo`]); without it the wall stays where the perforation left it.
 //! The mesh stays at that height (the thesis's CFDEM), or follows the wall with
 //! `fluid.mesh_follows_wall` (`mesh_motion.rs`). The servo recompacts the perforated sample
-//! by far more than its elastic strain (mini water: 144 µm, 7 % of its height, in 3 ms), and
+//! by far more than its elastic strain (mini water: 135 µm, 7 % of its height, in 3 ms), and
 //! on the fixed mesh the pore fluid that squeezes out stays in the sliver between the wall
 //! and the mesh top instead of leaving through the outlet (docs/reproduction.md measures the
 //! difference). The produced zone and the outlet jet are measured from the wall as it is now;
