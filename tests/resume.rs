@@ -364,7 +364,10 @@ fn a_case_run_from_a_prepared_sample_goes_on_as_the_whole_case() {
         .output()
         .unwrap();
     let e = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success() && e.contains("no case.toml"), "{e}");
+    assert!(
+        !out.status.success() && e.contains("no resolved_case.toml"),
+        "{e}"
+    );
 
     // A case whose first stages are not the prepared run's, on the same sample (here another
     // seed), is refused in words that name what differs.

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 #[derive(Args)]
 pub struct ReportArgs {
-    /// A run's output directory (with case.toml or sample.bin, summary.json, rings.csv;
-    /// sand.csv if it produced).
+    /// A run's output directory (with resolved_case.toml, summary.json, rings.csv; sand.csv if
+    /// it produced).
     pub run: PathBuf,
 }
 
@@ -17,16 +17,20 @@ pub fn main(a: ReportArgs) -> Result<()> {
     Ok(())
 }
 
-/// The case a run ran: its case.toml, else the one in its end state (sample.bin).
+/// The case a run ran: the one it resolved, else the case.toml it was started from (grit
+/// sweep's runs), else the one in its end state (sample.bin).
 fn run_case(run: &Path) -> Result<Case> {
-    let path = run.join("case.toml");
-    if path.exists() {
-        return Ok(Case::load(&path)?);
+    for name in [grit::run::RESOLVED_CASE, "case.toml"] {
+        let path = run.join(name);
+        if path.exists() {
+            return Ok(Case::load(&path)?);
+        }
     }
     let c = grit::run::checkpoint::load_sample(run).map_err(|e| {
         anyhow::anyhow!(
-            "{}: no case.toml, and {e} (is it a run directory of grit run?)",
-            run.display()
+            "{}: no {} or case.toml, and {e} (is it a run directory of grit run?)",
+            run.display(),
+            grit::run::RESOLVED_CASE
         )
     })?;
     Ok(Case::from_toml(&c.case_toml, &c.origin)?)

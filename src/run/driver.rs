@@ -263,6 +263,9 @@ pub fn prepare(
         })
 }
 
+/// The case as a run resolved it, in its output directory.
+pub const RESOLVED_CASE: &str = "resolved_case.toml";
+
 /// The stage loop over any [`DemBackend`]: the native kernel, or LIGGGHTS (feature
 /// `liggghts`), with the same criteria, guards, watchdogs and outputs.
 pub struct Driver<'a> {
@@ -304,8 +307,9 @@ impl<'a> Driver<'a> {
             h.every > 0 && !h.particles.is_empty(),
             h.every > 0 && !h.contacts.is_empty(),
         )?;
-        // The case as resolved (defaults and --set applied), for the reader and `grit report`.
-        let path = out.dir.join("case.toml");
+        // The case as resolved (defaults and --set applied), for the reader and `grit report`
+        // (beside, not over, a case.toml the run may have been started from: grit sweep's).
+        let path = out.dir.join(RESOLVED_CASE);
         std::fs::write(&path, toml::to_string(case).expect("a case serialises"))
             .map_err(|e| GritError::io(format!("When writing {}", path.display()), e))?;
         Self::with_output(case, origin, opts, threads, dem, ts, sample, out)

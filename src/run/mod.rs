@@ -8,5 +8,5 @@ pub mod production;
 pub mod progress;
 pub mod skips;
 
-pub use driver::{prepare, resume, run, run_from, run_from_sample, RunOptions};
+pub use driver::{prepare, resume, run, run_from, run_from_sample, RunOptions, RESOLVED_CASE};
 pub use output::{RunSummary, StageSummary};
