@@ -66,11 +66,11 @@ pub fn particles_from_case(case: &Case) -> Result<ParticleSet> {
                     k as u64,
                     u16::MAX,
                     s.position,
-                    s.velocity,
+                    s.initial_velocity(),
                     s.angular_velocity,
                     s.radius,
                     m.density,
-                    s.fixed,
+                    s.prescribed(),
                 );
             }
         }

@@ -110,6 +110,47 @@ pub struct ParticleSpec {
     /// Prescribed motion: the particle moves with `velocity` and ignores forces.
     #[serde(default)]
     pub fixed: bool,
+    /// Prescribed motion in pieces, one after the other from the start of the run (as
+    /// LIGGGHTS's `fix move linear`, one per piece): the particle moves with each piece's
+    /// velocity for its duration, ignoring forces, and stays at rest after the last.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub motion: Vec<MotionPiece>,
+}
+
+/// One piece of a prescribed motion: `velocity` [m/s] for `duration` [s] (a whole number
+/// of DEM steps; a zero velocity holds the particle where it is).
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MotionPiece {
+    pub duration: f64,
+    #[serde(default)]
+    pub velocity: [f64; 3],
+}
+
+/// DEM steps of a motion piece of `duration` at time step `dt` (case validation checks
+/// that it is a whole number).
+pub fn motion_steps(duration: f64, dt: f64) -> u64 {
+    (duration / dt).round() as u64
+}
+
+impl ParticleSpec {
+    /// Whether the particle's motion is prescribed (`fixed` or a `motion` schedule).
+    pub fn prescribed(&self) -> bool {
+        self.fixed || !self.motion.is_empty()
+    }
+    /// Its velocity at the start of the run.
+    pub fn initial_velocity(&self) -> [f64; 3] {
+        self.motion.first().map_or(self.velocity, |p| p.velocity)
+    }
+}
+
+/// A prescribed velocity that takes over at a DEM step (the step count of the whole run).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotionChange {
+    pub step: u64,
+    /// Particle id (the index in `particles.list`).
+    pub id: u64,
+    pub velocity: [f64; 3],
 }
 
 /// The container walls. `z = 0` is the bottom wall; the cylinder axis is the z axis.
@@ -669,6 +710,27 @@ impl Case {
             .iter()
             .map(|c| 0.5 * c.diameter)
             .chain(self.particles.list.iter().map(|p| p.radius))
+    }
+
+    /// The prescribed velocity changes of the listed particles' `motion` schedules after
+    /// the start (each piece's first step, and rest after the last), in step order, at DEM
+    /// time step `dt`.
+    pub fn motion_changes(&self, dt: f64) -> Vec<MotionChange> {
+        let mut changes = Vec::new();
+        for (id, spec) in self.particles.list.iter().enumerate() {
+            let mut step = 0;
+            for (k, piece) in spec.motion.iter().enumerate() {
+                step += motion_steps(piece.duration, dt);
+                let next = spec.motion.get(k + 1).map_or([0.0; 3], |p| p.velocity);
+                changes.push(MotionChange {
+                    step,
+                    id: id as u64,
+                    velocity: next,
+                });
+            }
+        }
+        changes.sort_by_key(|c| (c.step, c.id));
+        changes
     }
 
     /// Particle count of each size class (given, or from mass fraction and total mass).

@@ -121,6 +121,7 @@ pub fn validate(case: &Case) -> Result<()> {
                 ));
             }
         }
+        motion(case, i, s)?;
     }
     if case.class_counts().iter().sum::<u64>() + p.list.len() as u64 == 0 {
         return Err(GritError::invalid(
@@ -358,6 +359,63 @@ pub fn validate(case: &Case) -> Result<()> {
                 format!("must name two different particles < {n}"),
             ));
         }
+    }
+    Ok(())
+}
+
+/// A listed particle's motion schedule: whole numbers of DEM steps, finite velocities, no
+/// second initial velocity, one time step for the whole run.
+fn motion(case: &Case, i: usize, s: &crate::case::ParticleSpec) -> Result<()> {
+    if s.motion.is_empty() {
+        return Ok(());
+    }
+    if s.velocity != [0.0; 3] {
+        return Err(GritError::invalid(
+            format!("particles.list[{i}].velocity"),
+            format!("{:?}", s.velocity),
+            "a particle with a motion schedule moves with its pieces' velocities: drop velocity (the first piece's is its start velocity)",
+        ));
+    }
+    let Some(dt) = case.dem.dt else {
+        return Err(GritError::invalid(
+            format!("particles.list[{i}].motion"),
+            "set",
+            "a motion schedule counts whole DEM steps: give dem.dt",
+        ));
+    };
+    for (k, p) in s.motion.iter().enumerate() {
+        let key = format!("particles.list[{i}].motion[{k}]");
+        positive(&format!("{key}.duration"), p.duration)?;
+        let n = p.duration / dt;
+        if n.round() < 1.0 || (n - n.round()).abs() > 1e-6 * n {
+            return Err(GritError::invalid(
+                format!("{key}.duration"),
+                p.duration,
+                format!(
+                    "must be a whole number of DEM steps (dem.dt = {dt:e} s): {} steps is {:e} s",
+                    n.round().max(1.0),
+                    n.round().max(1.0) * dt
+                ),
+            ));
+        }
+        if p.velocity.iter().any(|v| !v.is_finite()) {
+            return Err(GritError::invalid(
+                format!("{key}.velocity"),
+                format!("{:?}", p.velocity),
+                "must be finite",
+            ));
+        }
+    }
+    if let Some(j) = case
+        .stages
+        .iter()
+        .position(|st| matches!(st, Stage::Produce(p) if p.dem_dt.is_some_and(|d| d != dt)))
+    {
+        return Err(GritError::invalid(
+            format!("stages[{j}].dem_dt"),
+            "set",
+            format!("particles.list[{i}].motion counts its pieces in steps of dem.dt: a produce stage's own dem_dt would move them; drop one of the two"),
+        ));
     }
     Ok(())
 }

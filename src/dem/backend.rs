@@ -118,6 +118,10 @@ pub trait DemBackend {
     fn set_penetrometer_speed(&mut self, v: f64) -> Result<()>;
     fn remove_penetrometer(&mut self) -> Result<()>;
 
+    /// New velocities of particles with prescribed motion, `(id, velocity)`, from the next
+    /// step on (a piece of a `motion` schedule begins).
+    fn set_prescribed_velocities(&mut self, changes: &[(u64, Vec3)]) -> Result<()>;
+
     /// State of the contact between particle ids a and b (None: not a neighbour pair).
     fn contact(&mut self, a: u64, b: u64) -> Result<Option<ContactRow>>;
 

@@ -628,6 +628,30 @@ impl NativeDem {
         p.f_ext.copy_from_slice(forces);
         Ok(())
     }
+    /// New velocities `(id, velocity)` of particles with prescribed motion, from the next
+    /// step on.
+    pub fn set_prescribed_velocities(&mut self, changes: &[(u64, Vec3)]) -> Result<()> {
+        let p = &mut self.particles;
+        for &(id, v) in changes {
+            match p.id.iter().position(|&i| i == id) {
+                Some(i) if p.fixed[i] => p.v[i] = v,
+                found => {
+                    return Err(crate::error::GritError::Backend {
+                        backend: "native".into(),
+                        message: format!(
+                            "particle {id} {}: its velocity cannot be prescribed",
+                            if found.is_some() {
+                                "moves freely"
+                            } else {
+                                "is gone"
+                            }
+                        ),
+                    })
+                }
+            }
+        }
+        Ok(())
+    }
     /// Cementation (WCM): every existing contact becomes a bond.
     pub fn cement(&mut self) -> Result<()> {
         if self.law.w > 0.0 {

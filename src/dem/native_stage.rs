@@ -149,6 +149,9 @@ impl DemBackend for NativeStage {
         self.dem.refresh_forces();
         Ok(r)
     }
+    fn set_prescribed_velocities(&mut self, changes: &[(u64, Vec3)]) -> Result<()> {
+        self.dem.set_prescribed_velocities(changes)
+    }
     fn cement(&mut self) -> Result<()> {
         self.dem.cement()
     }

@@ -77,6 +77,20 @@ pub fn export_case(case: &Case, dir: &Path) -> Result<PathBuf> {
 
 /// The input script of [`export_case`].
 pub fn case_deck(case: &Case, tr: &Translation) -> Result<String> {
+    if let Some(i) = case
+        .particles
+        .list
+        .iter()
+        .position(|p| !p.motion.is_empty())
+    {
+        // The deck's stages run for as many steps as their criteria take: a schedule in
+        // whole-run steps cannot be placed in it.
+        return Err(GritError::invalid(
+            format!("particles.list[{i}].motion"),
+            "set",
+            "grit export liggghts writes no motion schedules; run the case inside grit with backend.dem = \"liggghts\"",
+        ));
+    }
     let chunk = super::stage::CHUNK;
     let mut d = String::new();
     let line = |d: &mut String, s: &str| {

@@ -367,6 +367,17 @@ impl DemBackend for LiggghtsStage {
         }
         Ok(self.top_hole_radius())
     }
+    fn set_prescribed_velocities(&mut self, changes: &[(u64, Vec3)]) -> Result<()> {
+        // A new piece: the particle's `fix move linear` replaced (LIGGGHTS moves it from
+        // where it stands).
+        let mut c = Vec::new();
+        for &(id, v) in changes {
+            let tag = (id + 1).to_string();
+            c.push(format!("unfix grit_move_{tag}"));
+            c.push(super::translate::move_linear(&tag, v));
+        }
+        self.commands(c)
+    }
     fn cement(&mut self) -> Result<()> {
         self.dem.worker().cement(self.wall_adhesion)?;
         self.counts = None;

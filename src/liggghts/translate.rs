@@ -26,6 +26,7 @@ use crate::case::{Case, Container, Stage};
 use crate::dem::params::{time_step, TimeStep};
 use crate::dem::particles::ParticleSet;
 use crate::dem::walls::{Servo, HOLE_SIDES};
+use crate::dem::Vec3;
 use crate::error::{GritError, Result};
 use crate::setup::{particles_from_case, walls_from_case, Sample};
 use std::f64::consts::PI;
@@ -597,16 +598,21 @@ fn integration(p: &ParticleSet) -> Vec<String> {
         "fix integr grit_free nve/sphere".into(),
     ];
     for (&i, tag) in fixed.iter().zip(&tags) {
-        let v = p.v[i];
         c.push(format!("group grit_fixed_{tag} id {tag}"));
-        c.push(format!(
-            "fix grit_move_{tag} grit_fixed_{tag} move linear {} {} {}",
-            f(v[0]),
-            f(v[1]),
-            f(v[2])
-        ));
+        c.push(move_linear(tag, p.v[i]));
     }
     c
+}
+
+/// The `fix move linear` of the prescribed particle with LIGGGHTS tag `tag` (on its own
+/// group, made by the deck's integration commands).
+pub fn move_linear(tag: &str, v: Vec3) -> String {
+    format!(
+        "fix grit_move_{tag} grit_fixed_{tag} move linear {} {} {}",
+        f(v[0]),
+        f(v[1]),
+        f(v[2])
+    )
 }
 
 fn data_file(case: &Case, p: &ParticleSet, lo: [f64; 3], hi: [f64; 3]) -> String {

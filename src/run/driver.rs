@@ -289,6 +289,8 @@ pub struct Driver<'a> {
     stage_start: Instant,
     /// The produce stage's own state from the checkpoint a resumed run started from.
     pub(super) stage_state: Option<Vec<u8>>,
+    /// Prescribed velocity changes of the case's motion schedules, in step order.
+    motion: Vec<crate::case::MotionChange>,
 }
 
 impl<'a> Driver<'a> {
@@ -378,6 +380,7 @@ impl<'a> Driver<'a> {
             cursor: Cursor::default(),
             stage_start: Instant::now(),
             stage_state: None,
+            motion: case.motion_changes(ts.dt),
         })
     }
 
@@ -750,6 +753,27 @@ impl<'a> Driver<'a> {
             .min(to_next(duties.vtk_every, s0))
             .min(to_next(duties.hist_every, s0))
             .min(to_next(duties.checkpoint_every, s0))
+            .min(self.steps_to_motion_change(s0))
+    }
+
+    /// DEM steps from global step `s0` to the next prescribed velocity change.
+    fn steps_to_motion_change(&self, s0: u64) -> u64 {
+        let next = self.motion.partition_point(|c| c.step <= s0);
+        self.motion.get(next).map_or(u64::MAX, |c| c.step - s0)
+    }
+
+    /// The prescribed velocity changes at global step `s`, handed to the DEM.
+    fn change_motion(&mut self, s: u64) -> Result<()> {
+        let from = self.motion.partition_point(|c| c.step < s);
+        let to = self.motion.partition_point(|c| c.step <= s);
+        if from == to {
+            return Ok(());
+        }
+        let changes: Vec<(u64, crate::dem::Vec3)> = self.motion[from..to]
+            .iter()
+            .map(|c| (c.id, c.velocity))
+            .collect();
+        self.dem.set_prescribed_velocities(&changes)
     }
 
     /// The duties after the DEM steps from stage step `from` to stage step `to`;
@@ -777,6 +801,9 @@ impl<'a> Driver<'a> {
             self.write_histories()?;
         }
         self.cursor.step = to;
+        // A new motion piece after the outputs of the step (which moved at the old velocity)
+        // and before its checkpoint (a run resumed from it goes on with the new one).
+        self.change_motion(s)?;
         if duties.checkpoint_every > 0 && s.is_multiple_of(duties.checkpoint_every) {
             let state = stage_state()?;
             self.checkpoint(state)?;
