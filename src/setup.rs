@@ -1,12 +1,12 @@
 //! Building the native DEM of a case: particles (generated or listed), walls, contact laws.
 use crate::case::{Case, Container, Stage};
 use crate::dem::contact::ContactLaw;
-use crate::dem::generate::generate;
-use crate::dem::params::{time_step, TimeStep};
+use crate::dem::generate::{generate, Region};
+use crate::dem::params::TimeStep;
 use crate::dem::particles::ParticleSet;
 use crate::dem::walls::{Side, TopWall, Walls};
 use crate::dem::NativeDem;
-use crate::error::Result;
+use crate::error::{GritError, Result};
 use std::f64::consts::PI;
 
 /// The sample geometry used by the post-processing.
@@ -20,7 +20,7 @@ pub struct Sample {
 }
 
 pub fn native_from_case(case: &Case) -> Result<(NativeDem, TimeStep, Sample)> {
-    let ts = time_step(case)?;
+    let ts = case.time_step()?;
     let particles = particles_from_case(case)?;
     let (walls, sample) = walls_from_case(case);
     let m = &case.material;
@@ -53,10 +53,37 @@ pub fn particles_from_case(case: &Case) -> Result<ParticleSet> {
             fill_height,
             max_attempts,
         }) => {
-            for (k, (class, x, r)) in generate(case, *fill_height, *max_attempts)?
-                .into_iter()
-                .enumerate()
-            {
+            let region = match &case.container {
+                Container::Cylinder { diameter, .. } => Region::Cylinder {
+                    diameter: *diameter,
+                },
+                Container::Box { min, max } => Region::Box {
+                    min: *min,
+                    max: *max,
+                },
+                Container::None => {
+                    return Err(GritError::invalid(
+                        "container.kind",
+                        "none",
+                        "the generate stage needs a cylinder or box container",
+                    ))
+                }
+            };
+            let classes: Vec<(f64, u64)> = case
+                .particles
+                .classes
+                .iter()
+                .zip(case.class_counts())
+                .map(|(c, n)| (0.5 * c.diameter, n))
+                .collect();
+            let placed = generate(
+                &classes,
+                region,
+                case.case.seed,
+                *fill_height,
+                *max_attempts,
+            )?;
+            for (k, (class, x, r)) in placed.into_iter().enumerate() {
                 particles.push(k as u64, class, x, [0.0; 3], [0.0; 3], r, m.density, false);
             }
         }

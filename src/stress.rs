@@ -158,7 +158,7 @@ fn grid(plan: &StressPlan) -> Vec<Setting> {
 /// The case of one stress run: the stressed stage alone, with the setting, for the window.
 fn stressed_case(case: &Case, plan: &StressPlan, s: &Setting) -> Result<(Case, f64)> {
     let mut c = case.clone();
-    let rayleigh = crate::dem::params::time_step(case)?.rayleigh;
+    let rayleigh = case.time_step()?.rayleigh;
     let dt = s.dt_fraction * rayleigh;
     c.dem.dt = Some(dt);
     c.output.checkpoint_every = 0;

@@ -59,15 +59,12 @@ fn dt_above_a_fifth_of_the_rayleigh_time_draws_a_warning() {
     let mut case = Case::embedded_default();
     case.dem.dt = None;
     case.dem.dt_fraction = 0.3;
-    let ts = grit::dem::params::time_step(&case).unwrap();
+    let ts = case.time_step().unwrap();
     assert!(ts
         .warning
         .as_deref()
         .unwrap_or("")
         .contains("Rayleigh time"));
     case.dem.dt_fraction = 0.15;
-    assert!(grit::dem::params::time_step(&case)
-        .unwrap()
-        .warning
-        .is_none());
+    assert!(case.time_step().unwrap().warning.is_none());
 }

@@ -51,24 +51,7 @@ fn default_seed() -> u64 {
     1
 }
 
-/// Particle material (thesis Table 5-2).
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct Material {
-    /// Young's modulus Y [Pa].
-    pub youngs_modulus: f64,
-    /// Poisson's ratio nu [-].
-    pub poisson_ratio: f64,
-    /// Particle density rho_p [kg/m^3].
-    pub density: f64,
-    /// Coefficient of restitution e [-] (0 < e <= 1; 1 = undamped).
-    pub restitution: f64,
-    /// Coulomb friction coefficient mu_c [-].
-    pub friction: f64,
-    /// Surface ("cohesion") energy gamma [J/m^2]; 0 makes every contact Hertz.
-    #[serde(default)]
-    pub surface_energy: f64,
-}
+pub use crate::dem::params::Material;
 
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
@@ -731,6 +714,16 @@ impl Case {
         }
         changes.sort_by_key(|c| (c.step, c.id));
         changes
+    }
+
+    /// The DEM time step of the case (Eq. 3.9's Rayleigh time and its ratio).
+    pub fn time_step(&self) -> Result<crate::dem::params::TimeStep> {
+        crate::dem::params::time_step(
+            self.min_radius(),
+            &self.material,
+            self.dem.dt,
+            self.dem.dt_fraction,
+        )
     }
 
     /// Particle count of each size class (given, or from mass fraction and total mass).

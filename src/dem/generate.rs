@@ -1,7 +1,6 @@
 //! Random sequential insertion without overlap (the `generate` stage): particles of each size
 //! class placed at random in the container between the bottom and `fill_height`, largest
 //! first, rejected on overlap with those already placed.
-use crate::case::{Case, Container};
 use crate::error::{GritError, Result};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -10,20 +9,32 @@ use rustc_hash::FxHashMap;
 /// Generated particle: class index, centre, radius.
 pub type Placed = (u16, [f64; 3], f64);
 
-pub fn generate(case: &Case, fill_height: f64, max_attempts: u64) -> Result<Vec<Placed>> {
-    let counts = case.class_counts();
+/// Where the particles go: a cylinder about the z axis or a box, from its bottom up to the
+/// fill height.
+#[derive(Clone, Copy, Debug)]
+pub enum Region {
+    Cylinder { diameter: f64 },
+    Box { min: [f64; 3], max: [f64; 3] },
+}
+
+/// `classes[c] = (radius, count)` placed in `region` up to `fill_height` with the random
+/// stream of `seed`.
+pub fn generate(
+    classes: &[(f64, u64)],
+    region: Region,
+    seed: u64,
+    fill_height: f64,
+    max_attempts: u64,
+) -> Result<Vec<Placed>> {
     let mut todo: Vec<(u16, f64)> = Vec::new();
-    for (c, (class, &n)) in case.particles.classes.iter().zip(&counts).enumerate() {
-        todo.extend(std::iter::repeat_n(
-            (c as u16, 0.5 * class.diameter),
-            n as usize,
-        ));
+    for (c, &(r, n)) in classes.iter().enumerate() {
+        todo.extend(std::iter::repeat_n((c as u16, r), n as usize));
     }
     // Largest first; stable so that the order within a class is fixed.
     todo.sort_by(|a, b| b.1.partial_cmp(&a.1).unwrap());
     let r_max = todo.first().map(|t| t.1).unwrap_or(0.0);
     let cell = 2.0 * r_max;
-    let mut rng = ChaCha8Rng::seed_from_u64(case.case.seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut grid: FxHashMap<(i64, i64, i64), Vec<usize>> = FxHashMap::default();
     let mut placed: Vec<Placed> = Vec::with_capacity(todo.len());
     let key = |x: &[f64; 3]| {
@@ -36,8 +47,8 @@ pub fn generate(case: &Case, fill_height: f64, max_attempts: u64) -> Result<Vec<
     for (k, &(class, r)) in todo.iter().enumerate() {
         let mut ok = false;
         for _ in 0..max_attempts {
-            let x = match &case.container {
-                Container::Cylinder { diameter, .. } => {
+            let x = match region {
+                Region::Cylinder { diameter } => {
                     let rc = 0.5 * diameter - r;
                     // Uniform in the disc: sqrt of a uniform radius fraction.
                     let rho = rc * rng.gen::<f64>().sqrt();
@@ -48,18 +59,11 @@ pub fn generate(case: &Case, fill_height: f64, max_attempts: u64) -> Result<Vec<
                         r + rng.gen::<f64>() * (fill_height - 2.0 * r),
                     ]
                 }
-                Container::Box { min, max } => [
+                Region::Box { min, max } => [
                     min[0] + r + rng.gen::<f64>() * (max[0] - min[0] - 2.0 * r),
                     min[1] + r + rng.gen::<f64>() * (max[1] - min[1] - 2.0 * r),
                     min[2] + r + rng.gen::<f64>() * (fill_height - min[2] - 2.0 * r),
                 ],
-                Container::None => {
-                    return Err(GritError::invalid(
-                        "container.kind",
-                        "none",
-                        "the generate stage needs a cylinder or box container",
-                    ));
-                }
             };
             let c = key(&x);
             let mut free = true;

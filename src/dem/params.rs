@@ -1,5 +1,24 @@
-//! Derived DEM parameters: the Rayleigh time and the time step.
-use crate::case::Case;
+//! DEM parameters: the particle material, the Rayleigh time and the time step.
+use serde::{Deserialize, Serialize};
+
+/// Particle material (thesis Table 5-2).
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    /// Young's modulus Y [Pa].
+    pub youngs_modulus: f64,
+    /// Poisson's ratio nu [-].
+    pub poisson_ratio: f64,
+    /// Particle density rho_p [kg/m^3].
+    pub density: f64,
+    /// Coefficient of restitution e [-] (0 < e <= 1; 1 = undamped).
+    pub restitution: f64,
+    /// Coulomb friction coefficient mu_c [-].
+    pub friction: f64,
+    /// Surface ("cohesion") energy gamma [J/m^2]; 0 makes every contact Hertz.
+    #[serde(default)]
+    pub surface_energy: f64,
+}
 
 /// Rayleigh time [s], thesis Eq. (3.9): dt_r = pi r_min sqrt(rho/G) / (0.1631 nu + 0.8766).
 pub fn rayleigh_time(r_min: f64, density: f64, youngs_modulus: f64, poisson_ratio: f64) -> f64 {
@@ -29,15 +48,16 @@ pub fn ratio_text(ratio: f64) -> String {
     }
 }
 
-pub fn time_step(case: &Case) -> crate::error::Result<TimeStep> {
-    let m = &case.material;
-    let rayleigh = rayleigh_time(
-        case.min_radius(),
-        m.density,
-        m.youngs_modulus,
-        m.poisson_ratio,
-    );
-    let dt = case.dem.dt.unwrap_or(case.dem.dt_fraction * rayleigh);
+/// The time step for particles of material `m` down to radius `r_min`: `dt`, or
+/// `dt_fraction` of the Rayleigh time; refused above the Rayleigh time.
+pub fn time_step(
+    r_min: f64,
+    m: &Material,
+    dt: Option<f64>,
+    dt_fraction: f64,
+) -> crate::error::Result<TimeStep> {
+    let rayleigh = rayleigh_time(r_min, m.density, m.youngs_modulus, m.poisson_ratio);
+    let dt = dt.unwrap_or(dt_fraction * rayleigh);
     let ratio = dt / rayleigh;
     if ratio > DT_REFUSE_FRACTION {
         return Err(crate::error::GritError::invalid(

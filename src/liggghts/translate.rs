@@ -23,7 +23,7 @@
 //! with `dem.wall_adhesion = true`, else 0 (Hertz walls, as the native `wall_law`).
 use super::dem::EXTERNAL_FIX;
 use crate::case::{Case, Container, Stage};
-use crate::dem::params::{time_step, TimeStep};
+use crate::dem::params::TimeStep;
 use crate::dem::particles::ParticleSet;
 use crate::dem::walls::{Servo, HOLE_SIDES};
 use crate::dem::Vec3;
@@ -111,7 +111,7 @@ impl Translation {
         top: Option<f64>,
     ) -> Result<Translation> {
         Translation::check_dir(dir)?;
-        let ts = time_step(case)?;
+        let ts = case.time_step()?;
         let (_, sample) = walls_from_case(case);
         let r_max = particles.r.iter().cloned().fold(0.0, f64::max);
         let m = &case.material;

@@ -177,7 +177,7 @@ pub fn run_from_sample(
     case.continues(&prepared).map_err(refuse)?;
     let before = c.summary()?;
     in_pool(opts.threads, case, |threads| {
-        let ts = crate::dem::params::time_step(case)?;
+        let ts = case.time_step()?;
         let sample = crate::setup::walls_from_case(case).1;
         let dem = NativeStage::from_state(&c.backend)?;
         let mut d = Driver::new(case, origin, opts, threads, Box::new(dem), ts, sample)?;
@@ -229,7 +229,7 @@ fn native_driver<'a>(
             (dem, ts, sample)
         }
         Some(mut dem) => {
-            let ts = crate::dem::params::time_step(case)?;
+            let ts = case.time_step()?;
             dem.dt = ts.dt;
             (dem, ts, crate::setup::walls_from_case(case).1)
         }

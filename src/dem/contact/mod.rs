@@ -9,7 +9,7 @@ pub mod hertz;
 pub mod jkr;
 pub mod tangential;
 
-use crate::case::Material;
+use crate::dem::params::Material;
 use crate::dem::vec3::{add, cross, dot, scale, sub};
 use crate::dem::Vec3;
 
