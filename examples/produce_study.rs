@@ -112,7 +112,7 @@ fn main() {
     let counts = st.dem.counts();
     let p = &st.dem.particles;
     let t = st.dem.walls.top.as_ref().unwrap();
-    let g = grit::dem::vec3::norm(st.dem.gravity);
+    let g = grit::vec3::norm(st.dem.gravity);
     let mut col: Vec<usize> = (0..p.len())
         .filter(|&i| (p.x[i][0].powi(2) + p.x[i][1].powi(2)).sqrt() < t.hole_radius + p.r[i])
         .collect();
@@ -127,7 +127,7 @@ fn main() {
             2e3 * p.r[i],
             counts.n_b[i],
             counts.n_c[i],
-            grit::dem::vec3::norm(p.v[i]),
+            grit::vec3::norm(p.v[i]),
             p.f_ext[i][2] / w,
             p.f[i][2] / w
         );

@@ -18,3 +18,4 @@ pub mod setup;
 pub mod stress;
 pub mod sweep;
 pub mod validate;
+pub mod vec3;

@@ -107,7 +107,7 @@ fn hydrostatic_rest_state() {
     }
     for c in 0..nc {
         assert!(
-            grit::mesh::vec3::norm(f.u()[c]) < 1e-12,
+            grit::vec3::norm(f.u()[c]) < 1e-12,
             "cell {c}: {:?}",
             f.u()[c]
         );

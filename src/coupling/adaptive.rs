@@ -12,8 +12,8 @@
 //! left), and the fastest grains in the mesh are the ones being produced, the output of the
 //! stage. A percentile would let exactly those grains run on stale forces. Particles above the
 //! top surface (in the outlet jet, outside the mesh) have no cell and do not enter.
-use crate::dem::Vec3;
 use crate::mesh::PolyMesh;
+use crate::vec3::Vec3;
 use serde::{Deserialize, Serialize};
 
 /// Which bound set N.

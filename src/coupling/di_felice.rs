@@ -8,7 +8,7 @@
 //! Written as f_d = β (u_f - u_p) with β = 1/8 π ρ d² ε^(2-χ) C_d0 |u_r|, and
 //! C_d0 |u_r| = (0.63 sqrt|u_r| + 4.8 sqrt(μ / (ρ d ε)))², which is the same product but stays
 //! finite at u_r = 0 (β → 2.88 π μ d ε^(1-χ), χ → 3.7: the Stokes-like limit).
-use crate::dem::Vec3;
+use crate::vec3::Vec3;
 
 /// Particle Reynolds number, Eq. (3.21).
 pub fn reynolds(rho: f64, mu: f64, d: f64, eps: f64, ur: f64) -> f64 {

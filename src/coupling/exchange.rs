@@ -23,11 +23,11 @@
 //! `alphaMin`) and counted in [`ExchangeStats::n_eps_clipped`].
 use super::di_felice;
 use super::locate::CellLocator;
-use crate::dem::Vec3;
 use crate::fluid::vof_setup::VofBackend;
 use crate::fluid::{CouplingFields, FluidBackend};
-use crate::mesh::vec3::*;
 use crate::mesh::PolyMesh;
+use crate::vec3::Vec3;
+use crate::vec3::*;
 use rayon::prelude::*;
 
 /// Void fraction model (CFDEM `voidFractionModel`).

@@ -7,8 +7,8 @@
 //! no cell contains (outside the mesh, or in a sliver that warped faces leave uncovered)
 //! falls back to the candidate with the smallest violation when that is below
 //! `1e-9 × cell length`, else it is reported outside (`None`).
-use crate::dem::Vec3;
 use crate::mesh::PolyMesh;
+use crate::vec3::Vec3;
 use rayon::prelude::*;
 
 pub struct CellLocator {

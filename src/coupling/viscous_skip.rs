@@ -8,7 +8,7 @@
 //! stops computing ∇·τ. The decision is taken once: a flow whose viscous share grows later is
 //! not re-checked (force the term with `viscous_force = true`). The time saved is the measured
 //! cost of ∇·τ per fluid step in the window times the fluid steps without it.
-use crate::dem::Vec3;
+use crate::vec3::Vec3;
 use serde::Serialize;
 
 /// Coupling steps measured before deciding.

@@ -7,7 +7,7 @@ use super::contact::ContactState;
 use super::walls::{Penetrometer, Servo};
 use crate::error::Result;
 
-pub type Vec3 = [f64; 3];
+pub use crate::vec3::Vec3;
 
 /// Per-particle bond and contact counts (thesis Eqs. 5.1-5.3): N_b bonded (modified-JKR)
 /// contacts, N_c unbonded (Hertz or original-JKR) contacts.

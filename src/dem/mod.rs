@@ -10,7 +10,6 @@ pub mod params;
 pub mod particles;
 pub mod sleep;
 pub mod snapshot;
-pub mod vec3;
 pub mod walls;
 
 pub use backend::{ContactCounts, ContactRow, DemBackend, DemSeconds, Vec3};

@@ -9,9 +9,9 @@ use super::neighbor::PairList;
 use super::pair_force::{self, PairOut};
 use super::particles::ParticleSet;
 use super::sleep::{SleepParams, SleepSet};
-use super::vec3::{cross, dot, scale};
 use super::walls::{Walls, N_SLOTS};
 use crate::error::Result;
+use crate::vec3::{cross, dot, scale};
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 

@@ -5,7 +5,7 @@
 //! with fewer register moves).
 use super::backend::Vec3;
 use super::contact::{ContactHistory, ContactLaw, ContactState, Kinematics, PairConstants};
-use super::vec3::{cross, dot, scale};
+use crate::vec3::{cross, dot, scale};
 
 /// Result of one pair for the gather: force on i, n x F_t, and half the overlap.
 #[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]

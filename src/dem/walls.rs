@@ -1,8 +1,8 @@
 //! Walls: bottom plane, top plane (servo-controlled or fixed, with an optional central hole),
 //! side walls (cylinder or box) and the octagonal penetrometer with its pointed tip.
 //! Each wall gives, for a sphere, the overlap and the unit normal from the sphere to the wall.
-use super::vec3::{dot, norm, scale, sub};
 use super::Vec3;
+use crate::vec3::{dot, norm, scale, sub};
 use std::f64::consts::PI;
 
 /// Wall slots in the per-particle wall history.

@@ -2,9 +2,9 @@
 //! `pressureCorrector`, `postSolve`) and the fields the model-A coupling reads. Implemented by
 //! [`super::NativeFluid`]; the OpenFOAM plugin implements it on the same polyMesh.
 use super::matrix::SolveStats;
-use crate::dem::Vec3;
 use crate::error::{GritError, Result};
 use crate::mesh::PolyMesh;
+use crate::vec3::Vec3;
 
 /// The fluid's only coupling input, one value per cell (thesis Eq. 3.14-3.16, model A).
 #[derive(Clone, Debug, PartialEq)]

@@ -22,10 +22,10 @@
 //! [`PolyMesh`]); gradients: Gauss linear.
 use super::backend::{CouplingFields, FluidBackend, StepReport};
 use super::matrix::{bicgstab, pcg, LduAddr, LduMatrix, SolveStats, SolverControls};
-use crate::dem::Vec3;
 use crate::error::{GritError, Result};
-use crate::mesh::vec3::*;
 use crate::mesh::PolyMesh;
+use crate::vec3::Vec3;
+use crate::vec3::*;
 
 /// Fluid properties. The thesis gives kinematic viscosity; μ = ρ ν.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -7,10 +7,10 @@
 //!     ratio to Stokes (Eq. 6.4). (d) [`mesh_convergence`]: Table 6-3's three-mesh comparison.
 use super::{CouplingFields, FluidBackend, FluidBc, FluidProps, NativeFluid, PisoControls};
 use crate::coupling::{Coupler, CouplingParams, FluidState, Particles, VoidFractionModel};
-use crate::dem::Vec3;
 use crate::error::Result;
-use crate::mesh::vec3::*;
 use crate::mesh::{box_mesh, AnnulusParams, OGridParams, PolyMesh};
+use crate::vec3::Vec3;
+use crate::vec3::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::fmt;

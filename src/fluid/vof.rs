@@ -27,10 +27,10 @@ use super::backend::{CouplingFields, FluidBackend, StepReport};
 use super::matrix::{bicgstab, pcg, LduAddr, LduMatrix, SolveStats};
 use super::piso::{corrected_boundary_grad, Convection, FluidBc, NativeFluid, PisoControls};
 use super::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
-use crate::dem::Vec3;
 use crate::error::{GritError, Result};
-use crate::mesh::vec3::*;
 use crate::mesh::PolyMesh;
+use crate::vec3::Vec3;
+use crate::vec3::*;
 
 const SMALL: f64 = 1e-15;
 const ROOTVSMALL: f64 = 1e-150;

@@ -2,10 +2,10 @@
 //! ([`super::vof::NativeVof`]) and the OpenFOAM plugin (`crate::openfoam::OpenFoamFluid`), so
 //! that both backends are built from the same description and write the same case.
 use super::piso::{FluidBc, FluidProps, PisoControls};
-use crate::dem::Vec3;
 use crate::error::{GritError, Result};
-use crate::mesh::vec3::*;
 use crate::mesh::{PatchKind, PolyMesh};
+use crate::vec3::Vec3;
+use crate::vec3::*;
 
 /// Two immiscible incompressible phases (thesis Eq. 3.40-3.42). `alpha` is the volume fraction
 /// of phase 1 within the fluid; mixture ρ and μ are volume weighted.

@@ -3,9 +3,9 @@
 //! Faces are matched by their vertex sets, internal faces are put in upper-triangular order and
 //! boundary faces are assigned to patches by a classifier on (face centre, unit normal).
 use super::poly_mesh::{face_centre_area, Patch, PatchKind, PolyMesh};
-use super::vec3::*;
-use crate::dem::Vec3;
 use crate::error::Result;
+use crate::vec3::Vec3;
+use crate::vec3::*;
 use rustc_hash::FxHashMap;
 
 /// Outward faces of the OpenFOAM hex model (`cellModels`), local vertex numbers.

@@ -3,8 +3,8 @@
 //! with a message saying how to convert them (`foamFormatConvert -constant` with
 //! `writeFormat ascii`).
 use super::poly_mesh::{Patch, PatchKind, PolyMesh};
-use crate::dem::Vec3;
 use crate::error::{GritError, Result};
+use crate::vec3::Vec3;
 use std::fmt::Write as _;
 use std::path::Path;
 

@@ -5,7 +5,6 @@ pub mod hex_builder;
 pub mod io;
 pub mod ogrid;
 pub mod poly_mesh;
-pub use crate::dem::vec3;
 
 pub use cell_size::{CellSizeCheck, CellSizeVerdict};
 pub use hex_builder::{box_mesh, build_hex_mesh, graded_nodes};

@@ -15,8 +15,8 @@
 //! from the perforation radius to R, with the tunnel wall as the `outlet` patch.
 use super::hex_builder::{build_hex_mesh, graded_nodes};
 use super::poly_mesh::{PatchKind, PolyMesh};
-use crate::dem::Vec3;
 use crate::error::{GritError, Result};
+use crate::vec3::Vec3;
 use rustc_hash::FxHashMap;
 use std::f64::consts::PI;
 

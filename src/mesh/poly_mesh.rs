@@ -7,9 +7,9 @@
 //! (`primitiveMeshFaceCentresAndAreas.C`), cell centre and volume by pyramid decomposition about
 //! the average of the cell's face centres (`primitiveMeshCellCentresAndVols.C`). Interpolation
 //! weights and delta coefficients follow `surfaceInterpolation.C`.
-use super::vec3::*;
-use crate::dem::Vec3;
 use crate::error::{GritError, Result};
+use crate::vec3::Vec3;
+use crate::vec3::*;
 
 /// OpenFOAM patch type, as written in `constant/polyMesh/boundary`.
 #[derive(Clone, Debug, PartialEq, Eq)]

@@ -10,8 +10,8 @@ pub mod jkr;
 pub mod tangential;
 
 use crate::dem::params::Material;
-use crate::dem::vec3::{add, cross, dot, scale, sub};
 use crate::dem::Vec3;
+use crate::vec3::{add, cross, dot, scale, sub};
 
 /// State of one contact (particle pair or particle-wall).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

@@ -3,10 +3,10 @@
 //! and the state that coupling.csv records.
 use super::Production;
 use crate::coupling::{Exchange, FluidState, Particles};
-use crate::dem::vec3::norm;
 use crate::dem::{DemBackend, Vec3};
 use crate::error::{GritError, Result};
 use crate::fluid::StepReport;
+use crate::vec3::norm;
 use serde::Serialize;
 use std::f64::consts::PI;
 use std::time::{Duration, Instant};

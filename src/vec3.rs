@@ -1,6 +1,8 @@
-//! Small helpers on `[f64; 3]` vectors (the crate-wide `Vec3`), used by the DEM, the mesh and
-//! the fluid.
-use super::Vec3;
+//! The crate-wide `Vec3` and small helpers on it, at the bottom of the crate: the DEM, the
+//! mesh, the fluid and the coupling all use them.
+
+/// A vector of three components (position, velocity, force).
+pub type Vec3 = [f64; 3];
 
 #[inline]
 pub fn add(a: Vec3, b: Vec3) -> Vec3 {
