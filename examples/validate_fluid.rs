@@ -1,9 +1,10 @@
 //! `cargo run --release --example validate_fluid [a|b|c|d|all]`: the fluid validation table
 //! (what `grit validate fluid` prints once the lead wires it).
-use grit::fluid::validate::*;
+use grit::validate::fluid::*;
+use grit::validate::Report;
 fn main() -> grit::error::Result<()> {
     let which = std::env::args().nth(1).unwrap_or_else(|| "all".into());
-    let mut r = Report::default();
+    let mut r = Report::new("fluid validation");
     let t = std::time::Instant::now();
     match which.as_str() {
         "a" => {

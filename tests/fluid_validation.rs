@@ -1,6 +1,6 @@
 //! DESIGN.md §4 fluid targets, issue 4 item 6 (a)-(c). Each test runs the library check that
 //! `grit validate fluid` prints and asserts on the measured numbers.
-use grit::fluid::validate::*;
+use grit::validate::fluid::*;
 
 /// (a) Fixed bed in a duct. Compared against a conservation law: at steady state the summed
 /// drag + pressure-gradient force on the frozen particles equals Δp·A plus the (tiny) net

@@ -3,7 +3,7 @@
 //! Compared against the medium mesh (self-convergence): the fine-medium differences of the
 //! mean and maximum velocity on the z = 4.8 mm layer are smaller than the coarse-medium ones,
 //! and the mean differs by less than 5 %. Takes ~40 s in release.
-use grit::fluid::validate::*;
+use grit::validate::fluid::*;
 
 #[test]
 fn mesh_convergence_table_6_3() {

@@ -2,17 +2,21 @@
 //! reduced sizes). Feature `openfoam`; needs Debian's openfoam/libopenfoam
 //! (1912.200626-1+b1) and the headers of scripts/fetch-openfoam-headers.sh.
 #![cfg(feature = "openfoam")]
-use grit::fluid::validate::{Check, Report};
 use grit::fluid::vof_setup::{FluidSetup, Phases};
-use grit::fluid::vof_validate::VofValidationSize;
 use grit::fluid::{
     CouplingFields, FluidBackend, FluidBc, FluidProps, NativeFluid, PisoControls, VoidFractionRate,
 };
 use grit::mesh::box_mesh;
-use grit::openfoam::{validate, OpenFoamFluid};
+use grit::openfoam::OpenFoamFluid;
+use grit::validate::openfoam as validate;
+use grit::validate::vof::VofValidationSize;
+use grit::validate::{Check, Report};
 
 fn assert_all_pass(name: &str, checks: Vec<Check>) {
-    let r = Report { checks };
+    let r = Report {
+        title: "OpenFOAM plugin against interFoam".into(),
+        checks,
+    };
     eprintln!("{name}:\n{r}");
     assert!(r.passed(), "{name}: a judged check failed:\n{r}");
 }

@@ -3,9 +3,9 @@
 use grit::fluid::vof::{NativeVof, VofSolver};
 use grit::fluid::vof_cases::{dam_break, dam_break_front};
 use grit::fluid::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
-use grit::fluid::vof_validate::{run_native, VofValidationSize};
 use grit::fluid::{CouplingFields, FluidBackend, FluidBc, FluidProps, NativeFluid, PisoControls};
 use grit::mesh::box_mesh;
+use grit::validate::vof::{run_native, VofValidationSize};
 
 #[test]
 fn native_vof_conserves_each_phase_and_stays_bounded() {

@@ -64,7 +64,7 @@ pub fn main(a: ValidateArgs) -> Result<()> {
             report.passed()
         }
         Suite::Fluid => {
-            let report = grit::fluid::validate::run_all()?;
+            let report = grit::validate::fluid::run_all()?;
             println!("{report}");
             report.passed()
         }
@@ -79,7 +79,7 @@ pub fn main(a: ValidateArgs) -> Result<()> {
 }
 
 fn vof(reduced: bool) -> Result<bool> {
-    use grit::fluid::vof_validate::VofValidationSize;
+    use grit::validate::vof::VofValidationSize;
     let size = if reduced {
         VofValidationSize::REDUCED
     } else {
@@ -87,7 +87,7 @@ fn vof(reduced: bool) -> Result<bool> {
     };
     let t0 = std::time::Instant::now();
     #[cfg(feature = "openfoam")]
-    let report = grit::openfoam::validate::run_all(size)?;
+    let report = grit::validate::openfoam::run_all(size)?;
     #[cfg(not(feature = "openfoam"))]
     let report = {
         eprintln!(
@@ -96,7 +96,7 @@ fn vof(reduced: bool) -> Result<bool> {
              openfoam=1912.200626-1+b1 libopenfoam=1912.200626-1+b1 bzip2, \
              sudo scripts/fetch-openfoam-headers.sh, cargo build --release --features openfoam"
         );
-        grit::fluid::vof_validate::run_native(size)?
+        grit::validate::vof::run_native(size)?
     };
     println!("{report}");
     println!("({:.1} s)", t0.elapsed().as_secs_f64());

@@ -5,12 +5,10 @@ pub mod backend;
 pub mod matrix;
 pub mod piso;
 mod state;
-pub mod validate;
 pub mod vof;
 pub mod vof_cases;
 pub mod vof_cuts;
 pub mod vof_setup;
-pub mod vof_validate;
 
 pub use backend::{CouplingFields, FluidBackend, StepReport};
 pub use matrix::{SolveStats, SolverControls};

@@ -10,7 +10,6 @@
 pub mod case;
 pub mod ffi;
 pub mod interfoam;
-pub mod validate;
 
 use crate::dem::Vec3;
 use crate::error::{GritError, Result};

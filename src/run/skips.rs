@@ -1,6 +1,5 @@
 //! summary.json `skips`: the work a run left out because its scene does not need it, with
 //! the time saved and the error of leaving it out where they were measured.
-use super::output::StageSummary;
 use crate::coupling::viscous_skip::ViscousSkip;
 use crate::dem::sleep::{SleepParams, SleepSet, SleepStats};
 use serde::Serialize;
@@ -72,20 +71,21 @@ pub struct DryStages {
 }
 
 impl Skips {
-    /// `stages`: the summaries of the stages run before the produce stage; `coupled_s`: the
-    /// produce stage's fluid + exchange seconds over `produce_steps` DEM steps.
+    /// `stages`: name and DEM steps of each stage run before the produce stage;
+    /// `coupled_s`: the produce stage's fluid + exchange seconds over `produce_steps` DEM
+    /// steps.
     pub fn of(
-        stages: &[StageSummary],
+        stages: &[(&str, u64)],
         coupled_s: f64,
         produce_steps: u64,
         viscous: &ViscousSkip,
         particles_at_rest: ParticlesAtRest,
     ) -> Skips {
-        let dry: Vec<&StageSummary> = stages.iter().filter(|s| s.stage != "produce").collect();
-        let dem_steps = dry.iter().map(|s| s.steps).sum();
+        let dry: Vec<&(&str, u64)> = stages.iter().filter(|s| s.0 != "produce").collect();
+        let dem_steps = dry.iter().map(|s| s.1).sum();
         Skips {
             dry_stages: DryStages {
-                stages: dry.iter().map(|s| s.stage.clone()).collect(),
+                stages: dry.iter().map(|s| s.0.to_string()).collect(),
                 dem_steps,
                 saved_s_estimate: coupled_s / produce_steps.max(1) as f64 * dem_steps as f64,
                 note: "the dry stages build no mesh and no fluid (the thesis runs them in the DEM alone, Ch. 5.2): no error, their physics has no fluid; `grit bench skips` measures the exchange + fluid CPU per DEM step this extrapolates (docs/skips.md)".into(),

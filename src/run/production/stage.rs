@@ -341,8 +341,14 @@ impl<'a> Driver<'a> {
         ));
         eprintln!("  produce: {}", notes[notes.len() - 2]);
         eprintln!("  produce: {}", notes[notes.len() - 1]);
+        let stages: Vec<(&str, u64)> = self
+            .summary
+            .stages
+            .iter()
+            .map(|s| (s.stage.as_str(), s.steps))
+            .collect();
         self.summary.skips = Some(crate::run::skips::Skips::of(
-            &self.summary.stages,
+            &stages,
             ex_s + fl_s,
             steps,
             &prod.viscous_skip,

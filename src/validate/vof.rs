@@ -1,5 +1,5 @@
 //! Two-phase (VOF) validation, native part (`grit validate vof` without the `openfoam`
-//! feature; with it, `crate::openfoam::validate` adds the comparisons with the OpenFOAM
+//! feature; with it, `crate::validate::openfoam` adds the comparisons with the OpenFOAM
 //! plugin and Debian's interFoam).
 //!
 //! (c) Each phase's volume Σ ε α V changes per step exactly by what its boundary fluxes carry
@@ -8,12 +8,12 @@
 //!     A bed whose void fraction changes in time is reported (info): there α stays bounded
 //!     and the phase volumes drift by the flux's continuity defect, which this scheme trades
 //!     for boundedness.
-use super::validate::{Check, Report};
-use super::vof::NativeVof;
-use super::vof_cases::{dam_break, porous_flood, PorousFlood};
-use super::vof_setup::VofBackend;
-use super::CouplingFields;
+use super::{Check, Report};
 use crate::error::Result;
+use crate::fluid::vof::NativeVof;
+use crate::fluid::vof_cases::{dam_break, porous_flood, PorousFlood};
+use crate::fluid::vof_setup::VofBackend;
+use crate::fluid::CouplingFields;
 use std::time::Instant;
 
 /// Problem sizes: full (`grit validate vof`) or reduced (CI, a few minutes on 2 cores).
@@ -41,51 +41,6 @@ impl VofValidationSize {
         flood_cells: [20, 5, 5],
         flood_steps: 100,
     };
-}
-
-pub(crate) fn judged(
-    name: impl Into<String>,
-    kind: &'static str,
-    measured: f64,
-    reference: f64,
-    error: f64,
-    tolerance: f64,
-    note: impl Into<String>,
-) -> Check {
-    Check {
-        name: name.into(),
-        reference_kind: kind,
-        measured,
-        reference,
-        error,
-        tolerance,
-        pass: Some(error.is_finite() && error <= tolerance),
-        note: note.into(),
-    }
-}
-
-pub(crate) fn info(
-    name: impl Into<String>,
-    kind: &'static str,
-    measured: f64,
-    reference: f64,
-    note: impl Into<String>,
-) -> Check {
-    let error = if reference != 0.0 {
-        (measured - reference).abs() / reference.abs()
-    } else {
-        f64::NAN
-    };
-    Check {
-        name: name.into(),
-        reference_kind: kind,
-        measured,
-        reference,
-        error,
-        tolerance: f64::NAN,
-        pass: None,
-        note: note.into(),
-    }
 }
 
 /// Worst per-step conservation residuals and α bounds over a run.
@@ -167,7 +122,7 @@ pub fn run_tracked(
 /// Rows for one run's conservation statistics.
 pub fn conservation_checks(label: &str, s: &ConservationStats) -> Vec<Check> {
     vec![
-        judged(
+        Check::judged(
             format!("{label}: phase-1 volume balance / step"),
             "conservation",
             s.phase1,
@@ -176,7 +131,7 @@ pub fn conservation_checks(label: &str, s: &ConservationStats) -> Vec<Check> {
             1e-6,
             format!("max over {} steps, relative", s.steps),
         ),
-        judged(
+        Check::judged(
             format!("{label}: phase-2 volume balance / step"),
             "conservation",
             s.phase2,
@@ -185,7 +140,7 @@ pub fn conservation_checks(label: &str, s: &ConservationStats) -> Vec<Check> {
             1e-6,
             "relative",
         ),
-        judged(
+        Check::judged(
             format!("{label}: min alpha"),
             "bound 0",
             s.alpha_min,
@@ -194,7 +149,7 @@ pub fn conservation_checks(label: &str, s: &ConservationStats) -> Vec<Check> {
             1e-9,
             "MULES lower bound",
         ),
-        judged(
+        Check::judged(
             format!("{label}: max alpha"),
             "bound 1",
             s.alpha_max,
@@ -223,13 +178,13 @@ pub fn flood_coupling(base: &CouplingFields, eps_amp: f64, step: usize) -> Coupl
 
 /// The native-only checks (c).
 pub fn run_native(size: VofValidationSize) -> Result<Report> {
-    let mut r = Report::default();
+    let mut r = Report::new("grit validate vof: two-phase VOF, phase conservation and boundedness");
     let setup = dam_break(size.dam_n, 1e-3)?;
     let n = setup.mesh.n_cells();
     let mut f = NativeVof::new(&setup)?;
     let st = run_tracked(&mut f, size.dam_steps, |_| CouplingFields::clear(n))?;
     r.extend(conservation_checks("native dam break", &st));
-    r.checks.push(info(
+    r.checks.push(Check::info(
         "native dam break: ms / step",
         "timing",
         st.wall_per_step * 1e3,
@@ -244,7 +199,7 @@ pub fn run_native(size: VofValidationSize) -> Result<Report> {
     let mut f = NativeVof::new(&setup)?;
     let st = run_tracked(&mut f, size.flood_steps, |_| cf.clone())?;
     r.extend(conservation_checks("native porous flood (W-HO)", &st));
-    r.checks.push(info(
+    r.checks.push(Check::info(
         "native porous flood: ms / step",
         "timing",
         st.wall_per_step * 1e3,
@@ -260,26 +215,26 @@ pub fn run_native(size: VofValidationSize) -> Result<Report> {
     ));
     // The same without correctPhi: alpha stays bounded, the phases drift (info).
     let mut s2 = setup.clone();
-    if let super::vof_setup::Phases::Two(t) = &mut s2.phases {
+    if let crate::fluid::vof_setup::Phases::Two(t) = &mut s2.phases {
         t.correct_phi = false;
     }
     let mut f = NativeVof::new(&s2)?;
     let st = run_tracked(&mut f, size.flood_steps, |k| flood_coupling(&cf, 0.02, k))?;
-    r.checks.push(info(
+    r.checks.push(Check::info(
         "native flood, eps(t), no correctPhi: phase-1 balance",
         "conservation",
         st.phase1,
         f64::NAN,
         "the continuity defect goes into the alpha source Sp",
     ));
-    r.checks.push(info(
+    r.checks.push(Check::info(
         "native flood, eps(t), no correctPhi: phase-2 balance",
         "conservation",
         st.phase2,
         f64::NAN,
         "",
     ));
-    r.checks.push(judged(
+    r.checks.push(Check::judged(
         "native flood, eps(t), no correctPhi: alpha bounds",
         "bounds [0,1]",
         st.alpha_max,

@@ -7,7 +7,7 @@
 //!     plugin against native, α, U, p, ∇p, ∇·τ; on a box and on the thesis's O-grid sample
 //!     mesh (non-orthogonal, one non-orthogonal corrector).
 //! (c) each phase's volume conserved per step and 0 ≤ α ≤ 1, plugin and native
-//!     ([`crate::fluid::vof_validate`]).
+//!     ([`crate::validate::vof`]).
 //! (d) one-phase runs through the plugin against the native one-phase PISO (box channel with
 //!     a porous bed, O-grid sample with radial inflow).
 //! (e) model A's solid-flux ∂ε/∂t (the default `VoidFractionRate::SolidFlux`), one phase: a bed
@@ -18,22 +18,20 @@
 //! ρ_w g H); the two implementations share the discretisation, so the expected differences are
 //! of the order of the linear-solver tolerance (1e-10 to 1e-12), and the tolerances (1e-6)
 //! leave room only for round-off growth, not for a different scheme.
-use super::interfoam::run_interfoam;
-use super::OpenFoamFluid;
-use crate::dem::Vec3;
+use super::vof::{conservation_checks, flood_coupling, run_native, run_tracked, VofValidationSize};
+use super::{Check, Report};
 use crate::error::Result;
-use crate::fluid::validate::{Check, Report};
 use crate::fluid::vof::NativeVof;
 use crate::fluid::vof_cases::{dam_break, dam_break_front, porous_flood, PorousFlood};
 use crate::fluid::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
-use crate::fluid::vof_validate::{
-    conservation_checks, flood_coupling, info, judged, run_native, run_tracked, VofValidationSize,
-};
 use crate::fluid::{
     sample_bcs, CouplingFields, FluidBackend, FluidProps, NativeFluid, PisoControls,
     VoidFractionRate,
 };
 use crate::mesh::{box_mesh, OGridParams};
+use crate::openfoam::interfoam::run_interfoam;
+use crate::openfoam::OpenFoamFluid;
+use crate::vec3::Vec3;
 use std::time::Instant;
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {
@@ -69,7 +67,7 @@ fn compare_fields(
     let mut v = Vec::new();
     let us = max_norm3(a.u()).max(1e-300);
     let du = max_diff3(a.u(), b.u());
-    v.push(judged(
+    v.push(Check::judged(
         format!("{label}: U"),
         kind,
         du,
@@ -79,7 +77,7 @@ fn compare_fields(
         "max |dU| / max |U|",
     ));
     let dp = max_diff(a.p(), b.p());
-    v.push(judged(
+    v.push(Check::judged(
         format!("{label}: p"),
         kind,
         dp,
@@ -90,7 +88,7 @@ fn compare_fields(
     ));
     let gs = max_norm3(a.grad_p()).max(1e-300);
     let dg = max_diff3(a.grad_p(), b.grad_p());
-    v.push(judged(
+    v.push(Check::judged(
         format!("{label}: grad p"),
         kind,
         dg,
@@ -103,7 +101,7 @@ fn compare_fields(
     // in the transposed-stress term on boundary faces, so every cell is judged.
     let ts = max_norm3(a.div_tau()).max(1e-300);
     let dt = max_diff3(a.div_tau(), b.div_tau());
-    v.push(judged(
+    v.push(Check::judged(
         format!("{label}: div tau"),
         kind,
         dt,
@@ -114,7 +112,7 @@ fn compare_fields(
     ));
     if let (Some(x), Some(y)) = (a.alpha(), b.alpha()) {
         let da = max_diff(x, y);
-        v.push(judged(
+        v.push(Check::judged(
             format!("{label}: alpha"),
             kind,
             da,
@@ -158,7 +156,7 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     let front_ref = dam_break_front(&setup, &r.alpha);
     let t = r.time;
     let note = format!("{n} cells, {} steps of 1 ms, t = {t} s", size.dam_steps);
-    v.push(info(
+    v.push(Check::info(
         "dam break: interFoam front x",
         "interFoam",
         front_ref,
@@ -173,7 +171,7 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     ] {
         let a = f.alpha().expect("two-phase");
         let da = max_diff(a, &r.alpha);
-        v.push(judged(
+        v.push(Check::judged(
             format!("dam break: {name} alpha vs interFoam"),
             "interFoam",
             da,
@@ -183,7 +181,7 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
             "max over cells |d alpha|",
         ));
         let fr = dam_break_front(&setup, a);
-        v.push(judged(
+        v.push(Check::judged(
             format!("dam break: {name} front vs interFoam"),
             "interFoam",
             fr,
@@ -194,7 +192,7 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         ));
         let p: Vec<f64> = f.p().iter().map(|x| x - of.p_ref()).collect();
         let dp = max_diff(&p, &r.p);
-        v.push(judged(
+        v.push(Check::judged(
             format!("dam break: {name} p vs interFoam"),
             "interFoam",
             dp,
@@ -204,7 +202,7 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
             "max |dp| / (rho_w g 0.292 m)",
         ));
         let du = max_diff3(f.u(), &u_ref);
-        v.push(judged(
+        v.push(Check::judged(
             format!("dam break: {name} U vs interFoam"),
             "interFoam",
             du,
@@ -215,21 +213,21 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         ));
     }
     v.extend(conservation_checks("plugin dam break", &st_of));
-    v.push(info(
+    v.push(Check::info(
         "dam break: interFoam ms / step",
         "timing",
         r.wall_s / size.dam_steps as f64 * 1e3,
         f64::NAN,
         "whole process incl. start-up and writing",
     ));
-    v.push(info(
+    v.push(Check::info(
         "dam break: plugin ms / step",
         "timing",
         st_of.wall_per_step * 1e3,
         f64::NAN,
         n.to_string() + " cells",
     ));
-    v.push(info(
+    v.push(Check::info(
         "dam break: native ms / step",
         "timing",
         st_nat.wall_per_step * 1e3,
@@ -268,14 +266,14 @@ pub fn porous_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         1e-6,
     ));
     v.extend(conservation_checks("plugin porous flood", &st_of));
-    v.push(info(
+    v.push(Check::info(
         format!("{label}: plugin ms / step"),
         "timing",
         st_of.wall_per_step * 1e3,
         f64::NAN,
         "",
     ));
-    v.push(info(
+    v.push(Check::info(
         format!("{label}: native ms / step"),
         "timing",
         st_nat.wall_per_step * 1e3,
@@ -339,14 +337,14 @@ pub fn porous_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     ));
     v.extend(conservation_checks("plugin CO2-W O-grid", &st_of));
     v.extend(conservation_checks("native CO2-W O-grid", &st_nat));
-    v.push(info(
+    v.push(Check::info(
         format!("{label}: plugin ms / step"),
         "timing",
         st_of.wall_per_step * 1e3,
         f64::NAN,
         "",
     ));
-    v.push(info(
+    v.push(Check::info(
         format!("{label}: native ms / step"),
         "timing",
         st_nat.wall_per_step * 1e3,
@@ -531,7 +529,7 @@ pub fn solid_flux_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     let v_tot: f64 = m.cell_volumes.iter().sum();
     let bound = v_tot * of.last_report().continuity_error / setup.ctl.dt;
     let err = (out + q_s).abs();
-    v.push(judged(
+    v.push(Check::judged(
         format!("{label}: plugin mixture volume"),
         "conservation",
         out,
@@ -559,7 +557,7 @@ pub fn solid_flux_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     )?;
     timed_steps(&mut frozen, steps, coupling)?;
     let us = max_norm3(nat.u()).max(1e-300);
-    v.push(info(
+    v.push(Check::info(
         format!("{label}: native frozen eps vs solid flux, U"),
         "effect size",
         max_diff3(frozen.u(), nat.u()) / us,
@@ -573,7 +571,7 @@ pub fn solid_flux_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         .map(|p| (p - p_out).abs())
         .fold(0.0, f64::max)
         .max(1e-300);
-    v.push(info(
+    v.push(Check::info(
         format!("{label}: native frozen eps vs solid flux, p"),
         "effect size",
         max_diff(frozen.p(), nat.p()) / ps,
@@ -613,14 +611,14 @@ fn one_phase_pair(
         p_scale,
         1e-6,
     );
-    v.push(info(
+    v.push(Check::info(
         format!("{label}: plugin ms / step"),
         "timing",
         to * 1e3,
         f64::NAN,
         "",
     ));
-    v.push(info(
+    v.push(Check::info(
         format!("{label}: native ms / step"),
         "timing",
         tn * 1e3,
@@ -709,6 +707,7 @@ impl VofBackend for NativeOnePhaseView<'_> {
 /// Every check (a)-(d), native and OpenFOAM.
 pub fn run_all(size: VofValidationSize) -> Result<Report> {
     let mut r = run_native(size)?;
+    r.title = "grit validate vof: two-phase VOF, native and the OpenFOAM plugin against Debian's interFoam".into();
     r.extend(dam_break_checks(size)?);
     r.extend(porous_checks(size)?);
     r.extend(one_phase_checks(size)?);

@@ -5,132 +5,19 @@
 //!     analytic logarithmic Darcy profile. (c) [`settling`]: one particle settling in the thesis
 //!     fluids; ODE terminal velocity against the independently solved force balance, and the
 //!     ratio to Stokes (Eq. 6.4). (d) [`mesh_convergence`]: Table 6-3's three-mesh comparison.
-use super::{CouplingFields, FluidBackend, FluidBc, FluidProps, NativeFluid, PisoControls};
+use super::{Check, Report};
 use crate::coupling::{Coupler, CouplingParams, FluidState, Particles, VoidFractionModel};
 use crate::error::Result;
+use crate::fluid::{CouplingFields, FluidBackend, FluidBc, FluidProps, NativeFluid, PisoControls};
 use crate::mesh::{box_mesh, AnnulusParams, OGridParams, PolyMesh};
 use crate::vec3::Vec3;
 use crate::vec3::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::fmt;
-
-/// One row of the validation table.
-#[derive(Clone, Debug)]
-pub struct Check {
-    pub name: String,
-    /// What the number is compared against (analytic, independent implementation, conservation).
-    pub reference_kind: &'static str,
-    pub measured: f64,
-    pub reference: f64,
-    /// The error measure that is held to `tolerance` (relative unless the note says otherwise).
-    pub error: f64,
-    pub tolerance: f64,
-    /// None: informational row, not judged.
-    pub pass: Option<bool>,
-    pub note: String,
-}
-
-impl Check {
-    fn judged(
-        name: impl Into<String>,
-        kind: &'static str,
-        measured: f64,
-        reference: f64,
-        error: f64,
-        tolerance: f64,
-        note: impl Into<String>,
-    ) -> Self {
-        Check {
-            name: name.into(),
-            reference_kind: kind,
-            measured,
-            reference,
-            error,
-            tolerance,
-            pass: Some(error.is_finite() && error <= tolerance),
-            note: note.into(),
-        }
-    }
-    fn info(
-        name: impl Into<String>,
-        kind: &'static str,
-        measured: f64,
-        reference: f64,
-        note: impl Into<String>,
-    ) -> Self {
-        let error = if reference != 0.0 {
-            (measured - reference).abs() / reference.abs()
-        } else {
-            f64::NAN
-        };
-        Check {
-            name: name.into(),
-            reference_kind: kind,
-            measured,
-            reference,
-            error,
-            tolerance: f64::NAN,
-            pass: None,
-            note: note.into(),
-        }
-    }
-}
-
-/// The validation table.
-#[derive(Clone, Debug, Default)]
-pub struct Report {
-    pub checks: Vec<Check>,
-}
-
-impl Report {
-    pub fn passed(&self) -> bool {
-        self.checks.iter().all(|c| c.pass != Some(false))
-    }
-    pub fn extend(&mut self, v: Vec<Check>) {
-        self.checks.extend(v);
-    }
-}
-
-impl fmt::Display for Report {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(
-            f,
-            "{:<46} {:<14} {:>13} {:>13} {:>10} {:>9}  {:<5} note",
-            "check", "against", "measured", "reference", "error", "tol", "pass"
-        )?;
-        for c in &self.checks {
-            let pass = match c.pass {
-                Some(true) => "PASS",
-                Some(false) => "FAIL",
-                None => "info",
-            };
-            let tol = if c.tolerance.is_nan() {
-                "-".to_string()
-            } else {
-                format!("{:.1e}", c.tolerance)
-            };
-            writeln!(
-                f,
-                "{:<46} {:<14} {:>13.6e} {:>13.6e} {:>10.2e} {:>9}  {:<5} {}",
-                c.name, c.reference_kind, c.measured, c.reference, c.error, tol, pass, c.note
-            )?;
-        }
-        write!(
-            f,
-            "{}",
-            if self.passed() {
-                "fluid validation: all judged checks pass"
-            } else {
-                "fluid validation: FAILED"
-            }
-        )
-    }
-}
 
 /// Run every check (a)-(d), print the table, return it.
 pub fn run_all() -> Result<Report> {
-    let mut r = Report::default();
+    let mut r = Report::new("grit validate fluid: native fluid and model-A coupling");
     r.extend(fixed_bed(&FixedBedSetup::default())?.checks);
     r.extend(
         fixed_bed(&FixedBedSetup {
@@ -769,7 +656,7 @@ pub struct MeshConvergenceResult {
 /// Run one mesh of the convergence study.
 pub fn mesh_run(s: &MeshConvergenceSetup, dx: f64) -> Result<MeshRun> {
     let mesh = OGridParams::with_spacing(s.diameter, s.height, s.outlet_radius, dx).build()?;
-    let bcs = super::sample_bcs(&mesh, s.u_in, 1e6)?;
+    let bcs = crate::fluid::sample_bcs(&mesh, s.u_in, 1e6)?;
     let ctl = PisoControls {
         dt: s.dt,
         ..Default::default()
