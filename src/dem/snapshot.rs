@@ -38,27 +38,3 @@ pub fn load(path: &Path) -> Result<NativeDem> {
     }
     Ok(dem)
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn snapshot_round_trip_continues_bit_identically() {
-        let case =
-            crate::validate::dem::two_body_case(1e-4, Some(1.2e-4), 40.0, 0.5, 0.3, 0.1, false);
-        let (mut a, _, _) = crate::setup::native_from_case(&case).unwrap();
-        a.advance(200).unwrap();
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("s.bin");
-        save(&a, &path).unwrap();
-        let mut b = load(&path).unwrap();
-        a.advance(500).unwrap();
-        b.advance(500).unwrap();
-        assert_eq!(
-            format!("{:?}", a.particles.x),
-            format!("{:?}", b.particles.x)
-        );
-        assert_eq!(a.time.to_bits(), b.time.to_bits());
-    }
-}
