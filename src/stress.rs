@@ -177,7 +177,7 @@ fn stressed_case(case: &Case, plan: &StressPlan, s: &Setting) -> Result<(Case, f
         Stage::Settle { max_steps, .. } | Stage::Consolidate { max_steps, .. } => {
             *max_steps = steps
         }
-        Stage::Run { steps: n } => *n = steps,
+        Stage::Run { steps: n, .. } => *n = steps,
         Stage::Cement { relax_steps } => *relax_steps = steps,
         Stage::Generate { .. } => {
             return Err(GritError::invalid(

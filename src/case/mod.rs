@@ -127,6 +127,16 @@ impl ParticleSpec {
     }
 }
 
+/// One piece of a wall's prescribed motion: `speed` [m/s] along z (negative: down) for
+/// `duration` [s] (a whole number of DEM steps; 0 holds the wall).
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallPiece {
+    pub duration: f64,
+    #[serde(default)]
+    pub speed: f64,
+}
+
 /// A prescribed velocity that takes over at a DEM step (the step count of the whole run).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MotionChange {
@@ -313,8 +323,13 @@ pub enum Stage {
         relax_steps: u64,
         max_steps: u64,
     },
-    /// A plain run of `steps` steps (verification cases).
-    Run { steps: u64 },
+    /// A plain run of `steps` steps (verification cases); the top wall (where the container
+    /// has one) moves by the `top_wall` schedule from the stage's start, then rests.
+    Run {
+        steps: u64,
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        top_wall: Vec<WallPiece>,
+    },
     /// Sand production (Ch. 5.3, 6): the `[fluid]` flows through the perforated sample,
     /// coupled by model A; produced particles are counted and deleted.
     Produce(ProduceStage),

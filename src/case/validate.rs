@@ -305,7 +305,27 @@ pub fn validate(case: &Case) -> Result<()> {
                 }
                 nonzero(&key("max_steps"), *max_steps)?;
             }
-            Stage::Run { steps } => nonzero(&key("steps"), *steps)?,
+            Stage::Run { steps, top_wall } => {
+                nonzero(&key("steps"), *steps)?;
+                if !top_wall.is_empty() && matches!(case.container, Container::None) {
+                    return Err(GritError::invalid(
+                        key("top_wall"),
+                        "set",
+                        "the container has no top wall: give a cylinder or box container",
+                    ));
+                }
+                for (k, p) in top_wall.iter().enumerate() {
+                    let key = key(&format!("top_wall[{k}]"));
+                    whole_steps(case, &key, p.duration)?;
+                    if !p.speed.is_finite() {
+                        return Err(GritError::invalid(
+                            format!("{key}.speed"),
+                            p.speed,
+                            "must be finite",
+                        ));
+                    }
+                }
+            }
             Stage::Produce(p) => super::fluid::validate_produce(&key, p)?,
         }
     }
@@ -363,6 +383,32 @@ pub fn validate(case: &Case) -> Result<()> {
     Ok(())
 }
 
+/// A piece `key` of a motion schedule lasts a whole number of DEM steps (of `dem.dt`, which
+/// must be given).
+fn whole_steps(case: &Case, key: &str, duration: f64) -> Result<()> {
+    let Some(dt) = case.dem.dt else {
+        return Err(GritError::invalid(
+            key,
+            "set",
+            "a motion schedule counts whole DEM steps: give dem.dt",
+        ));
+    };
+    positive(&format!("{key}.duration"), duration)?;
+    let n = duration / dt;
+    if n.round() < 1.0 || (n - n.round()).abs() > 1e-6 * n {
+        return Err(GritError::invalid(
+            format!("{key}.duration"),
+            duration,
+            format!(
+                "must be a whole number of DEM steps (dem.dt = {dt:e} s): {} steps is {:e} s",
+                n.round().max(1.0),
+                n.round().max(1.0) * dt
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// A listed particle's motion schedule: whole numbers of DEM steps, finite velocities, no
 /// second initial velocity, one time step for the whole run.
 fn motion(case: &Case, i: usize, s: &crate::case::ParticleSpec) -> Result<()> {
@@ -376,28 +422,9 @@ fn motion(case: &Case, i: usize, s: &crate::case::ParticleSpec) -> Result<()> {
             "a particle with a motion schedule moves with its pieces' velocities: drop velocity (the first piece's is its start velocity)",
         ));
     }
-    let Some(dt) = case.dem.dt else {
-        return Err(GritError::invalid(
-            format!("particles.list[{i}].motion"),
-            "set",
-            "a motion schedule counts whole DEM steps: give dem.dt",
-        ));
-    };
     for (k, p) in s.motion.iter().enumerate() {
         let key = format!("particles.list[{i}].motion[{k}]");
-        positive(&format!("{key}.duration"), p.duration)?;
-        let n = p.duration / dt;
-        if n.round() < 1.0 || (n - n.round()).abs() > 1e-6 * n {
-            return Err(GritError::invalid(
-                format!("{key}.duration"),
-                p.duration,
-                format!(
-                    "must be a whole number of DEM steps (dem.dt = {dt:e} s): {} steps is {:e} s",
-                    n.round().max(1.0),
-                    n.round().max(1.0) * dt
-                ),
-            ));
-        }
+        whole_steps(case, &key, p.duration)?;
         if p.velocity.iter().any(|v| !v.is_finite()) {
             return Err(GritError::invalid(
                 format!("{key}.velocity"),
@@ -406,11 +433,9 @@ fn motion(case: &Case, i: usize, s: &crate::case::ParticleSpec) -> Result<()> {
             ));
         }
     }
-    if let Some(j) = case
-        .stages
-        .iter()
-        .position(|st| matches!(st, Stage::Produce(p) if p.dem_dt.is_some_and(|d| d != dt)))
-    {
+    if let Some(j) = case.stages.iter().position(
+        |st| matches!(st, Stage::Produce(p) if p.dem_dt.is_some_and(|d| Some(d) != case.dem.dt)),
+    ) {
         return Err(GritError::invalid(
             format!("stages[{j}].dem_dt"),
             "set",

@@ -118,6 +118,10 @@ pub trait DemBackend {
     fn set_penetrometer_speed(&mut self, v: f64) -> Result<()>;
     fn remove_penetrometer(&mut self) -> Result<()>;
 
+    /// The top wall moves at `speed` [m/s] along z from the next step on (a piece of a wall
+    /// schedule begins; the servo is off).
+    fn set_top_wall_speed(&mut self, speed: f64) -> Result<()>;
+
     /// New velocities of particles with prescribed motion, `(id, velocity)`, from the next
     /// step on (a piece of a `motion` schedule begins).
     fn set_prescribed_velocities(&mut self, changes: &[(u64, Vec3)]) -> Result<()>;

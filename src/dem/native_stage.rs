@@ -149,6 +149,20 @@ impl DemBackend for NativeStage {
         self.dem.refresh_forces();
         Ok(r)
     }
+    fn set_top_wall_speed(&mut self, speed: f64) -> Result<()> {
+        match self.dem.walls.top.as_mut() {
+            Some(t) if self.servo.is_none() => {
+                t.v = speed;
+                Ok(())
+            }
+            _ => Err(GritError::Backend {
+                backend: "native".into(),
+                message:
+                    "the top wall's speed can be prescribed only for a top wall without its servo"
+                        .into(),
+            }),
+        }
+    }
     fn set_prescribed_velocities(&mut self, changes: &[(u64, Vec3)]) -> Result<()> {
         self.dem.set_prescribed_velocities(changes)
     }

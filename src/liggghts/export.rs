@@ -323,7 +323,16 @@ pub fn case_deck(case: &Case, tr: &Translation) -> Result<String> {
                     line(&mut d, &format!("run {relax_steps}"));
                 }
             }
-            Stage::Run { steps } => line(&mut d, &format!("run {steps}")),
+            Stage::Run { steps, top_wall } if top_wall.is_empty() => {
+                line(&mut d, &format!("run {steps}"))
+            }
+            Stage::Run { .. } => {
+                return Err(GritError::invalid(
+                    format!("stages[{i}].top_wall"),
+                    "set",
+                    "grit export liggghts writes no wall schedules; run the case inside grit with backend.dem = \"liggghts\"",
+                ))
+            }
             Stage::Produce(_) => return Err(GritError::invalid(
                 format!("stages[{i}].kind"),
                 "produce",

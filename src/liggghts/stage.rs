@@ -36,6 +36,8 @@ pub struct LiggghtsStage {
     /// The container as the native kernel sees it (for `outside`), top wall height tracked.
     walls: Walls,
     servo: bool,
+    /// Speed of the top wall's schedule [m/s] (0: at rest or under the servo).
+    top_speed: f64,
     top_force: f64,
     /// Penetrometer apex height and speed, advanced as the mesh is.
     pen: Option<(f64, f64)>,
@@ -96,6 +98,7 @@ impl LiggghtsStage {
             overlap: None,
             walls,
             servo: false,
+            top_speed: 0.0,
             top_force: 0.0,
             pen: None,
             meshes: tr.meshes.clone(),
@@ -134,7 +137,8 @@ impl LiggghtsStage {
         Ok(())
     }
 
-    /// Top wall force from the mesh fixes (f_ID[3]), and its height while the servo moves it.
+    /// Top wall force from the mesh fixes (f_ID[3]), and its height while the servo or a
+    /// schedule moves it.
     fn read_top(&mut self) -> Result<()> {
         if self.walls.top.is_none() || !self.meshes.has_top() {
             return Ok(());
@@ -147,7 +151,7 @@ impl LiggghtsStage {
             .collect();
         let v = self.dem.worker().fix_vector(&want)?;
         self.top_force = v.iter().sum();
-        if self.servo {
+        if self.servo || self.top_speed != 0.0 {
             let (lo, _) = self.dem.worker().mesh_z_range(id::TOP_MESH)?;
             if let Some(t) = &mut self.walls.top {
                 t.z = lo;
@@ -366,6 +370,20 @@ impl DemBackend for LiggghtsStage {
             }
         }
         Ok(self.top_hole_radius())
+    }
+    fn set_top_wall_speed(&mut self, speed: f64) -> Result<()> {
+        if self.servo || !self.meshes.has_top() {
+            return Err(GritError::Backend {
+                backend: "liggghts".into(),
+                message:
+                    "the top wall's speed can be prescribed only for a top wall without its servo"
+                        .into(),
+            });
+        }
+        // the speed variable fix move/mesh reads every step (re-read at the next set-up)
+        self.commands(vec![super::translate::top_speed(speed)])?;
+        self.top_speed = speed;
+        Ok(())
     }
     fn set_prescribed_velocities(&mut self, changes: &[(u64, Vec3)]) -> Result<()> {
         // A new piece: the particle's `fix move linear` replaced (LIGGGHTS moves it from

@@ -500,7 +500,7 @@ impl MeshWalls {
     /// the measured stress, evaluated by `fix move/mesh` every step; None: at rest.
     pub fn servo(&self, servo: Option<&Servo>) -> Vec<String> {
         match servo {
-            None => vec![format!("variable {} equal 0", id::TOP_SPEED)],
+            None => vec![top_speed(0.0)],
             Some(s) => {
                 let (st, vmax) = (f(s.target_stress), f(s.max_wall_speed));
                 let a = f(s.approach_fraction * s.target_stress);
@@ -602,6 +602,11 @@ fn integration(p: &ParticleSet) -> Vec<String> {
         c.push(move_linear(tag, p.v[i]));
     }
     c
+}
+
+/// The top wall's speed [m/s] along z, as the variable its `fix move/mesh` reads.
+pub fn top_speed(v: f64) -> String {
+    format!("variable {} equal {}", id::TOP_SPEED, f(v))
 }
 
 /// The `fix move linear` of the prescribed particle with LIGGGHTS tag `tag` (on its own

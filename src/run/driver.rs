@@ -988,13 +988,28 @@ impl<'a> Driver<'a> {
                 max_steps,
             } => self.perforate(index, opening, *depth, *relax_steps, *max_steps, &mut notes)?,
             Stage::Produce(p) => self.produce(p, &mut notes)?,
-            Stage::Run { steps } => {
+            Stage::Run { steps, top_wall } => {
                 let n = *steps;
-                self.run_steps(index, name, n, n, move |_, step| {
+                // The schedule's pieces end at these stage steps; the wall rests after them.
+                let dt = self.dem.dt();
+                let ends: Vec<(u64, f64)> = top_wall
+                    .iter()
+                    .scan(0, |at, p| {
+                        *at += crate::case::motion_steps(p.duration, dt);
+                        Some((*at, p.speed))
+                    })
+                    .collect();
+                self.run_steps(index, name, n, n, move |d, step| {
+                    let piece = ends.partition_point(|e| e.0 <= step);
+                    if !ends.is_empty() && (step == 0 || ends.iter().any(|e| e.0 == step)) {
+                        d.dem
+                            .set_top_wall_speed(ends.get(piece).map_or(0.0, |e| e.1))?;
+                    }
                     Ok(if step >= n {
                         Control::Done(String::new())
                     } else {
-                        Control::Within(n - step)
+                        let next = ends.get(piece).map_or(u64::MAX, |e| e.0);
+                        Control::Within((n - step).min(next - step))
                     })
                 })?
                 .0
