@@ -37,7 +37,10 @@ fn servo_wall_reaches_target_stress() {
 fn same_case_same_threads_gives_identical_output() {
     let mut case = servo_case();
     case.stages.truncate(1);
-    case.stages.push(grit::case::Stage::Run { steps: 3000 });
+    case.stages.push(grit::case::Stage::Run {
+        steps: 3000,
+        top_wall: vec![],
+    });
     let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
     run_in(&case, a.path(), 2);
     run_in(&case, b.path(), 2);
