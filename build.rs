@@ -4,6 +4,8 @@
 
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
+    // Set when build.rs compiles src/dem/contact alone for liggghts-ext (no serde there).
+    println!("cargo::rustc-check-cfg=cfg(grit_kernel)");
     #[cfg(feature = "liggghts")]
     liggghts_build::run();
     #[cfg(feature = "openfoam")]
@@ -53,13 +55,15 @@ mod liggghts_build {
         let ext = Path::new(env!("CARGO_MANIFEST_DIR")).join("liggghts-ext");
         for f in [
             "wcm_ext.cpp",
-            "wcm_models.h",
-            "wcm_kernel.h",
+            "grit_models.h",
+            "grit_kernel.h",
+            "grit_kernel.rs",
             "wcm_global.h",
             "grit_wcm.h",
         ] {
             println!("cargo:rerun-if-changed={}", ext.join(f).display());
         }
+        let kernel = contact_kernel(&ext, &out);
 
         let inc = Path::new(INCLUDE);
         for h in [
@@ -105,6 +109,10 @@ mod liggghts_build {
             .arg("-o")
             .arg(&so)
             .arg(ext.join("wcm_ext.cpp"))
+            .arg(&kernel)
+            // the kernel's Rust runtime stays private to the library
+            .arg("-Wl,--exclude-libs,ALL")
+            .args(["-lgcc_s", "-lutil", "-lrt", "-lpthread", "-lm", "-ldl"])
             .arg("-Wl,--no-undefined")
             .arg(format!("-L{}", lib.parent().unwrap().display()))
             .arg("-lliggghts")
@@ -123,6 +131,43 @@ mod liggghts_build {
         }
 
         bindings(&ext, &mpi, &out);
+    }
+
+    /// grit's contact kernel (src/dem/contact, with src/vec3.rs) compiled alone into a static
+    /// library for liggghts-ext: one source of the contact maths for both backends.
+    fn contact_kernel(ext: &Path, out: &Path) -> PathBuf {
+        let root = ext.parent().unwrap();
+        println!(
+            "cargo:rerun-if-changed={}",
+            root.join("src/vec3.rs").display()
+        );
+        println!(
+            "cargo:rerun-if-changed={}",
+            root.join("src/dem/contact").display()
+        );
+        let lib = out.join("libgrit_kernel.a");
+        let rustc = std::env::var("RUSTC").unwrap_or_else(|_| "rustc".into());
+        let mut cmd = Command::new(&rustc);
+        cmd.args([
+            "--edition=2021",
+            "--crate-type=staticlib",
+            "--crate-name=grit_kernel",
+            "--cfg=grit_kernel",
+            "-Copt-level=3",
+            "-Cpanic=abort",
+            "-Ccodegen-units=1",
+            "-Cdebuginfo=1",
+        ])
+        .arg("-o")
+        .arg(&lib)
+        .arg(ext.join("grit_kernel.rs"));
+        let status = cmd
+            .status()
+            .unwrap_or_else(|e| panic!("cannot run {rustc}: {e}"));
+        if !status.success() {
+            panic!("compiling the contact kernel for liggghts-ext failed: {cmd:?}");
+        }
+        lib
     }
 
     fn find_libliggghts() -> Option<PathBuf> {

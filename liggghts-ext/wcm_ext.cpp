@@ -42,7 +42,7 @@
 #include <string>
 
 #include "grit_wcm.h"
-#include "wcm_models.h"
+#include "grit_models.h"
 
 #define GRIT_WCM_API extern "C" __attribute__((visibility("default")))
 
@@ -58,6 +58,11 @@ static std::map<LAMMPS *, Instance> &instances() {
 }
 
 Instance *instance(LAMMPS *lmp) { return &instances()[lmp]; }
+
+int normal_model(LAMMPS *lmp) {
+    Fix *f = lmp->modify->find_fix_property("gritNormalModel", "property/global", "scalar", 0, 0, "model grit", false);
+    return f ? (int)static_cast<FixPropertyGlobal *>(f)->compute_scalar() : GRIT_KERNEL_MODEL_WCM;
+}
 
 static std::string &last_error() {
     static std::string e;
@@ -95,10 +100,8 @@ static void register_all() {
     if (registered) return;
     registered = true;
     ContactModels::Factory &f = ContactModels::Factory::instance();
-    f.addNormalModel("wcm", WCM);
-    f.addTangentialModel("wcm", WCM_TANGENTIAL);
-    register_combination<WCM, WCM_TANGENTIAL, COHESION_OFF, ROLLING_OFF, SURFACE_DEFAULT>();
-    register_combination<WCM, TANGENTIAL_OFF, COHESION_OFF, ROLLING_OFF, SURFACE_DEFAULT>();
+    f.addNormalModel("grit", GRIT);
+    register_combination<GRIT, TANGENTIAL_OFF, COHESION_OFF, ROLLING_OFF, SURFACE_DEFAULT>();
 }
 
 // Registration at dlopen.
@@ -155,8 +158,8 @@ GRIT_WCM_API int grit_wcm_cement(void *ptr, int include_walls) {
     Instance *inst = instance(lmp);
     inst->cemented = true;
     inst->cement_walls = include_walls != 0;
-    // Eagerly turn the JKR pair contacts into bonds (the models also do it lazily, which
-    // covers walls and contacts on other ranks).
+    // Eagerly cement the pair contacts (the kernel also does it lazily, which covers walls
+    // and contacts on other ranks).
     PairGran *pg = pair_gran(lmp);
     if (!pg || inst->pair_state_offset < 0 || !pg->list || !pg->listgranhistory) return 0;
     NeighList *list = pg->list;
@@ -165,8 +168,7 @@ GRIT_WCM_API int grit_wcm_cement(void *ptr, int include_walls) {
         const int i = list->ilist[ii];
         double *hist = pg->listgranhistory->firstdouble[i];
         for (int jj = 0; jj < list->numneigh[i]; ++jj) {
-            double &s = hist[dnum * jj + inst->pair_state_offset];
-            if ((int)s == JKR) s = BOND;
+            grit_kernel_cement((unsigned)normal_model(lmp), &hist[dnum * jj + inst->pair_state_offset]);
         }
     }
     return 0;
@@ -218,9 +220,10 @@ GRIT_WCM_API int grit_wcm_counts(void *ptr, int len, int *n_b, int *n_c, long *n
     *n_bonds = *n_contacts = 0;
     PairGran *pg = pair_gran(lmp);
     if (!pg) return fail(-1, "pair style is not gran");
-    if (inst->pair_state_offset < 0) return fail(-2, "pair style gran does not use model wcm");
+    if (inst->pair_state_offset < 0) return fail(-2, "pair style gran does not use model grit");
     if (!pg->list || !pg->listgranhistory) return 0;  // before the first run
     if (lmp->force->newton_pair) return fail(-3, "counts need newton_pair off");
+    const int model = normal_model(lmp);
     NeighList *list = pg->list;
     const int dnum = pg->dnum();
     const int nlocal = lmp->atom->nlocal;
@@ -230,18 +233,20 @@ GRIT_WCM_API int grit_wcm_counts(void *ptr, int len, int *n_b, int *n_c, long *n
         const double *hist = pg->listgranhistory->firstdouble[i];
         const int *jlist = list->firstneigh[i];
         for (int jj = 0; jj < list->numneigh[i]; ++jj) {
-            int s = (int)hist[dnum * jj + inst->pair_state_offset];
-            if (s == NONE) continue;
-            if (s == JKR && inst->cemented) s = BOND;
+            double h[GRIT_KERNEL_HISTORY_LEN];
+            std::memcpy(h, &hist[dnum * jj + inst->pair_state_offset], sizeof h);
+            if ((int)h[GRIT_KERNEL_STATE] == GRIT_KERNEL_OPEN) continue;
+            if (inst->cemented) grit_kernel_cement((unsigned)model, h);
+            const int s = (int)h[GRIT_KERNEL_STATE];
             const int j = jlist[jj] & NEIGHMASK;
-            int *cnt = (s == BOND) ? n_b : n_c;
+            int *cnt = (s == GRIT_KERNEL_BOND) ? n_b : n_c;
             // newton off: a pair with a ghost is also in the other owner's list
             if (tag[i] < len) cnt[tag[i]]++;
             if (j < nlocal) {
                 if (tag[j] < len) cnt[tag[j]]++;
-                if (s == BOND) (*n_bonds)++; else (*n_contacts)++;
+                if (s == GRIT_KERNEL_BOND) (*n_bonds)++; else (*n_contacts)++;
             } else if (tag[i] < tag[j]) {
-                if (s == BOND) (*n_bonds)++; else (*n_contacts)++;
+                if (s == GRIT_KERNEL_BOND) (*n_bonds)++; else (*n_contacts)++;
             }
         }
     }
@@ -270,7 +275,7 @@ GRIT_WCM_API int grit_wcm_pair_state(void *ptr, int ti, int tj, double *a) {
             if ((tag[i] == ti && tag[j] == tj) || (tag[i] == tj && tag[j] == ti)) {
                 const double *h = &pg->listgranhistory->firstdouble[i][dnum * jj];
                 found[0] = h[inst->pair_state_offset];
-                found[1] = h[inst->pair_state_offset + 1];
+                found[1] = h[inst->pair_state_offset + GRIT_KERNEL_SQRT_A] * h[inst->pair_state_offset + GRIT_KERNEL_SQRT_A];
                 break;
             }
         }
@@ -286,10 +291,11 @@ GRIT_WCM_API long grit_wcm_set_pair_states(void *ptr, int n, const int *ti, cons
     Instance *inst = instance(lmp);
     PairGran *pg = pair_gran(lmp);
     if (!pg || inst->pair_state_offset < 0 || !pg->list || !pg->listgranhistory)
-        return fail(-1, "the pair style is not gran with the wcm model (no pair history)");
+        return fail(-1, "the pair style is not gran with model grit (no pair history)");
+    const int model = normal_model(lmp);
     std::map<std::pair<int, int>, int> want;
     for (int k = 0; k < n; ++k) {
-        if (states[k] < grit_wcm::NONE || states[k] > grit_wcm::HERTZ) return fail(-2, "pair state out of range");
+        if (states[k] < GRIT_KERNEL_OPEN || states[k] > GRIT_KERNEL_HERTZ) return fail(-2, "pair state out of range");
         want[std::make_pair(std::min(ti[k], tj[k]), std::max(ti[k], tj[k]))] = states[k];
     }
     NeighList *list = pg->list;
@@ -306,8 +312,7 @@ GRIT_WCM_API long grit_wcm_set_pair_states(void *ptr, int n, const int *ti, cons
             const std::map<std::pair<int, int>, int>::const_iterator w = want.find(key);
             if (w == want.end()) continue;
             double *h = &pg->listgranhistory->firstdouble[i][dnum * jj];
-            if ((int)h[inst->pair_state_offset] == grit_wcm::NONE) continue;
-            h[inst->pair_state_offset] = w->second;
+            if (grit_kernel_set_state((unsigned)model, &h[inst->pair_state_offset], w->second) != 1) continue;
             // newton off: a pair across ranks sits in both ranks' lists; count it once
             if (j < nlocal || tag[i] < tag[j]) ++set;
         }
@@ -323,20 +328,18 @@ GRIT_WCM_API int grit_wcm_wall_state(void *ptr, const char *fix_id, int t, doubl
     Fix *fix = lmp->modify->fix[ifix];
     if (std::strncmp(fix->style, "wall/gran", 9) != 0) return fail(-3, "not a wall/gran fix");
     FixWallGran *wall = static_cast<FixWallGran *>(fix);
-    const int off = wall->get_history_offset("wcm_state");
-    const int offx = wall->get_history_offset("wcm_shearx");
+    const int off = wall->get_history_offset("grit_state");
     const std::string hist_id = std::string("history_") + fix_id;
     const int ih = lmp->modify->find_fix(hist_id.c_str());
-    if (off < 0 || ih < 0) return fail(-4, "wall has no wcm history");
+    if (off < 0 || ih < 0) return fail(-4, "wall has no model grit history");
     FixPropertyAtom *hist = static_cast<FixPropertyAtom *>(lmp->modify->fix[ih]);
     double found[5] = {-1.0, 0.0, 0.0, 0.0, 0.0};  // state, contact radius, spring
     for (int i = 0; i < lmp->atom->nlocal; ++i) {
         if (lmp->atom->tag[i] != t) continue;
         const double *h = hist->array_atom[i];
-        found[0] = h[off];
-        found[1] = h[off + 1];
-        if (offx >= 0)
-            for (int d = 0; d < 3; ++d) found[2 + d] = h[offx + d];
+        found[0] = h[off + GRIT_KERNEL_STATE];
+        found[1] = h[off + GRIT_KERNEL_SQRT_A] * h[off + GRIT_KERNEL_SQRT_A];
+        for (int d = 0; d < 3; ++d) found[2 + d] = h[off + GRIT_KERNEL_XI + d];
         break;
     }
     if (!from_owner(lmp, found[0] >= 0, found, 5)) return -1;

@@ -22,6 +22,10 @@ struct Instance {
 // instance is forgotten (grit_wcm_forget).
 Instance *instance(LAMMPS_NS::LAMMPS *lmp);
 
+// The grit normal model id of the deck (`fix ... property/global gritNormalModel scalar ID`;
+// none: the weak cement model).
+int normal_model(LAMMPS_NS::LAMMPS *lmp);
+
 }  // namespace grit_wcm
 
 inline bool grit_wcm_is_cemented(grit_wcm::Instance *inst, bool is_wall) {

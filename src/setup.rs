@@ -1,6 +1,5 @@
 //! Building the native DEM of a case: particles (generated or listed), walls, contact laws.
 use crate::case::{Case, Container, Stage};
-use crate::dem::contact::ContactLaw;
 use crate::dem::generate::{generate, Region};
 use crate::dem::params::TimeStep;
 use crate::dem::particles::ParticleSet;
@@ -24,7 +23,7 @@ pub fn native_from_case(case: &Case) -> Result<(NativeDem, TimeStep, Sample)> {
     let particles = particles_from_case(case)?;
     let (walls, sample) = walls_from_case(case);
     let m = &case.material;
-    let law = ContactLaw::new(m);
+    let law = m.contact_law();
     let mut wall_law = law;
     if !case.dem.wall_adhesion {
         wall_law.w = 0.0;

@@ -2,9 +2,7 @@
 //! per pair into a buffer and gathered per particle in a fixed order, so that the result is
 //! bit-identical for any thread count.
 use super::backend::{ContactCounts, Vec3};
-use super::contact::{
-    ContactHistory, ContactLaw, ContactState, Kinematics, PairConstants, DELTA_C_OVER_DELTA_D,
-};
+use super::contact::{ContactHistory, ContactLaw, ContactState, Kinematics, PairConstants};
 use super::neighbor::PairList;
 use super::pair_force::{self, PairOut};
 use super::particles::ParticleSet;
@@ -652,20 +650,13 @@ impl NativeDem {
         }
         Ok(())
     }
-    /// Cementation (WCM): every existing contact becomes a bond.
+    /// Cementation: what the normal model makes of every existing contact (WCM: a bond).
     pub fn cement(&mut self) -> Result<()> {
-        if self.law.w > 0.0 {
-            let bond = |h: &mut ContactHistory| {
-                if h.state == ContactState::Jkr {
-                    h.state = ContactState::Bond;
-                    h.delta_break *= DELTA_C_OVER_DELTA_D;
-                }
-            };
-            self.pairs.hist.iter_mut().for_each(bond);
-            if self.wall_law.w > 0.0 {
-                self.wall_hist.iter_mut().for_each(bond);
-            }
-        }
+        let model = self.law.normal;
+        self.pairs.hist.iter_mut().for_each(|h| model.cement(h));
+        self.wall_hist
+            .iter_mut()
+            .for_each(|h| self.wall_law.normal.cement(h));
         self.law.cemented = true;
         self.wall_law.cemented = true;
         Ok(())
@@ -688,14 +679,9 @@ impl NativeDem {
             if h.state == ContactState::Open {
                 continue;
             }
-            // a bond breaks at C, an original JKR contact at D (see `cement`)
-            match (h.state, s) {
-                (ContactState::Jkr, ContactState::Bond) => h.delta_break *= DELTA_C_OVER_DELTA_D,
-                (ContactState::Bond, ContactState::Jkr) => h.delta_break /= DELTA_C_OVER_DELTA_D,
-                _ => {}
+            if self.law.normal.set_state(h, s) {
+                set += 1;
             }
-            h.state = s;
-            set += 1;
         }
         self.refresh_forces();
         set

@@ -209,9 +209,10 @@ impl DemBackend for NativeStage {
             let f = if hist.state == ContactState::Open {
                 0.0
             } else {
-                dem.law
-                    .normal(&mut copy, delta, r_eff, 1.0 / r_eff)
-                    .map(|n| n.0)
+                let law = &dem.law;
+                law.normal
+                    .elastic(law, &mut copy, delta, r_eff, 1.0 / r_eff)
+                    .map(|n| n.force)
                     .unwrap_or(0.0)
             };
             (delta, format!("{:?}", hist.state), f)

@@ -1,4 +1,5 @@
 //! DEM parameters: the particle material, the Rayleigh time and the time step.
+use crate::dem::contact::{ContactLaw, NormalModel};
 use serde::{Deserialize, Serialize};
 
 /// Particle material (thesis Table 5-2).
@@ -18,6 +19,23 @@ pub struct Material {
     /// Surface ("cohesion") energy gamma [J/m^2]; 0 makes every contact Hertz.
     #[serde(default)]
     pub surface_energy: f64,
+    /// Normal contact model (src/dem/contact/normal): "wcm" (default) or "dmt".
+    #[serde(default)]
+    pub model: NormalModel,
+}
+
+impl Material {
+    /// The contact law between two grains of this material.
+    pub fn contact_law(&self) -> ContactLaw {
+        ContactLaw::of_material(
+            self.model,
+            self.youngs_modulus,
+            self.poisson_ratio,
+            self.restitution,
+            self.friction,
+            self.surface_energy,
+        )
+    }
 }
 
 /// Rayleigh time [s], thesis Eq. (3.9): dt_r = pi r_min sqrt(rho/G) / (0.1631 nu + 0.8766).

@@ -6,7 +6,7 @@ use std::io::{BufReader, BufWriter, Write};
 use std::path::Path;
 
 /// Format tag: bump when the layout of the DEM state changes.
-const MAGIC: &str = "grit-native-dem-v2";
+const MAGIC: &str = "grit-native-dem-v3";
 
 pub fn save(dem: &NativeDem, path: &Path) -> Result<()> {
     let tmp = path.with_extension("tmp");
@@ -29,12 +29,14 @@ pub fn load(path: &Path) -> Result<NativeDem> {
     };
     let f = std::fs::File::open(path)
         .map_err(|e| GritError::io(format!("When reading snapshot {}", path.display()), e))?;
-    let (magic, dem): (String, NativeDem) = bincode::deserialize_from(BufReader::new(f))
+    // The format name first: an older format is named, not misread.
+    let mut r = BufReader::new(f);
+    let magic: String = bincode::deserialize_from(&mut r)
         .map_err(|e| err(format!("not a grit DEM snapshot ({e})")))?;
     if magic != MAGIC {
         return Err(err(format!(
-            "snapshot format {magic}, this grit reads {MAGIC}"
+            "snapshot format {magic}, this grit reads {MAGIC}: write it again with this grit"
         )));
     }
-    Ok(dem)
+    bincode::deserialize_from(&mut r).map_err(|e| err(format!("damaged snapshot ({e})")))
 }

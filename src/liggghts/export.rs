@@ -19,7 +19,7 @@ pub fn export_deck(dir: &Path, name: &str, commands: &[String]) -> Result<PathBu
     std::fs::create_dir_all(dir).map_err(|e| io("the folder", e))?;
     let ext_fix = format!("fix {EXTERNAL_FIX} ");
     let mut deck = format!(
-        "# {name}: written by grit for Debian's LIGGGHTS 3.8 with liggghts-ext (model wcm).\n\
+        "# {name}: written by grit for Debian's LIGGGHTS 3.8 with liggghts-ext (model grit).\n\
          # Run: ./run.sh   (needs: apt-get install liggghts)\n"
     );
     for c in commands {
@@ -100,7 +100,7 @@ pub fn case_deck(case: &Case, tr: &Translation) -> Result<String> {
     line(
         &mut d,
         &format!(
-            "# grit case '{}' for Debian's LIGGGHTS 3.8 with liggghts-ext (pair_style gran model wcm).\n\
+            "# grit case '{}' for Debian's LIGGGHTS 3.8 with liggghts-ext (pair_style gran model grit).\n\
              # Written by `grit export liggghts`. Run: ./run.sh   (apt-get install liggghts)\n\
              # Particles: {} (particles.data: the positions grit's generate stage gives for seed {}).\n\
              # Stages: {}. Criteria are checked every {chunk} steps.",

@@ -1,7 +1,7 @@
 //! Debian's LIGGGHTS 3.8 as a DEM backend (cargo feature `liggghts`).
 //!
 //! - `liggghts-ext/` (C++, built by build.rs) adds the weak cement model to the unmodified
-//!   libliggghts: `pair_style gran model wcm tangential wcm`, the same for `fix wall/gran`.
+//!   libliggghts: `pair_style gran model grit` (grit's contact kernel), the same for `fix wall/gran`.
 //! - [`library`]: libliggghts + liggghts-ext loaded with libloading, bindgen bindings in [`ffi`].
 //! - LIGGGHTS runs in a worker process ([`worker`], binary `grit-liggghts-worker`); grit talks
 //!   to it through [`client::Worker`], so a LIGGGHTS error (exit(1), MPI_Abort) is reported

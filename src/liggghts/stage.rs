@@ -88,7 +88,7 @@ impl LiggghtsStage {
         let mut s = LiggghtsStage {
             dem,
             wall_adhesion: case.dem.wall_adhesion,
-            law: ContactLaw::new(&case.material),
+            law: case.material.contact_law(),
             step: 0,
             dt: tr.ts.dt,
             ids: vec![],

@@ -1,6 +1,6 @@
 //! A case in LIGGGHTS terms: the same particles (a data file with the positions the native
 //! `generate` gives for the seed, or the explicit list), the same material, container,
-//! time step, gravity and contact law (liggghts-ext `model wcm tangential wcm`), and the
+//! time step, gravity and contact law (liggghts-ext `model grit`: grit's contact kernel), and the
 //! commands of each stage action (top wall at rest or servo-controlled, the penetrometer in,
 //! out and removed). `LiggghtsStage` sends these commands from grit; `export` writes them
 //! into a standalone deck.
@@ -23,6 +23,7 @@
 //! with `dem.wall_adhesion = true`, else 0 (Hertz walls, as the native `wall_law`).
 use super::dem::EXTERNAL_FIX;
 use crate::case::{Case, Container, Stage};
+use crate::dem::contact::NormalModel;
 use crate::dem::params::TimeStep;
 use crate::dem::particles::ParticleSet;
 use crate::dem::walls::{Servo, HOLE_SIDES};
@@ -31,6 +32,19 @@ use crate::error::{GritError, Result};
 use crate::setup::{particles_from_case, walls_from_case, Sample};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
+
+/// liggghts-ext's `model grit` (grit's contact kernel) for the particles and every wall.
+pub const PAIR_STYLE: &str = "pair_style gran model grit";
+pub const WALL_STYLE: &str = "wall/gran model grit";
+
+/// The deck line that names the normal model `model grit` runs (src/dem/contact/normal).
+pub fn normal_model_property(model: NormalModel) -> String {
+    format!(
+        "fix m6 all property/global gritNormalModel scalar {}   # grit normal model '{}'",
+        model as u32,
+        model.name()
+    )
+}
 use std::path::Path;
 
 /// Fix ids used by the deck.
@@ -252,10 +266,8 @@ impl Translation {
             "fix m5 all property/global surfaceEnergy peratomtypepair 2 {} {} {} 0",
             m.surface_energy, wall_w, wall_w
         ));
-        c.push(
-            "# weak cement model (liggghts-ext): JKR, bonds after cementation, Hertz after".into(),
-        );
-        c.push("pair_style gran model wcm tangential wcm".into());
+        c.push(normal_model_property(m.model));
+        c.push(PAIR_STYLE.into());
         c.push("pair_coeff * *".into());
         c.push(format!("timestep {}", f(ts.dt)));
         let g = case.dem.gravity;
@@ -269,7 +281,7 @@ impl Translation {
                 f(g[2] / gm)
             ));
         }
-        let wall = "wall/gran model wcm tangential wcm";
+        let wall = WALL_STYLE;
         match &case.container {
             Container::Cylinder { diameter, .. } => {
                 c.push(format!(
@@ -476,7 +488,7 @@ impl MeshWalls {
         .collect();
         if !meshes.is_empty() {
             c.push(format!(
-                "fix {} all wall/gran model wcm tangential wcm mesh n_meshes {} meshes {}",
+                "fix {} all {WALL_STYLE} mesh n_meshes {} meshes {}",
                 id::MESH_WALL,
                 meshes.len(),
                 meshes.join(" ")

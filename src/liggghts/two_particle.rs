@@ -8,6 +8,7 @@
 //! The native kernel's comparison (`grit validate liggghts`) feeds [`TwoParticleCase::motion`]
 //! to the native contact code and compares its (overlap, normal force) with [`Trace`].
 use super::client::Worker;
+use super::translate;
 use crate::error::{GritError, Result};
 use std::f64::consts::PI;
 use std::path::Path;
@@ -420,7 +421,7 @@ impl TwoParticleCase {
             "fix m5 all property/global surfaceEnergy peratomtypepair 1 {}",
             m.surface_energy
         ));
-        c.push("pair_style gran model wcm tangential wcm".into());
+        c.push(translate::PAIR_STYLE.into());
         c.push("pair_coeff * *".into());
         c.push(format!("timestep {:e}", self.dt));
         let first = self.motion()[0];
@@ -453,16 +454,25 @@ impl TwoParticleCase {
                     m.density
                 ));
                 match g {
-                    Geometry::ParticleWall => {
-                        c.push("fix wall all wall/gran model wcm tangential wcm primitive type 1 zplane 0.0".into())
-                    }
+                    Geometry::ParticleWall => c.push(format!(
+                        "fix wall all {} primitive type 1 zplane 0.0",
+                        translate::WALL_STYLE
+                    )),
                     Geometry::ParticleMesh => {
-                        c.push("fix plane all mesh/surface file PLANE_STL type 1 verbose no".into());
-                        c.push("fix wall all wall/gran model wcm tangential wcm mesh n_meshes 1 meshes plane".into());
+                        c.push(
+                            "fix plane all mesh/surface file PLANE_STL type 1 verbose no".into(),
+                        );
+                        c.push(format!(
+                            "fix wall all {} mesh n_meshes 1 meshes plane",
+                            translate::WALL_STYLE
+                        ));
                     }
                     _ => {
                         c.push(format!("fix plane all mesh/surface file PEN_STL type 1 verbose no move 0 0 {PEN_APEX_Z:e}"));
-                        c.push("fix wall all wall/gran model wcm tangential wcm mesh n_meshes 1 meshes plane".into());
+                        c.push(format!(
+                            "fix wall all {} mesh n_meshes 1 meshes plane",
+                            translate::WALL_STYLE
+                        ));
                     }
                 }
             }
@@ -959,7 +969,7 @@ impl TwoParticleCase {
             ]);
             let state = if pair {
                 match dem.pair_state(0, 1).map(|(_, h)| h.state) {
-                    Some(crate::dem::contact::ContactState::Jkr) => 1,
+                    Some(crate::dem::contact::ContactState::Adhesive) => 1,
                     Some(crate::dem::contact::ContactState::Bond) => 2,
                     Some(crate::dem::contact::ContactState::Hertz) => 3,
                     _ => 0,

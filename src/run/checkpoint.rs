@@ -14,7 +14,7 @@ use std::io::{BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 /// Format tag: bump when the layout of [`Checkpoint`] or of a backend state changes.
-const MAGIC: &str = "grit-checkpoint-v4";
+const MAGIC: &str = "grit-checkpoint-v5";
 pub const FILE: &str = "checkpoint.bin";
 pub const SAMPLE: &str = "sample.bin";
 
@@ -186,14 +186,16 @@ fn load_file(path: &Path, missing: &str) -> Result<Checkpoint> {
             GritError::io(format!("When reading {}", path.display()), e)
         }
     })?;
-    let (magic, c): (String, Checkpoint) = bincode::deserialize_from(BufReader::new(f))
+    // The format name first: an older format is named, not misread.
+    let mut r = BufReader::new(f);
+    let magic: String = bincode::deserialize_from(&mut r)
         .map_err(|e| bad(format!("not a grit checkpoint ({e})")))?;
     if magic != MAGIC {
         return Err(bad(format!(
             "checkpoint format {magic}, this grit reads {MAGIC}: use the grit that wrote it"
         )));
     }
-    Ok(c)
+    bincode::deserialize_from(&mut r).map_err(|e| bad(format!("damaged checkpoint ({e})")))
 }
 
 impl Checkpoint {

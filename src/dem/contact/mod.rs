@@ -1,53 +1,66 @@
-//! Contact laws: Hertz, original JKR and the weak cement model (WCM), with damping and the
-//! tangential spring. Pure functions of the contact kinematics and the per-contact history.
+//! Contact laws in slots, as LAMMPS's GRANULAR package has them: a normal model (the elastic
+//! normal force, the contact's state and when it ends: one file in `normal` and one line of
+//! its registry), the normal damping, and the tangential spring with its Coulomb limit, which
+//! serve every normal model. Pure functions of the contact kinematics and the per-contact
+//! history.
 //!
-//! WCM (thesis §3.1, Fig. 3.4): before cementation every contact is original JKR (snap-in at
-//! A, breaks at D). `cement` turns every existing contact into a bond, which follows the JKR
-//! curve and breaks for good at point C. Every contact made after cementation, and every
-//! broken bond that touches again, is Hertz.
+//! This folder is also compiled on its own (with src/vec3.rs, `--cfg grit_kernel`) into the
+//! static library that liggghts-ext links, so LIGGGHTS evaluates every contact with these
+//! same functions through `ffi`; nothing here may reach outside `crate::vec3` and this folder.
+pub mod ffi;
 pub mod hertz;
 pub mod jkr;
+pub mod normal;
 pub mod tangential;
 
-use crate::dem::params::Material;
-use crate::dem::Vec3;
-use crate::vec3::{add, cross, dot, scale, sub};
+pub use normal::NormalModel;
 
-/// State of one contact (particle pair or particle-wall).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+use crate::vec3::{add, cross, dot, scale, sub, Vec3};
+
+/// State of one contact (particle pair or particle-wall), shared by the normal models.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(not(grit_kernel), derive(serde::Serialize, serde::Deserialize))]
 #[repr(u8)]
 pub enum ContactState {
     /// Not in contact.
     #[default]
     Open = 0,
-    /// Original JKR (auto-adhesive, before cementation): breaks at D, may re-form.
-    Jkr = 1,
+    /// Auto-adhesive contact that ends at `delta_break` and may form again (original JKR
+    /// before cementation, DMT).
+    Adhesive = 1,
     /// Bond (modified JKR after cementation): breaks at C, never re-forms.
     Bond = 2,
     /// Hertz (no adhesion).
     Hertz = 3,
 }
 
+impl ContactState {
+    /// The state of its code (`self as u8`); `None` for a code no state has.
+    pub fn from_code(code: u8) -> Option<ContactState> {
+        use ContactState::*;
+        [Open, Adhesive, Bond, Hertz].get(code as usize).copied()
+    }
+}
+
 /// Per-contact history.
-#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(not(grit_kernel), derive(serde::Serialize, serde::Deserialize))]
 pub struct ContactHistory {
     pub state: ContactState,
     /// sqrt of the contact radius of the last step [m^0.5] (warm start of the JKR inversion).
     pub sqrt_a: f64,
     /// Tangential spring [m].
     pub xi: Vec3,
-    /// Overlap below which the contact breaks [m]: delta_D for original JKR, delta_C for a
-    /// bond (both scale as R*^(1/3), so they are computed once when the contact forms).
+    /// Overlap below which the contact ends [m] (set by the normal model when it forms).
     pub delta_break: f64,
 }
 
-/// delta_C / delta_D = 9^(-1/3): from delta_D = -3 a_D^2 / R*, delta_C = -a_C^2 / (3 R*) and
-/// a_C^3 = 9 a_D^3.
-pub const DELTA_C_OVER_DELTA_D: f64 = 0.480_749_856_769_136_2;
-
 /// Material constants of the contact law (one material; walls use it too).
-#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug)]
+#[cfg_attr(not(grit_kernel), derive(serde::Serialize, serde::Deserialize))]
 pub struct ContactLaw {
+    /// The normal model (`material.model`).
+    pub normal: NormalModel,
     /// Y* [Pa], thesis (3.8).
     pub y_eff: f64,
     /// G* [Pa] (LIGGGHTS convention).
@@ -61,102 +74,54 @@ pub struct ContactLaw {
     /// gamma_t / gamma_n = sqrt(k_t / S_n) = sqrt(4 G* / Y*).
     pub damp_t_ratio: f64,
     /// JKR overlap constant c = sqrt(2 pi w / Y*).
-    jkr_c: f64,
+    pub jkr_c: f64,
     /// JKR adhesion constant sqrt(8 pi w Y*): the adhesive force is this times a^(3/2).
-    jkr_k: f64,
-    /// Contacts formed from now on are Hertz (after the cement stage).
+    pub jkr_k: f64,
+    /// Cementation happened: contacts formed from now on are Hertz (WCM).
     pub cemented: bool,
 }
 
 impl ContactLaw {
-    pub fn new(m: &Material) -> ContactLaw {
-        let (y, nu) = (m.youngs_modulus, m.poisson_ratio);
+    /// The law of a material: Young's modulus, Poisson's ratio, restitution, friction and
+    /// surface energy of both bodies.
+    pub fn of_material(normal: NormalModel, y: f64, nu: f64, e: f64, mu: f64, w: f64) -> Self {
         let y_eff = y * y / (2.0 * y * (1.0 - nu * nu));
         let g_eff = 1.0 / (2.0 * 2.0 * (2.0 - nu) * (1.0 + nu) / y);
-        let ln_e = m.restitution.ln();
+        let ln_e = e.ln();
         let beta = ln_e / (ln_e * ln_e + std::f64::consts::PI.powi(2)).sqrt();
-        ContactLaw {
-            y_eff,
-            g_eff,
-            w: m.surface_energy,
-            mu: m.friction,
-            damp: -2.0 * (5.0f64 / 6.0).sqrt() * beta,
-            damp_t_ratio: (4.0 * g_eff / y_eff).sqrt(),
-            jkr_c: jkr::overlap_constant(y_eff, m.surface_energy),
-            jkr_k: (8.0 * std::f64::consts::PI * m.surface_energy * y_eff).sqrt(),
-            cemented: false,
-        }
+        ContactLaw::new(normal, y_eff, g_eff, w, mu, beta)
     }
 
-    /// Elastic normal force F_el [N] (positive = repulsive), the Coulomb reference load
-    /// F_lim, the contact radius a and sqrt(a); `None` when the contact is open. Advances the
-    /// state.
-    #[inline(always)]
-    pub fn normal(
-        &self,
-        h: &mut ContactHistory,
-        delta: f64,
-        r_eff: f64,
-        inv_r_eff: f64,
-    ) -> Option<(f64, f64, f64, f64)> {
-        use ContactState::*;
-        let adhesive = self.w > 0.0;
-        match h.state {
-            Open => {
-                if delta < 0.0 {
-                    return None;
-                }
-                if adhesive && !self.cemented {
-                    h.state = Jkr;
-                    let a_d = jkr::a_d(r_eff, self.y_eff, self.w);
-                    h.delta_break = jkr::overlap(a_d, r_eff, self.y_eff, self.w);
-                } else {
-                    h.state = Hertz;
-                }
-            }
-            Jkr | Bond => {
-                if delta < h.delta_break {
-                    let was_bond = h.state == Bond;
-                    *h = ContactHistory::default();
-                    // A broken bond is Hertz from now on if it still touches; JKR re-forms
-                    // only through snap-in at delta = 0.
-                    if !was_bond || delta < 0.0 {
-                        return None;
-                    }
-                    h.state = Hertz;
-                }
-            }
-            Hertz => {
-                if delta < 0.0 {
-                    *h = ContactHistory::default();
-                    return None;
-                }
-            }
-        }
-        if h.state == Hertz {
-            let a = hertz::contact_radius(delta, r_eff);
-            // hertz::force with 1/R* precomputed.
-            let f = 4.0 / 3.0 * self.y_eff * a * a * a * inv_r_eff;
-            Some((f, f, a, a.sqrt()))
-        } else {
-            let s = jkr::solve_sqrt_a(delta, r_eff, self.jkr_c, h.sqrt_a);
-            h.sqrt_a = s;
-            let a = s * s;
-            // jkr::force with sqrt(8 pi w Y* a^3) = jkr_k a s and 1/R* precomputed.
-            let f = 4.0 / 3.0 * self.y_eff * a * a * a * inv_r_eff - self.jkr_k * a * s;
-            // JKR-consistent Coulomb limit (Thornton & Yin 1991): mu |F + 2 F_C|.
-            Some((f, f + 2.0 * jkr::pull_off(r_eff, self.w), a, s))
+    /// The law from the effective moduli Y*, G*, the surface energy w, the friction
+    /// coefficient and LIGGGHTS's damping ratio beta (<= 0).
+    pub fn new(normal: NormalModel, y_eff: f64, g_eff: f64, w: f64, mu: f64, beta: f64) -> Self {
+        ContactLaw {
+            normal,
+            y_eff,
+            g_eff,
+            w,
+            mu,
+            damp: -2.0 * (5.0f64 / 6.0).sqrt() * beta,
+            damp_t_ratio: (4.0 * g_eff / y_eff).sqrt(),
+            jkr_c: jkr::overlap_constant(y_eff, w),
+            jkr_k: (8.0 * std::f64::consts::PI * w * y_eff).sqrt(),
+            cemented: false,
         }
     }
 
     /// The pair constants of two bodies (a wall: `r_j`, `m_j` infinite).
     #[inline]
     pub fn pair_constants(&self, r_i: f64, r_j: f64, m_i: f64, m_j: f64) -> PairConstants {
-        let (r_eff, m_eff) = if r_j.is_finite() {
-            (r_i * r_j / (r_i + r_j), m_i * m_j / (m_i + m_j))
+        if r_j.is_finite() {
+            self.constants(r_i * r_j / (r_i + r_j), m_i * m_j / (m_i + m_j))
         } else {
-            (r_i, m_i)
-        };
+            self.constants(r_i, m_i)
+        }
+    }
+
+    /// The pair constants for R* and m*.
+    #[inline]
+    pub fn constants(&self, r_eff: f64, m_eff: f64) -> PairConstants {
         PairConstants {
             r_eff,
             inv_r_eff: 1.0 / r_eff,
@@ -164,28 +129,33 @@ impl ContactLaw {
         }
     }
 
-    /// Full contact force on body i from body j (or a wall).
+    /// Full contact force on body i from body j (or a wall); `None` when the contact is open
+    /// after this step. Advances the history.
     #[inline(always)]
     pub fn force(&self, k: &Kinematics, h: &mut ContactHistory, dt: f64) -> Option<ContactForce> {
-        let (f_el, f_lim, a, sqrt_a) = self.normal(h, k.delta, k.r_eff, k.inv_r_eff)?;
+        let el = self
+            .normal
+            .elastic(self, h, k.delta, k.r_eff, k.inv_r_eff)?;
         let v_n = dot(k.v_rel, k.n);
         // LIGGGHTS hertz damping: S_n = 2 Y* a, gamma_n = -2 sqrt(5/6) beta sqrt(S_n m*).
-        let gamma_n = k.damp_n * sqrt_a;
-        let f_n = scale(k.n, -(f_el + gamma_n * v_n));
-        let k_t = 8.0 * self.g_eff * a;
+        let gamma_n = k.damp_n * el.sqrt_a;
+        let f_n = scale(k.n, -(el.force + gamma_n * v_n));
+        let k_t = 8.0 * self.g_eff * el.a;
         let gamma_t = self.damp_t_ratio * gamma_n;
         let v_t = sub(k.v_rel, scale(k.n, v_n));
-        let f_t = tangential::force(&mut h.xi, k.n, v_t, k_t, gamma_t, self.mu * f_lim.abs(), dt);
+        let f_max = self.mu * el.coulomb_load.abs();
+        let f_t = tangential::force(&mut h.xi, k.n, v_t, k_t, gamma_t, f_max, dt);
         Some(ContactForce {
             f: add(f_n, f_t),
             m: cross(k.n, f_t),
-            f_el,
+            f_el: el.force,
         })
     }
 }
 
 /// Constants of a pair that do not change while it is in the pair list.
-#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, Default)]
+#[cfg_attr(not(grit_kernel), derive(serde::Serialize, serde::Deserialize))]
 pub struct PairConstants {
     pub r_eff: f64,
     pub inv_r_eff: f64,

@@ -1,7 +1,7 @@
 //! Tangential spring with Coulomb limit (thesis Eq. 3.7), LIGGGHTS `tangential history`
 //! conventions: the spring xi is the integral of the tangential slip velocity, turned into
 //! the current tangent plane every step with its length kept; stiffness k_t = 8 G* a.
-use crate::dem::Vec3;
+use crate::vec3::Vec3;
 use crate::vec3::{dot, scale, sub};
 
 /// Advance the spring `xi` by one step and return the tangential force on particle i.
