@@ -195,7 +195,8 @@ private:
             return false;
         }
         if (flags) *flags |= CONTACT_NORMAL_MODEL;
-        Fn = out.f_el;
+        // the normal force along en, damping included (LIGGGHTS's Fn)
+        Fn = -(out.f[0] * c.n[0] + out.f[1] * c.n[1] + out.f[2] * c.n[2]);
         const double ar = k.area_ratio;
         for (int d = 0; d < 3; ++d) {
             i_forces.delta_F[d] += out.f[d] * ar;

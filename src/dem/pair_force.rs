@@ -4,6 +4,7 @@
 //! IEEE operations in three-operand form, without fused multiply-adds: bit-identical results,
 //! with fewer register moves).
 use super::backend::Vec3;
+use super::contact::normal::{Model, Visit};
 use super::contact::{ContactHistory, ContactLaw, ContactState, Kinematics, PairConstants};
 use crate::vec3::{cross, dot, scale};
 
@@ -40,22 +41,35 @@ pub(super) struct Chunk<'a> {
 /// Forces of the chunk's pairs; returns the largest overlap over the smaller radius and the
 /// number of pairs left frozen (both asleep).
 pub(super) fn run(inp: &Inputs, c: Chunk) -> (f64, u64) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx") {
-        // SAFETY: the CPU has AVX.
-        return unsafe { run_avx(inp, c) };
+    inp.law.normal.visit(Pass { inp, c })
+}
+
+/// The pass for one normal model, compiled for it (no dispatch per pair).
+struct Pass<'a, 'b> {
+    inp: &'a Inputs<'a>,
+    c: Chunk<'b>,
+}
+
+impl Visit for Pass<'_, '_> {
+    type Out = (f64, u64);
+    fn visit<M: Model>(self) -> (f64, u64) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX.
+            return unsafe { run_avx::<M>(self.inp, self.c) };
+        }
+        run_portable::<M>(self.inp, self.c)
     }
-    run_portable(inp, c)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn run_avx(inp: &Inputs, c: Chunk) -> (f64, u64) {
-    run_portable(inp, c)
+unsafe fn run_avx<M: Model>(inp: &Inputs, c: Chunk) -> (f64, u64) {
+    run_portable::<M>(inp, c)
 }
 
 #[inline(always)]
-fn run_portable(inp: &Inputs, c: Chunk) -> (f64, u64) {
+fn run_portable<M: Model>(inp: &Inputs, c: Chunk) -> (f64, u64) {
     let mut acc = (0.0f64, 0u64);
     for ((h, o), (pc, (&i, &j))) in c
         .hist
@@ -63,7 +77,7 @@ fn run_portable(inp: &Inputs, c: Chunk) -> (f64, u64) {
         .zip(c.out.iter_mut())
         .zip(c.consts.iter().zip(c.i.iter().zip(c.j)))
     {
-        let (ratio, frozen) = pair(inp, h, o, pc, i as usize, j as usize);
+        let (ratio, frozen) = pair::<M>(inp, h, o, pc, i as usize, j as usize);
         acc = (acc.0.max(ratio), acc.1 + frozen);
     }
     acc
@@ -71,7 +85,7 @@ fn run_portable(inp: &Inputs, c: Chunk) -> (f64, u64) {
 
 /// One pair: its force into `o`; returns its overlap ratio and whether it stayed frozen.
 #[inline(always)]
-fn pair(
+fn pair<M: Model>(
     inp: &Inputs,
     h: &mut ContactHistory,
     o: &mut PairOut,
@@ -118,7 +132,7 @@ fn pair(
         damp_n: pc.damp_n,
         v_rel,
     };
-    match inp.law.force(&kin, h, inp.dt) {
+    match inp.law.force_of::<M>(&kin, h, inp.dt) {
         Some(c) => {
             *o = PairOut {
                 f: c.f,

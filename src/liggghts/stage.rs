@@ -461,7 +461,7 @@ impl DemBackend for LiggghtsStage {
         let (name, f) = match state {
             1 => ("Jkr", jkr::force(a_r, r_eff, self.law.y_eff, self.law.w)),
             2 => ("Bond", jkr::force(a_r, r_eff, self.law.y_eff, self.law.w)),
-            3 => ("Hertz", hertz::force(a_r, r_eff, self.law.y_eff)),
+            3 => ("Hertz", hertz::force(a_r, 1.0 / r_eff, self.law.y_eff)),
             _ => ("Open", 0.0),
         };
         Ok(Some((delta, name.to_string(), f)))

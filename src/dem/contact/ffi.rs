@@ -108,6 +108,10 @@ pub unsafe extern "C" fn grit_kernel_force(
     let c = &*c;
     let v = &mut *(hist as *mut [f64; HISTORY_LEN]);
     let mut h = load(v);
+    if law.cemented {
+        // A contact cementation did not reach when it happened (another rank's, a wall's).
+        law.normal.cement(&mut h);
+    }
     let pc = law.constants(c.r_eff, c.m_eff);
     let kin = Kinematics {
         n: c.n,

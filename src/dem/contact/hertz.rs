@@ -6,11 +6,11 @@ pub fn contact_radius(delta: f64, r_eff: f64) -> f64 {
     (r_eff * delta).sqrt()
 }
 
-/// Elastic normal force [N], positive = repulsive.
+/// Elastic normal force [N] at contact radius `a` (1/R* given), positive = repulsive.
 // Thesis (3.8): F = 4/3 Y* sqrt(R*) delta^1.5 = 4/3 Y* a^3 / R*
-#[inline]
-pub fn force(a: f64, r_eff: f64, y_eff: f64) -> f64 {
-    4.0 / 3.0 * y_eff * a * a * a / r_eff
+#[inline(always)]
+pub fn force(a: f64, inv_r_eff: f64, y_eff: f64) -> f64 {
+    4.0 / 3.0 * y_eff * a * a * a * inv_r_eff
 }
 
 #[cfg(test)]
@@ -19,7 +19,7 @@ mod tests {
     #[test]
     fn hertz_force_matches_eq_3_8() {
         let (r, y, d) = (1e-4, 3.8e10, 2e-7);
-        let f = force(contact_radius(d, r), r, y);
+        let f = force(contact_radius(d, r), 1.0 / r, y);
         let expect = 4.0 / 3.0 * y * r.sqrt() * d.powf(1.5);
         assert!(((f - expect) / expect).abs() < 1e-12);
     }

@@ -3,6 +3,7 @@
 //! surface ("cohesion") energy of Table 5-2 so that the pull-off force is 1.5 pi w R*:
 //!   F(a)     = 4 Y* a^3 / (3 R*) - sqrt(8 pi w Y* a^3)
 //!   delta(a) = a^2 / R* - sqrt(2 pi w a / Y*)
+use super::hertz;
 use std::f64::consts::PI;
 
 /// Overlap [m] at contact radius `a`.
@@ -12,9 +13,21 @@ pub fn overlap(a: f64, r_eff: f64, y_eff: f64, w: f64) -> f64 {
 }
 
 /// Elastic normal force [N] at contact radius `a`, positive = repulsive.
-#[inline]
 pub fn force(a: f64, r_eff: f64, y_eff: f64, w: f64) -> f64 {
-    4.0 * y_eff * a * a * a / (3.0 * r_eff) - (8.0 * PI * w * y_eff * a * a * a).sqrt()
+    force_of_sqrt_a(a.sqrt(), 1.0 / r_eff, y_eff, adhesion_constant(y_eff, w))
+}
+
+/// The force at contact radius s^2 with 1/R* and k = `adhesion_constant` given (the kernel's
+/// form: no square root): the Hertz force less k a^(3/2).
+#[inline(always)]
+pub fn force_of_sqrt_a(s: f64, inv_r_eff: f64, y_eff: f64, k: f64) -> f64 {
+    let a = s * s;
+    hertz::force(a, inv_r_eff, y_eff) - k * a * s
+}
+
+/// sqrt(8 pi w Y*): the adhesive part of the JKR force is this times a^(3/2).
+pub fn adhesion_constant(y_eff: f64, w: f64) -> f64 {
+    (8.0 * PI * w * y_eff).sqrt()
 }
 
 /// Point C (maximum tensile force, where a WCM bond breaks): contact radius [m].

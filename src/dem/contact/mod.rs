@@ -104,7 +104,7 @@ impl ContactLaw {
             damp: -2.0 * (5.0f64 / 6.0).sqrt() * beta,
             damp_t_ratio: (4.0 * g_eff / y_eff).sqrt(),
             jkr_c: jkr::overlap_constant(y_eff, w),
-            jkr_k: (8.0 * std::f64::consts::PI * w * y_eff).sqrt(),
+            jkr_k: jkr::adhesion_constant(y_eff, w),
             cemented: false,
         }
     }
@@ -136,6 +136,31 @@ impl ContactLaw {
         let el = self
             .normal
             .elastic(self, h, k.delta, k.r_eff, k.inv_r_eff)?;
+        Some(self.response(k, h, el, dt))
+    }
+
+    /// `force` for the normal model `M` known at compile time (the native pair pass picks it
+    /// once per pass, not per pair); `self.normal` must be `M`.
+    #[inline(always)]
+    pub fn force_of<M: normal::Model>(
+        &self,
+        k: &Kinematics,
+        h: &mut ContactHistory,
+        dt: f64,
+    ) -> Option<ContactForce> {
+        let el = M::elastic(self, h, k.delta, k.r_eff, k.inv_r_eff)?;
+        Some(self.response(k, h, el, dt))
+    }
+
+    /// Damping and the tangential spring on top of the normal model's elastic force.
+    #[inline(always)]
+    fn response(
+        &self,
+        k: &Kinematics,
+        h: &mut ContactHistory,
+        el: normal::Elastic,
+        dt: f64,
+    ) -> ContactForce {
         let v_n = dot(k.v_rel, k.n);
         // LIGGGHTS hertz damping: S_n = 2 Y* a, gamma_n = -2 sqrt(5/6) beta sqrt(S_n m*).
         let gamma_n = k.damp_n * el.sqrt_a;
@@ -145,11 +170,11 @@ impl ContactLaw {
         let v_t = sub(k.v_rel, scale(k.n, v_n));
         let f_max = self.mu * el.coulomb_load.abs();
         let f_t = tangential::force(&mut h.xi, k.n, v_t, k_t, gamma_t, f_max, dt);
-        Some(ContactForce {
+        ContactForce {
             f: add(f_n, f_t),
             m: cross(k.n, f_t),
             f_el: el.force,
-        })
+        }
     }
 }
 

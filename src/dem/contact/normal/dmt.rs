@@ -33,7 +33,7 @@ impl Model for Dmt {
         h.state = ContactState::Adhesive;
         let a = hertz::contact_radius(delta, r_eff);
         let pull = pull_off(r_eff, law.w);
-        let f = 4.0 / 3.0 * law.y_eff * a * a * a * inv_r_eff - pull;
+        let f = hertz::force(a, inv_r_eff, law.y_eff) - pull;
         Some(Elastic {
             force: f,
             coulomb_load: f + 2.0 * pull,

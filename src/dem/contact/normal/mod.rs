@@ -39,6 +39,12 @@ pub trait Model {
     }
 }
 
+/// Code generic over the normal model, run by `NormalModel::visit`.
+pub trait Visit {
+    type Out;
+    fn visit<M: Model>(self) -> Self::Out;
+}
+
 macro_rules! models {
     ($($variant:ident => $module:ident::$model:ident, $name:literal;)+) => {
         $(pub mod $module;)+
@@ -73,6 +79,15 @@ macro_rules! models {
             ) -> Option<Elastic> {
                 match self {
                     $(NormalModel::$variant => $module::$model::elastic(law, h, delta, r_eff, inv_r_eff),)+
+                }
+            }
+
+            /// `v.visit::<M>()` for this model's type `M`: code generic over the model, picked
+            /// once (the native pair pass).
+            #[inline(always)]
+            pub fn visit<V: Visit>(self, v: V) -> V::Out {
+                match self {
+                    $(NormalModel::$variant => v.visit::<$module::$model>(),)+
                 }
             }
 

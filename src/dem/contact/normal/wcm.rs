@@ -36,10 +36,6 @@ impl Model for Wcm {
                 }
             }
             Adhesive | Bond => {
-                if h.state == Adhesive && law.cemented {
-                    // A contact cementation did not reach (LIGGGHTS: another rank's, a wall's).
-                    Self::cement(h);
-                }
                 if delta < h.delta_break {
                     let was_bond = h.state == Bond;
                     *h = ContactHistory::default();
@@ -60,8 +56,7 @@ impl Model for Wcm {
         }
         if h.state == Hertz {
             let a = hertz::contact_radius(delta, r_eff);
-            // hertz::force with 1/R* precomputed.
-            let f = 4.0 / 3.0 * law.y_eff * a * a * a * inv_r_eff;
+            let f = hertz::force(a, inv_r_eff, law.y_eff);
             Some(Elastic {
                 force: f,
                 coulomb_load: f,
@@ -71,14 +66,12 @@ impl Model for Wcm {
         } else {
             let s = jkr::solve_sqrt_a(delta, r_eff, law.jkr_c, h.sqrt_a);
             h.sqrt_a = s;
-            let a = s * s;
-            // jkr::force with sqrt(8 pi w Y* a^3) = jkr_k a s and 1/R* precomputed.
-            let f = 4.0 / 3.0 * law.y_eff * a * a * a * inv_r_eff - law.jkr_k * a * s;
+            let f = jkr::force_of_sqrt_a(s, inv_r_eff, law.y_eff, law.jkr_k);
             Some(Elastic {
                 force: f,
                 // JKR-consistent Coulomb limit (Thornton & Yin 1991): mu |F + 2 F_C|.
                 coulomb_load: f + 2.0 * jkr::pull_off(r_eff, law.w),
-                a,
+                a: s * s,
                 sqrt_a: s,
             })
         }

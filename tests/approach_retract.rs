@@ -3,8 +3,9 @@
 //! the held sphere is checked at every recorded step against JKR in Maugis's closed form
 //! (grit::validate::dem::maugis, written apart from the kernel), inverted here by bisection:
 //! no force on the way in until zero overlap, the stable branch in and out, the largest
-//! tension the pull-off force, the break at point D. On LIGGGHTS (feature `liggghts`) the same
-//! file gives the same history.
+//! tension the pull-off force, the break at point D. With `material.model = "dmt"` the same
+//! file checks the DMT normal model against its closed form. On LIGGGHTS (feature `liggghts`)
+//! the same file gives the same histories.
 use grit::case::Case;
 use grit::run::{run, RunOptions};
 use grit::validate::dem::maugis;
@@ -134,25 +135,87 @@ fn approach_and_retract_follows_the_jkr_curve_and_breaks_at_d() {
     assert!((last.x0 + 1e-7).abs() < 1e-15, "{:e}", last.x0);
 }
 
-/// The same case file on Debian's LIGGGHTS (liggghts-ext's WCM, `fix move linear` replaced at
-/// each piece) against the native kernel: the same path, and forces to 1e-9 F_C.
+/// DMT (Derjaguin, Muller & Toporov 1975) on the same path, against its closed form written
+/// out here: no force until zero overlap, then 4/3 Y* sqrt(R*) delta^1.5 - 2 pi w R* in and
+/// out, the largest tension the DMT pull-off force 2 pi w R* at zero overlap, where the
+/// contact ends on the way out (no JKR neck).
+#[test]
+fn dmt_approach_and_retract_follows_its_closed_form() {
+    let c = case(&[DMT]);
+    let tmp = tempfile::tempdir().unwrap();
+    let rows = history(&c, tmp.path());
+    let r = c.particles.list[0].radius;
+    let r_eff = 0.5 * r;
+    let m = &c.material;
+    let y_eff = m.youngs_modulus / (2.0 * (1.0 - m.poisson_ratio.powi(2)));
+    let pull = 2.0 * PI * m.surface_energy * r_eff;
+    let dmt = |d: f64| {
+        if d >= 0.0 {
+            4.0 / 3.0 * y_eff * r_eff.sqrt() * d.powf(1.5) - pull
+        } else {
+            0.0
+        }
+    };
+    let d_at = |row: &Row| 2.0 * r - (row.x1 - row.x0);
+    let mut worst: f64 = 0.0;
+    for row in &rows {
+        worst = worst.max((row.f1 - dmt(d_at(row))).abs() / pull);
+    }
+    assert!(
+        worst < 1e-9,
+        "largest force error {worst:e} of the pull-off force"
+    );
+    // It touched, pulled with the whole pull-off force near zero overlap, and let go there.
+    let least = rows.iter().map(|r| r.f1).fold(f64::INFINITY, f64::min);
+    assert!(
+        least >= -pull * (1.0 + 1e-12) && least < -pull * (1.0 - 1e-3),
+        "{least:e}"
+    );
+    let last_touch = rows.iter().rposition(|r| r.f1 != 0.0).unwrap();
+    assert!(d_at(&rows[last_touch]) >= 0.0 && d_at(&rows[last_touch + 1]) < 0.0);
+    assert!(rows[last_touch].f1 < -pull * (1.0 - 1e-3));
+}
+
+const DMT: &str = "material.model=\"dmt\"";
+
+/// The same case file on Debian's LIGGGHTS (liggghts-ext's `model grit`, `fix move linear`
+/// replaced at each piece) against the native kernel, for the WCM and for DMT: the same path,
+/// and forces to 1e-9 F_C.
 #[cfg(feature = "liggghts")]
 #[test]
 fn approach_and_retract_on_liggghts_as_on_native() {
-    let tmp = tempfile::tempdir().unwrap();
-    let native = history(&case(&[]), &tmp.path().join("native"));
-    let c = case(&["backend.dem=\"liggghts\""]);
-    let lig = history(&c, &tmp.path().join("liggghts"));
-    assert_eq!(native.len(), lig.len());
-    let f_c = 1.5 * PI * c.material.surface_energy * 0.5 * c.particles.list[0].radius;
-    let mut worst: (f64, f64) = (0.0, 0.0);
-    for (a, b) in native.iter().zip(&lig) {
-        assert_eq!(a.t, b.t);
-        worst.0 = worst
-            .0
-            .max((a.x0 - b.x0).abs().max((a.v0 - b.v0).abs() * 1e-8));
-        worst.1 = worst.1.max((a.f1 - b.f1).abs() / f_c);
+    for model in [None, Some(DMT)] {
+        let tmp = tempfile::tempdir().unwrap();
+        let native = history(&case(model.as_slice()), &tmp.path().join("native"));
+        let lig_settings: Vec<&str> = model
+            .into_iter()
+            .chain(["backend.dem=\"liggghts\""])
+            .collect();
+        let c = case(&lig_settings);
+        let lig = history(&c, &tmp.path().join("liggghts"));
+        assert_eq!(native.len(), lig.len());
+        let f_c = 1.5 * PI * c.material.surface_energy * 0.5 * c.particles.list[0].radius;
+        let mut worst: (f64, f64) = (0.0, 0.0);
+        for (a, b) in native.iter().zip(&lig) {
+            assert_eq!(a.t, b.t);
+            worst.0 = worst
+                .0
+                .max((a.x0 - b.x0).abs().max((a.v0 - b.v0).abs() * 1e-8));
+            worst.1 = worst.1.max((a.f1 - b.f1).abs() / f_c);
+        }
+        assert!(
+            worst.0 < 1e-15,
+            "{model:?}: positions differ by {:e} m",
+            worst.0
+        );
+        assert!(
+            worst.1 < 1e-9,
+            "{model:?}: forces differ by {:e} F_C",
+            worst.1
+        );
+        assert!(
+            lig.iter().any(|r| r.f1 < 0.0),
+            "{model:?}: no tension on LIGGGHTS"
+        );
     }
-    assert!(worst.0 < 1e-15, "positions differ by {:e} m", worst.0);
-    assert!(worst.1 < 1e-9, "forces differ by {:e} F_C", worst.1);
 }
