@@ -29,7 +29,8 @@ cargo build --release
 # and the native solvers).
 FEATURES=liggghts,mpi,openfoam
 cargo build --release --features "$FEATURES" --all-targets
-cargo test --release --features "$FEATURES"
+# every test binary runs and every failure is listed, not only the first binary's
+cargo test --release --features "$FEATURES" --no-fail-fast
 ./target/release/grit validate dem
 ./target/release/grit validate vof --reduced
 # the four DEM x fluid backend pairs and LIGGGHTS on 2 ranks from one perforated sample (about 3 min)
