@@ -66,16 +66,33 @@ fn history(case: &Case, out: &Path) -> Vec<Row> {
         .collect()
 }
 
+/// The two equal spheres' radius, R*, Y* (written out here from the material) and w.
+struct Pair {
+    r: f64,
+    r_eff: f64,
+    y_eff: f64,
+    w: f64,
+}
+
+impl Pair {
+    fn of(c: &Case) -> Pair {
+        let r = c.particles.list[0].radius;
+        let m = &c.material;
+        Pair {
+            r,
+            r_eff: 0.5 * r,
+            y_eff: m.youngs_modulus / (2.0 * (1.0 - m.poisson_ratio.powi(2))),
+            w: m.surface_energy,
+        }
+    }
+}
+
 #[test]
 fn approach_and_retract_follows_the_jkr_curve_and_breaks_at_d() {
     let c = case(&[]);
     let tmp = tempfile::tempdir().unwrap();
     let rows = history(&c, tmp.path());
-    let r = c.particles.list[0].radius;
-    let r_eff = 0.5 * r;
-    let m = &c.material;
-    let y_eff = m.youngs_modulus / (2.0 * (1.0 - m.poisson_ratio.powi(2)));
-    let w = m.surface_energy;
+    let Pair { r, r_eff, y_eff, w } = Pair::of(&c);
     let sc = maugis::scales(r_eff, y_eff, w);
     let f_c = 1.5 * PI * w * r_eff;
     let delta_d = maugis::point(maugis::a_d()).0 * sc.delta;
@@ -144,11 +161,8 @@ fn dmt_approach_and_retract_follows_its_closed_form() {
     let c = case(&[DMT]);
     let tmp = tempfile::tempdir().unwrap();
     let rows = history(&c, tmp.path());
-    let r = c.particles.list[0].radius;
-    let r_eff = 0.5 * r;
-    let m = &c.material;
-    let y_eff = m.youngs_modulus / (2.0 * (1.0 - m.poisson_ratio.powi(2)));
-    let pull = 2.0 * PI * m.surface_energy * r_eff;
+    let Pair { r, r_eff, y_eff, w } = Pair::of(&c);
+    let pull = 2.0 * PI * w * r_eff;
     let dmt = |d: f64| {
         if d >= 0.0 {
             4.0 / 3.0 * y_eff * r_eff.sqrt() * d.powf(1.5) - pull
