@@ -39,7 +39,7 @@ fn main() {
         "fix m3 all property/global coefficientRestitution peratomtypepair 1 0.5".into(),
         "fix m4 all property/global coefficientFriction peratomtypepair 1 0.3".into(),
         "fix m5 all property/global surfaceEnergy peratomtypepair 1 40".into(),
-        "pair_style gran model wcm tangential wcm".into(),
+        grit::liggghts::translate::PAIR_STYLE.into(),
         "pair_coeff * *".into(),
         "timestep 1e-8".into(),
         format!("lattice sc {a:e}"),

@@ -4,7 +4,7 @@
 //! external forces reach the atoms every step; cementation turns contacts into bonds and
 //! the counts see it, across ranks too.
 #![cfg(feature = "liggghts")]
-use grit::liggghts::LiggghtsDem;
+use grit::liggghts::{translate::PAIR_STYLE, LiggghtsDem};
 
 const RANKS: [usize; 2] = [1, 2];
 
@@ -31,7 +31,7 @@ fn deck(ranks: usize, extra: &[&str]) -> Vec<String> {
         "fix m3 all property/global coefficientRestitution peratomtypepair 1 0.5",
         "fix m4 all property/global coefficientFriction peratomtypepair 1 0.3",
         "fix m5 all property/global surfaceEnergy peratomtypepair 1 40",
-        "pair_style gran model wcm tangential wcm",
+        PAIR_STYLE,
         "pair_coeff * *",
         "timestep 1e-9",
     ]
