@@ -1,8 +1,10 @@
 //! `grit validate liggghts` as tests: (a) the two-body histories through LIGGGHTS and through
 //! the native kernel agree to 1e-9 (Hertz, JKR, WCM; pair, plane, mesh plane, penetrometer
-//! face, edge, tip and apex); (b) the CI-sized sample through settle, consolidate, cement and
-//! perforate on both backends, statistics within 3 x the native seed spread, and the LIGGGHTS
-//! run's outputs (summary.json, rings.csv, VTK) written like the native ones.
+//! face, edge, tip and apex); (b) the sample of about 2000 grains (`SampleSize::Full`: the
+//! CI-sized one is shattered by the perforation, see `SampleSize::Ci`) through settle,
+//! consolidate, cement and perforate on both backends, statistics within 3 x the native seed
+//! spread, and the LIGGGHTS run's outputs (summary.json, rings.csv, VTK) written like the
+//! native ones.
 #![cfg(feature = "liggghts")]
 use grit::validate::liggghts::{
     sample_report, sample_runs, sample_statistics, two_particle, two_particle_report, SampleSize,
@@ -19,9 +21,9 @@ fn two_body_histories_native_vs_liggghts() {
 }
 
 #[test]
-fn ci_sample_statistics_within_the_native_seed_spread() {
+fn sample_statistics_within_the_native_seed_spread() {
     let d = tempfile::tempdir().unwrap();
-    let (native, lig) = sample_runs(SampleSize::Ci, d.path()).unwrap();
+    let (native, lig) = sample_runs(SampleSize::Full, d.path()).unwrap();
     // the LIGGGHTS run wrote what a native run writes
     let out = d.path().join("liggghts-seed1");
     for f in [
@@ -54,7 +56,7 @@ fn ci_sample_statistics_within_the_native_seed_spread() {
         lig.summary.stages[0].porosity,
     );
     assert!((p0 - p1).abs() < 1e-12, "{p0} vs {p1}");
-    let stats = sample_statistics(&native, &lig);
+    let stats = sample_statistics(SampleSize::Full, &native, &lig);
     assert_eq!(stats.len(), 3 * 4 * 2);
     let (report, table) = sample_report(&stats, &native, &lig);
     println!("{table}\n{report}");

@@ -31,9 +31,10 @@ pub enum Suite {
 
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
 pub enum Sample {
-    /// About 2000 particles.
+    /// About 2000 particles (liggghts: every stage compared, about 2 min on 2 cores; in CI).
     Full,
-    /// About 500 particles (CI).
+    /// About 500 particles (liggghts: the perforation shatters it, so only consolidate and
+    /// cement are compared).
     Ci,
     /// Only the two-body histories.
     None,
@@ -160,7 +161,7 @@ fn liggghts(a: &ValidateArgs) -> Result<()> {
     if let Some(size) = size {
         let t1 = std::time::Instant::now();
         let (native, lig) = v::sample_runs(size, &dir.join("sample"))?;
-        let stats = v::sample_statistics(&native, &lig);
+        let stats = v::sample_statistics(size, &native, &lig);
         let (rb, tb) = v::sample_report(&stats, &native, &lig);
         println!("{tb}");
         println!("{rb}\n({:.1} s)", t1.elapsed().as_secs_f64());

@@ -307,7 +307,7 @@ pub fn case_deck(case: &Case, tr: &Translation) -> Result<String> {
                     &format!("variable pen_total equal 2*v_pen_n+{relax_steps}"),
                 );
                 guard(&mut d, name, i, &format!("${{pen_total}} > {max_steps}"));
-                for c in meshes.penetrometer_insert("${pz0}", -pen.speed) {
+                for c in meshes.penetrometer_insert(-pen.speed) {
                     line(&mut d, &c);
                 }
                 line(&mut d, "run ${pen_n}");

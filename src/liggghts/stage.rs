@@ -416,11 +416,20 @@ impl DemBackend for LiggghtsStage {
         if let Some(t) = &mut self.walls.top {
             t.hole_radius = hole_radius;
         }
-        let c = self
-            .meshes
-            .penetrometer_insert(&num(geometry.apex_z), geometry.v);
+        // the penetrometer rode one r_max above the top plate (MeshWalls): it starts there
+        let (apex, _) = self.dem.worker().mesh_z_range(id::PEN_MESH)?;
+        if (apex - geometry.apex_z).abs() > 1e-9 * geometry.inradius {
+            return Err(GritError::Backend {
+                backend: "liggghts".into(),
+                message: format!(
+                    "the penetrometer rides with its apex at z = {apex:.9e} m, and the perforation asks for it at {:.9e} m: on LIGGGHTS it starts one largest radius above the top plate",
+                    geometry.apex_z
+                ),
+            });
+        }
+        let c = self.meshes.penetrometer_insert(geometry.v);
         self.commands(c)?;
-        self.pen = Some((geometry.apex_z, geometry.v));
+        self.pen = Some((apex, geometry.v));
         Ok(())
     }
     fn penetrometer_apex(&self) -> Option<f64> {

@@ -50,17 +50,17 @@ use std::path::Path;
 /// Fix ids used by the deck.
 pub mod id {
     pub const TOP_MESH: &str = "top";
-    pub const TOP_MOVE: &str = "top_move";
     pub const PLUG_MESH: &str = "plug";
-    pub const PLUG_MOVE: &str = "plug_move";
+    pub const PLUG_SPEED: &str = "plug_vz";
     /// Equal-style variables: the top wall's speed and the stress it measures.
     pub const TOP_SPEED: &str = "top_vz";
     pub const STRESS: &str = "grit_stress";
     pub const PEN_MESH: &str = "pen";
-    pub const PEN_MOVE: &str = "pen_move";
     pub const PEN_SPEED: &str = "pen_vz";
     /// The one `fix wall/gran ... mesh` LIGGGHTS allows: every mesh wall is in it.
     pub const MESH_WALL: &str = "w_mesh";
+    /// Equal-style variable: the step a mesh jumps to its park after.
+    pub const PARK_STEP: &str = "grit_park_step";
     /// The group of produced atoms being deleted.
     pub const DELETE_GROUP: &str = "grit_del";
 }
@@ -179,6 +179,9 @@ impl Translation {
             }
             if let (Some(p), Some(z)) = (&case.penetrometer, top_z) {
                 hi[2] = hi[2].max(z + r_max + p.tip_length + p.length + margin);
+                // the park of the plug and the penetrometer (MeshWalls), below the bottom
+                lo[2] = lo[2]
+                    .min(sample.z_bottom - park_drop(case, sample.z_bottom, z, r_max) - margin);
             }
             (lo, hi)
         };
@@ -320,7 +323,7 @@ impl Translation {
         c.push("variable grit_zero equal 0".into());
         let mut meshes = MeshWalls {
             area: sample.area,
-            pen_stl: path(PENETROMETER_STL),
+            dt: ts.dt,
             ..MeshWalls::default()
         };
         if let Some(z) = top_z {
@@ -337,11 +340,17 @@ impl Translation {
                     files.push((TOP_HOLE_STL.into(), holed_plate_stl(hole, outer)));
                     files.push((TOP_PLUG_STL.into(), plug_stl(hole)));
                     meshes.hole = hole;
-                    c.extend(meshes.setup(&path(TOP_HOLE_STL), Some(&path(TOP_PLUG_STL)), &f(z)));
+                    meshes.park_drop = park_drop(case, sample.z_bottom, z, r_max);
+                    let pen = RidingPenetrometer {
+                        stl: &path(PENETROMETER_STL),
+                        plug: &path(TOP_PLUG_STL),
+                        apex_over_plate: r_max,
+                    };
+                    c.extend(meshes.setup(&path(TOP_HOLE_STL), Some(pen), z));
                 }
                 None => {
                     files.push((TOP_PLATE_STL.into(), plate_stl(x0, x1, y0, y1)));
-                    c.extend(meshes.setup(&path(TOP_PLATE_STL), None, &f(z)));
+                    c.extend(meshes.setup(&path(TOP_PLATE_STL), None, z));
                 }
             }
         }
@@ -401,41 +410,93 @@ pub fn num(x: f64) -> String {
     f(x)
 }
 
-/// The mesh walls present (top plate and plug, penetrometer) and the commands that change
-/// them. LIGGGHTS 3.8 takes one `fix wall/gran` with meshes, so adding or removing a mesh
-/// redefines it (the mesh-wall contact histories restart: the walls are Hertz, so only the
-/// tangential springs of wall contacts are lost); moving the top plate does not.
+/// The mesh walls (top plate and plug, penetrometer) and the commands that change them.
+/// LIGGGHTS 3.8 takes one `fix wall/gran` with meshes ("More than one wall of type 'mesh' is
+/// not supported"), and redefining it to add or drop a mesh restarts every mesh contact's
+/// history: the top plate's tangential springs would be lost under full load when the
+/// penetrometer goes in, and again when it leaves (on the native kernel they persist; their
+/// loss raises the unbonded contacts left after perforation, `grit validate liggghts` (b)).
+/// So every mesh is in the one wall fix from the start and none is ever removed: the
+/// penetrometer rides one r_max above the top plate (where the perforation starts it) until
+/// it goes in; the plug, and the penetrometer once out, jump in one step to a park below the
+/// bottom wall, out of every grain's reach.
 #[derive(Clone, Debug, Default)]
 pub struct MeshWalls {
     /// Cross-section of the sample [m^2] (stress = force / area).
     pub area: f64,
-    pen_stl: String,
     top: bool,
     plug: bool,
     pen: bool,
-    wall: bool,
     /// Circumradius of the plate's hole [m] (0: none).
     hole: f64,
+    /// How far a mesh jumps down to its park [m], and the time step it jumps in [s].
+    park_drop: f64,
+    dt: f64,
+}
+
+/// The penetrometer of a holed top plate: its STL and its apex's height over the plate.
+pub struct RidingPenetrometer<'a> {
+    pub stl: &'a str,
+    pub plug: &'a str,
+    pub apex_over_plate: f64,
 }
 
 impl MeshWalls {
-    /// The top plate (and its plug) at height `z`, at rest.
-    fn setup(&mut self, plate: &str, plug: Option<&str>, z: &str) -> Vec<String> {
+    /// The top plate (with its plug and the penetrometer riding above it) at height `z`, at
+    /// rest.
+    fn setup(&mut self, plate: &str, pen: Option<RidingPenetrometer>, z: f64) -> Vec<String> {
         let mut c = vec![format!("variable {} equal 0", id::TOP_SPEED)];
-        let mesh = |c: &mut Vec<String>, mesh: &str, mover: &str, file: &str| {
+        let mesh = |c: &mut Vec<String>, style: &str, mesh: &str, file: &str, z: f64, v: &str| {
             c.push(format!(
-                "fix {mesh} all mesh/surface/stress file {file} type 2 move 0 0 {z}"
+                "fix {mesh} all {style} file {file} type 2 move 0 0 {}",
+                f(z)
             ));
-            c.push(format!("fix {mover} all move/mesh mesh {mesh} linear/variable v_grit_zero v_grit_zero v_{}", id::TOP_SPEED));
+            c.push(format!(
+                "fix {mesh}_move all move/mesh mesh {mesh} linear/variable v_grit_zero v_grit_zero v_{v}"
+            ));
         };
-        mesh(&mut c, id::TOP_MESH, id::TOP_MOVE, plate);
+        mesh(
+            &mut c,
+            "mesh/surface/stress",
+            id::TOP_MESH,
+            plate,
+            z,
+            id::TOP_SPEED,
+        );
         self.top = true;
-        if let Some(p) = plug {
-            mesh(&mut c, id::PLUG_MESH, id::PLUG_MOVE, p);
+        let mut meshes = vec![id::TOP_MESH];
+        if let Some(p) = pen {
+            // both ride with the plate until the perforation
+            for v in [id::PLUG_SPEED, id::PEN_SPEED] {
+                c.push(format!("variable {v} equal v_{}", id::TOP_SPEED));
+            }
+            mesh(
+                &mut c,
+                "mesh/surface/stress",
+                id::PLUG_MESH,
+                p.plug,
+                z,
+                id::PLUG_SPEED,
+            );
+            mesh(
+                &mut c,
+                "mesh/surface",
+                id::PEN_MESH,
+                p.stl,
+                z + p.apex_over_plate,
+                id::PEN_SPEED,
+            );
             self.plug = true;
+            self.pen = true;
+            meshes.extend([id::PLUG_MESH, id::PEN_MESH]);
         }
         c.push(self.stress_variable());
-        self.rewall(&mut c);
+        c.push(format!(
+            "fix {} all {WALL_STYLE} mesh n_meshes {} meshes {}",
+            id::MESH_WALL,
+            meshes.len(),
+            meshes.join(" ")
+        ));
         c
     }
 
@@ -469,34 +530,6 @@ impl MeshWalls {
         )
     }
 
-    fn unwall(&mut self, c: &mut Vec<String>) {
-        if self.wall {
-            c.push(format!("unfix {}", id::MESH_WALL));
-            self.wall = false;
-        }
-    }
-
-    fn rewall(&mut self, c: &mut Vec<String>) {
-        let meshes: Vec<&str> = [
-            (self.top, id::TOP_MESH),
-            (self.plug, id::PLUG_MESH),
-            (self.pen, id::PEN_MESH),
-        ]
-        .iter()
-        .filter(|m| m.0)
-        .map(|m| m.1)
-        .collect();
-        if !meshes.is_empty() {
-            c.push(format!(
-                "fix {} all {WALL_STYLE} mesh n_meshes {} meshes {}",
-                id::MESH_WALL,
-                meshes.len(),
-                meshes.join(" ")
-            ));
-            self.wall = true;
-        }
-    }
-
     /// The area the top wall's stress is measured over (the loaded area once there is a
     /// hole): the stress variable redefined where it changes.
     pub fn stress_area(&mut self, area: f64) -> Vec<String> {
@@ -528,48 +561,40 @@ impl MeshWalls {
         }
     }
 
-    /// The penetrometer (apex at the origin in its STL) in with its apex at `apex_z` (a number
-    /// or a `${variable}`), moving at `v` [m/s] (negative = down); the plug leaves the plate.
-    pub fn penetrometer_insert(&mut self, apex_z: &str, v: f64) -> Vec<String> {
-        let mut c = Vec::new();
-        self.unwall(&mut c);
-        self.remove_plug(&mut c);
+    /// The speed variable of a mesh that jumps to its park in the next step and rests there.
+    fn park(&self, speed: &str) -> Vec<String> {
+        vec![
+            format!("variable {} equal step", id::PARK_STEP),
+            format!(
+                "variable {speed} equal -{}*(step==${{{}}}+1)",
+                f(self.park_drop / self.dt),
+                id::PARK_STEP
+            ),
+        ]
+    }
+
+    /// The penetrometer goes in from where it rode, at `v` [m/s] (negative = down); the plug
+    /// leaves the plate.
+    pub fn penetrometer_insert(&mut self, v: f64) -> Vec<String> {
+        let mut c = self.remove_plug();
         c.push(format!("variable {} equal {}", id::PEN_SPEED, f(v)));
-        c.push(format!(
-            "fix {} all mesh/surface file {} type 2 move 0 0 {apex_z}",
-            id::PEN_MESH,
-            self.pen_stl
-        ));
-        c.push(format!(
-            "fix {} all move/mesh mesh {} linear/variable v_grit_zero v_grit_zero v_{}",
-            id::PEN_MOVE,
-            id::PEN_MESH,
-            id::PEN_SPEED
-        ));
-        self.pen = true;
-        self.rewall(&mut c);
         c
     }
 
-    fn remove_plug(&mut self, c: &mut Vec<String>) {
-        if self.plug {
-            c.push(format!("unfix {}", id::PLUG_MOVE));
-            c.push(format!("unfix {}", id::PLUG_MESH));
-            self.plug = false;
-            c.push(self.stress_variable());
+    fn remove_plug(&mut self) -> Vec<String> {
+        if !self.plug {
+            return vec![];
         }
+        let mut c = self.park(id::PLUG_SPEED);
+        self.plug = false;
+        c.push(self.stress_variable());
+        c
     }
 
     /// The plug leaves the top plate (an outlet without a perforation stage); nothing where
     /// it is out already.
     pub fn open_hole(&mut self) -> Vec<String> {
-        let mut c = Vec::new();
-        if self.plug {
-            self.unwall(&mut c);
-            self.remove_plug(&mut c);
-            self.rewall(&mut c);
-        }
-        c
+        self.remove_plug()
     }
 
     /// Circumradius of the top plate's hole [m] (0: a plate without one).
@@ -582,15 +607,25 @@ impl MeshWalls {
         vec![format!("variable {} equal {}", id::PEN_SPEED, f(v))]
     }
 
+    /// The penetrometer out: to its park in the next step.
     pub fn penetrometer_remove(&mut self) -> Vec<String> {
-        let mut c = Vec::new();
-        self.unwall(&mut c);
-        c.push(format!("unfix {}", id::PEN_MOVE));
-        c.push(format!("unfix {}", id::PEN_MESH));
+        if !self.pen {
+            return vec![];
+        }
         self.pen = false;
-        self.rewall(&mut c);
-        c
+        self.park(id::PEN_SPEED)
     }
+}
+
+/// How far the plug and the penetrometer jump down to their park [m]: from anywhere between
+/// the bottom wall and the penetrometer's top above the initial top plate `z_top` to two
+/// margins (2 r_max each) below the bottom wall.
+fn park_drop(case: &Case, z_bottom: f64, z_top: f64, r_max: f64) -> f64 {
+    let p = case
+        .penetrometer
+        .as_ref()
+        .map_or(0.0, |p| p.tip_length + p.length);
+    z_top - z_bottom + r_max + p + 4.0 * r_max
 }
 
 /// LIGGGHTS data file (atom_style granular: id type diameter density x y z), tags = id + 1.

@@ -13,11 +13,13 @@
 //!     over the rings of the pairwise seed differences, s (2 degrees of freedom per ring).
 //!     - Rings: RMS over the rings of (LIGGGHTS - native A) <= 3 s. If LIGGGHTS were just
 //!       another seed this ratio squared would be F-distributed (n_rings, 2 n_rings degrees of
-//!       freedom): 9 is beyond its 99.9 % point for the 6 rings of the CI sample, so a pass is
-//!       not luck and a fail is a real difference, not bad luck.
+//!       freedom): 9 is beyond its 99.9 % point for 6 rings or more, so a pass is not luck.
 //!     - Over the sample: |LIGGGHTS - native A| <= 3 s sqrt(sum_k w_k^2), the ring spread
 //!       carried to the particle-weighted (volume-weighted for porosity) mean over rings, as
-//!       if rings were independent.
+//!       if rings were independent. That holds only where the seeds' differences are local:
+//!       a mode of the whole sample (the locked outer annulus of a shattered CI-sized sample,
+//!       `SampleSize::Ci`) breaks it, which is why the perforate stage is compared only on
+//!       the full-size sample.
 //!     Sharing the initial state only brings the two backends closer than two seeds.
 //!     The ring values are means over a few dozen particles, so they move in steps: one
 //!     contact more in ring k (both ends in it) changes its N_b, N_c or N_t by 2/n_k, one grain
@@ -112,13 +114,27 @@ pub fn two_particle_report(
 /// Sizes of the sample of (b).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SampleSize {
-    /// About 500 particles, for CI (a few minutes on 2 cores).
+    /// About 500 particles (half a minute on 2 cores). The mini case's penetrometer shatters
+    /// a sample this small (5 to 13 % of the bonds are left), so its perforate-stage
+    /// statistics describe a shattered granular gas, not a damage zone, and they are
+    /// bimodal: in about one realisation in ten on either backend the outer annulus stays
+    /// locked and N_c doubles (native seed 11 against seeds 1-3 fails the N_c check, 0.408
+    /// against 0.216). Only the consolidate and cement stages are compared.
     Ci,
-    /// About 2000 particles.
+    /// About 2000 particles (two minutes on 2 cores): 35 to 55 % of the bonds survive the
+    /// perforation, and every stage is compared. The size CI runs.
     Full,
 }
 
 impl SampleSize {
+    /// The stages whose end states (b) compares.
+    pub fn compared_stages(self) -> &'static [&'static str] {
+        match self {
+            SampleSize::Ci => &["consolidate", "cement"],
+            SampleSize::Full => &["consolidate", "cement", "perforate"],
+        }
+    }
+
     /// Fraction of the mini case's particle counts.
     pub fn scale(self) -> f64 {
         match self {
@@ -285,12 +301,16 @@ fn value(kind: &str, r: &Ring) -> f64 {
     }
 }
 
-/// The checks of (b).
-pub fn sample_statistics(native: &[SampleRun], lig: &SampleRun) -> Vec<Statistic> {
+/// The checks of (b), at the end of the stages `size` compares.
+pub fn sample_statistics(
+    size: SampleSize,
+    native: &[SampleRun],
+    lig: &SampleRun,
+) -> Vec<Statistic> {
     let mut out = Vec::new();
     let rings_of =
         |r: &SampleRun, stage: &str| r.rings.iter().find(|x| x.0 == stage).map(|x| x.1.clone());
-    for stage in ["consolidate", "cement", "perforate"] {
+    for &stage in size.compared_stages() {
         let Some(l) = rings_of(lig, stage) else {
             continue;
         };
