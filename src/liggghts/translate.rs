@@ -416,10 +416,11 @@ pub fn num(x: f64) -> String {
 /// history: the top plate's tangential springs would be lost under full load when the
 /// penetrometer goes in, and again when it leaves (on the native kernel they persist; their
 /// loss raises the unbonded contacts left after perforation, `grit validate liggghts` (b)).
-/// So every mesh is in the one wall fix from the start and none is ever removed: the
+/// So every mesh is in the one wall fix from the start and the perforation removes none: the
 /// penetrometer rides one r_max above the top plate (where the perforation starts it) until
 /// it goes in; the plug, and the penetrometer once out, jump in one step to a park below the
-/// bottom wall, out of every grain's reach.
+/// bottom wall, out of every grain's reach. Only an outlet opened without a perforation
+/// (`open_hole`) redefines the fix.
 #[derive(Clone, Debug, Default)]
 pub struct MeshWalls {
     /// Cross-section of the sample [m^2] (stress = force / area).
@@ -491,12 +492,7 @@ impl MeshWalls {
             meshes.extend([id::PLUG_MESH, id::PEN_MESH]);
         }
         c.push(self.stress_variable());
-        c.push(format!(
-            "fix {} all {WALL_STYLE} mesh n_meshes {} meshes {}",
-            id::MESH_WALL,
-            meshes.len(),
-            meshes.join(" ")
-        ));
+        c.push(wall_fix(&meshes));
         c
     }
 
@@ -591,10 +587,29 @@ impl MeshWalls {
         c
     }
 
-    /// The plug leaves the top plate (an outlet without a perforation stage); nothing where
-    /// it is out already.
+    /// The outlet opened without a perforation (a produce stage from a perforated sample):
+    /// the plug and the penetrometer that rode for the perforation leave the wall fix at
+    /// once, before the next run's set-up evaluates them (in such a sample grains stand where
+    /// the plug is, so a jump one step later would first push them out with overlap forces).
+    /// This redefines the wall fix, so the top plate's contact histories restart: the
+    /// sample's were not carried into LIGGGHTS anyway. Nothing where the plug is out already.
     pub fn open_hole(&mut self) -> Vec<String> {
-        self.remove_plug()
+        if !self.plug {
+            return vec![];
+        }
+        let mut c = vec![format!("unfix {}", id::MESH_WALL)];
+        let mut drop = vec![id::PLUG_MESH];
+        if self.pen {
+            drop.push(id::PEN_MESH);
+        }
+        for m in drop {
+            c.push(format!("unfix {m}_move"));
+            c.push(format!("unfix {m}"));
+        }
+        (self.plug, self.pen) = (false, false);
+        c.push(self.stress_variable());
+        c.push(wall_fix(&[id::TOP_MESH]));
+        c
     }
 
     /// Circumradius of the top plate's hole [m] (0: a plate without one).
@@ -615,6 +630,16 @@ impl MeshWalls {
         self.pen = false;
         self.park(id::PEN_SPEED)
     }
+}
+
+/// The one wall fix of the mesh walls.
+fn wall_fix(meshes: &[&str]) -> String {
+    format!(
+        "fix {} all {WALL_STYLE} mesh n_meshes {} meshes {}",
+        id::MESH_WALL,
+        meshes.len(),
+        meshes.join(" ")
+    )
 }
 
 /// How far the plug and the penetrometer jump down to their park [m]: from anywhere between
