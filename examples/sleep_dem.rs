@@ -4,7 +4,8 @@
 //! Usage: cargo run --release --example sleep_dem -- SNAPSHOT STEPS DT V_S...
 //! (e.g. runs/mini-water.after0.003s.<hash>.snap 5000 1e-8 1e-5 1e-4 1e-3 1e-2, the sample that
 //! `grit bench skips --sample runs/mini-water.snap --warmup 3e-3` leaves)
-use grit::bench::coupled::{cpu_seconds, on_one_thread};
+use grit::bench::coupled::on_one_thread;
+use grit::cpu::process_seconds as cpu_seconds;
 use grit::dem::sleep::SleepParams;
 use grit::dem::{snapshot, NativeDem};
 

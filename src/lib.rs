@@ -4,6 +4,7 @@
 pub mod bench;
 pub mod case;
 pub mod coupling;
+pub mod cpu;
 pub mod dem;
 pub mod error;
 pub mod fluid;

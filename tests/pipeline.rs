@@ -1,6 +1,6 @@
-//! The stage driver on small samples: the servo wall reaches its stress (1 MPa within 2 %),
-//! and runs are deterministic (same case, seed and thread count: bit-identical output; 1 and
-//! 2 threads: bit-identical positions).
+//! The stage driver on small samples: the servo wall reaches its stress (1 MPa within 2 %) and
+//! the stage records its CPU seconds; runs are deterministic (same case, seed and thread
+//! count: bit-identical output; 1 and 2 threads: bit-identical positions).
 use grit::case::Case;
 use grit::run::{run, RunOptions};
 use std::path::Path;
@@ -31,6 +31,15 @@ fn servo_wall_reaches_target_stress() {
     assert!((c.stress - 1e6).abs() / 1e6 < 0.02, "stress {}", c.stress);
     assert!(c.rms_speed < 1e-2);
     assert!(dir.path().join("summary.json").exists() && dir.path().join("rings.csv").exists());
+    // the stage's CPU seconds are recorded: the process's, so at least the one thread's
+    // share of the wall time the stage's steps took, and at most the machine's
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get()) as f64;
+    assert!(
+        c.cpu_s > 0.0 && c.cpu_s <= cores * c.wall_clock_s + 0.05,
+        "{} s CPU in {} s wall",
+        c.cpu_s,
+        c.wall_clock_s
+    );
 }
 
 #[test]

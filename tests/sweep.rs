@@ -362,7 +362,10 @@ fn sigkill_mid_sweep_then_resume_finishes_with_the_right_manifest() {
         assert_eq!(a.status, b.status);
         let strip = |r: &grit::sweep::RunRecord| {
             let mut x = r.results.clone();
-            x.retain(|k, _| !k.ends_with("wall_clock_s") && k != "seconds_per_particle_step");
+            x.retain(|k, _| {
+                !(k.ends_with("wall_clock_s") || k.ends_with("cpu_s"))
+                    && k != "seconds_per_particle_step"
+            });
             x
         };
         assert_eq!(strip(a), strip(b), "{}", a.id);

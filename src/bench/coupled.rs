@@ -162,15 +162,6 @@ pub struct CoupledRun {
     pub sleep: SleepStats,
 }
 
-/// User + system CPU seconds of this process so far (getrusage).
-pub fn cpu_seconds() -> f64 {
-    // SAFETY: getrusage writes the struct it is given; RUSAGE_SELF is always valid.
-    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
-    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
-    let tv = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
-    tv(u.ru_utime) + tv(u.ru_stime)
-}
-
 /// The first produce stage of `case`.
 pub fn produce_stage(case: &Case, origin: &str) -> Result<ProduceStage> {
     case.stages
@@ -290,7 +281,7 @@ pub fn run_coupled(
     let cells = prod.mesh().n_cells();
     let dem0 = dem.timers;
     let sleep0 = dem.sleep.stats;
-    let cpu0 = cpu_seconds();
+    let cpu0 = crate::cpu::process_seconds();
     let wall0 = Instant::now();
     let mut samples = Vec::new();
     let mut next_t = 0.0;
@@ -315,7 +306,7 @@ pub fn run_coupled(
     let sand = prod.sand_row(&st);
     *dem = st.dem;
     let wall_s = wall0.elapsed().as_secs_f64();
-    let cpu_s = cpu_seconds() - cpu0;
+    let cpu_s = crate::cpu::process_seconds() - cpu0;
     if dem
         .particles
         .x

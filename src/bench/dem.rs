@@ -40,25 +40,6 @@ pub struct Measurement {
     pub liggghts_cpu_seconds_per_particle_step: Option<f64>,
 }
 
-/// CPU time (user + system) of this process so far [s].
-pub fn cpu_seconds() -> f64 {
-    rusage_seconds(libc::RUSAGE_SELF)
-}
-
-/// CPU time of the finished child processes so far [s].
-#[cfg(feature = "liggghts")]
-fn child_cpu_seconds() -> f64 {
-    rusage_seconds(libc::RUSAGE_CHILDREN)
-}
-
-fn rusage_seconds(who: libc::c_int) -> f64 {
-    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
-    // SAFETY: getrusage writes into the struct we own.
-    unsafe { libc::getrusage(who, &mut u) };
-    let s = |t: libc::timeval| t.tv_sec as f64 + 1e-6 * t.tv_usec as f64;
-    s(u.ru_utime) + s(u.ru_stime)
-}
-
 /// Resident and peak resident memory of this process [bytes] (0 where /proc is missing).
 pub fn rss_bytes() -> (u64, u64) {
     let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
@@ -79,13 +60,13 @@ pub fn measure(sample: &str, dem: &mut NativeDem, threads: usize, steps: u64) ->
         let d = dem;
         d.compute_forces();
         d.timers = Default::default();
-        let c0 = cpu_seconds();
+        let c0 = crate::cpu::process_seconds();
         let t0 = Instant::now();
         for _ in 0..steps {
             d.advance_one();
         }
         let wall = t0.elapsed().as_secs_f64();
-        let cpu = cpu_seconds() - c0;
+        let cpu = crate::cpu::process_seconds() - c0;
         let n = d.particles.len();
         let tm = d.timers;
         let total = (tm.neighbor + tm.contacts + tm.integrate)
@@ -171,9 +152,9 @@ fn liggghts_time(
     use crate::liggghts::bench::{liggghts_seconds_per_particle_step, BenchSample};
     let dir = tempfile::tempdir()?;
     let sample = BenchSample::from_native(case, dem, true);
-    let c0 = child_cpu_seconds();
+    let c0 = crate::cpu::children_seconds();
     let r = liggghts_seconds_per_particle_step(&sample, steps, ranks, dir.path())?;
-    let cpu = (child_cpu_seconds() - c0) / (r.particles as f64 * r.steps as f64);
+    let cpu = (crate::cpu::children_seconds() - c0) / (r.particles as f64 * r.steps as f64);
     Ok((r.seconds_per_particle_step, cpu))
 }
 

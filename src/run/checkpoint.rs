@@ -14,7 +14,7 @@ use std::io::{BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 /// Format tag: bump when the layout of [`Checkpoint`] or of a backend state changes.
-const MAGIC: &str = "grit-checkpoint-v5";
+const MAGIC: &str = "grit-checkpoint-v6";
 pub const FILE: &str = "checkpoint.bin";
 pub const SAMPLE: &str = "sample.bin";
 
@@ -31,6 +31,8 @@ pub struct Cursor {
     pub notes: Vec<String>,
     /// Wall-clock seconds spent in the stage so far (before a resume).
     pub stage_wall_s: f64,
+    /// CPU seconds of grit's process spent in the stage so far (before a resume).
+    pub stage_cpu_s: f64,
     /// Largest particle kinetic energy the watchdog saw in the stage so far [J].
     pub max_kinetic_energy: f64,
     /// Largest overlap over the smaller radius the watchdog saw in the stage so far.

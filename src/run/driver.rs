@@ -287,6 +287,8 @@ pub struct Driver<'a> {
     origin: String,
     pub(super) cursor: Cursor,
     stage_start: Instant,
+    /// grit's process CPU seconds when the stage (or its resumed part) began.
+    stage_cpu0: f64,
     /// The produce stage's own state from the checkpoint a resumed run started from.
     pub(super) stage_state: Option<Vec<u8>>,
     /// Prescribed velocity changes of the case's motion schedules, in step order.
@@ -379,6 +381,7 @@ impl<'a> Driver<'a> {
             origin: origin.to_string(),
             cursor: Cursor::default(),
             stage_start: Instant::now(),
+            stage_cpu0: crate::cpu::process_seconds(),
             stage_state: None,
             motion: case.motion_changes(ts.dt),
         })
@@ -423,7 +426,7 @@ impl<'a> Driver<'a> {
     /// it keeps one of its own (nothing for a backend that cannot).
     fn checkpoint(&mut self, stage_state: Option<Vec<u8>>) -> Result<()> {
         let mut cursor = self.cursor.clone();
-        cursor.stage_wall_s += self.stage_start.elapsed().as_secs_f64();
+        (cursor.stage_wall_s, cursor.stage_cpu_s) = self.stage_times();
         match self.state_at(cursor, stage_state) {
             Some(c) => checkpoint::save(&self.out.dir, &c?),
             None => Ok(()),
@@ -501,9 +504,9 @@ impl<'a> Driver<'a> {
                 self.summary.status = format!("failed: {e}");
                 let (index, notes) = (self.cursor.stage, std::mem::take(&mut self.cursor.notes));
                 if let Some(stage) = self.case.stages.get(index) {
-                    let wall = self.cursor.stage_wall_s + self.stage_start.elapsed().as_secs_f64();
+                    let times = self.stage_times();
                     if let Ok(mut s) =
-                        self.stage_summary(index, stage.name(), self.cursor.step, wall, notes)
+                        self.stage_summary(index, stage.name(), self.cursor.step, times, notes)
                     {
                         s.status = self.summary.status.clone();
                         self.summary.stages.push(s);
@@ -617,12 +620,20 @@ impl<'a> Driver<'a> {
         Ok(())
     }
 
+    /// Wall-clock and CPU seconds spent in the stage under way, resumed parts included.
+    fn stage_times(&self) -> (f64, f64) {
+        (
+            self.cursor.stage_wall_s + self.stage_start.elapsed().as_secs_f64(),
+            self.cursor.stage_cpu_s + crate::cpu::process_seconds() - self.stage_cpu0,
+        )
+    }
+
     fn stage_summary(
         &mut self,
         index: usize,
         name: &str,
         steps: u64,
-        wall: f64,
+        (wall, cpu): (f64, f64),
         notes: Vec<String>,
     ) -> Result<StageSummary> {
         let counts = self.dem.counts()?;
@@ -651,6 +662,7 @@ impl<'a> Driver<'a> {
             end_time: d.time(),
             steps,
             wall_clock_s: wall,
+            cpu_s: cpu,
             stress: self.stress(),
             top_wall_z: d.top_z().unwrap_or(f64::NAN),
             porosity,
@@ -874,6 +886,7 @@ impl<'a> Driver<'a> {
     fn run_stage(&mut self, index: usize, stage: &Stage) -> Result<()> {
         let name = stage.name();
         self.stage_start = Instant::now();
+        self.stage_cpu0 = crate::cpu::process_seconds();
         if self.cursor.stage != index {
             self.cursor = Cursor {
                 stage: index,
@@ -1019,11 +1032,11 @@ impl<'a> Driver<'a> {
         self.write_vtk(name)?;
         let mut all_notes = std::mem::take(&mut self.cursor.notes);
         all_notes.append(&mut notes);
-        let wall = self.cursor.stage_wall_s + self.stage_start.elapsed().as_secs_f64();
-        let s = self.stage_summary(index, name, steps, wall, all_notes)?;
+        let times = self.stage_times();
+        let s = self.stage_summary(index, name, steps, times, all_notes)?;
         eprintln!(
-            "  {name}: {steps} steps, t = {:.4e} s, {:.1} s wall, stress {:.4e} Pa, porosity {:.4}, {} bonds, {} contacts, coordination {:.3}",
-            s.end_time, s.wall_clock_s, s.stress, s.porosity, s.bonds, s.contacts, s.coordination_number
+            "  {name}: {steps} steps, t = {:.4e} s, {:.1} s wall, {:.1} s CPU, stress {:.4e} Pa, porosity {:.4}, {} bonds, {} contacts, coordination {:.3}",
+            s.end_time, s.wall_clock_s, s.cpu_s, s.stress, s.porosity, s.bonds, s.contacts, s.coordination_number
         );
         self.summary.stages.push(s);
         self.cursor = Cursor {

@@ -18,6 +18,10 @@ pub struct StageSummary {
     pub end_time: f64,
     pub steps: u64,
     pub wall_clock_s: f64,
+    /// CPU seconds of grit's own process in the stage, all its threads (a LIGGGHTS worker's
+    /// are not in it: its log has them).
+    #[serde(default)]
+    pub cpu_s: f64,
     /// Vertical stress on the top wall [Pa].
     pub stress: f64,
     pub top_wall_z: f64,

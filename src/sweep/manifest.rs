@@ -399,7 +399,7 @@ impl Manifest {
 }
 
 /// The per-stage numbers taken from summary.json.
-pub const STAGE_FIELDS: [&str; 12] = [
+pub const STAGE_FIELDS: [&str; 13] = [
     "stress",
     "porosity",
     "bonds",
@@ -412,6 +412,7 @@ pub const STAGE_FIELDS: [&str; 12] = [
     "steps",
     "end_time",
     "wall_clock_s",
+    "cpu_s",
 ];
 
 /// Key results of a run from its summary.json (as JSON, so that added fields do not break it).

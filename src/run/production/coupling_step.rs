@@ -64,22 +64,11 @@ pub struct StageTimers {
     pub coupling_cpu_s: f64,
 }
 
-/// CPU seconds of the calling thread so far (CLOCK_THREAD_CPUTIME_ID).
-pub fn thread_cpu_seconds() -> f64 {
-    let mut t = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: clock_gettime writes the struct it is given; the clock id is a constant.
-    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
-    t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
-}
-
 impl Production {
     /// One coupling step: exchange, forces to the DEM, one fluid step.
     pub(super) fn couple(&mut self, dem: &mut dyn DemBackend) -> Result<CouplingSample> {
         let t0 = Instant::now();
-        let cpu0 = thread_cpu_seconds();
+        let cpu0 = crate::cpu::thread_seconds();
         self.follow_wall(dem)?;
         let ex: Exchange = {
             let mesh = self.fluid.mesh();
@@ -169,7 +158,7 @@ impl Production {
         }
         let rep: StepReport = self.fluid.step(&ex.fields)?;
         self.timers.fluid += t1.elapsed();
-        self.timers.coupling_cpu_s += thread_cpu_seconds() - cpu0;
+        self.timers.coupling_cpu_s += crate::cpu::thread_seconds() - cpu0;
         if let Some(tp) = &mut self.two_phase {
             self.last_cut = Some(tp.cuts.sample(self.fluid.as_ref())?);
             if let Some(a) = self.fluid.alpha() {

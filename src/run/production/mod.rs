@@ -55,7 +55,7 @@ mod stage;
 mod two_phase;
 
 pub use coupling_loop::{CouplingHooks, StepEvents};
-pub use coupling_step::{thread_cpu_seconds, CouplingSample, StageTimers};
+pub use coupling_step::{CouplingSample, StageTimers};
 pub use outputs::{dimensionless, DimensionlessCurves, ProductionSummary};
 pub use sample_fluid::{check_fluid_backend, d50, sample_mesh, NO_OPENFOAM};
 pub use sand::{Removed, SandRow};
