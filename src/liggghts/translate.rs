@@ -139,6 +139,8 @@ impl Translation {
             Container::None => None,
             c => Some(top.unwrap_or(c.height())),
         };
+        // how far the plug and the penetrometer jump to their park (MeshWalls), if there are
+        let park = top_z.map_or(0.0, |z| park_drop(case, sample.z_bottom, z, r_max));
         // Box: the container plus margins; up to the penetrometer's top at its start.
         let (lo, hi) = {
             let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
@@ -179,9 +181,8 @@ impl Translation {
             }
             if let (Some(p), Some(z)) = (&case.penetrometer, top_z) {
                 hi[2] = hi[2].max(z + r_max + p.tip_length + p.length + margin);
-                // the park of the plug and the penetrometer (MeshWalls), below the bottom
-                lo[2] = lo[2]
-                    .min(sample.z_bottom - park_drop(case, sample.z_bottom, z, r_max) - margin);
+                // the park of the plug and the penetrometer, below the bottom
+                lo[2] = lo[2].min(sample.z_bottom - park - margin);
             }
             (lo, hi)
         };
@@ -340,7 +341,7 @@ impl Translation {
                     files.push((TOP_HOLE_STL.into(), holed_plate_stl(hole, outer)));
                     files.push((TOP_PLUG_STL.into(), plug_stl(hole)));
                     meshes.hole = hole;
-                    meshes.park_drop = park_drop(case, sample.z_bottom, z, r_max);
+                    meshes.park_drop = park;
                     let pen = RidingPenetrometer {
                         stl: &path(PENETROMETER_STL),
                         plug: &path(TOP_PLUG_STL),

@@ -115,11 +115,11 @@ pub fn two_particle_report(
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum SampleSize {
     /// About 500 particles (half a minute on 2 cores). The mini case's penetrometer shatters
-    /// a sample this small (5 to 19 % of the bonds are left, 12 native seeds), so its perforate-stage
-    /// statistics describe a shattered granular gas, not a damage zone, and they are
-    /// bimodal: in about one realisation in ten on either backend the outer annulus stays
-    /// locked and N_c doubles (native seed 11 against seeds 1-3 fails the N_c check, 0.408
-    /// against 0.216). Only the consolidate and cement stages are compared.
+    /// a sample this small (5 to 19 % of the bonds are left, 12 native seeds), so its
+    /// perforate-stage statistics describe a shattered granular gas, not a damage zone, and
+    /// they are bimodal: in 1 of 12 native seeds (and in LIGGGHTS's seed 1) the outer
+    /// annulus stays locked and N_c doubles (native seed 11 against seeds 1-3 fails the N_c
+    /// check, 0.408 against 0.216). Only the consolidate and cement stages are compared.
     Ci,
     /// About 2000 particles (two minutes on 2 cores): 33 to 53 % of the bonds survive the
     /// perforation (native seeds 1-3), and every stage is compared. The size CI runs.
