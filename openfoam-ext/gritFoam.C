@@ -7,10 +7,16 @@
 
     UEqn:  ddt(eps rho, U) + div(rho phi, U) - laplacian(eps mu, U) + Sp(Ksl, U)
                == Ksl Us + fExpl                      [solve with -eps grad(p_rgh)]
-    rAU = 1/A,  HbyA = rAU H,  Dp = interpolate(eps^2 rAU)
-    phiHbyA = interpolate(eps) flux(HbyA) + interpolate(eps) interpolate(rho rAU) ddtCorr
+    rAU = 1/A,  HbyA = rAU H,  Dp = eps^2 rAU on faces across void-fraction steps
+    phiHbyA = flux(eps HbyA) across steps + interpolate(eps) interpolate(rho rAU) ddtCorr
     pEqn:  laplacian(Dp, p_rgh) == div(phiHbyA) + ddt(eps)
-    phi = phiHbyA - pEqn.flux(),  U = HbyA - rAU eps grad(p_rgh)
+    phi = phiHbyA - pEqn.flux(),  U = reconstruct(phi)/eps
+    "across steps" (grit's src/fluid/eps_step.rs, term by term): with the porous factor
+    pi = eps A0/A and rAU0 = eps/A0 (A0 = A - Ksl), a face's two sides have D = pi rAU0f
+    (rAU0f linear): Dp is their weighted harmonic mean, eps HbyA is weighted by each side's
+    share of the face's resistance, and grad(p_rgh) (the predictor's and the one handed to
+    the grains) takes face values weighted by conductance plus the step the two half-cells'
+    pressure fluxes need to agree. All are linear interpolation where pi is even.
 
   Two-phase step (interFoam's algorithm, MPPICInterFoam's eps-weighted MULES, model A):
 
@@ -110,6 +116,12 @@ struct GritOf
     std::unique_ptr<volVectorField> gradP;
     std::unique_ptr<volVectorField> divTau;
     std::unique_ptr<fvVectorMatrix> UEqn;
+    // One phase, the last pressure corrector's face interpolation across void-fraction
+    // steps: pi and rAU0 per cell, and each cell's grad(p_rgh) of its momentum equation,
+    // (HbyA - U)/(rAU eps).
+    scalarField stepPi;
+    scalarField stepRau0;
+    vectorField stepGradEqn;
 
     bool first = true;
     // Whether the void fraction changed in the previous step (its flux then satisfied that
@@ -264,6 +276,93 @@ void setFluxPressureGradient
     }
 }
 
+
+// The face interpolation across void-fraction steps (grit's eps_step::Faces).
+struct EpsStepFaces
+{
+    const fvMesh& mesh;
+    const scalarField& pi;
+    const scalarField& rau0;
+
+    void sides(label f, scalar& dO, scalar& dN) const
+    {
+        const label o = mesh.owner()[f];
+        const label n = mesh.neighbour()[f];
+        const scalar w = mesh.weights()[f];
+        const scalar r = w*rau0[o] + (1 - w)*rau0[n];
+        dO = pi[o]*r;
+        dN = pi[n]*r;
+    }
+    scalar diffusivity(label f) const
+    {
+        scalar dO, dN;
+        sides(f, dO, dN);
+        const scalar w = mesh.weights()[f];
+        const scalar den = w*dN + (1 - w)*dO;
+        return den > 0 ? dO*dN/den : 0;
+    }
+    scalar fluxWeight(label f) const
+    {
+        scalar dO, dN;
+        sides(f, dO, dN);
+        const scalar w = mesh.weights()[f];
+        const scalar den = w*dN + (1 - w)*dO;
+        return den > 0 ? w*dN/den : w;
+    }
+    scalar pressure(label f, scalar pO, scalar pN, scalar gO, scalar gN) const
+    {
+        scalar dO, dN;
+        sides(f, dO, dN);
+        const scalar w = mesh.weights()[f];
+        const scalar den = w*dO + (1 - w)*dN;
+        if (!(den > 0)) return w*pO + (1 - w)*pN;
+        const scalar wp = w*dO/den;
+        return wp*pO + (1 - wp)*pN
+            + w*(1 - w)*(dO*gO - dN*gN)/(mesh.nonOrthDeltaCoeffs()[f]*den);
+    }
+};
+
+// Gauss gradient of p_rgh with the step-aware face values (one phase); the boundary
+// values are p_rgh's patch values, as fvc::grad's.
+tmp<volVectorField> stepGrad(const GritOf& s, const volScalarField& p)
+{
+    const fvMesh& mesh = *s.mesh;
+    tmp<volVectorField> tg(fvc::grad(p));
+    vectorField& g = tg.ref().primitiveFieldRef();
+    g = Zero;
+    const EpsStepFaces faces{mesh, s.stepPi, s.stepRau0};
+    const labelUList& own = mesh.owner();
+    const labelUList& nei = mesh.neighbour();
+    const vectorField& Sf = mesh.Sf().primitiveField();
+    const scalarField& magSf = mesh.magSf().primitiveField();
+    forAll(own, f)
+    {
+        const label o = own[f];
+        const label n = nei[f];
+        const vector nf = Sf[f]/magSf[f];
+        const scalar pf = faces.pressure
+        (
+            f, p[o], p[n], s.stepGradEqn[o] & nf, s.stepGradEqn[n] & nf
+        );
+        g[o] += pf*Sf[f];
+        g[n] -= pf*Sf[f];
+    }
+    forAll(mesh.boundary(), patchi)
+    {
+        if (isA<emptyFvPatch>(mesh.boundary()[patchi])) continue;
+        const labelUList& fc = mesh.boundary()[patchi].faceCells();
+        const vectorField& Sb = mesh.Sf().boundaryField()[patchi];
+        const scalarField& pb = p.boundaryField()[patchi];
+        forAll(fc, i)
+        {
+            g[fc[i]] += pb[i]*Sb[i];
+        }
+    }
+    g /= mesh.V().field();
+    tg.ref().correctBoundaryConditions();
+    return tg;
+}
+
 void recordU(GritOf& s, const SolverPerformance<vector>& sp)
 {
     const vector ir = sp.initialResidual();
@@ -302,7 +401,7 @@ void updateDerived(GritOf& s)
     }
     else
     {
-        *s.gradP = fvc::grad(*s.p_rgh) + rho*g;
+        *s.gradP = stepGrad(s, *s.p_rgh) + rho*g;
         *s.divTau =
             fvc::laplacian(*s.mu, U)
           + fvc::div((*s.mu)*T(fvc::grad(U)), "div(tauMuT)");
@@ -671,6 +770,9 @@ GritOf* grit_of_create(const char* case_dir, char* err, int err_len)
             mesh,
             dimensionedVector(dimForce/dimVolume, Zero)
         ));
+        s.stepPi.setSize(mesh.nCells(), 1.0);
+        s.stepRau0.setSize(mesh.nCells(), 1.0);
+        s.stepGradEqn.setSize(mesh.nCells(), Zero);
         updateDerived(s);
     });
     if (rc != 0)
@@ -856,7 +958,7 @@ int grit_of_momentum_predictor(GritOf* h)
             }
             else
             {
-                sp = solve(*s.UEqn == -eps*fvc::grad(*s.p_rgh));
+                sp = solve(*s.UEqn == -eps*stepGrad(s, *s.p_rgh));
             }
             recordU(s, sp);
         }
@@ -884,13 +986,37 @@ int grit_of_pressure_corrector(GritOf* h)
         {
             const volScalarField rAU("rAU", 1.0/UEqn.A());
             const surfaceScalarField epsf("epsf", fvc::interpolate(eps));
-            const surfaceScalarField Dp("Dp", fvc::interpolate(eps*eps*rAU));
+            surfaceScalarField Dp("Dp", fvc::interpolate(eps*eps*rAU));
             const volVectorField HbyA
             (
                 "HbyA",
                 s.twoPhase ? constrainHbyA(rAU*UEqn.H(), U, p_rgh) : tmp<volVectorField>(rAU*UEqn.H())
             );
             surfaceScalarField phiHbyA("phiHbyA", epsf*fvc::flux(HbyA));
+            if (!s.twoPhase)
+            {
+                const scalarField A(UEqn.A());
+                const scalarField& e = eps.primitiveField();
+                const scalarField& k = s.ksl->primitiveField();
+                forAll(A, i)
+                {
+                    const scalar a0 = A[i] - k[i];
+                    s.stepPi[i] = e[i]*a0/A[i];
+                    s.stepRau0[i] = e[i]/a0;
+                }
+                const EpsStepFaces faces{mesh, s.stepPi, s.stepRau0};
+                const vectorField& Sf = mesh.Sf().primitiveField();
+                const vectorField& h = HbyA.primitiveField();
+                forAll(mesh.owner(), f)
+                {
+                    const label o = mesh.owner()[f];
+                    const label n = mesh.neighbour()[f];
+                    const scalar wq = faces.fluxWeight(f);
+                    Dp.primitiveFieldRef()[f] = faces.diffusivity(f);
+                    phiHbyA.primitiveFieldRef()[f] =
+                        (wq*e[o]*h[o] + (1 - wq)*e[n]*h[n]) & Sf[f];
+                }
+            }
             if (s.ddtCorr)
             {
                 phiHbyA +=
@@ -928,7 +1054,9 @@ int grit_of_pressure_corrector(GritOf* h)
                     }
                     else
                     {
-                        U = HbyA - rAU*eps*fvc::grad(p_rgh);
+                        s.stepGradEqn =
+                            ((HbyA - U)/(rAU*eps))().primitiveField();
+                        U = fvc::reconstruct(*s.phi)/eps;
                     }
                     U.correctBoundaryConditions();
                 }

@@ -45,12 +45,12 @@ fn plug_flow_after_one_step_and_courant_eq_6_3() {
             "face {fc}"
         );
     }
-    // Cell velocities (reconstructed U = HbyA - rAU ε ∇p) start within 0.2 % of U_in: the
-    // inlet-adjacent cells are off by ~1e-3 after the impulsive start (measured 1.2e-3 in a
-    // 0.5 mm duct cell), their neighbours by ~5e-5, and relax with the flow.
+    // Cell velocities are reconstructed from the face fluxes (U = reconstruct(φ)/ε), so they
+    // carry the exact flux too. (With CFDEM's U = HbyA - rAU ε ∇p the inlet-adjacent cells
+    // were off by 1.2e-3 after the impulsive start.)
     for c in 0..m.n_cells() {
         let u = f.u()[c];
-        let tol = 2e-3;
+        let tol = 1e-9;
         assert!(
             (u[0] - 1e-3).abs() < tol * 1e-3 && u[1].abs() < 1e-9 && u[2].abs() < 1e-9,
             "cell {c}: {u:?}"

@@ -4,13 +4,19 @@ use grit::validate::fluid::*;
 
 /// (a) Fixed bed in a duct. Compared against a conservation law: at steady state the summed
 /// drag + pressure-gradient force on the frozen particles equals Δp·A plus the (tiny) net
-/// momentum flux through inlet and outlet, to solver tolerance; the bed Δp is 0.85-1.05 × Ergun
-/// (DESIGN §4 expects ~0.9-1.0 for Di Felice at ε ≈ 0.4, Re_p 0.1-1.5).
+/// momentum flux through inlet and outlet, up to the viscous stress on the velocity steps at
+/// the bed's ends (the cell velocities come from the face fluxes, fluid::eps_step); the bed
+/// Δp is 0.85-1.05 × Ergun (DESIGN §4 expects ~0.9-1.0 for Di Felice at ε ≈ 0.4, Re_p
+/// 0.1-1.5).
 #[test]
 fn fixed_bed_momentum_balance_and_ergun() {
     let r = fixed_bed(&FixedBedSetup::default()).unwrap();
     let rel = (r.particle_force - (r.dp_area + r.boundary_momentum)).abs() / r.dp_area;
-    assert!(rel < 1e-8, "momentum balance off by {rel:e}");
+    assert!(
+        rel < 2.0 * r.step_stress,
+        "momentum balance off by {rel:e} (step stress {:e})",
+        r.step_stress
+    );
     assert!(
         r.boundary_momentum.abs() < 1e-5 * r.dp_area,
         "boundary momentum flux should be a small correction"
@@ -21,6 +27,26 @@ fn fixed_bed_momentum_balance_and_ergun() {
         r.ergun_ratio
     );
     assert!((r.eps_bed - 0.4).abs() < 0.01);
+}
+
+/// (a) The same bed's void-fraction steps (clear fluid on both sides, 12 layers), against the
+/// model-A balance computed without the solver (n_p Di Felice drags at U_s/ε per bed cell):
+/// the pressure drop within 1 %, every cell carrying the superficial velocity U_s (ε U in the
+/// bed, U in the clear fluid) within 1 %. Linear interpolation across the steps gave 8.1 %
+/// low, 0.51 in the first bed layer and -0.25 to 2.83 U_s in the clear cells.
+#[test]
+fn fixed_bed_void_fraction_steps_keep_the_model_a_balance() {
+    let r = fixed_bed(&FixedBedSetup::default()).unwrap();
+    let j = &r.jump;
+    assert!(
+        (j.dp / j.dp_balance - 1.0).abs() < 1e-2,
+        "{} vs {}",
+        j.dp,
+        j.dp_balance
+    );
+    assert!(j.bed_velocity_error < 1e-2, "{:?}", j.layers);
+    assert!(j.clear_velocity_error < 1e-2, "{:?}", j.layers);
+    assert_eq!(j.layers.len(), 24);
 }
 
 /// (b) Radial flow through a fixed annular bed (hollow O-grid of the perforated sample).

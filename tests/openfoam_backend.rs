@@ -56,6 +56,13 @@ fn e_one_phase_solid_flux_ddt_eps_plugin_matches_native() {
     );
 }
 
+/// (f) The fixed bed's void-fraction steps (clear fluid on both sides) through the plugin and
+/// the native PISO against the model-A balance computed without the solver.
+#[test]
+fn f_fixed_bed_void_fraction_steps_plugin_and_native_keep_the_balance() {
+    assert_all_pass("void-fraction steps", validate::eps_step_checks().unwrap());
+}
+
 fn channel_setup(rate: VoidFractionRate) -> FluidSetup {
     let mesh = box_mesh([0.0, 0.0, 0.0], [4e-3, 1e-3, 1e-3], [16, 4, 4]).unwrap();
     let bcs: Vec<FluidBc> = mesh

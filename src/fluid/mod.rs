@@ -2,6 +2,8 @@
 //! fraction and implicit drag on the polyMesh ([`piso`]), its LDU linear solvers
 //! ([`matrix`]), the backend trait ([`backend`]) and the fluid validation suite ([`validate`]).
 pub mod backend;
+pub mod eps_step;
+mod fvc;
 pub mod matrix;
 pub mod piso;
 mod state;

@@ -6,10 +6,15 @@
 //!            == -ε grad(p_rgh) + K_sl U_s + f_explicit
 //! rAU   = V / A(UEqn)                       (K_sl is in A, so rAU = rAU0 / (1 + rAU0 K_sl))
 //! HbyA  = H(UEqn) / A
-//! φHbyA = interpolate(ε) (interpolate(HbyA) · S) + ddtCorr
-//! pEqn:  laplacian(interpolate(ε² rAU), p_rgh) == div(φHbyA) + ddt(ε)
-//! φ     = φHbyA - pEqn.flux();   U = HbyA - rAU ε grad(p_rgh)
+//! φHbyA = flux(ε HbyA) + interpolate(ε) interpolate(ρ rAU) ddtCorr
+//! pEqn:  laplacian(D_p, p_rgh) == div(φHbyA) + ddt(ε),   D_p = ε² rAU on the faces
+//! φ     = φHbyA - pEqn.flux();   U = reconstruct(φ) / ε
 //! ```
+//!
+//! The face values of ε² rAU and ε HbyA, the face pressures of grad(p_rgh) and the cell
+//! velocity from the fluxes are those of [`super::eps_step`]: linear interpolation where the
+//! porous factor is even, exact for plug flow through the void-fraction steps of a bed
+//! (where CFDEM's U = HbyA - rAU ε grad(p_rgh) sees half a cell's pressure step).
 //!
 //! φ is the superficial (ε-weighted) volumetric face flux, so continuity reads
 //! ∂ε/∂t + ∇·φ = 0 (Eq. 3.14a). Gravity enters through p_rgh = p - ρ g·x, exact for constant
@@ -19,8 +24,10 @@
 //!
 //! Time: implicit Euler; convection: Gauss linear (default) or upwind; Laplacian: Gauss linear
 //! corrected (explicit non-orthogonal correction with the over-relaxed vectors of
-//! [`PolyMesh`]); gradients: Gauss linear.
+//! [`PolyMesh`]); gradients: Gauss linear (of p_rgh: with the face pressures of
+//! [`super::eps_step`]).
 use super::backend::{CouplingFields, FluidBackend, StepReport};
+use super::eps_step;
 use super::matrix::{bicgstab, pcg, LduAddr, LduMatrix, SolveStats, SolverControls};
 use crate::error::{GritError, Result};
 use crate::mesh::PolyMesh;
@@ -215,6 +222,13 @@ pub struct NativeFluid {
     /// pressure flux closes the boundary flux: snGrad p = (ε HbyA_c·S - φ_b) / (ε² rAU |S|).
     /// The pressure equation sees the boundary flux only; this value is used for gradients.
     p_sngrad_b: Vec<f64>,
+    /// The porous factor π and rAU₀ per cell of the last pressure corrector (1 before the
+    /// first): the face interpolation across ε steps ([`eps_step`]).
+    p_factor: Vec<f64>,
+    rau0: Vec<f64>,
+    /// ∇p_rgh of each cell's momentum equation in the last pressure corrector, (HbyA - U) /
+    /// (rAU ε): the steps of the face pressures ([`eps_step`]).
+    p_drive: Vec<Vec3>,
     phi: Vec<f64>,
     eps: Vec<f64>,
     eps_old: Vec<f64>,
@@ -251,6 +265,9 @@ super::state::solver_state!(NativeFluid, "native fluid", PisoState {
     p_rgh_b: Vec<f64>,
     p_ref: f64,
     p_sngrad_b: Vec<f64>,
+    p_factor: Vec<f64>,
+    rau0: Vec<f64>,
+    p_drive: Vec<Vec3>,
     phi: Vec<f64>,
     eps: Vec<f64>,
     eps_old: Vec<f64>,
@@ -339,6 +356,9 @@ impl NativeFluid {
             p_rgh_b: vec![0.0; nb],
             p_ref: 0.0,
             p_sngrad_b: vec![0.0; nb],
+            p_factor: vec![1.0; nc],
+            rau0: vec![1.0; nc],
+            p_drive: vec![ZERO; nc],
             phi: vec![0.0; nf],
             eps: vec![1.0; nc],
             eps_old: vec![1.0; nc],
@@ -540,26 +560,18 @@ impl NativeFluid {
     }
 
     // ---------------------------------------------------------------- fvc operators
-    /// Gauss linear gradient of a scalar with boundary values `vb`.
-    fn grad_scalar(&self, v: &[f64], vb: &[f64]) -> Vec<Vec3> {
-        let m = &self.mesh;
-        let mut g = vec![ZERO; m.n_cells()];
-        for f in 0..m.n_internal_faces() {
-            let (o, n) = (m.owner[f], m.neighbour[f]);
-            let w = m.weights[f];
-            let vf = w * v[o] + (1.0 - w) * v[n];
-            axpy(&mut g[o], vf, m.face_areas[f]);
-            axpy(&mut g[n], -vf, m.face_areas[f]);
+    /// The face interpolation of the last pressure corrector ([`eps_step`]).
+    fn faces(&self) -> eps_step::Faces<'_> {
+        eps_step::Faces {
+            mesh: &self.mesh,
+            pi: &self.p_factor,
+            rau0: &self.rau0,
         }
-        let nif = m.n_internal_faces();
-        for (b, &vbf) in vb.iter().enumerate() {
-            let f = nif + b;
-            axpy(&mut g[m.owner[f]], vbf, m.face_areas[f]);
-        }
-        for c in 0..m.n_cells() {
-            g[c] = scale(g[c], 1.0 / m.cell_volumes[c]);
-        }
-        g
+    }
+    /// Gauss gradient of p_rgh with boundary values `vb`, the face values those of two
+    /// half-cells in series ([`eps_step::Faces::pressure`]; linear where π is even).
+    fn grad_pressure(&self, v: &[f64], vb: &[f64]) -> Vec<Vec3> {
+        self.faces().grad(v, vb, &self.p_drive, |_| true)
     }
     /// Gauss linear gradient of U: g[c][i][j] = ∂U_j/∂x_i.
     fn grad_u(&self) -> Vec<[Vec3; 3]> {
@@ -758,10 +770,10 @@ impl NativeFluid {
         Ok(())
     }
 
-    /// Cell velocity U = HbyA - rAU ε ∇p_rgh and the derived outputs.
+    /// The derived outputs: ∇p, the full pressure, ∇·τ.
     fn update_outputs(&mut self) {
         let m = &self.mesh;
-        let gp = self.grad_scalar(&self.p_rgh, &self.p_rgh_b);
+        let gp = self.grad_pressure(&self.p_rgh, &self.p_rgh_b);
         let rhog = scale(self.ctl.gravity, self.props.rho);
         self.grad_p = gp.iter().map(|&g| add(g, rhog)).collect();
         self.p_full = (0..m.n_cells())
@@ -988,7 +1000,7 @@ impl FluidBackend for NativeFluid {
         let eq = self.assemble_momentum();
         if self.ctl.momentum_predictor {
             let m = &self.mesh;
-            let gp = self.grad_scalar(&self.p_rgh, &self.p_rgh_b);
+            let gp = self.grad_pressure(&self.p_rgh, &self.p_rgh_b);
             let addr = LduAddr {
                 l: &m.owner[..m.n_internal_faces()],
                 u: &m.neighbour,
@@ -1046,14 +1058,29 @@ impl FluidBackend for NativeFluid {
             let m = &self.mesh;
             let rau: Vec<f64> = (0..nc).map(|c| m.cell_volumes[c] / a[c]).collect();
             let hbya: Vec<Vec3> = (0..nc).map(|c| scale(h[c], 1.0 / a[c])).collect();
-            // φHbyA.
+            // Pressure diffusivity ε² rAU = π rAU₀, its face values and φHbyA across ε steps
+            // ([`eps_step`]).
+            for c in 0..nc {
+                (self.p_factor[c], self.rau0[c]) =
+                    eps_step::porous_factor(self.eps[c], self.ksl[c], m.cell_volumes[c], a[c]);
+            }
+            let faces = eps_step::Faces {
+                mesh: m,
+                pi: &self.p_factor,
+                rau0: &self.rau0,
+            };
+            let gam_f: Vec<f64> = (0..m.n_faces()).map(|f| faces.diffusivity(f)).collect();
             let mut phi_hbya = vec![0.0; m.n_faces()];
             for f in 0..nif {
                 let (o, n) = (m.owner[f], m.neighbour[f]);
                 let w = m.weights[f];
                 let ef = w * self.eps[o] + (1.0 - w) * self.eps[n];
-                let hf = add(scale(hbya[o], w), scale(hbya[n], 1.0 - w));
-                let mut ph = ef * dot(hf, m.face_areas[f]);
+                let wq = faces.flux_weight(f);
+                let q = add(
+                    scale(hbya[o], wq * self.eps[o]),
+                    scale(hbya[n], (1.0 - wq) * self.eps[n]),
+                );
+                let mut ph = dot(q, m.face_areas[f]);
                 if self.ctl.ddt_corr {
                     let uof = add(
                         scale(self.u_old[o], w * self.eps_old[o]),
@@ -1074,20 +1101,6 @@ impl FluidBackend for NativeFluid {
                     _ => self.phi[f],
                 };
             }
-            // Laplacian coefficient interpolate(ε² rAU).
-            let gam_c: Vec<f64> = (0..nc)
-                .map(|c| self.eps[c] * self.eps[c] * rau[c])
-                .collect();
-            let gam_f: Vec<f64> = (0..m.n_faces())
-                .map(|f| {
-                    if f < nif {
-                        m.weights[f] * gam_c[m.owner[f]]
-                            + (1.0 - m.weights[f]) * gam_c[m.neighbour[f]]
-                    } else {
-                        gam_c[m.owner[f]]
-                    }
-                })
-                .collect();
             let mut pm = LduMatrix::new(nc, nif);
             for f in 0..nif {
                 let c = gam_f[f] * m.mag_sf[f] * m.delta_coeffs[f];
@@ -1119,6 +1132,10 @@ impl FluidBackend for NativeFluid {
                 l: &m.owner[..nif],
                 u: &m.neighbour,
             };
+            self.p_drive = (0..nc)
+                .map(|c| scale(sub(hbya[c], self.u[c]), 1.0 / (rau[c] * self.eps[c])))
+                .collect();
+            let m = &self.mesh;
             let n_no = if self.ctl.n_non_orth > 0 {
                 self.ctl.n_non_orth + 1
             } else {
@@ -1130,7 +1147,7 @@ impl FluidBackend for NativeFluid {
                 let mut src = src0.clone();
                 corr_flux.iter_mut().for_each(|v| *v = 0.0);
                 if self.ctl.n_non_orth > 0 {
-                    let g = self.grad_scalar(&p, &self.p_rgh_b);
+                    let g = super::fvc::grad(m, &p, &self.p_rgh_b, |_| true);
                     for f in 0..nif {
                         let (o, n) = (m.owner[f], m.neighbour[f]);
                         let w = m.weights[f];
@@ -1185,10 +1202,7 @@ impl FluidBackend for NativeFluid {
             }
             self.p_rgh = p;
             self.correct_p_boundary();
-            let gp = self.grad_scalar(&self.p_rgh, &self.p_rgh_b);
-            for c in 0..nc {
-                self.u[c] = sub(hbya[c], scale(gp[c], rau[c] * self.eps[c]));
-            }
+            self.u = eps_step::velocity(&self.mesh, &self.eps, &self.phi, |_| true);
             self.correct_u_boundary();
             self.check_finite("the pressure corrector")?;
         }

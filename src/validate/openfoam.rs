@@ -10,6 +10,8 @@
 //!     ([`crate::validate::vof`]).
 //! (d) one-phase runs through the plugin against the native one-phase PISO (box channel with
 //!     a porous bed, O-grid sample with radial inflow).
+//! (f) the void-fraction steps of a fixed bed with clear fluid on both sides, plugin and
+//!     native, against the model-A balance ([`eps_step_checks`]).
 //! (e) model A's solid-flux ∂ε/∂t (the default `VoidFractionRate::SolidFlux`), one phase: a bed
 //!     of moving grains whose void fraction changes every step, plugin against native PISO,
 //!     and the plugin's mixture-volume balance (fluid out = fluid in - solids out).
@@ -704,7 +706,7 @@ impl VofBackend for NativeOnePhaseView<'_> {
     }
 }
 
-/// Every check (a)-(d), native and OpenFOAM.
+/// Every check (a)-(f), native and OpenFOAM.
 pub fn run_all(size: VofValidationSize) -> Result<Report> {
     let mut r = run_native(size)?;
     r.title = "grit validate vof: two-phase VOF, native and the OpenFOAM plugin against Debian's interFoam".into();
@@ -712,5 +714,25 @@ pub fn run_all(size: VofValidationSize) -> Result<Report> {
     r.extend(porous_checks(size)?);
     r.extend(one_phase_checks(size)?);
     r.extend(solid_flux_checks(size)?);
+    r.extend(eps_step_checks()?);
     Ok(r)
+}
+
+/// (f) The fixed bed of `grit validate fluid` (12 layers, clear fluid on both sides) one cell
+/// across (empty side patches), through the plugin and the native PISO: the pressure drop
+/// against the model-A balance and the superficial velocity in every cell
+/// ([`crate::validate::fluid::EpsJump`]).
+pub fn eps_step_checks() -> Result<Vec<Check>> {
+    use crate::validate::fluid::{eps_steps, fixed_bed_fluid, FixedBedSetup};
+    let s = FixedBedSetup {
+        cells: [24, 1, 1],
+        ..Default::default()
+    };
+    let setup = fixed_bed_fluid(&s)?;
+    let mut v = Vec::new();
+    let mut of = OpenFoamFluid::new(&setup, None)?;
+    v.extend(eps_steps(&s, &mut of)?.checks(&s, "(f) 1-D fixed bed, plugin:"));
+    let mut nat = NativeVof::new(&setup)?;
+    v.extend(eps_steps(&s, &mut nat)?.checks(&s, "(f) 1-D fixed bed, native:"));
+    Ok(v)
 }

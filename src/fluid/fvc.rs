@@ -1,0 +1,98 @@
+//! Finite-volume calculus shared by the native fluid solvers (OpenFOAM's fvc namespace).
+use crate::mesh::PolyMesh;
+use crate::vec3::*;
+
+const SMALL: f64 = 1e-15;
+
+pub type Tensor = [Vec3; 3];
+
+fn det3(m: &Tensor) -> f64 {
+    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+}
+
+/// OpenFOAM's inv(tensor): cofactor transpose over the determinant.
+fn inv3(m: &Tensor) -> Tensor {
+    let d = det3(m);
+    let c = |a: usize, b: usize, cc: usize, dd: usize| m[a][b] * m[cc][dd] - m[a][dd] * m[cc][b];
+    [
+        [c(1, 1, 2, 2) / d, -c(0, 1, 2, 2) / d, c(0, 1, 1, 2) / d],
+        [-c(1, 0, 2, 2) / d, c(0, 0, 2, 2) / d, -c(0, 0, 1, 2) / d],
+        [c(1, 0, 2, 1) / d, -c(0, 0, 2, 1) / d, c(0, 0, 1, 1) / d],
+    ]
+}
+
+/// OpenFOAM's fvc::reconstruct of a face field `ssf` (a flux-like value per face): per cell
+/// (Σ_f S_f S_f / |S_f|)⁻¹ Σ_f S_f ssf_f / |S_f|, over internal faces and the boundary faces
+/// for which `live(b)` (b counted from the first boundary face; empty patches are not).
+pub fn reconstruct(m: &PolyMesh, ssf: &[f64], live: impl Fn(usize) -> bool) -> Vec<Vec3> {
+    let nc = m.n_cells();
+    let nif = m.n_internal_faces();
+    let mut t = vec![[ZERO; 3]; nc];
+    let mut v = vec![ZERO; nc];
+    let mut add_face = |c: usize, f: usize| {
+        let s = m.face_areas[f];
+        let ms = m.mag_sf[f];
+        for i in 0..3 {
+            for j in 0..3 {
+                t[c][i][j] += s[i] * s[j] / ms;
+            }
+        }
+        axpy(&mut v[c], ssf[f] / ms, s);
+    };
+    for f in 0..nif {
+        add_face(m.owner[f], f);
+        add_face(m.neighbour[f], f);
+    }
+    for b in 0..m.n_boundary_faces() {
+        if live(b) {
+            add_face(m.owner[nif + b], nif + b);
+        }
+    }
+    // OpenFOAM's inv(tensorField): components missing in the first cell (2-D) are
+    // regularised with 1 and removed again.
+    let t0 = t[0];
+    let scale0: f64 = t0.iter().flat_map(|r| r.iter()).map(|x| x * x).sum();
+    let remove: [bool; 3] = [0, 1, 2].map(|i| t0[i][i] * t0[i][i] / scale0 < SMALL);
+    (0..nc)
+        .map(|c| {
+            let mut tc = t[c];
+            for i in 0..3 {
+                if remove[i] {
+                    tc[i][i] += 1.0;
+                }
+            }
+            let mut ti = inv3(&tc);
+            for i in 0..3 {
+                if remove[i] {
+                    ti[i][i] -= 1.0;
+                }
+            }
+            [dot(ti[0], v[c]), dot(ti[1], v[c]), dot(ti[2], v[c])]
+        })
+        .collect()
+}
+
+/// Gauss linear gradient of a cell field `v` with boundary values `vb` (per boundary face;
+/// those with `live(b)` false, empty patches, are skipped).
+pub fn grad(m: &PolyMesh, v: &[f64], vb: &[f64], live: impl Fn(usize) -> bool) -> Vec<Vec3> {
+    let nif = m.n_internal_faces();
+    let mut g = vec![ZERO; m.n_cells()];
+    for f in 0..nif {
+        let (o, n) = (m.owner[f], m.neighbour[f]);
+        let w = m.weights[f];
+        let vf = w * v[o] + (1.0 - w) * v[n];
+        axpy(&mut g[o], vf, m.face_areas[f]);
+        axpy(&mut g[n], -vf, m.face_areas[f]);
+    }
+    for (b, &x) in vb.iter().enumerate() {
+        if live(b) {
+            axpy(&mut g[m.owner[nif + b]], x, m.face_areas[nif + b]);
+        }
+    }
+    for c in 0..m.n_cells() {
+        g[c] = scale(g[c], 1.0 / m.cell_volumes[c]);
+    }
+    g
+}
