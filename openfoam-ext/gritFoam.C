@@ -30,7 +30,9 @@
            [solve with eps reconstruct((-ghf snGrad(rho) - snGrad(p_rgh)) |Sf|)]
     phiHbyA = interpolate(eps) flux(HbyA) + interpolate(eps) interpolate(rho rAU) ddtCorr
               + phig,  phig = -Dp ghf snGrad(rho) |Sf|
-    pEqn as above; U = HbyA + rAU eps reconstruct((phig - pEqn.flux())/Dp)
+    pEqn as above; U = HbyA + rAU eps reconstruct((phig - pEqn.flux())/Dp), and
+    reconstruct(phi)/eps next to void-fraction steps (two rings around them); Dp and
+    phiHbyA across steps as one phase
 
   phi is the superficial (eps-weighted) volumetric flux, U the interstitial velocity,
   p = p_rgh + rho g.x + pRef.
@@ -361,6 +363,41 @@ tmp<volVectorField> stepGrad(const GritOf& s, const volScalarField& p)
     g /= mesh.V().field();
     tg.ref().correctBoundaryConditions();
     return tg;
+}
+
+// Two phases: the flux's velocity reconstruct(phi)/eps in cells with a face across a step of
+// pi and two rings around them, interFoam's (U on entry) where pi is even, blended over the
+// first 1e-3 of contrast (grit's eps_step::velocity_near_steps).
+void velocityNearSteps(const GritOf& s, volVectorField& U)
+{
+    const fvMesh& mesh = *s.mesh;
+    const labelUList& own = mesh.owner();
+    const labelUList& nei = mesh.neighbour();
+    scalarField lambda(mesh.nCells(), 0.0);
+    forAll(own, f)
+    {
+        const scalar a = s.stepPi[own[f]];
+        const scalar b = s.stepPi[nei[f]];
+        const scalar l = min((1 - min(a, b)/max(a, b))/1e-3, scalar(1));
+        lambda[own[f]] = max(lambda[own[f]], l);
+        lambda[nei[f]] = max(lambda[nei[f]], l);
+    }
+    if (max(lambda) == 0) return;
+    for (label ring = 0; ring < 2; ring++)
+    {
+        const scalarField prev(lambda);
+        forAll(own, f)
+        {
+            lambda[own[f]] = max(lambda[own[f]], prev[nei[f]]);
+            lambda[nei[f]] = max(lambda[nei[f]], prev[own[f]]);
+        }
+    }
+    const volVectorField Uflux(fvc::reconstruct(*s.phi)/(*s.eps));
+    vectorField& u = U.primitiveFieldRef();
+    forAll(u, c)
+    {
+        u[c] = (1 - lambda[c])*u[c] + lambda[c]*Uflux[c];
+    }
 }
 
 void recordU(GritOf& s, const SolverPerformance<vector>& sp)
@@ -993,7 +1030,6 @@ int grit_of_pressure_corrector(GritOf* h)
                 s.twoPhase ? constrainHbyA(rAU*UEqn.H(), U, p_rgh) : tmp<volVectorField>(rAU*UEqn.H())
             );
             surfaceScalarField phiHbyA("phiHbyA", epsf*fvc::flux(HbyA));
-            if (!s.twoPhase)
             {
                 const scalarField A(UEqn.A());
                 const scalarField& e = eps.primitiveField();
@@ -1051,6 +1087,7 @@ int grit_of_pressure_corrector(GritOf* h)
                     if (s.twoPhase)
                     {
                         U = HbyA + rAU*eps*fvc::reconstruct((tphig() - pEqn.flux())/Dp);
+                        velocityNearSteps(s, U);
                     }
                     else
                     {

@@ -151,6 +151,58 @@ pub fn velocity(
         .collect()
 }
 
+/// Relative contrast of π across a face, 1 - π_min / π_max, from which a cell next to it takes
+/// its velocity from the fluxes alone in [`velocity_near_steps`]; below it the two velocities
+/// blend linearly. A grain in a cell of a hundred grain volumes changes ε by 1 %, ten times
+/// more; a clear fluid (ε = 1, no drag) has π = 1 exactly.
+const STEP_CONTRAST: f64 = 1e-3;
+
+/// Rings of cells beyond a π step that take the flux's velocity too. interFoam's velocity
+/// carries a cell-to-cell mode that the faces' fluxes do not see; a step excites it and it
+/// decays in the flux-velocity zone (clear cells downstream of the fixed bed, one cell
+/// across: 7e-2 U_s with no ring, 9.5e-3 with one, 1.2e-5 with two, 1.1e-7 with four).
+const STEP_RINGS: usize = 2;
+
+/// The two-phase cell velocity: `foam` (interFoam's HbyA + rAU ε reconstruct((φ_g - pflux) /
+/// D_p), whose balance of pressure and gravity at faces keeps an interface between two
+/// fluids sharp; U from the fluxes moves the dam break's front 8 mm in 0.1 s) in cells where
+/// π is even, the flux's ([`velocity`]) in cells with a face across a π step and STEP_RINGS
+/// rings around them, blended linearly over the first STEP_CONTRAST of contrast.
+pub fn velocity_near_steps(
+    faces: &Faces,
+    eps: &[f64],
+    phi: &[f64],
+    foam: Vec<Vec3>,
+    live: impl Fn(usize) -> bool,
+) -> Vec<Vec3> {
+    let m = faces.mesh;
+    let mut lambda = vec![0.0f64; m.n_cells()];
+    for f in 0..m.n_internal_faces() {
+        let (o, n) = (m.owner[f], m.neighbour[f]);
+        let (a, b) = (faces.pi[o], faces.pi[n]);
+        let l = ((1.0 - a.min(b) / a.max(b)) / STEP_CONTRAST).min(1.0);
+        lambda[o] = lambda[o].max(l);
+        lambda[n] = lambda[n].max(l);
+    }
+    if lambda.iter().all(|&l| l == 0.0) {
+        return foam;
+    }
+    for _ in 0..STEP_RINGS {
+        let prev = lambda.clone();
+        for f in 0..m.n_internal_faces() {
+            let (o, n) = (m.owner[f], m.neighbour[f]);
+            lambda[o] = lambda[o].max(prev[n]);
+            lambda[n] = lambda[n].max(prev[o]);
+        }
+    }
+    let own = velocity(m, eps, phi, live);
+    foam.into_iter()
+        .zip(own)
+        .zip(lambda)
+        .map(|((u_f, u_o), l)| add(scale(u_f, 1.0 - l), scale(u_o, l)))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -9,11 +9,15 @@
 //! ρ = α₁ρ₁ + α₂ρ₂,  μ = α₁μ₁ + α₂μ₂                             (Eqs. 3.41-3.42)
 //! UEqn:  ddt(ερ, U) + div(ρφ, U) - laplacian(εμ, U) - div(εμ dev2(∇Uᵀ)) + Sp(K_sl, U)
 //!            == K_sl U_s + f_explicit  [+ ε reconstruct((-gh_f snGrad ρ - snGrad p_rgh)|S|)]
-//! rAU = V/A, HbyA = H/A (fixed-velocity patches: HbyA_b = U_b), D_p = interp(ε² rAU)
-//! φHbyA = interp(ε) (HbyA_f·S + interp(ρ rAU) ddtCorr) + φ_g,  φ_g = -D_p gh_f snGrad(ρ) |S|
+//! rAU = V/A, HbyA = H/A (fixed-velocity patches: HbyA_b = U_b), D_p = ε² rAU on the faces
+//! φHbyA = flux(ε HbyA) + interp(ε) interp(ρ rAU) ddtCorr + φ_g,  φ_g = -D_p gh_f snGrad(ρ) |S|
 //! pEqn:  laplacian(D_p, p_rgh) == div(φHbyA) + ddt(ε)
 //! φ = φHbyA - pEqn.flux();  U = HbyA + rAU ε reconstruct((φ_g - pEqn.flux())/D_p)
 //! ```
+//!
+//! D_p and flux(ε HbyA) are those of [`super::eps_step`] (linear interpolation where the porous
+//! factor is even, so a clear fluid is interFoam's), and next to void-fraction steps the cell
+//! velocity is the flux's, reconstruct(φ)/ε ([`super::eps_step::velocity_near_steps`]).
 //!
 //! φ is the superficial volumetric flux, U the interstitial velocity, p = p_rgh + ρ g·(x - x₀)
 //! \+ p_ref with x₀ the outlet centroid ([`FluidSetup::h_ref_point`]). With ε = 1 this is
@@ -51,6 +55,7 @@ impl BKind {
     }
 }
 
+use super::eps_step;
 use super::fvc::Tensor;
 
 /// Boundary values of p_rgh: fixed on outlets, p_c + gradient/δ on fixedGradient faces.
@@ -1179,18 +1184,18 @@ impl FluidBackend for VofSolver {
                     }
                 })
                 .collect();
-            let eps2rau: Vec<f64> = (0..nc)
-                .map(|c| self.eps[c] * self.eps[c] * rau[c])
-                .collect();
-            let dp: Vec<f64> = (0..nf)
-                .map(|f| {
-                    if f < nif {
-                        self.interp(&eps2rau, f)
-                    } else {
-                        eps2rau[m.owner[f]]
-                    }
-                })
-                .collect();
+            let mut pi = vec![0.0; nc];
+            let mut rau0 = vec![0.0; nc];
+            for c in 0..nc {
+                (pi[c], rau0[c]) =
+                    eps_step::porous_factor(self.eps[c], self.ksl[c], m.cell_volumes[c], a[c]);
+            }
+            let faces = eps_step::Faces {
+                mesh: m,
+                pi: &pi,
+                rau0: &rau0,
+            };
+            let dp: Vec<f64> = (0..nf).map(|f| faces.diffusivity(f)).collect();
             let epsf = |f: usize| -> f64 {
                 if f < nif {
                     self.interp(&self.eps, f)
@@ -1210,11 +1215,20 @@ impl FluidBackend for VofSolver {
                     }
                 }
                 let s = m.face_areas[f];
-                let hf = match b {
-                    None => self.interp_vec(&hbya, f),
-                    Some(b) => hbya_b[b],
+                let mut ph = match b {
+                    None => {
+                        let (o, n) = (m.owner[f], m.neighbour[f]);
+                        let wq = faces.flux_weight(f);
+                        dot(
+                            add(
+                                scale(hbya[o], wq * self.eps[o]),
+                                scale(hbya[n], (1.0 - wq) * self.eps[n]),
+                            ),
+                            s,
+                        )
+                    }
+                    Some(b) => epsf(f) * dot(hbya_b[b], s),
                 };
-                let mut ph = epsf(f) * dot(hf, s);
                 if self.ctl.ddt_corr && b.is_none_or(|b| !self.bk[b].fixes_u()) {
                     let (eu0, rr) = match b {
                         None => {
@@ -1368,9 +1382,16 @@ impl FluidBackend for VofSolver {
                 };
             }
             let rec = self.reconstruct(&corr_face);
-            for c in 0..nc {
-                self.u[c] = add(hbya[c], scale(rec[c], rau[c] * self.eps[c]));
-            }
+            let foam = (0..nc)
+                .map(|c| add(hbya[c], scale(rec[c], rau[c] * self.eps[c])))
+                .collect();
+            let faces = eps_step::Faces {
+                mesh: &self.mesh,
+                pi: &pi,
+                rau0: &rau0,
+            };
+            self.u =
+                eps_step::velocity_near_steps(&faces, &self.eps, &self.phi, foam, |b| self.live(b));
             self.correct_u_boundary();
             self.check_finite("the pressure corrector")?;
         }

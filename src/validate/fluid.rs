@@ -8,7 +8,7 @@
 use super::{Check, Report};
 use crate::coupling::{Coupler, CouplingParams, FluidState, Particles, VoidFractionModel};
 use crate::error::Result;
-use crate::fluid::vof_setup::{FluidSetup, Phases};
+use crate::fluid::vof_setup::{FluidSetup, Phases, TwoPhaseProps};
 use crate::fluid::{CouplingFields, FluidBackend, FluidBc, FluidProps, NativeFluid, PisoControls};
 use crate::mesh::{box_mesh, AnnulusParams, OGridParams, PatchKind, PolyMesh};
 use crate::vec3::Vec3;
@@ -147,7 +147,7 @@ pub struct FixedBedResult {
 /// drop is also reported as a ratio to Ergun (DESIGN §4: Di Felice gives ~0.9-1.0 × Ergun at
 /// ε ≈ 0.4, Re_p 0.1-1.5; judged within [0.85, 1.05]).
 pub fn fixed_bed(s: &FixedBedSetup) -> Result<FixedBedResult> {
-    let setup = fixed_bed_fluid(s)?;
+    let setup = fixed_bed_fluid(s, false)?;
     let mesh = setup.mesh.clone();
     let (x, eps_bed) = bed_grains(s, &mesh);
     let v = vec![ZERO; x.len()];
@@ -258,7 +258,8 @@ pub fn fixed_bed(s: &FixedBedSetup) -> Result<FixedBedResult> {
 
 /// The fixed bed's fluid: water in through xmin at U_s, out through xmax at 1 MPa, slip side
 /// walls (empty patches where the duct is one cell across, for backends without slip walls).
-pub fn fixed_bed_fluid(s: &FixedBedSetup) -> Result<FluidSetup> {
+/// `two_phase`: the VOF with water (α = 1) everywhere and light oil as the second phase.
+pub fn fixed_bed_fluid(s: &FixedBedSetup, two_phase: bool) -> Result<FluidSetup> {
     let mut mesh = box_mesh([0.0, 0.0, 0.0], [s.length, s.width, s.width], s.cells)?;
     let one_d = s.cells[1] == 1 && s.cells[2] == 1;
     let bcs: Vec<FluidBc> = mesh
@@ -284,7 +285,18 @@ pub fn fixed_bed_fluid(s: &FixedBedSetup) -> Result<FluidSetup> {
         u_solver: crate::fluid::SolverControls::new(1e-14, 0.0, 5000),
         ..Default::default()
     };
-    Ok(FluidSetup::new(mesh, Phases::One(s.fluid), bcs, ctl))
+    let n = mesh.n_cells();
+    let mut setup = FluidSetup::new(mesh, Phases::One(s.fluid), bcs, ctl);
+    if two_phase {
+        setup.phases = Phases::Two(TwoPhaseProps::new(
+            "water",
+            s.fluid,
+            "oil",
+            FluidProps::LIGHT_OIL,
+        ));
+        setup.alpha0 = Some(vec![1.0; n]);
+    }
+    Ok(setup)
 }
 
 /// The bed's frozen grains (random points in the bed's cells, the count per cell rounded to

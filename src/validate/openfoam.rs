@@ -719,20 +719,26 @@ pub fn run_all(size: VofValidationSize) -> Result<Report> {
 }
 
 /// (f) The fixed bed of `grit validate fluid` (12 layers, clear fluid on both sides) one cell
-/// across (empty side patches), through the plugin and the native PISO: the pressure drop
-/// against the model-A balance and the superficial velocity in every cell
-/// ([`crate::validate::fluid::EpsJump`]).
+/// across (empty side patches), through the plugin for one and two phases (α = 1: water in
+/// the VOF) and the native PISO beside it: the pressure drop against the model-A balance and
+/// the superficial velocity in every cell ([`crate::validate::fluid::EpsJump`]). The native
+/// VOF runs the same bed in [`crate::validate::vof`].
 pub fn eps_step_checks() -> Result<Vec<Check>> {
     use crate::validate::fluid::{eps_steps, fixed_bed_fluid, FixedBedSetup};
     let s = FixedBedSetup {
         cells: [24, 1, 1],
         ..Default::default()
     };
-    let setup = fixed_bed_fluid(&s)?;
     let mut v = Vec::new();
-    let mut of = OpenFoamFluid::new(&setup, None)?;
-    v.extend(eps_steps(&s, &mut of)?.checks(&s, "(f) 1-D fixed bed, plugin:"));
-    let mut nat = NativeVof::new(&setup)?;
-    v.extend(eps_steps(&s, &mut nat)?.checks(&s, "(f) 1-D fixed bed, native:"));
+    for two_phase in [false, true] {
+        let setup = fixed_bed_fluid(&s, two_phase)?;
+        let mut of = OpenFoamFluid::new(&setup, None)?;
+        let label = if two_phase { "VOF" } else { "one phase" };
+        v.extend(
+            eps_steps(&s, &mut of)?.checks(&s, &format!("(f) 1-D fixed bed, plugin {label}:")),
+        );
+    }
+    let mut nat = NativeVof::new(&fixed_bed_fluid(&s, false)?)?;
+    v.extend(eps_steps(&s, &mut nat)?.checks(&s, "(f) 1-D fixed bed, native one phase:"));
     Ok(v)
 }

@@ -8,6 +8,10 @@
 //!     A bed whose void fraction changes in time is reported (info): there α stays bounded
 //!     and the phase volumes drift by the flux's continuity defect, which this scheme trades
 //!     for boundedness.
+//! (f) The fixed bed of `grit validate fluid` one cell across, water in the VOF: the pressure
+//!     drop within 1 % of the model-A balance and every cell at the superficial velocity
+//!     (the void-fraction steps at the bed's ends, `crate::fluid::eps_step`).
+use super::fluid::{eps_steps, fixed_bed_fluid, FixedBedSetup};
 use super::{Check, Report};
 use crate::error::Result;
 use crate::fluid::vof::NativeVof;
@@ -243,5 +247,13 @@ pub fn run_native(size: VofValidationSize) -> Result<Report> {
         1e-9,
         format!("min {:.3e}", st.alpha_min),
     ));
+    // (f) The fixed bed's void-fraction steps in the VOF (water everywhere): the model-A
+    // balance and the superficial velocity in every cell (fluid::eps_step).
+    let s = FixedBedSetup {
+        cells: [24, 1, 1],
+        ..Default::default()
+    };
+    let mut f = NativeVof::new(&fixed_bed_fluid(&s, true)?)?;
+    r.extend(eps_steps(&s, &mut f)?.checks(&s, "(f) 1-D fixed bed, native VOF:"));
     Ok(r)
 }
