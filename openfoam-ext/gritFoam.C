@@ -40,8 +40,8 @@
   ddt(eps) (continuity, ddt(eps rho, U), ddtCorr) is (eps - eps.oldTime())/dt, with
   eps.oldTime() (gritProperties ddtVoidFraction, voidFractionRate):
     ddtVoidFraction no:           eps (frozen over the step);
-    positions (and two phases):   the previous exchange's eps (the first step: eps);
-    solidFlux (one phase):        eps - dt div(phiS), phiS = flux((1 - eps) Us), from the
+    positions:                    the previous exchange's eps (the first step: eps);
+    solidFlux:                    eps - dt div(phiS), phiS = flux((1 - eps) Us), from the
                                   solid continuity ddt(1 - eps) + div((1 - eps) Us) = 0
                                   (Eq. 3.13's partner), as grit's native
                                   VoidFractionRate::SolidFlux.
@@ -84,8 +84,7 @@ struct GritOf
     bool ddtCorr = true;
     // Keep ddt(eps) (continuity, ddt(eps rho, U), the alpha equation); false: eps frozen.
     bool ddtVoidFraction = true;
-    // With ddtVoidFraction: eps.oldTime() from the solid flux (one phase only), not the
-    // previous exchange.
+    // With ddtVoidFraction: eps.oldTime() from the solid flux, not the previous exchange.
     bool solidFluxRate = false;
     label nCorr = 2;
     label nNonOrth = 1;
@@ -651,13 +650,6 @@ GritOf* grit_of_create(const char* case_dir, char* err, int err_len)
                 << exit(FatalIOError);
         }
         s.solidFluxRate = rate == "solidFlux";
-        if (s.solidFluxRate && s.twoPhase)
-        {
-            FatalIOErrorInFunction(gritDict)
-                << "voidFractionRate solidFlux is implemented for one phase only"
-                   " (two phases: positions, as grit's native VOF)"
-                << exit(FatalIOError);
-        }
         s.hRefPoint = gritDict.get<vector>("hRefPoint");
 
         const dictionary& piso = mesh.solutionDict().subDict("PISO");

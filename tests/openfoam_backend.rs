@@ -170,11 +170,6 @@ fn plugin_errors_are_reported_not_fatal() {
             ),
             "voidFractionRate must be positions or solidFlux",
         ),
-        // The solid-flux rate exists for one phase only (grit never writes this).
-        (
-            good.replace("twoPhase        no", "twoPhase        yes"),
-            "solidFlux is implemented for one phase only",
-        ),
     ] {
         assert_ne!(text, good);
         std::fs::write(&props, text).unwrap();

@@ -687,12 +687,8 @@ fn two_phase_production_conserves_the_injected_water_and_reports_cuts() {
 #[test]
 fn openfoam_fluid_backend_matches_native_in_production() {
     // One phase with the default solid-flux ∂ε/∂t and with ε frozen over each fluid step;
-    // two phases frozen (the two-phase solvers have no solid-flux ∂ε/∂t).
-    for extra in [
-        "",
-        "ddt_void_fraction = false",
-        "reservoir = \"heavy_oil\"\nddt_void_fraction = false",
-    ] {
+    // two phases with the solid flux.
+    for extra in ["", "ddt_void_fraction = false", "reservoir = \"heavy_oil\""] {
         let mut native = case_text("water", 10, 300, extra);
         if extra.contains("reservoir") {
             // Set IV's injection velocity, so that water enters the mesh in these 3 µs.
@@ -744,38 +740,22 @@ fn openfoam_fluid_backend_matches_native_in_production() {
     }
 }
 
-/// The default ∂ε/∂t (solid flux) is accepted by both one-phase backends and refused by name
-/// for two phases (native VOF and the plugin's VOF have only "positions"), in any build.
+/// The default ∂ε/∂t (solid flux) and the exchanges' ("positions") are accepted by every fluid,
+/// one phase and two, in any build.
 #[test]
-fn solid_flux_void_fraction_rate_is_refused_where_it_is_not_implemented() {
+fn every_void_fraction_rate_is_accepted_by_every_fluid() {
     for fluid in ["native", "openfoam"] {
-        let one = format!(
-            "{}\n[backend]\nfluid = \"{fluid}\"\n",
-            case_text("water", 10, 20, "")
-        );
-        assert!(Case::from_toml(&one, "t").is_ok(), "one phase, {fluid}");
-        let two = format!(
-            "{}\n[backend]\nfluid = \"{fluid}\"\n",
-            case_text("water", 10, 20, "reservoir = \"heavy_oil\"")
-        );
-        let e = err(&two);
-        assert!(
-            e.contains("fluid.ddt_void_fraction = true") && e.contains("the two-phase"),
-            "{e}"
-        );
-        let two_positions = format!(
-            "{}\n[backend]\nfluid = \"{fluid}\"\n",
-            case_text(
-                "water",
-                10,
-                20,
-                "reservoir = \"heavy_oil\"\nvoid_fraction_rate = \"positions\""
-            )
-        );
-        assert!(
-            Case::from_toml(&two_positions, "t").is_ok(),
-            "two phases, positions, {fluid}"
-        );
+        for extra in [
+            "",
+            "reservoir = \"heavy_oil\"",
+            "reservoir = \"heavy_oil\"\nvoid_fraction_rate = \"positions\"",
+        ] {
+            let text = format!(
+                "{}\n[backend]\nfluid = \"{fluid}\"\n",
+                case_text("water", 10, 20, extra)
+            );
+            assert!(Case::from_toml(&text, "t").is_ok(), "{extra}, {fluid}");
+        }
     }
     // The shipped mini water case (its defaults: solid flux) runs with either fluid.
     let mini = format!(

@@ -343,18 +343,6 @@ pub fn validate(case: &Case) -> Result<()> {
             "MPI ranks are for backend.dem = \"liggghts\"; the native kernel uses threads (dem.threads, grit run --threads)",
         ));
     }
-    if let Some(f) = &case.fluid {
-        // ∂ε/∂t from the solid flux (the default) lives in the one-phase solvers (native PISO
-        // and the OpenFOAM plugin); the two-phase ones (native VOF and the plugin's VOF)
-        // difference the exchanges.
-        if f.reservoir.is_some() && f.ddt_void_fraction && f.void_fraction_rate == "solid_flux" {
-            return Err(GritError::invalid(
-                "fluid.ddt_void_fraction",
-                true,
-                "with void_fraction_rate = \"solid_flux\" (the defaults) is implemented in the one-phase fluid only (native and openfoam backends), not in the two-phase (VOF) solvers: set fluid.ddt_void_fraction = false (ε frozen over each fluid step) or void_fraction_rate = \"positions\" (runs away on coarse meshes, docs/case-format.md)",
-            ));
-        }
-    }
     validate_produce_needs(case)?;
     let o = &case.output;
     positive("output.ring_width_r", o.ring_width_r)?;

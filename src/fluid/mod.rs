@@ -6,6 +6,7 @@ pub mod eps_step;
 mod fvc;
 pub mod matrix;
 pub mod piso;
+pub mod solid_flux;
 mod state;
 pub mod vof;
 pub mod vof_cases;

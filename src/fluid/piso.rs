@@ -29,6 +29,7 @@
 use super::backend::{CouplingFields, FluidBackend, StepReport};
 use super::eps_step;
 use super::matrix::{bicgstab, pcg, LduAddr, LduMatrix, SolveStats, SolverControls};
+use super::solid_flux::{self, SolidBoundary};
 use crate::error::{GritError, Result};
 use crate::mesh::PolyMesh;
 use crate::vec3::Vec3;
@@ -858,40 +859,18 @@ impl NativeFluid {
         self.report.courant_flux_max = fmax;
     }
 
-    /// ε_old = ε - Δt / V_c Σ_f ((1-ε) U_s)_f · S_f ([`VoidFractionRate::SolidFlux`]).
+    /// ε_old from the solid flux ([`VoidFractionRate::SolidFlux`]): grains move with a wall
+    /// (the servo's top wall when the mesh follows it) and leave through the outlet (the hole
+    /// in that wall) only outwards of it.
     fn eps_old_from_solid_flux(&mut self, c: &CouplingFields) {
-        let m = &self.mesh;
-        let nif = m.n_internal_faces();
-        let solid = |k: usize| scale(c.u_p_avg[k], 1.0 - c.eps[k]);
-        let mut out = vec![0.0; m.n_cells()];
-        for f in 0..nif {
-            let (o, n, w) = (m.owner[f], m.neighbour[f], m.weights[f]);
-            let q = dot(
-                add(scale(solid(o), w), scale(solid(n), 1.0 - w)),
-                m.face_areas[f],
-            );
-            out[o] += q;
-            out[n] -= q;
-        }
-        // Boundary faces: grains move with a wall (the servo's top wall when the mesh follows
-        // it) and leave through the outlet (the hole in that wall) only outwards of it.
-        for b in 0..m.n_boundary_faces() {
-            let f = nif + b;
-            let o = m.owner[f];
+        self.eps_old = solid_flux::eps_old(&self.mesh, c, self.ctl.dt, |b| {
             let uw = self.wall_velocity(self.bpatch[b]);
-            let wall = scale(uw, 1.0 - c.eps[o]);
-            out[o] += match self.bcs[self.bpatch[b]] {
-                FluidBc::Outlet(_) => {
-                    dot(wall, m.face_areas[f]) + dot(sub(solid(o), wall), m.face_areas[f]).max(0.0)
-                }
-                FluidBc::Wall => dot(wall, m.face_areas[f]),
-                FluidBc::Inlet(_) | FluidBc::Slip => 0.0,
-            };
-        }
-        let dt = self.ctl.dt;
-        for k in 0..m.n_cells() {
-            self.eps_old[k] = c.eps[k] - dt * out[k] / m.cell_volumes[k];
-        }
+            match self.bcs[self.bpatch[b]] {
+                FluidBc::Outlet(_) => SolidBoundary::Outlet(uw),
+                FluidBc::Wall => SolidBoundary::Wall(uw),
+                FluidBc::Inlet(_) | FluidBc::Slip => SolidBoundary::Closed,
+            }
+        });
     }
 
     fn continuity_error(&self) -> f64 {

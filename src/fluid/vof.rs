@@ -29,7 +29,10 @@
 //! A one-phase [`NativeVof`] is the native one-phase PISO ([`NativeFluid`]): no alpha.
 use super::backend::{CouplingFields, FluidBackend, StepReport};
 use super::matrix::{bicgstab, pcg, LduAddr, LduMatrix, SolveStats};
-use super::piso::{corrected_boundary_grad, Convection, FluidBc, NativeFluid, PisoControls};
+use super::piso::{
+    corrected_boundary_grad, Convection, FluidBc, NativeFluid, PisoControls, VoidFractionRate,
+};
+use super::solid_flux::{self, SolidBoundary};
 use super::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
 use crate::error::{GritError, Result};
 use crate::mesh::PolyMesh;
@@ -1085,13 +1088,23 @@ impl FluidBackend for VofSolver {
             dt: self.ctl.dt,
             ..Default::default()
         };
-        // ddt(ε) off (PisoControls::ddt_void_fraction): ε is frozen over the step, as on the
-        // first step (no ddt(ε) kick from the initial void fraction).
-        let frozen = self.first || !self.ctl.ddt_void_fraction;
+        // ε_old: ddt(ε) off (PisoControls::ddt_void_fraction), ε is frozen over the step;
+        // from the solid flux (VoidFractionRate::SolidFlux), grains leave through outlets only;
+        // from the previous exchange (Positions), frozen on the first step (no ddt(ε) kick from
+        // the initial void fraction).
+        let solid = self.ctl.ddt_void_fraction
+            && self.ctl.void_fraction_rate == VoidFractionRate::SolidFlux;
+        let frozen = !self.ctl.ddt_void_fraction || (self.first && !solid);
         self.eps_old.copy_from_slice(&self.eps);
         self.eps.copy_from_slice(&c.eps);
         if frozen {
             self.eps_old.copy_from_slice(&c.eps);
+        } else if solid {
+            self.eps_old = solid_flux::eps_old(&self.mesh, c, self.ctl.dt, |b| match self.bk[b] {
+                BKind::Outlet => SolidBoundary::Outlet(ZERO),
+                BKind::Wall => SolidBoundary::Wall(ZERO),
+                BKind::Inlet | BKind::Empty => SolidBoundary::Closed,
+            });
         }
         self.ksl.copy_from_slice(&c.ksl);
         self.f_explicit.copy_from_slice(&c.f_explicit);
@@ -1100,8 +1113,9 @@ impl FluidBackend for VofSolver {
         self.u_b_old.copy_from_slice(&self.u_b);
         self.phi_old.copy_from_slice(&self.phi);
         self.set_boundary_flux();
-        if frozen {
-            self.eps_rho_old = (0..nc).map(|i| self.eps[i] * self.rho[i]).collect();
+        if frozen || solid {
+            // ddt(ερ, U)'s old level follows ε_old (ρ is the step start's).
+            self.eps_rho_old = (0..nc).map(|i| self.eps_old[i] * self.rho[i]).collect();
         } else {
             self.eps_rho_old.copy_from_slice(&self.eps_rho);
         }

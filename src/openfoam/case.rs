@@ -125,11 +125,9 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
     );
     write(dir, "constant/hRef", &s)?;
 
-    // ∂ε/∂t as the native backend of the same phase count takes it: the one-phase PISO honours
-    // void_fraction_rate; the native VOF always differences the exchanges ("positions").
-    let rate = match (&setup.phases, ctl.void_fraction_rate) {
-        (Phases::One(_), VoidFractionRate::SolidFlux) => "solidFlux",
-        _ => "positions",
+    let rate = match ctl.void_fraction_rate {
+        VoidFractionRate::SolidFlux => "solidFlux",
+        VoidFractionRate::Positions => "positions",
     };
     let mut s = header("dictionary", "constant", "gritProperties");
     let _ = writeln!(

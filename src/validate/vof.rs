@@ -180,6 +180,17 @@ pub fn flood_coupling(base: &CouplingFields, eps_amp: f64, step: usize) -> Coupl
     c
 }
 
+/// `setup` with ∂ε/∂t from the void fractions of two exchanges
+/// ([`crate::fluid::VoidFractionRate::Positions`]), for a bed whose ε changes with no grain
+/// velocities given.
+pub fn positions_rate(
+    setup: &crate::fluid::vof_setup::FluidSetup,
+) -> crate::fluid::vof_setup::FluidSetup {
+    let mut s = setup.clone();
+    s.ctl.void_fraction_rate = crate::fluid::VoidFractionRate::Positions;
+    s
+}
+
 /// The native-only checks (c).
 pub fn run_native(size: VofValidationSize) -> Result<Report> {
     let mut r = Report::new("grit validate vof: two-phase VOF, phase conservation and boundedness");
@@ -210,7 +221,9 @@ pub fn run_native(size: VofValidationSize) -> Result<Report> {
         f64::NAN,
         format!("{} cells", setup.mesh.n_cells()),
     ));
-    // The bed's void fraction oscillating in time (as moving particles make it).
+    // The bed's void fraction oscillating in time (as moving particles make it), with no
+    // grain velocities given: ∂ε/∂t from the exchanges (the solid flux would see none).
+    let setup = positions_rate(&setup);
     let mut f = NativeVof::new(&setup)?;
     let st = run_tracked(&mut f, size.flood_steps, |k| flood_coupling(&cf, 0.02, k))?;
     r.extend(conservation_checks(
