@@ -114,24 +114,12 @@ impl Faces<'_> {
         live: impl Fn(usize) -> bool,
     ) -> Vec<Vec3> {
         let m = self.mesh;
-        let nif = m.n_internal_faces();
-        let mut out = vec![ZERO; m.n_cells()];
-        for f in 0..nif {
+        let face = |f: usize| {
             let (o, n) = (m.owner[f], m.neighbour[f]);
             let nf = scale(m.face_areas[f], 1.0 / m.mag_sf[f]);
-            let pf = self.pressure(f, p[o], p[n], dot(g[o], nf), dot(g[n], nf));
-            axpy(&mut out[o], pf, m.face_areas[f]);
-            axpy(&mut out[n], -pf, m.face_areas[f]);
-        }
-        for (b, &v) in pb.iter().enumerate() {
-            if live(b) {
-                axpy(&mut out[m.owner[nif + b]], v, m.face_areas[nif + b]);
-            }
-        }
-        for c in 0..m.n_cells() {
-            out[c] = scale(out[c], 1.0 / m.cell_volumes[c]);
-        }
-        out
+            self.pressure(f, p[o], p[n], dot(g[o], nf), dot(g[n], nf))
+        };
+        fvc::grad_of_faces(m, face, pb, live)
     }
 }
 

@@ -77,14 +77,31 @@ pub fn reconstruct(m: &PolyMesh, ssf: &[f64], live: impl Fn(usize) -> bool) -> V
 /// Gauss linear gradient of a cell field `v` with boundary values `vb` (per boundary face;
 /// those with `live(b)` false, empty patches, are skipped).
 pub fn grad(m: &PolyMesh, v: &[f64], vb: &[f64], live: impl Fn(usize) -> bool) -> Vec<Vec3> {
+    grad_of_faces(
+        m,
+        |f| {
+            let w = m.weights[f];
+            w * v[m.owner[f]] + (1.0 - w) * v[m.neighbour[f]]
+        },
+        vb,
+        live,
+    )
+}
+
+/// Gauss gradient from the face values `face(f)` of the internal faces and `vb` of the
+/// boundary faces with `live(b)`.
+pub fn grad_of_faces(
+    m: &PolyMesh,
+    face: impl Fn(usize) -> f64,
+    vb: &[f64],
+    live: impl Fn(usize) -> bool,
+) -> Vec<Vec3> {
     let nif = m.n_internal_faces();
     let mut g = vec![ZERO; m.n_cells()];
     for f in 0..nif {
-        let (o, n) = (m.owner[f], m.neighbour[f]);
-        let w = m.weights[f];
-        let vf = w * v[o] + (1.0 - w) * v[n];
-        axpy(&mut g[o], vf, m.face_areas[f]);
-        axpy(&mut g[n], -vf, m.face_areas[f]);
+        let vf = face(f);
+        axpy(&mut g[m.owner[f]], vf, m.face_areas[f]);
+        axpy(&mut g[m.neighbour[f]], -vf, m.face_areas[f]);
     }
     for (b, &x) in vb.iter().enumerate() {
         if live(b) {

@@ -149,14 +149,8 @@ pub struct FixedBedResult {
 pub fn fixed_bed(s: &FixedBedSetup) -> Result<FixedBedResult> {
     let setup = fixed_bed_fluid(s, false)?;
     let mesh = setup.mesh.clone();
-    let (x, eps_bed) = bed_grains(s, &mesh);
-    let v = vec![ZERO; x.len()];
-    let r = vec![0.5 * s.d_p; x.len()];
-    let parts = Particles {
-        x: &x,
-        v: &v,
-        r: &r,
-    };
+    let bed = Bed::new(s, &mesh);
+    let (x, eps_bed, parts) = (&bed.x, bed.eps, bed.particles());
     let mut fluid = NativeFluid::new(mesh.clone(), s.fluid, setup.bcs, setup.ctl)?;
     let params = CouplingParams {
         void_fraction: s.void_fraction,
@@ -300,47 +294,61 @@ pub fn fixed_bed_fluid(s: &FixedBedSetup, two_phase: bool) -> Result<FluidSetup>
 }
 
 /// The bed's frozen grains (random points in the bed's cells, the count per cell rounded to
-/// the target ε) and the bed's void fraction.
-fn bed_grains(s: &FixedBedSetup, mesh: &PolyMesh) -> (Vec<Vec3>, f64) {
-    let vp = std::f64::consts::PI * s.d_p.powi(3) / 6.0;
-    let mut rng = ChaCha8Rng::seed_from_u64(4);
-    let mut x = Vec::new();
-    let mut bed_vol = 0.0;
-    let mut bed_solid = 0.0;
-    for c in 0..mesh.n_cells() {
-        let xc = mesh.cell_centres[c][0];
-        if xc > s.bed.0 && xc < s.bed.1 {
-            let n = ((1.0 - s.eps) * mesh.cell_volumes[c] / vp).round() as usize;
-            for _ in 0..n {
-                x.push(random_point_in_cell(mesh, c, &mut rng));
+/// the target ε, at rest) and the bed's void fraction.
+struct Bed {
+    x: Vec<Vec3>,
+    v: Vec<Vec3>,
+    r: Vec<f64>,
+    eps: f64,
+}
+
+impl Bed {
+    fn new(s: &FixedBedSetup, mesh: &PolyMesh) -> Bed {
+        let vp = std::f64::consts::PI * s.d_p.powi(3) / 6.0;
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let mut x = Vec::new();
+        let mut bed_vol = 0.0;
+        let mut bed_solid = 0.0;
+        for c in 0..mesh.n_cells() {
+            let xc = mesh.cell_centres[c][0];
+            if xc > s.bed.0 && xc < s.bed.1 {
+                let n = ((1.0 - s.eps) * mesh.cell_volumes[c] / vp).round() as usize;
+                for _ in 0..n {
+                    x.push(random_point_in_cell(mesh, c, &mut rng));
+                }
+                bed_vol += mesh.cell_volumes[c];
+                bed_solid += n as f64 * vp;
             }
-            bed_vol += mesh.cell_volumes[c];
-            bed_solid += n as f64 * vp;
+        }
+        Bed {
+            v: vec![ZERO; x.len()],
+            r: vec![0.5 * s.d_p; x.len()],
+            x,
+            eps: 1.0 - bed_solid / bed_vol,
         }
     }
-    (x, 1.0 - bed_solid / bed_vol)
+    fn particles(&self) -> Particles<'_> {
+        Particles {
+            x: &self.x,
+            v: &self.v,
+            r: &self.r,
+        }
+    }
 }
 
 /// The fixed bed's void-fraction steps on any fluid backend built from
 /// [`fixed_bed_fluid`]: the grains frozen, the fluid run to steady state, [`EpsJump`].
 pub fn eps_steps(s: &FixedBedSetup, fluid: &mut dyn FluidBackend) -> Result<EpsJump> {
     let mesh = fluid.mesh().clone();
-    let (x, eps_bed) = bed_grains(s, &mesh);
-    let v = vec![ZERO; x.len()];
-    let r = vec![0.5 * s.d_p; x.len()];
-    let parts = Particles {
-        x: &x,
-        v: &v,
-        r: &r,
-    };
+    let bed = Bed::new(s, &mesh);
     let params = CouplingParams {
         void_fraction: s.void_fraction,
         viscous_force: false,
         ..Default::default()
     };
     let mut coupler = Coupler::new(&mesh, params);
-    run_to_steady(fluid, &mut coupler, parts, s.u_in, 2e-9, 3000)?;
-    Ok(EpsJump::measure(s, fluid, x.len(), eps_bed))
+    run_to_steady(fluid, &mut coupler, bed.particles(), s.u_in, 2e-9, 3000)?;
+    Ok(EpsJump::measure(s, fluid, bed.x.len(), bed.eps))
 }
 
 /// The void-fraction steps at the ends of the fixed bed (clear fluid on both sides), measured

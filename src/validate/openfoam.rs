@@ -429,6 +429,15 @@ pub fn one_phase_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     Ok(v)
 }
 
+/// max |p - p_out| of a fluid (the scale of pressure differences).
+fn p_scale(f: &dyn FluidBackend, p_out: f64) -> f64 {
+    f.p()
+        .iter()
+        .map(|p| (p - p_out).abs())
+        .fold(0.0, f64::max)
+        .max(1e-300)
+}
+
 /// The outlet pressure of a setup (0 without an outlet).
 fn outlet_p(setup: &FluidSetup) -> f64 {
     setup
@@ -572,12 +581,7 @@ pub fn solid_flux_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         "max |dU| / max |U|: what dropping ddt(eps) changes",
     ));
     let p_out = outlet_p(&setup);
-    let ps = nat
-        .p()
-        .iter()
-        .map(|p| (p - p_out).abs())
-        .fold(0.0, f64::max)
-        .max(1e-300);
+    let ps = p_scale(&nat, p_out);
     v.push(Check::info(
         format!("{label}: native frozen eps vs solid flux, p"),
         "effect size",
@@ -601,12 +605,7 @@ pub fn solid_flux_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     let mut positions = NativeVof::new(&positions_rate(&two))?;
     timed_steps(&mut positions, steps, coupling)?;
     let label = format!("VOF box, solid-flux ddt(eps), moving bed, {steps} steps");
-    let ps = nat
-        .p()
-        .iter()
-        .map(|p| (p - p_out).abs())
-        .fold(0.0, f64::max)
-        .max(1e-300);
+    let ps = p_scale(&nat, p_out);
     v.extend(compare_fields(&label, "native VOF", &of, &nat, ps, 1e-6));
     v.push(Check::info(
         format!("{label}: native exchanges' eps vs solid flux, U"),
@@ -633,12 +632,7 @@ fn one_phase_pair(
     let tn = timed_steps(&mut nat, steps, &coupling)?;
     let to = timed_steps(&mut of, steps, &coupling)?;
     let p_out = outlet_p(setup);
-    let p_scale = nat
-        .p()
-        .iter()
-        .map(|p| (p - p_out).abs())
-        .fold(0.0, f64::max)
-        .max(1e-300);
+    let p_scale = p_scale(&nat, p_out);
     let nat_v = NativeOnePhaseView(&nat);
     let mut v = compare_fields(
         &format!("{label} ({} cells)", setup.mesh.n_cells()),
