@@ -113,3 +113,33 @@ pub fn grad_of_faces(
     }
     g
 }
+
+/// Thesis Eq. 6.3's Courant number C = |U| Δt / Δx_cfd with Δx_cfd = V^(1/3): its mean and its
+/// largest value over the cells.
+pub fn courant(m: &PolyMesh, u: &[Vec3], dt: f64) -> (f64, f64) {
+    let (mut max, mut sum) = (0.0f64, 0.0);
+    for c in 0..m.n_cells() {
+        let co = norm(u[c]) * dt / m.cell_length(c);
+        max = max.max(co);
+        sum += co;
+    }
+    (sum / m.n_cells() as f64, max)
+}
+
+/// OpenFOAM's flux Courant number, max over cells of 0.5 Σ_f |φ_f| Δt / V (boundary faces
+/// with `live(b)`).
+pub fn flux_courant(m: &PolyMesh, phi: &[f64], dt: f64, live: impl Fn(usize) -> bool) -> f64 {
+    let nif = m.n_internal_faces();
+    let mut sum = vec![0.0; m.n_cells()];
+    for f in 0..m.n_faces() {
+        if f < nif {
+            sum[m.owner[f]] += phi[f].abs();
+            sum[m.neighbour[f]] += phi[f].abs();
+        } else if live(f - nif) {
+            sum[m.owner[f]] += phi[f].abs();
+        }
+    }
+    (0..m.n_cells())
+        .map(|c| 0.5 * sum[c] / m.cell_volumes[c] * dt)
+        .fold(0.0, f64::max)
+}

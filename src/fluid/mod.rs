@@ -3,7 +3,7 @@
 //! ([`matrix`]), the backend trait ([`backend`]) and the fluid validation suite ([`validate`]).
 pub mod backend;
 pub mod eps_step;
-mod fvc;
+pub mod fvc;
 pub mod matrix;
 pub mod piso;
 pub mod solid_flux;

@@ -28,6 +28,7 @@
 //! [`super::eps_step`]).
 use super::backend::{CouplingFields, FluidBackend, StepReport};
 use super::eps_step;
+use super::fvc;
 use super::matrix::{bicgstab, pcg, LduAddr, LduMatrix, SolveStats, SolverControls};
 use super::solid_flux::{self, SolidBoundary};
 use crate::error::{GritError, Result};
@@ -837,26 +838,8 @@ impl NativeFluid {
 
     fn courant(&mut self) {
         let m = &self.mesh;
-        let dt = self.ctl.dt;
-        let nc = m.n_cells();
-        let mut sum_phi = vec![0.0; nc];
-        for f in 0..m.n_faces() {
-            sum_phi[m.owner[f]] += self.phi[f].abs();
-            if f < m.n_internal_faces() {
-                sum_phi[m.neighbour[f]] += self.phi[f].abs();
-            }
-        }
-        let (mut cmax, mut csum, mut fmax) = (0.0f64, 0.0, 0.0f64);
-        for c in 0..nc {
-            // Thesis Eq. 6.3: C = u_f Δt / Δx_cfd, Δx_cfd = V^(1/3).
-            let co = norm(self.u[c]) * dt / m.cell_length(c);
-            cmax = cmax.max(co);
-            csum += co;
-            fmax = fmax.max(0.5 * sum_phi[c] / m.cell_volumes[c] * dt);
-        }
-        self.report.courant_mean = csum / nc as f64;
-        self.report.courant_max = cmax;
-        self.report.courant_flux_max = fmax;
+        (self.report.courant_mean, self.report.courant_max) = fvc::courant(m, &self.u, self.ctl.dt);
+        self.report.courant_flux_max = fvc::flux_courant(m, &self.phi, self.ctl.dt, |_| true);
     }
 
     /// ε_old from the solid flux ([`VoidFractionRate::SolidFlux`]): grains move with a wall
@@ -1126,7 +1109,7 @@ impl FluidBackend for NativeFluid {
                 let mut src = src0.clone();
                 corr_flux.iter_mut().for_each(|v| *v = 0.0);
                 if self.ctl.n_non_orth > 0 {
-                    let g = super::fvc::grad(m, &p, &self.p_rgh_b, |_| true);
+                    let g = fvc::grad(m, &p, &self.p_rgh_b, |_| true);
                     for f in 0..nif {
                         let (o, n) = (m.owner[f], m.neighbour[f]);
                         let w = m.weights[f];

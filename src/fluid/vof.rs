@@ -59,7 +59,7 @@ impl BKind {
 }
 
 use super::eps_step;
-use super::fvc::Tensor;
+use super::fvc::{self, Tensor};
 
 /// Boundary values of p_rgh: fixed on outlets, p_c + gradient/δ on fixedGradient faces.
 fn p_boundary(
@@ -417,7 +417,7 @@ impl VofSolver {
     }
     /// Gauss linear gradient of a scalar with boundary values `vb` (empty faces skipped).
     fn grad_scalar(&self, v: &[f64], vb: &[f64]) -> Vec<Vec3> {
-        super::fvc::grad(&self.mesh, v, vb, |b| self.live(b))
+        fvc::grad(&self.mesh, v, vb, |b| self.live(b))
     }
     /// Gauss linear gradient of a vector: g[c][i][j] = ∂U_j/∂x_i.
     fn grad_vec(&self, u: &[Vec3], ub: &[Vec3]) -> Vec<Tensor> {
@@ -509,7 +509,7 @@ impl VofSolver {
     }
     /// fvc::reconstruct of a face field (given on every face; empty faces ignored).
     fn reconstruct(&self, ssf: &[f64]) -> Vec<Vec3> {
-        super::fvc::reconstruct(&self.mesh, ssf, |b| self.live(b))
+        fvc::reconstruct(&self.mesh, ssf, |b| self.live(b))
     }
     fn corrected(&self) -> bool {
         self.ctl.n_non_orth > 0
@@ -1419,31 +1419,22 @@ impl FluidBackend for VofSolver {
         let nif = m.n_internal_faces();
         let nc = m.n_cells();
         let mut div = vec![0.0; nc];
-        let mut sum_mag = vec![0.0; nc];
         for f in 0..m.n_faces() {
             if f < nif {
                 div[m.owner[f]] += self.phi[f];
                 div[m.neighbour[f]] -= self.phi[f];
-                sum_mag[m.owner[f]] += self.phi[f].abs();
-                sum_mag[m.neighbour[f]] += self.phi[f].abs();
             } else if self.live(f - nif) {
                 div[m.owner[f]] += self.phi[f];
-                sum_mag[m.owner[f]] += self.phi[f].abs();
             }
         }
-        let (mut cont, mut cof, mut cmax, mut csum) = (0.0f64, 0.0f64, 0.0f64, 0.0);
+        let mut cont = 0.0f64;
         for c in 0..nc {
             let v = m.cell_volumes[c];
             cont = cont.max(((div[c] / v + (self.eps[c] - self.eps_old[c]) / dt) * dt).abs());
-            cof = cof.max(0.5 * sum_mag[c] / v * dt);
-            let co = norm(self.u[c]) * dt / m.cell_length(c);
-            cmax = cmax.max(co);
-            csum += co;
         }
         self.report.continuity_error = cont;
-        self.report.courant_flux_max = cof;
-        self.report.courant_max = cmax;
-        self.report.courant_mean = csum / nc as f64;
+        self.report.courant_flux_max = fvc::flux_courant(m, &self.phi, dt, |b| self.live(b));
+        (self.report.courant_mean, self.report.courant_max) = fvc::courant(m, &self.u, dt);
         Ok(self.report)
     }
 

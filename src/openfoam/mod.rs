@@ -16,7 +16,6 @@ use crate::error::{GritError, Result};
 use crate::fluid::vof_setup::{FluidSetup, Phases, VofBackend};
 use crate::fluid::{CouplingFields, FluidBackend, SolveStats, StepReport};
 use crate::mesh::PolyMesh;
-use crate::vec3::norm;
 use ffi::{Api, Handle};
 use std::ffi::c_int;
 use std::path::{Path, PathBuf};
@@ -361,19 +360,13 @@ impl FluidBackend for OpenFoamFluid {
         self.raw = raw;
         self.pull()?;
         self.stage = Stage::Idle;
-        let m = &self.mesh;
-        let (mut cmax, mut csum) = (0.0f64, 0.0);
-        for c in 0..m.n_cells() {
-            let co = norm(self.u[c]) * self.dt / m.cell_length(c);
-            cmax = cmax.max(co);
-            csum += co;
-        }
+        let (courant_mean, courant_max) = crate::fluid::fvc::courant(&self.mesh, &self.u, self.dt);
         self.report = StepReport {
             time: self.time,
             step: self.step,
             dt: self.dt,
-            courant_mean: csum / m.n_cells() as f64,
-            courant_max: cmax,
+            courant_mean,
+            courant_max,
             courant_flux_max: raw[11],
             u_solve: stats(raw[0], raw[1], raw[2]),
             p_solve_first: stats(raw[3], raw[4], raw[5]),
