@@ -202,7 +202,7 @@ pub fn fixed_bed(s: &FixedBedSetup) -> Result<FixedBedResult> {
     // own momentum equations, and the two differ at the bed's ends by the viscous stress on
     // the velocity step U_s → U_s/ε there, which the face pressures do not carry: the sum
     // of the grains' forces is exact up to that stress at both ends (measured: 7.3e-5 of
-    // Δp A at 24 cells, 1.4e-4 at 48, 3.7e-5 at 12; the stress estimate is 4.6e-5 at 24).
+    // Δp A at 24 cells, 1.4e-4 at 48, 3.7e-5 at 12; the stress estimate is 4.8e-5 at 24).
     let dx = s.length / s.cells[0] as f64;
     let step_stress = 2.0 * s.fluid.mu() * s.u_in * (1.0 / eps_bed - 1.0) / dx * area / dp_area;
     let jump = EpsJump::measure(s, &fluid, x.len(), eps_bed);
