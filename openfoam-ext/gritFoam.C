@@ -57,6 +57,7 @@
 #include "fixedGradientFvPatchFields.H"
 #include "emptyFvPatch.H"
 #include "emptyFvPatchFields.H"
+#include "extrapolatedCalculatedFvPatchFields.H"
 #include "constrainHbyA.H"
 #include "uniformDimensionedFields.H"
 
@@ -328,9 +329,17 @@ struct EpsStepFaces
 tmp<volVectorField> stepGrad(const GritOf& s, const volScalarField& p)
 {
     const fvMesh& mesh = *s.mesh;
-    tmp<volVectorField> tg(fvc::grad(p));
+    tmp<volVectorField> tg
+    (
+        new volVectorField
+        (
+            IOobject("stepGrad(" + p.name() + ")", mesh.time().timeName(), mesh),
+            mesh,
+            dimensionedVector(p.dimensions()/dimLength, Zero),
+            extrapolatedCalculatedFvPatchVectorField::typeName
+        )
+    );
     vectorField& g = tg.ref().primitiveFieldRef();
-    g = Zero;
     const EpsStepFaces faces{mesh, s.stepPi, s.stepRau0};
     const labelUList& own = mesh.owner();
     const labelUList& nei = mesh.neighbour();

@@ -87,9 +87,9 @@ impl Faces<'_> {
     /// Face pressure of internal face `f` between the owner's p_o and the neighbour's p_n:
     /// each side weighted by its conductance, plus the step the two half-cells' pressure fluxes
     /// need to agree on the face, w (1 - w) |d| (D_o g_o - D_n g_n) / (w D_o + (1 - w) D_n),
-    /// where g = ∇p·n̂ of each cell's momentum equation and 1 / |d| is OpenFOAM's nonOrthDeltaCoeffs. Exact for a
-    /// linear p and for the interface of two layers in series; the step vanishes where D ∇p is
-    /// continuous and is second order where it is smooth.
+    /// where g = ∇p·n̂ of each cell's momentum equation and 1 / |d| is OpenFOAM's
+    /// nonOrthDeltaCoeffs. Exact for a linear p and for the interface of two layers in series;
+    /// the step vanishes where D ∇p is continuous and is second order where it is smooth.
     pub fn pressure(&self, f: usize, p_o: f64, p_n: f64, g_o: f64, g_n: f64) -> f64 {
         let m = self.mesh;
         let w = m.weights[f];
