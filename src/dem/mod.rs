@@ -1,6 +1,7 @@
 //! Native DEM kernel and the DEM backend trait.
 pub mod backend;
 pub mod contact;
+mod gather;
 pub mod generate;
 pub mod native;
 pub mod native_stage;

@@ -2,14 +2,15 @@
 //! per pair into a buffer and gathered per particle in a fixed order, so that the result is
 //! bit-identical for any thread count.
 use super::backend::{ContactCounts, Vec3};
-use super::contact::{ContactHistory, ContactLaw, ContactState, Kinematics, PairConstants};
+use super::contact::{ContactHistory, ContactLaw, ContactState, PairConstants};
+use super::gather;
 use super::neighbor::PairList;
 use super::pair_force::{self, PairOut};
 use super::particles::ParticleSet;
 use super::sleep::{SleepParams, SleepSet};
 use super::walls::{Walls, N_SLOTS};
 use crate::error::Result;
-use crate::vec3::{cross, dot, scale};
+use crate::vec3::dot;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
@@ -57,6 +58,9 @@ pub struct NativeDem {
     /// L² of each particle's contact forces in the last force pass (sleeping on only).
     #[serde(skip)]
     contact_load2: Vec<f64>,
+    /// Each particle's share of the gather's pass-wide sums (scratch).
+    #[serde(skip)]
+    sums: Vec<gather::Sums>,
 }
 
 /// The particles within `wall_reach + skin` of some wall when the list was made, with the
@@ -102,6 +106,7 @@ impl NativeDem {
             near_walls: NearWalls::default(),
             sleep: SleepSet::new(None, n),
             contact_load2: Vec::new(),
+            sums: Vec::new(),
         }
     }
 
@@ -342,19 +347,8 @@ impl NativeDem {
             .record_pairs(self.pairs.builds, self.pairs.len(), frozen);
 
         // Gather per particle: gravity, external force, pairs in fixed order, walls.
-        let out = &self.out;
-        let pairs = &self.pairs;
-        let walls = &self.walls;
-        let wall_law = self.wall_law;
-        let g = self.gravity;
-        let reach = self.wall_reach;
-        let slots = walls.active_slots();
-        let near = &self.near_walls.near;
         self.sleep.mark_moving(&self.particles.v);
-        let sleep = &self.sleep;
-        let moving = sleep.moving();
-        let asleep = sleep.asleep();
-        let v_s2 = sleep.params.map_or(0.0, |s| s.speed * s.speed);
+        let slots = self.walls.active_slots();
         let ParticleSet {
             x,
             v,
@@ -366,117 +360,34 @@ impl NativeDem {
             torque,
             ..
         } = &mut self.particles;
-        let (x, v, omega, r, m, f_ext) = (&*x, &*v, &*omega, &*r, &*m, &*f_ext);
-        let track = sleep.params.is_some();
-        let wall_z: Vec<((f64, f64), bool, f64)> = f
-            .par_iter_mut()
-            .zip(torque.par_iter_mut())
-            .zip(self.wall_hist.par_chunks_mut(N_SLOTS))
-            .enumerate()
-            .with_min_len(1024)
-            .map(|(i, ((fi, ti), wh))| {
-                let mut acc = [
-                    m[i] * g[0] + f_ext[i][0],
-                    m[i] * g[1] + f_ext[i][1],
-                    m[i] * g[2] + f_ext[i][2],
-                ];
-                let mut tq = [0.0; 3];
-                // L², the contact load of the sleep balance (src/dem/sleep.rs), and whether a
-                // wall in contact moves faster than v_s.
-                let mut load2 = 0.0;
-                let mut wall_moving = false;
-                // A sleeper: does an awake partner in contact (the pair gave a force) move
-                // faster than v_s?
-                let sleeping = !asleep.is_empty() && asleep[i];
-                let mut partner_moving = false;
-                let rows = pairs.row_start[i] as usize..pairs.row_start[i + 1] as usize;
-                for (o, &j) in out[rows.clone()].iter().zip(&pairs.j[rows]) {
-                    let l = r[i] - o.half_delta;
-                    for c in 0..3 {
-                        acc[c] += o.f[c];
-                        tq[c] += l * o.m[c];
-                    }
-                    if track {
-                        load2 += dot(o.f, o.f);
-                        partner_moving |= sleeping && o.half_delta != 0.0 && moving[j as usize];
-                    }
-                }
-                for &k in
-                    &pairs.col_pairs[pairs.col_start[i] as usize..pairs.col_start[i + 1] as usize]
-                {
-                    let o = &out[k as usize];
-                    let l = r[i] - o.half_delta;
-                    for c in 0..3 {
-                        acc[c] -= o.f[c];
-                        tq[c] += l * o.m[c];
-                    }
-                    if track {
-                        load2 += dot(o.f, o.f);
-                        partner_moving |=
-                            sleeping && o.half_delta != 0.0 && moving[pairs.i[k as usize] as usize];
-                    }
-                }
-                let mut fz = (0.0, 0.0);
-                let slots = if near[i] { &slots[..] } else { &[] };
-                for &slot in slots {
-                    let h = &mut wh[slot];
-                    let Some(gap) = walls.gap(slot, x[i], r[i], reach) else {
-                        if h.state != ContactState::Open {
-                            *h = ContactHistory::default();
-                        }
-                        continue;
-                    };
-                    if h.state == ContactState::Open && gap.delta < 0.0 {
-                        continue;
-                    }
-                    let l = r[i] - 0.5 * gap.delta;
-                    let rot = cross(scale(omega[i], l), gap.n);
-                    let v_rel = [
-                        v[i][0] + rot[0] - gap.v_wall[0],
-                        v[i][1] + rot[1] - gap.v_wall[1],
-                        v[i][2] + rot[2] - gap.v_wall[2],
-                    ];
-                    let pc = wall_law.pair_constants(r[i], f64::INFINITY, m[i], f64::INFINITY);
-                    let kin = Kinematics {
-                        n: gap.n,
-                        delta: gap.delta,
-                        r_eff: pc.r_eff,
-                        inv_r_eff: pc.inv_r_eff,
-                        damp_n: pc.damp_n,
-                        v_rel,
-                    };
-                    if let Some(c) = wall_law.force(&kin, h, dt) {
-                        for k in 0..3 {
-                            acc[k] += c.f[k];
-                            tq[k] += l * c.m[k];
-                        }
-                        if track {
-                            load2 += dot(c.f, c.f);
-                            wall_moving |= dot(gap.v_wall, gap.v_wall) > v_s2;
-                        }
-                        match slot {
-                            super::walls::TOP => fz.0 -= c.f[2],
-                            super::walls::PENETROMETER => fz.1 -= c.f[2],
-                            _ => {}
-                        }
-                    }
-                }
-                // A wall or an awake partner in contact faster than v_s, or a push off its rest.
-                let wake =
-                    sleeping && (wall_moving || partner_moving || sleep.pushed(i, acc, tq, r[i]));
-                *fi = acc;
-                *ti = tq;
-                (fz, wake, load2)
-            })
-            .collect();
+        let inputs = gather::Inputs {
+            out: &self.out,
+            pairs: &self.pairs,
+            walls: &self.walls,
+            wall_law: self.wall_law,
+            gravity: self.gravity,
+            reach: self.wall_reach,
+            slots: &slots,
+            near: &self.near_walls.near,
+            sleep: &self.sleep,
+            x,
+            v,
+            omega,
+            r,
+            m,
+            f_ext,
+            dt,
+        };
+        self.sums.resize(f.len(), gather::Sums::default());
+        gather::run(&inputs, f, torque, &mut self.wall_hist, &mut self.sums);
         // Serial sums: deterministic whatever the thread count.
-        self.top_force = wall_z.iter().map(|w| w.0 .0).sum();
-        self.penetrometer_force = wall_z.iter().map(|w| w.0 .1).sum();
+        self.top_force = self.sums.iter().map(|s| s.top).sum();
+        self.penetrometer_force = self.sums.iter().map(|s| s.penetrometer).sum();
         if self.sleep.n_asleep() > 0 {
-            self.sleep.wake(wall_z.iter().map(|w| w.1));
+            self.sleep.wake(self.sums.iter().map(|s| s.wake));
         }
-        if track {
-            self.contact_load2 = wall_z.iter().map(|w| w.2).collect();
+        if self.sleep.params.is_some() {
+            self.contact_load2 = self.sums.iter().map(|s| s.load2).collect();
         }
         let t3 = Instant::now();
         self.timers.neighbor += t1 - t0;

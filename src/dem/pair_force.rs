@@ -8,12 +8,41 @@ use super::contact::normal::{Model, Visit};
 use super::contact::{ContactHistory, ContactLaw, ContactState, Kinematics, PairConstants};
 use crate::vec3::{cross, dot, scale};
 
-/// Result of one pair for the gather: force on i, n x F_t, and half the overlap.
+/// Result of one pair for the gather, as two four-lane records (src/dem/gather.rs loads
+/// each as one vector): the force on i [N] and half the overlap [m]; n x F_t [N] and 0.
 #[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
+#[serde(from = "Stored", into = "Stored")]
+#[repr(C, align(32))]
 pub(super) struct PairOut {
-    pub f: Vec3,
-    pub m: Vec3,
-    pub half_delta: f64,
+    pub f_hd: [f64; 4],
+    pub m: [f64; 4],
+}
+
+/// A `PairOut` in snapshots and checkpoints: the seven numbers, without the padding lane.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Stored {
+    f: Vec3,
+    m: Vec3,
+    half_delta: f64,
+}
+
+impl From<Stored> for PairOut {
+    fn from(s: Stored) -> Self {
+        PairOut {
+            f_hd: [s.f[0], s.f[1], s.f[2], s.half_delta],
+            m: [s.m[0], s.m[1], s.m[2], 0.0],
+        }
+    }
+}
+
+impl From<PairOut> for Stored {
+    fn from(o: PairOut) -> Self {
+        Stored {
+            f: [o.f_hd[0], o.f_hd[1], o.f_hd[2]],
+            m: [o.m[0], o.m[1], o.m[2]],
+            half_delta: o.f_hd[3],
+        }
+    }
 }
 
 /// What the pair pass reads of the particles and the law.
@@ -96,8 +125,8 @@ fn pair<M: Model>(
     let (ri, rj) = (inp.r[i], inp.r[j]);
     if inp.freeze && inp.asleep[i] && inp.asleep[j] {
         // Both asleep, so neither moved since the buffer's force was computed: it stands,
-        // with its overlap (2 half_delta = delta exactly).
-        return (2.0 * o.half_delta / ri.min(rj), 1);
+        // with its overlap (twice the half overlap is delta exactly).
+        return (2.0 * o.f_hd[3] / ri.min(rj), 1);
     }
     let (xi, xj) = (inp.x[i], inp.x[j]);
     let d = [xj[0] - xi[0], xj[1] - xi[1], xj[2] - xi[2]];
@@ -135,9 +164,8 @@ fn pair<M: Model>(
     match inp.law.force_of::<M>(&kin, h, inp.dt) {
         Some(c) => {
             *o = PairOut {
-                f: c.f,
-                m: c.m,
-                half_delta: half,
+                f_hd: [c.f[0], c.f[1], c.f[2], half],
+                m: [c.m[0], c.m[1], c.m[2], 0.0],
             };
             (delta / ri.min(rj), 0)
         }
