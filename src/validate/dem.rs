@@ -272,7 +272,7 @@ pub fn collision(restitution: f64, r1: f64, r2: Option<f64>, dt_fraction: f64) -
     (-rel(&dem) / v_app, dem.kinetic_energy() / ke0)
 }
 
-/// Bit-identical positions after `steps` of the mini case's first stages on 1 and 2 threads.
+/// Bit-identical positions after `steps` of the mini case's first stages on 1, 2 and 3 threads.
 pub fn determinism(steps: u64) -> bool {
     let text = crate::case::MINI_PERFORATION;
     let case = Case::from_toml(text, "embedded").unwrap();
@@ -297,15 +297,17 @@ pub fn determinism(steps: u64) -> bool {
         })
     };
     let a = run(1);
-    let b = run(2);
-    a.len() == b.len()
-        && a.iter().zip(&b).all(|(p, q)| {
-            p.0 == q.0
-                && p.1
-                    .iter()
-                    .zip(&q.1)
-                    .all(|(x, y)| x.to_bits() == y.to_bits())
-        })
+    // 3942 particles: 4 gather blocks and 7 or more pair chunks, shared by 2 and 3 threads.
+    [run(2), run(3)].iter().all(|b| {
+        a.len() == b.len()
+            && a.iter().zip(b).all(|(p, q)| {
+                p.0 == q.0
+                    && p.1
+                        .iter()
+                        .zip(&q.1)
+                        .all(|(x, y)| x.to_bits() == y.to_bits())
+            })
+    })
 }
 
 pub fn run_all() -> Report {
@@ -364,7 +366,7 @@ pub fn run_all() -> Report {
         );
     }
     r.check(
-        "determinism: 1 vs 2 threads, 300 steps of the mini case",
+        "determinism: 1 vs 2 and 3 threads, 300 steps of the mini case",
         "bit-identical positions",
         if determinism(300) { 0.0 } else { 1.0 },
         0.0,
