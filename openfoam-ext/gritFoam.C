@@ -27,9 +27,11 @@
     rho = alpha1 rho1 + alpha2 rho2, mu = alpha1 mu1 + alpha2 mu2 (Eqs. 3.41-3.42)
     UEqn:  ddt(eps rho, U) + div(rhoPhi, U) - laplacian(eps mu, U)
              - div(eps mu dev2(T(grad U))) + Sp(Ksl, U) == Ksl Us + fExpl
-           [solve with eps reconstruct((-ghf snGrad(rho) - snGrad(p_rgh)) |Sf|)]
+           [solve with eps reconstruct((fSigma - ghf snGrad(rho) - snGrad(p_rgh)) |Sf|)]
+           fSigma = interpolate(sigma K) snGrad(alpha1): the mixture's
+           surfaceTensionForce() (CSF, Eq. 3.36's F^sigma; sigma from transportProperties)
     phiHbyA = interpolate(eps) flux(HbyA) + interpolate(eps) interpolate(rho rAU) ddtCorr
-              + phig,  phig = -Dp ghf snGrad(rho) |Sf|
+              + phig,  phig = Dp (fSigma - ghf snGrad(rho)) |Sf|
     pEqn as above; U = HbyA + rAU eps reconstruct((phig - pEqn.flux())/Dp), and
     reconstruct(phi)/eps next to void-fraction steps (two rings around them); Dp and
     phiHbyA across steps as one phase
@@ -990,7 +992,11 @@ int grit_of_momentum_predictor(GritOf* h)
                  ==
                     eps*fvc::reconstruct
                     (
-                        (-(*s.ghf)*fvc::snGrad(*s.rho) - fvc::snGrad(*s.p_rgh))*mesh.magSf()
+                        (
+                            s.mixture->surfaceTensionForce()
+                          - (*s.ghf)*fvc::snGrad(*s.rho)
+                          - fvc::snGrad(*s.p_rgh)
+                        )*mesh.magSf()
                     )
                 );
             }
@@ -1066,7 +1072,9 @@ int grit_of_pressure_corrector(GritOf* h)
                 tphig = tmp<surfaceScalarField>::New
                 (
                     "phig",
-                    -Dp*(*s.ghf)*fvc::snGrad(*s.rho)*mesh.magSf()
+                    Dp
+                   *(s.mixture->surfaceTensionForce() - (*s.ghf)*fvc::snGrad(*s.rho))
+                   *mesh.magSf()
                 );
                 phiHbyA += tphig();
             }

@@ -30,6 +30,9 @@ pub struct Fluid {
     /// Interface compression coefficient C_alpha (Eq. 3.44; the thesis's 1).
     #[serde(default = "one_f64")]
     pub c_alpha: f64,
+    /// Surface tension sigma of the two fluids [N/m] (Eq. 3.36's F^sigma, CSF); 0: none.
+    #[serde(default)]
+    pub surface_tension: f64,
     /// Breakthrough: the first time the injected fluid makes up this fraction of the fluid
     /// produced through the outlet (per coupling step).
     #[serde(default = "default_breakthrough")]
@@ -364,6 +367,7 @@ impl Fluid {
         }
         let mut t = TwoPhaseProps::new(&n1, p1, &n2, p2);
         t.c_alpha = self.c_alpha;
+        t.sigma = self.surface_tension;
         t.inlet_alpha = 1.0;
         Ok(Phases::Two(t))
     }
@@ -413,6 +417,20 @@ pub fn validate_fluid(f: &Fluid, dem_dt: Option<f64>) -> Result<()> {
             "fluid.c_alpha",
             f.c_alpha,
             "must be >= 0",
+        ));
+    }
+    if !(f.surface_tension.is_finite() && f.surface_tension >= 0.0) {
+        return Err(GritError::invalid(
+            "fluid.surface_tension",
+            f.surface_tension,
+            "must be a finite number >= 0 [N/m]",
+        ));
+    }
+    if f.surface_tension > 0.0 && f.reservoir.is_none() {
+        return Err(GritError::invalid(
+            "fluid.surface_tension",
+            f.surface_tension,
+            "acts between two fluids: give fluid.reservoir, or drop it",
         ));
     }
     if !(f.breakthrough_cut > 0.0 && f.breakthrough_cut <= 1.0) {

@@ -8,9 +8,10 @@
 //!        Sp = (ε - ε⁰)/Δt + Σφ/V (the flux's continuity defect; 0 for a static bed)
 //! ρ = α₁ρ₁ + α₂ρ₂,  μ = α₁μ₁ + α₂μ₂                             (Eqs. 3.41-3.42)
 //! UEqn:  ddt(ερ, U) + div(ρφ, U) - laplacian(εμ, U) - div(εμ dev2(∇Uᵀ)) + Sp(K_sl, U)
-//!            == K_sl U_s + f_explicit  [+ ε reconstruct((-gh_f snGrad ρ - snGrad p_rgh)|S|)]
+//!            == K_sl U_s + f_explicit  [+ ε reconstruct((f_σ - gh_f snGrad ρ - snGrad p_rgh)|S|)]
+//! f_σ = interp(σK) snGrad(α₁), K = -div(n̂_f·S)    (Eq. 3.36's F^σ, CSF as interFoam)
 //! rAU = V/A, HbyA = H/A (fixed-velocity patches: HbyA_b = U_b), D_p = ε² rAU on the faces
-//! φHbyA = flux(ε HbyA) + interp(ε) interp(ρ rAU) ddtCorr + φ_g,  φ_g = -D_p gh_f snGrad(ρ) |S|
+//! φHbyA = flux(ε HbyA) + interp(ε) interp(ρ rAU) ddtCorr + φ_g,  φ_g = D_p (f_σ - gh_f snGrad ρ) |S|
 //! pEqn:  laplacian(D_p, p_rgh) == div(φHbyA) + ddt(ε)
 //! φ = φHbyA - pEqn.flux();  U = HbyA + rAU ε reconstruct((φ_g - pEqn.flux())/D_p)
 //! ```
@@ -21,7 +22,7 @@
 //!
 //! φ is the superficial volumetric flux, U the interstitial velocity, p = p_rgh + ρ g·(x - x₀)
 //! \+ p_ref with x₀ the outlet centroid ([`FluidSetup::h_ref_point`]). With ε = 1 this is
-//! interFoam's algorithm (explicit MULES, one alpha corrector, no surface tension).
+//! interFoam's algorithm (explicit MULES, one alpha corrector).
 //! Each phase's volume Σ ε α V changes only through boundary fluxes (to round-off, the flux
 //! being made consistent with each step's ε first, see [`TwoPhaseProps::correct_phi`]) and
 //! MULES keeps 0 ≤ α ≤ 1.
@@ -130,6 +131,8 @@ pub struct VofSolver {
     phi_alpha: Vec<f64>,
     rho_phi: Vec<f64>,
     nhatf: Vec<f64>,
+    /// σ K per cell: surface tension times the interface curvature (zero without σ).
+    sigma_k: Vec<f64>,
     ksl: Vec<f64>,
     us: Vec<Vec3>,
     f_explicit: Vec<Vec3>,
@@ -168,6 +171,7 @@ super::state::solver_state!(VofSolver, "native VOF", VofState {
     phi_alpha: Vec<f64>,
     rho_phi: Vec<f64>,
     nhatf: Vec<f64>,
+    sigma_k: Vec<f64>,
     ksl: Vec<f64>,
     us: Vec<Vec3>,
     f_explicit: Vec<Vec3>,
@@ -276,6 +280,7 @@ impl VofSolver {
             phi_alpha: vec![0.0; nf],
             rho_phi: vec![0.0; nf],
             nhatf: vec![0.0; nf],
+            sigma_k: vec![0.0; nc],
             ksl: vec![0.0; nc],
             us: vec![ZERO; nc],
             f_explicit: vec![ZERO; nc],
@@ -339,7 +344,7 @@ impl VofSolver {
             };
         }
     }
-    /// ρ, μ per cell and boundary face, and the interface normal flux n̂_f·S
+    /// ρ, μ per cell and boundary face, the interface normal flux n̂_f·S and σ K
     /// (OpenFOAM's mixture.correct()).
     fn update_mixture(&mut self) {
         for c in 0..self.alpha.len() {
@@ -352,12 +357,60 @@ impl VofSolver {
         }
         let ga = self.grad_scalar(&self.alpha, &self.alpha_b);
         let m = &self.mesh;
-        for f in 0..m.n_internal_faces() {
-            let gf = self.interp_vec(&ga, f);
-            let n = scale(gf, 1.0 / (norm(gf) + self.delta_n));
-            self.nhatf[f] = dot(n, m.face_areas[f]);
+        let nif = m.n_internal_faces();
+        let unit = |g: Vec3| scale(g, 1.0 / (norm(g) + self.delta_n));
+        for f in 0..nif {
+            self.nhatf[f] = dot(unit(self.interp_vec(&ga, f)), m.face_areas[f]);
         }
-        // Boundary faces: unused (no compression on boundary faces).
+        // Boundary faces (the curvature's; the compression flux has none): the gradient's
+        // patch value g_c + n (snGrad_b - n·g_c), as OpenFOAM's Gauss gradient sets it.
+        for b in 0..m.n_boundary_faces() {
+            let f = nif + b;
+            let c = m.owner[f];
+            self.nhatf[f] = if self.live(b) {
+                let n = scale(m.face_areas[f], 1.0 / m.mag_sf[f]);
+                let sn = m.delta_coeffs[f] * (self.alpha_b[b] - self.alpha[c]);
+                let gb = add(ga[c], scale(n, sn - dot(n, ga[c])));
+                dot(unit(gb), m.face_areas[f])
+            } else {
+                0.0
+            };
+        }
+        // Thesis Eq. 3.36's F^σ by CSF (Brackbill et al. 1992, interFoam's interfaceProperties):
+        // K = -div(n̂_f·S), σK per cell.
+        let sigma = self.tp.sigma;
+        if sigma > 0.0 {
+            let mut div = vec![0.0; m.n_cells()];
+            for f in 0..m.n_faces() {
+                div[m.owner[f]] += self.nhatf[f];
+                if f < nif {
+                    div[m.neighbour[f]] -= self.nhatf[f];
+                }
+            }
+            for (c, k) in self.sigma_k.iter_mut().enumerate() {
+                *k = sigma * -(div[c] / m.cell_volumes[c]);
+            }
+        }
+    }
+    /// The surface-tension force per volume normal to each face, interp(σK) snGrad(α₁)
+    /// (interFoam's surfaceTensionForce; σK on a boundary face is its cell's); zero without σ.
+    fn surface_tension_face(&self) -> Vec<f64> {
+        let m = &self.mesh;
+        if self.tp.sigma == 0.0 {
+            return vec![0.0; m.n_faces()];
+        }
+        let sn = self.sn_grad(&self.alpha, &self.alpha_b);
+        let nif = m.n_internal_faces();
+        (0..m.n_faces())
+            .map(|f| {
+                let sk = if f < nif {
+                    self.interp(&self.sigma_k, f)
+                } else {
+                    self.sigma_k[m.owner[f]]
+                };
+                sk * sn[f]
+            })
+            .collect()
     }
     /// Fixed-velocity patches: φ_b = ε_b U_b·S.
     fn set_boundary_flux(&mut self) {
@@ -960,13 +1013,14 @@ impl VofSolver {
         (a, h)
     }
 
-    /// (-gh_f snGrad ρ - snGrad p_rgh) |S| on every face.
+    /// (f_σ - gh_f snGrad ρ - snGrad p_rgh) |S| on every face.
     fn gravity_pressure_face(&self) -> Vec<f64> {
         let m = &self.mesh;
         let sr = self.sn_grad(&self.rho, &self.rho_b);
         let sp = self.sn_grad_p();
+        let st = self.surface_tension_face();
         (0..m.n_faces())
-            .map(|f| (-self.ghf[f] * sr[f] - sp[f]) * m.mag_sf[f])
+            .map(|f| (st[f] - self.ghf[f] * sr[f] - sp[f]) * m.mag_sf[f])
             .collect()
     }
 
@@ -1219,6 +1273,7 @@ impl FluidBackend for VofSolver {
             };
             let rho_rau: Vec<f64> = (0..nc).map(|c| self.rho[c] * rau[c]).collect();
             let sr = self.sn_grad(&self.rho, &self.rho_b);
+            let st = self.surface_tension_face();
             let mut phi_hbya = vec![0.0; nf];
             let mut phig = vec![0.0; nf];
             for f in 0..nf {
@@ -1268,7 +1323,7 @@ impl FluidBackend for VofSolver {
                     let coeff = 1.0 - (dphi.abs() / (self.phi_old[f].abs() + SMALL)).min(1.0);
                     ph += epsf(f) * rr * coeff * dphi / dt;
                 }
-                phig[f] = -dp[f] * self.ghf[f] * sr[f] * m.mag_sf[f];
+                phig[f] = dp[f] * (st[f] - self.ghf[f] * sr[f]) * m.mag_sf[f];
                 phi_hbya[f] = ph + phig[f];
             }
             // fixedGradient of p_rgh on flux-specified patches.

@@ -1,6 +1,7 @@
 //! Small two-phase cases used by the VOF validation (`grit validate vof`) and the tests:
-//! a 2-D dam break (the interFoam tutorial's geometry without the obstacle) and a water
-//! flood through a fixed porous bed saturated with heavy oil (a Set IV W-HO analogue).
+//! a 2-D dam break (the interFoam tutorial's geometry without the obstacle), a 2-D drop at
+//! rest held by surface tension, and a water flood through a fixed porous bed saturated with
+//! heavy oil (a Set IV W-HO analogue).
 use super::piso::{Convection, FluidBc, FluidProps, PisoControls, VoidFractionRate};
 use super::vof_setup::{FluidSetup, Phases, TwoPhaseProps};
 use super::{CouplingFields, SolverControls};
@@ -18,23 +19,7 @@ pub const AIR: FluidProps = FluidProps {
 /// (front and back `empty`), walls left, right and bottom, the top open at p = 0
 /// (fixed p_rgh, zero-gradient U). Fixed time step `dt`.
 pub fn dam_break(n: usize, dt: f64) -> Result<FluidSetup> {
-    let l = 0.584;
-    let mut mesh = box_mesh([0.0, 0.0, 0.0], [l, l, l / n as f64], [n, n, 1])?;
-    for p in mesh.patches.iter_mut() {
-        p.kind = match p.name.as_str() {
-            "zmin" | "zmax" => PatchKind::Empty,
-            "ymax" => PatchKind::Patch,
-            _ => PatchKind::Wall,
-        };
-    }
-    let bcs = mesh
-        .patches
-        .iter()
-        .map(|p| match p.name.as_str() {
-            "ymax" => FluidBc::Outlet(0.0),
-            _ => FluidBc::Wall,
-        })
-        .collect();
+    let (mesh, bcs) = open_box(0.584, n)?;
     let alpha0 = mesh
         .cell_centres
         .iter()
@@ -63,6 +48,57 @@ pub fn dam_break(n: usize, dt: f64) -> Result<FluidSetup> {
     };
     let mut s = FluidSetup::new(mesh, Phases::Two(tp), bcs, ctl);
     s.alpha0 = Some(alpha0);
+    Ok(s)
+}
+
+/// A square box of side `l`, `n` x `n` cells, one cell thick (front and back `empty`), walls
+/// left, right and bottom, the top open at p = 0 (fixed p_rgh, zero-gradient U).
+fn open_box(l: f64, n: usize) -> Result<(crate::mesh::PolyMesh, Vec<FluidBc>)> {
+    let mut mesh = box_mesh([0.0, 0.0, 0.0], [l, l, l / n as f64], [n, n, 1])?;
+    for p in mesh.patches.iter_mut() {
+        p.kind = match p.name.as_str() {
+            "zmin" | "zmax" => PatchKind::Empty,
+            "ymax" => PatchKind::Patch,
+            _ => PatchKind::Wall,
+        };
+    }
+    let bcs = mesh
+        .patches
+        .iter()
+        .map(|p| match p.name.as_str() {
+            "ymax" => FluidBc::Outlet(0.0),
+            _ => FluidBc::Wall,
+        })
+        .collect();
+    Ok((mesh, bcs))
+}
+
+/// A 2-D drop at rest: a water cylinder of radius `radius` x the box side in oil (Table 6-2's
+/// light oil) at the centre of [`open_box`] of side 4 mm, `n` x `n` cells; no gravity;
+/// surface tension `sigma`; the dam break's solver controls, time step `dt`. The interface is
+/// smooth, α₁ = (1 - tanh(d / 2Δx)) / 2 at distance d outside the circle: on a sharp one
+/// (α₁ the cells' area fractions) interFoam's curvature, and grit's with it, comes out about
+/// 20 % low whatever the resolution (Laplace jump 23.7 Pa of 30 at 10 cells per radius). Laplace: the pressure inside exceeds that outside by sigma / R.
+pub fn static_drop(n: usize, radius: f64, sigma: f64, dt: f64) -> Result<FluidSetup> {
+    let l = 4e-3;
+    let (mut s, r) = (dam_break(n, dt)?, radius * l);
+    (s.mesh, s.bcs) = open_box(l, n)?;
+    let c = 0.5 * l;
+    s.alpha0 = Some(
+        s.mesh
+            .cell_centres
+            .iter()
+            .map(|x| {
+                let d = ((x[0] - c).powi(2) + (x[1] - c).powi(2)).sqrt() - r;
+                0.5 * (1.0 - (d / (2.0 * l / n as f64)).tanh())
+            })
+            .collect(),
+    );
+    let mut tp = TwoPhaseProps::new("water", FluidProps::WATER, "oil", FluidProps::LIGHT_OIL);
+    tp.inlet_alpha = 0.0;
+    tp.sigma = sigma;
+    s.phases = Phases::Two(tp);
+    s.ctl.gravity = [0.0; 3];
     Ok(s)
 }
 

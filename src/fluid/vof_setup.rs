@@ -17,6 +17,8 @@ pub struct TwoPhaseProps {
     pub phase2: FluidProps,
     /// Interface compression coefficient C_α (Eq. 3.44; the thesis uses 1).
     pub c_alpha: f64,
+    /// Surface tension σ of the fluid pair [N/m] (Eq. 3.36's F^σ; 0: none).
+    pub sigma: f64,
     /// MULES limiter iterations (OpenFOAM nLimiterIter; OpenFOAM's default is 3, grit's 5 as
     /// in the damBreak tutorial: with 3, a porosity jump of the W-HO flood overshot α = 1 by
     /// 2.7e-8, with 5 it stays within round-off).
@@ -40,6 +42,7 @@ impl TwoPhaseProps {
             phase1,
             phase2,
             c_alpha: 1.0,
+            sigma: 0.0,
             n_limiter_iter: 5,
             inlet_alpha: 1.0,
             correct_phi: true,

@@ -162,7 +162,7 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
                     p.nu, p.rho
                 );
             }
-            s.push_str("sigma           0;\n");
+            let _ = writeln!(s, "sigma           {:e};", t.sigma);
         }
     }
     write(dir, "constant/transportProperties", &s)?;

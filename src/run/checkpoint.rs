@@ -14,7 +14,7 @@ use std::io::{BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 /// Format tag: bump when the layout of [`Checkpoint`] or of a backend state changes.
-const MAGIC: &str = "grit-checkpoint-v7";
+const MAGIC: &str = "grit-checkpoint-v8";
 pub const FILE: &str = "checkpoint.bin";
 pub const SAMPLE: &str = "sample.bin";
 

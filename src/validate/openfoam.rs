@@ -35,7 +35,7 @@ use crate::fluid::{
     VoidFractionRate,
 };
 use crate::mesh::{box_mesh, OGridParams};
-use crate::openfoam::interfoam::run_interfoam;
+use crate::openfoam::interfoam::{run_interfoam, InterFoamResult};
 use crate::openfoam::OpenFoamFluid;
 use crate::vec3::Vec3;
 use std::time::Instant;
@@ -145,8 +145,40 @@ fn timed_steps(
 
 /// (a): the dam break against interFoam.
 pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
+    let (mut v, plain) = dam_break_against_interfoam(size, 0.0)?;
+    // The tutorial's surface tension (water-air, 0.07 N/m): the same comparisons, and how
+    // much σ moves interFoam's own interface (the comparisons' tolerance must be below it).
+    let (w, with_sigma) = dam_break_against_interfoam(size, DAM_BREAK_SIGMA)?;
+    v.extend(w);
+    v.push(Check::info(
+        "dam break: sigma 0.07 N/m moves interFoam's alpha by",
+        "interFoam",
+        max_diff(&with_sigma.alpha, &plain.alpha),
+        f64::NAN,
+        "max over cells |d alpha| against sigma = 0",
+    ));
+    Ok(v)
+}
+
+/// σ of interFoam's damBreak tutorial (transportProperties), N/m.
+const DAM_BREAK_SIGMA: f64 = 0.07;
+
+/// [`dam_break`] with surface tension `sigma`: interFoam, then the plugin and the native VOF
+/// against it; returns the checks and interFoam's result.
+fn dam_break_against_interfoam(
+    size: VofValidationSize,
+    sigma: f64,
+) -> Result<(Vec<Check>, InterFoamResult)> {
     let mut v = Vec::new();
-    let setup = dam_break(size.dam_n, 1e-3)?;
+    let mut setup = dam_break(size.dam_n, 1e-3)?;
+    if let Phases::Two(t) = &mut setup.phases {
+        t.sigma = sigma;
+    }
+    let dam = if sigma > 0.0 {
+        format!("dam break, sigma {sigma} N/m")
+    } else {
+        "dam break".to_string()
+    };
     let n = setup.mesh.n_cells();
     let dir = tempfile::Builder::new()
         .prefix("grit-interfoam-")
@@ -163,7 +195,7 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     let t = r.time;
     let note = format!("{n} cells, {} steps of 1 ms, t = {t} s", size.dam_steps);
     v.push(Check::info(
-        "dam break: interFoam front x",
+        format!("{dam}: interFoam front x"),
         "interFoam",
         front_ref,
         0.1461,
@@ -178,7 +210,7 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         let a = f.alpha().expect("two-phase");
         let da = max_diff(a, &r.alpha);
         v.push(Check::judged(
-            format!("dam break: {name} alpha vs interFoam"),
+            format!("{dam}: {name} alpha vs interFoam"),
             "interFoam",
             da,
             0.0,
@@ -188,7 +220,7 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         ));
         let fr = dam_break_front(&setup, a);
         v.push(Check::judged(
-            format!("dam break: {name} front vs interFoam"),
+            format!("{dam}: {name} front vs interFoam"),
             "interFoam",
             fr,
             front_ref,
@@ -199,7 +231,7 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         let p: Vec<f64> = f.p().iter().map(|x| x - of.p_ref()).collect();
         let dp = max_diff(&p, &r.p);
         v.push(Check::judged(
-            format!("dam break: {name} p vs interFoam"),
+            format!("{dam}: {name} p vs interFoam"),
             "interFoam",
             dp,
             p_scale,
@@ -209,7 +241,7 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         ));
         let du = max_diff3(f.u(), &u_ref);
         v.push(Check::judged(
-            format!("dam break: {name} U vs interFoam"),
+            format!("{dam}: {name} U vs interFoam"),
             "interFoam",
             du,
             u_scale,
@@ -218,29 +250,29 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
             "max |dU| / max |U| (U max is in the air)",
         ));
     }
-    v.extend(conservation_checks("plugin dam break", &st_of));
+    v.extend(conservation_checks(&format!("plugin {dam}"), &st_of));
     v.push(Check::info(
-        "dam break: interFoam ms / step",
+        format!("{dam}: interFoam ms / step"),
         "timing",
         r.wall_s / size.dam_steps as f64 * 1e3,
         f64::NAN,
         "whole process incl. start-up and writing",
     ));
     v.push(Check::info(
-        "dam break: plugin ms / step",
+        format!("{dam}: plugin ms / step"),
         "timing",
         st_of.wall_per_step * 1e3,
         f64::NAN,
         n.to_string() + " cells",
     ));
     v.push(Check::info(
-        "dam break: native ms / step",
+        format!("{dam}: native ms / step"),
         "timing",
         st_nat.wall_per_step * 1e3,
         f64::NAN,
         n.to_string() + " cells",
     ));
-    Ok(v)
+    Ok((v, r))
 }
 
 /// The thesis's sample O-grid (Set III/IV: D = 15.12 mm, H = 5.826 mm, about 2344 cells)

@@ -15,9 +15,10 @@ use super::fluid::{eps_steps, fixed_bed_fluid, FixedBedSetup};
 use super::{Check, Report};
 use crate::error::Result;
 use crate::fluid::vof::NativeVof;
-use crate::fluid::vof_cases::{dam_break, porous_flood, PorousFlood};
+use crate::fluid::vof_cases::{dam_break, porous_flood, static_drop, PorousFlood};
 use crate::fluid::vof_setup::VofBackend;
-use crate::fluid::CouplingFields;
+use crate::fluid::{CouplingFields, FluidBackend};
+use crate::vec3::norm;
 use std::time::Instant;
 
 /// Problem sizes: full (`grit validate vof`) or reduced (CI, a few minutes on 2 cores).
@@ -192,6 +193,48 @@ pub fn positions_rate(
 }
 
 /// The native-only checks (c).
+/// Pressure jump and largest (spurious) speed of [`static_drop`] after `steps` steps: the
+/// mean p_rgh of the cells with α₁ > 0.99 less that of the cells with α₁ < 0.01.
+pub fn static_drop_jump(n: usize, sigma: f64, steps: usize) -> Result<(f64, f64)> {
+    let setup = static_drop(n, 0.25, sigma, 1e-5)?;
+    let nc = setup.mesh.n_cells();
+    let mut f = NativeVof::new(&setup)?;
+    run_tracked(&mut f, steps, |_| CouplingFields::clear(nc))?;
+    let a = f.alpha().expect("two phases");
+    let mean = |keep: &dyn Fn(f64) -> bool| {
+        let v: Vec<f64> = (0..nc).filter(|&c| keep(a[c])).map(|c| f.p()[c]).collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    let jump = mean(&|x| x > 0.99) - mean(&|x| x < 0.01);
+    let u_max = f.u().iter().map(|u| norm(*u)).fold(0.0, f64::max);
+    Ok((jump, u_max))
+}
+
+/// (g) Laplace's law for a 2-D drop (R = 1 mm in a 4 mm box, water in light oil,
+/// σ = 0.03 N/m, 20 steps of 10 µs): the pressure jump against σ / R at 10 and 20 cells per R.
+pub fn laplace_checks() -> Result<Vec<Check>> {
+    let sigma = 0.03;
+    let exact = sigma / 1e-3;
+    let mut v = Vec::new();
+    for n in [40, 80] {
+        let (jump, u_max) = static_drop_jump(n, sigma, 20)?;
+        v.push(Check::judged(
+            format!("(g) static drop, {n} x {n} cells: pressure jump"),
+            "Laplace, sigma / R",
+            jump,
+            exact,
+            (jump - exact).abs() / exact,
+            LAPLACE_TOL,
+            format!("largest spurious speed {u_max:.2e} m/s"),
+        ));
+    }
+    Ok(v)
+}
+
+/// Relative error of the CSF pressure jump allowed at 10 cells per drop radius and above, on
+/// an interface two cells wide.
+const LAPLACE_TOL: f64 = 0.03;
+
 pub fn run_native(size: VofValidationSize) -> Result<Report> {
     let mut r = Report::new("grit validate vof: two-phase VOF, phase conservation and boundedness");
     let setup = dam_break(size.dam_n, 1e-3)?;
@@ -268,5 +311,6 @@ pub fn run_native(size: VofValidationSize) -> Result<Report> {
     };
     let mut f = NativeVof::new(&fixed_bed_fluid(&s, true)?)?;
     r.extend(eps_steps(&s, &mut f)?.checks(&s, "(f) 1-D fixed bed, native VOF:"));
+    r.extend(laplace_checks()?);
     Ok(r)
 }
