@@ -527,11 +527,11 @@ pub fn validate_fluid(f: &Fluid, dem_dt: Option<f64>) -> Result<()> {
             "must be \"implicit\" or \"explicit\"",
         ));
     }
-    if !matches!(f.convection.as_str(), "linear" | "upwind") {
+    if crate::fluid::Convection::from_name(&f.convection).is_none() {
         return Err(GritError::invalid(
             "fluid.convection",
             &f.convection,
-            "must be \"linear\" or \"upwind\"",
+            "must be \"linear\", \"upwind\" or \"linearUpwind\"",
         ));
     }
     if f.n_correctors == 0 || f.n_correctors > 20 {

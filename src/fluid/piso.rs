@@ -67,7 +67,7 @@ impl FluidProps {
     }
 }
 
-/// Convection scheme of div(φ, U).
+/// Convection scheme of div(φ, U) (the case's `fluid.convection`, fvSchemes' div(phi,U)).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Convection {
     /// Gauss linear (central): second order; fine at the cell Reynolds numbers of the sample.
@@ -75,6 +75,54 @@ pub enum Convection {
     Linear,
     /// Gauss upwind: first order, bounded.
     Upwind,
+    /// Gauss linearUpwind grad(U): upwind in the matrix plus the explicit correction
+    /// (x_f - x_C)·∇U_C of the upwind cell C (second order; interFoam's damBreak).
+    LinearUpwind,
+}
+
+impl Convection {
+    /// The scheme of a case's `fluid.convection` name, if it is one.
+    pub fn from_name(name: &str) -> Option<Convection> {
+        match name {
+            "linear" => Some(Convection::Linear),
+            "upwind" => Some(Convection::Upwind),
+            "linearUpwind" => Some(Convection::LinearUpwind),
+            _ => None,
+        }
+    }
+
+    /// The owner's weight of a face with flux `phi` in the matrix (`w`: the linear weight).
+    pub fn weight(self, w: f64, phi: f64) -> f64 {
+        match self {
+            Convection::Linear => w,
+            Convection::Upwind | Convection::LinearUpwind => {
+                if phi >= 0.0 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+        }
+    }
+
+    /// The explicit part of the face's convection flux, φ (x_f - x_C)·∇U_C for linearUpwind
+    /// (C the owner where φ > 0, else the neighbour, as OpenFOAM's linearUpwind<vector>;
+    /// `g[c][i][j]` = ∂U_j/∂x_i), moved from the owner's source to the neighbour's.
+    pub fn add_correction(self, m: &PolyMesh, f: usize, phi: f64, g: &[[Vec3; 3]], b: &mut [Vec3]) {
+        if self != Convection::LinearUpwind {
+            return;
+        }
+        let (o, n) = (m.owner[f], m.neighbour[f]);
+        let c = if phi > 0.0 { o } else { n };
+        let d = sub(m.face_centres[f], m.cell_centres[c]);
+        let mut corr = ZERO;
+        for i in 0..3 {
+            axpy(&mut corr, d[i], g[c][i]);
+        }
+        let flux = scale(corr, phi);
+        b[o] = sub(b[o], flux);
+        b[n] = add(b[n], flux);
+    }
 }
 
 /// PISO controls (OpenFOAM `PISO` dictionary and `fvSolution` solvers).
@@ -619,31 +667,23 @@ impl NativeFluid {
             int_coeffs: vec![ZERO; nb],
             bnd_coeffs: vec![ZERO; nb],
         };
-        let grad_u = if self.ctl.n_non_orth > 0 {
-            Some(self.grad_u())
-        } else {
-            None
-        };
+        let conv = self.ctl.convection;
+        let grad_u =
+            (self.ctl.n_non_orth > 0 || conv == Convection::LinearUpwind).then(|| self.grad_u());
         for f in 0..nif {
             let (o, n) = (m.owner[f], m.neighbour[f]);
             let w = m.weights[f];
             // Convection ρ div(φ - ε φ_mesh, U): the flux relative to the (moving) mesh.
             let ef = w * self.eps[o] + (1.0 - w) * self.eps[n];
             let phi = rho * (self.phi[f] - ef * self.mesh_swept[f] / dt);
-            let wc = match self.ctl.convection {
-                Convection::Linear => w,
-                Convection::Upwind => {
-                    if phi >= 0.0 {
-                        1.0
-                    } else {
-                        0.0
-                    }
-                }
-            };
+            let wc = conv.weight(w, phi);
             eq.m.diag[o] += phi * wc;
             eq.m.upper[f] += phi * (1.0 - wc);
             eq.m.lower[f] -= phi * wc;
             eq.m.diag[n] -= phi * (1.0 - wc);
+            if let Some(g) = &grad_u {
+                conv.add_correction(m, f, phi, g, &mut eq.source);
+            }
             // Diffusion -laplacian(ε μ, U).
             let gamma = mu * (w * self.eps[o] + (1.0 - w) * self.eps[n]);
             let c = gamma * m.mag_sf[f] * m.delta_coeffs[f];
@@ -651,7 +691,7 @@ impl NativeFluid {
             eq.m.diag[n] += c;
             eq.m.upper[f] -= c;
             eq.m.lower[f] -= c;
-            if let Some(g) = &grad_u {
+            if let (Some(g), true) = (&grad_u, self.ctl.n_non_orth > 0) {
                 let k = m.non_orth_corr[f];
                 let mut corr = ZERO;
                 for i in 0..3 {

@@ -30,9 +30,7 @@
 //! A one-phase [`NativeVof`] is the native one-phase PISO ([`NativeFluid`]): no alpha.
 use super::backend::{CouplingFields, FluidBackend, StepReport};
 use super::matrix::{bicgstab, pcg, LduAddr, LduMatrix, SolveStats};
-use super::piso::{
-    corrected_boundary_grad, Convection, FluidBc, NativeFluid, PisoControls, VoidFractionRate,
-};
+use super::piso::{corrected_boundary_grad, FluidBc, NativeFluid, PisoControls, VoidFractionRate};
 use super::solid_flux::{self, SolidBoundary};
 use super::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
 use crate::error::{GritError, Result};
@@ -912,20 +910,13 @@ impl VofSolver {
             let (o, n) = (m.owner[f], m.neighbour[f]);
             let w = m.weights[f];
             let phi = self.rho_phi[f];
-            let wc = match self.ctl.convection {
-                Convection::Linear => w,
-                Convection::Upwind => {
-                    if phi >= 0.0 {
-                        1.0
-                    } else {
-                        0.0
-                    }
-                }
-            };
+            let conv = self.ctl.convection;
+            let wc = conv.weight(w, phi);
             eq.m.diag[o] += phi * wc;
             eq.m.upper[f] += phi * (1.0 - wc);
             eq.m.lower[f] -= phi * wc;
             eq.m.diag[n] -= phi * (1.0 - wc);
+            conv.add_correction(m, f, phi, &grad_u, &mut eq.source);
             let gamma = w * eps_mu[o] + (1.0 - w) * eps_mu[n];
             let c = gamma * m.mag_sf[f] * m.delta_coeffs[f];
             eq.m.diag[o] += c;

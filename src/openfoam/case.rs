@@ -192,6 +192,7 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
     let conv = match ctl.convection {
         Convection::Linear => "Gauss linear",
         Convection::Upwind => "Gauss upwind",
+        Convection::LinearUpwind => "Gauss linearUpwind grad(U)",
     };
     let mut s = header("dictionary", "system", "fvSchemes");
     let _ = writeln!(

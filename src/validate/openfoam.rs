@@ -31,7 +31,7 @@ use crate::fluid::vof::NativeVof;
 use crate::fluid::vof_cases::{dam_break, dam_break_front, porous_flood, PorousFlood};
 use crate::fluid::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
 use crate::fluid::{
-    sample_bcs, CouplingFields, FluidBackend, FluidProps, NativeFluid, PisoControls,
+    sample_bcs, Convection, CouplingFields, FluidBackend, FluidProps, NativeFluid, PisoControls,
     VoidFractionRate,
 };
 use crate::mesh::{box_mesh, OGridParams};
@@ -145,28 +145,38 @@ fn timed_steps(
 
 /// (a): the dam break against interFoam.
 pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
-    let (mut v, plain) = dam_break_against_interfoam(size, 0.0)?;
-    // The tutorial's surface tension (water-air, 0.07 N/m): the same comparisons, and how
-    // much σ moves interFoam's own interface (the comparisons' tolerance must be below it).
-    let (w, with_sigma) = dam_break_against_interfoam(size, DAM_BREAK_SIGMA)?;
+    let (mut v, plain) = dam_break_against_interfoam(size, Convection::Upwind, 0.0)?;
+    // The tutorial's surface tension (water-air, 0.07 N/m) and U scheme: the same
+    // comparisons, and how much each moves interFoam's own interface (the comparisons'
+    // tolerance must be below it).
+    let (w, with_sigma) = dam_break_against_interfoam(size, Convection::Upwind, DAM_BREAK_SIGMA)?;
     v.extend(w);
-    v.push(Check::info(
-        "dam break: sigma 0.07 N/m moves interFoam's alpha by",
-        "interFoam",
-        max_diff(&with_sigma.alpha, &plain.alpha),
-        f64::NAN,
-        "max over cells |d alpha| against sigma = 0",
-    ));
+    let (w, tutorial) =
+        dam_break_against_interfoam(size, Convection::LinearUpwind, DAM_BREAK_SIGMA)?;
+    v.extend(w);
+    for (what, r) in [
+        ("sigma 0.07 N/m", &with_sigma),
+        ("sigma and linearUpwind", &tutorial),
+    ] {
+        v.push(Check::info(
+            format!("dam break: {what} move interFoam's alpha by"),
+            "interFoam",
+            max_diff(&r.alpha, &plain.alpha),
+            f64::NAN,
+            "max over cells |d alpha| against upwind, sigma = 0",
+        ));
+    }
     Ok(v)
 }
 
 /// σ of interFoam's damBreak tutorial (transportProperties), N/m.
 const DAM_BREAK_SIGMA: f64 = 0.07;
 
-/// [`dam_break`] with surface tension `sigma`: interFoam, then the plugin and the native VOF
-/// against it; returns the checks and interFoam's result.
+/// [`dam_break`] with U scheme `conv` and surface tension `sigma`: interFoam, then the plugin
+/// and the native VOF against it; returns the checks and interFoam's result.
 fn dam_break_against_interfoam(
     size: VofValidationSize,
+    conv: Convection,
     sigma: f64,
 ) -> Result<(Vec<Check>, InterFoamResult)> {
     let mut v = Vec::new();
@@ -174,10 +184,11 @@ fn dam_break_against_interfoam(
     if let Phases::Two(t) = &mut setup.phases {
         t.sigma = sigma;
     }
-    let dam = if sigma > 0.0 {
-        format!("dam break, sigma {sigma} N/m")
-    } else {
-        "dam break".to_string()
+    setup.ctl.convection = conv;
+    let dam = match (conv, sigma > 0.0) {
+        (Convection::Upwind, false) => "dam break".to_string(),
+        (Convection::Upwind, true) => format!("dam break, sigma {sigma} N/m"),
+        _ => format!("dam break, {conv:?}, sigma {sigma} N/m"),
     };
     let n = setup.mesh.n_cells();
     let dir = tempfile::Builder::new()
@@ -458,6 +469,10 @@ pub fn one_phase_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     );
     let cf = CouplingFields::uniform(n, 0.4, 8e6);
     v.extend(one_phase_pair("one-phase O-grid", &setup, |_| cf.clone(), 20)?.0);
+    let mut lu = setup;
+    lu.ctl.convection = Convection::LinearUpwind;
+    let name = "one-phase O-grid, linearUpwind";
+    v.extend(one_phase_pair(name, &lu, |_| cf.clone(), 20)?.0);
     Ok(v)
 }
 

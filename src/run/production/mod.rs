@@ -265,11 +265,7 @@ impl Production {
         let ctl = PisoControls {
             dt: cfd_dt,
             n_correctors: fc.n_correctors,
-            convection: if fc.convection == "upwind" {
-                Convection::Upwind
-            } else {
-                Convection::Linear
-            },
+            convection: Convection::from_name(&fc.convection).unwrap_or_default(),
             gravity: dem.gravity(),
             ddt_void_fraction: fc.ddt_void_fraction,
             void_fraction_rate: if fc.void_fraction_rate == "positions" {
