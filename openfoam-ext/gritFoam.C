@@ -551,14 +551,6 @@ void solveAlpha(GritOf& s)
     {
         if (!phicBf[patchi].coupled()) phicBf[patchi] = 0;
     }
-    surfaceScalarField phir(phic*mix.nHatf());
-
-    surfaceScalarField alphaPhiUn
-    (
-        fvc::flux(phi, alpha1, "div(phi,alpha)")
-      + fvc::flux(-fvc::flux(-phir, alpha2, "div(phirb,alpha)"), alpha1, "div(phirb,alpha)")
-    );
-
     // Continuity defect of phi against this step's void fraction.
     volScalarField::Internal Sp
     (
@@ -573,12 +565,20 @@ void solveAlpha(GritOf& s)
             (eps.primitiveField() - eps.oldTime().primitiveField())*rDeltaT + divPhi;
     }
 
-    *s.alphaPhi = alphaPhiUn;
-    *s.phiAlpha = phi;
-    MULES::explicitSolve(eps, alpha1, phi, *s.alphaPhi, Sp, zeroField(), oneField(), zeroField());
-
-    alpha2 = scalar(1) - alpha1;
-    mix.correct();
+    // interFoam's nAlphaCorr (MULESCorr off): each corrector solves from alpha1.oldTime()
+    // with the fluxes (and interface normal) of the last alpha1.
+    const label nAlphaCorr = mesh.solverDict(alpha1.name()).get<label>("nAlphaCorr");
+    for (label aCorr = 0; aCorr < nAlphaCorr; aCorr++)
+    {
+        surfaceScalarField phir(phic*mix.nHatf());
+        *s.alphaPhi =
+            fvc::flux(phi, alpha1, "div(phi,alpha)")
+          + fvc::flux(-fvc::flux(-phir, alpha2, "div(phirb,alpha)"), alpha1, "div(phirb,alpha)");
+        *s.phiAlpha = phi;
+        MULES::explicitSolve(eps, alpha1, phi, *s.alphaPhi, Sp, zeroField(), oneField(), zeroField());
+        alpha2 = scalar(1) - alpha1;
+        mix.correct();
+    }
 
     const dimensionedScalar& rho1 = mix.rho1();
     const dimensionedScalar& rho2 = mix.rho2();

@@ -33,6 +33,9 @@ pub struct Fluid {
     /// Surface tension sigma of the two fluids [N/m] (Eq. 3.36's F^sigma, CSF); 0: none.
     #[serde(default)]
     pub surface_tension: f64,
+    /// Alpha correctors per fluid step (interFoam's nAlphaCorr, explicit MULES).
+    #[serde(default = "one_usize")]
+    pub n_alpha_corr: usize,
     /// Breakthrough: the first time the injected fluid makes up this fraction of the fluid
     /// produced through the outlet (per coupling step).
     #[serde(default = "default_breakthrough")]
@@ -238,6 +241,9 @@ fn default_treatment() -> String {
 fn default_correctors() -> usize {
     2
 }
+fn one_usize() -> usize {
+    1
+}
 fn default_convection() -> String {
     "linear".into()
 }
@@ -368,6 +374,7 @@ impl Fluid {
         let mut t = TwoPhaseProps::new(&n1, p1, &n2, p2);
         t.c_alpha = self.c_alpha;
         t.sigma = self.surface_tension;
+        t.n_alpha_corr = self.n_alpha_corr;
         t.inlet_alpha = 1.0;
         Ok(Phases::Two(t))
     }
@@ -431,6 +438,13 @@ pub fn validate_fluid(f: &Fluid, dem_dt: Option<f64>) -> Result<()> {
             "fluid.surface_tension",
             f.surface_tension,
             "acts between two fluids: give fluid.reservoir, or drop it",
+        ));
+    }
+    if !(1..=20).contains(&f.n_alpha_corr) {
+        return Err(GritError::invalid(
+            "fluid.n_alpha_corr",
+            f.n_alpha_corr,
+            "must be 1 to 20",
         ));
     }
     if !(f.breakthrough_cut > 0.0 && f.breakthrough_cut <= 1.0) {

@@ -707,6 +707,21 @@ impl VofSolver {
     /// One explicit MULES step for α₁ with ε as the "density" (OpenFOAM's
     /// MULES::explicitSolve(rho, psi, phi, phiPsi, Sp, Su = 0, psiMax = 1, psiMin = 0)).
     fn solve_alpha(&mut self) {
+        // interFoam's nAlphaCorr (MULESCorr off): each corrector solves from the step's old
+        // α with the fluxes (and interface normal) of the last.
+        let psi0 = self.alpha.clone();
+        for _ in 0..self.tp.n_alpha_corr {
+            self.alpha_corrector(&psi0);
+        }
+        let (r1, r2) = (self.tp.phase1.rho, self.tp.phase2.rho);
+        for f in 0..self.mesh.n_faces() {
+            self.rho_phi[f] = self.alpha_phi[f] * (r1 - r2) + self.phi[f] * r2;
+        }
+    }
+
+    /// One explicit MULES solve of α₁ from the old level `psi0` with the fluxes of the
+    /// current α₁; ρ, μ and the interface follow.
+    fn alpha_corrector(&mut self, psi0: &[f64]) {
         let m = &self.mesh;
         let nc = m.n_cells();
         let nif = m.n_internal_faces();
@@ -738,7 +753,6 @@ impl VofSolver {
         let sp: Vec<f64> = (0..nc)
             .map(|c| (self.eps[c] - self.eps_old[c]) * rdt + div_phi[c] / m.cell_volumes[c])
             .collect();
-        let psi0 = self.alpha.clone();
         let psi = &self.alpha;
         // ---- MULES::limit
         let mut phi_bd = vec![0.0; nf];
@@ -881,10 +895,6 @@ impl VofSolver {
         self.phi_alpha.copy_from_slice(&self.phi);
         self.correct_alpha_boundary();
         self.update_mixture();
-        let (r1, r2) = (self.tp.phase1.rho, self.tp.phase2.rho);
-        for f in 0..nf {
-            self.rho_phi[f] = self.alpha_phi[f] * (r1 - r2) + self.phi[f] * r2;
-        }
     }
 
     // ------------------------------------------------------------ momentum

@@ -23,6 +23,9 @@ pub struct TwoPhaseProps {
     /// in the damBreak tutorial: with 3, a porosity jump of the W-HO flood overshot α = 1 by
     /// 2.7e-8, with 5 it stays within round-off).
     pub n_limiter_iter: usize,
+    /// Alpha correctors per step (interFoam's nAlphaCorr with MULESCorr off): the explicit
+    /// MULES solve repeated from the step's old α with the flux of the last α; >= 1.
+    pub n_alpha_corr: usize,
     /// α₁ of the fluid entering through every inlet patch.
     pub inlet_alpha: f64,
     /// Before the alpha equation, make the flux consistent with this step's void fraction
@@ -44,6 +47,7 @@ impl TwoPhaseProps {
             c_alpha: 1.0,
             sigma: 0.0,
             n_limiter_iter: 5,
+            n_alpha_corr: 1,
             inlet_alpha: 1.0,
             correct_phi: true,
         }

@@ -227,9 +227,9 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
     if let Phases::Two(t) = &setup.phases {
         let _ = writeln!(
             s,
-            "    \"alpha.{}.*\"\n    {{\n        nAlphaCorr      1;\n        nAlphaSubCycles 1;\n        \
+            "    \"alpha.{}.*\"\n    {{\n        nAlphaCorr      {};\n        nAlphaSubCycles 1;\n        \
              cAlpha          {:e};\n        MULESCorr       no;\n        nLimiterIter    {};\n    }}",
-            t.names[0], t.c_alpha, t.n_limiter_iter
+            t.names[0], t.n_alpha_corr, t.c_alpha, t.n_limiter_iter
         );
     }
     s.push_str("}\n\n");

@@ -145,18 +145,19 @@ fn timed_steps(
 
 /// (a): the dam break against interFoam.
 pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
-    let (mut v, plain) = dam_break_against_interfoam(size, Convection::Upwind, 0.0)?;
-    // The tutorial's surface tension (water-air, 0.07 N/m) and U scheme: the same
-    // comparisons, and how much each moves interFoam's own interface (the comparisons'
-    // tolerance must be below it).
-    let (w, with_sigma) = dam_break_against_interfoam(size, Convection::Upwind, DAM_BREAK_SIGMA)?;
+    let (mut v, plain) = dam_break_against_interfoam(size, Convection::Upwind, 0.0, 1)?;
+    // The tutorial's surface tension (water-air, 0.07 N/m), U scheme and nAlphaCorr (its
+    // MULESCorr aside): the same comparisons, and how much each moves interFoam's own
+    // interface (the comparisons' tolerance must be below it).
+    let (w, with_sigma) =
+        dam_break_against_interfoam(size, Convection::Upwind, DAM_BREAK_SIGMA, 1)?;
     v.extend(w);
     let (w, tutorial) =
-        dam_break_against_interfoam(size, Convection::LinearUpwind, DAM_BREAK_SIGMA)?;
+        dam_break_against_interfoam(size, Convection::LinearUpwind, DAM_BREAK_SIGMA, 2)?;
     v.extend(w);
     for (what, r) in [
         ("sigma 0.07 N/m", &with_sigma),
-        ("sigma and linearUpwind", &tutorial),
+        ("sigma, linearUpwind and 2 alpha correctors", &tutorial),
     ] {
         v.push(Check::info(
             format!("dam break: {what} move interFoam's alpha by"),
@@ -172,23 +173,26 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
 /// σ of interFoam's damBreak tutorial (transportProperties), N/m.
 const DAM_BREAK_SIGMA: f64 = 0.07;
 
-/// [`dam_break`] with U scheme `conv` and surface tension `sigma`: interFoam, then the plugin
-/// and the native VOF against it; returns the checks and interFoam's result.
+/// [`dam_break`] with U scheme `conv`, surface tension `sigma` and `n_alpha_corr` alpha
+/// correctors: interFoam, then the plugin and the native VOF against it; returns the checks
+/// and interFoam's result.
 fn dam_break_against_interfoam(
     size: VofValidationSize,
     conv: Convection,
     sigma: f64,
+    n_alpha_corr: usize,
 ) -> Result<(Vec<Check>, InterFoamResult)> {
     let mut v = Vec::new();
     let mut setup = dam_break(size.dam_n, 1e-3)?;
     if let Phases::Two(t) = &mut setup.phases {
         t.sigma = sigma;
+        t.n_alpha_corr = n_alpha_corr;
     }
     setup.ctl.convection = conv;
     let dam = match (conv, sigma > 0.0) {
         (Convection::Upwind, false) => "dam break".to_string(),
         (Convection::Upwind, true) => format!("dam break, sigma {sigma} N/m"),
-        _ => format!("dam break, {conv:?}, sigma {sigma} N/m"),
+        _ => format!("dam break, {conv:?}, sigma {sigma} N/m, nAlphaCorr {n_alpha_corr}"),
     };
     let n = setup.mesh.n_cells();
     let dir = tempfile::Builder::new()
