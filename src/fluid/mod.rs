@@ -4,6 +4,7 @@
 pub mod backend;
 pub mod eps_step;
 pub mod fvc;
+mod fvm;
 pub mod matrix;
 pub mod piso;
 pub mod solid_flux;

@@ -29,7 +29,8 @@
 use super::backend::{CouplingFields, FluidBackend, StepReport};
 use super::eps_step;
 use super::fvc;
-use super::matrix::{bicgstab, pcg, LduAddr, LduMatrix, SolveStats, SolverControls};
+use super::fvm::MomentumEqn;
+use super::matrix::{pcg, LduAddr, LduMatrix, SolverControls};
 use super::solid_flux::{self, SolidBoundary};
 use crate::error::{GritError, Result};
 use crate::mesh::PolyMesh;
@@ -237,16 +238,6 @@ pub fn sample_bcs(mesh: &PolyMesh, u_in: f64, p_out: f64) -> Result<Vec<FluidBc>
             _ => Ok(FluidBc::Wall),
         })
         .collect()
-}
-
-/// Momentum matrix for the three velocity components (shared off-diagonals).
-struct MomentumEqn {
-    m: LduMatrix,
-    source: Vec<Vec3>,
-    /// Per boundary face: implicit coefficient per component (added to the diagonal).
-    int_coeffs: Vec<Vec3>,
-    /// Per boundary face: explicit coefficient per component (added to the source).
-    bnd_coeffs: Vec<Vec3>,
 }
 
 /// The native fluid solver.
@@ -661,12 +652,7 @@ impl NativeFluid {
         let rho = self.props.rho;
         let mu = self.props.mu();
         let dt = self.ctl.dt;
-        let mut eq = MomentumEqn {
-            m: LduMatrix::new(nc, nif),
-            source: vec![ZERO; nc],
-            int_coeffs: vec![ZERO; nb],
-            bnd_coeffs: vec![ZERO; nb],
-        };
+        let mut eq = MomentumEqn::new(m);
         let conv = self.ctl.convection;
         let grad_u =
             (self.ctl.n_non_orth > 0 || conv == Convection::LinearUpwind).then(|| self.grad_u());
@@ -746,43 +732,6 @@ impl NativeFluid {
             axpy(&mut eq.source[c], v, self.f_explicit[c]);
         }
         eq
-    }
-
-    /// Per-component diagonal including the boundary implicit coefficients.
-    fn component_diag(&self, eq: &MomentumEqn, i: usize) -> Vec<f64> {
-        let nif = self.mesh.n_internal_faces();
-        let mut d = eq.m.diag.clone();
-        for b in 0..eq.int_coeffs.len() {
-            d[self.mesh.owner[nif + b]] += eq.int_coeffs[b][i];
-        }
-        d
-    }
-
-    /// A (component average, OpenFOAM cmptAv) and H of the momentum matrix at the current U.
-    fn a_and_h(&self, eq: &MomentumEqn) -> (Vec<f64>, Vec<Vec3>) {
-        let m = &self.mesh;
-        let nc = m.n_cells();
-        let nif = m.n_internal_faces();
-        let diags: Vec<Vec<f64>> = (0..3).map(|i| self.component_diag(eq, i)).collect();
-        let a: Vec<f64> = (0..nc)
-            .map(|c| (diags[0][c] + diags[1][c] + diags[2][c]) / 3.0)
-            .collect();
-        let mut h = eq.source.clone();
-        for b in 0..eq.bnd_coeffs.len() {
-            let c = m.owner[nif + b];
-            h[c] = add(h[c], eq.bnd_coeffs[b]);
-        }
-        for f in 0..nif {
-            let (o, n) = (m.owner[f], m.neighbour[f]);
-            axpy(&mut h[o], -eq.m.upper[f], self.u[n]);
-            axpy(&mut h[n], -eq.m.lower[f], self.u[o]);
-        }
-        for c in 0..nc {
-            for i in 0..3 {
-                h[c][i] -= (diags[i][c] - a[c]) * self.u[c][i];
-            }
-        }
-        (a, h)
     }
 
     fn check_finite(&self, what: &str) -> Result<()> {
@@ -1003,33 +952,11 @@ impl FluidBackend for NativeFluid {
         if self.ctl.momentum_predictor {
             let m = &self.mesh;
             let gp = self.grad_pressure(&self.p_rgh, &self.p_rgh_b);
-            let addr = LduAddr {
-                l: &m.owner[..m.n_internal_faces()],
-                u: &m.neighbour,
-            };
-            let nif = m.n_internal_faces();
-            let mut worst = SolveStats::default();
-            let mut unew = self.u.clone();
-            for i in 0..3 {
-                let mut mat = eq.m.clone();
-                mat.diag = self.component_diag(&eq, i);
-                let mut b: Vec<f64> = (0..m.n_cells())
-                    .map(|c| eq.source[c][i] - self.eps[c] * gp[c][i] * m.cell_volumes[c])
-                    .collect();
-                for bf in 0..eq.bnd_coeffs.len() {
-                    b[m.owner[nif + bf]] += eq.bnd_coeffs[bf][i];
-                }
-                let mut x: Vec<f64> = self.u.iter().map(|u| u[i]).collect();
-                let s = bicgstab(&mat, addr, &b, &mut x, &self.ctl.u_solver);
-                if s.initial_residual > worst.initial_residual {
-                    worst.initial_residual = s.initial_residual;
-                }
-                worst.final_residual = worst.final_residual.max(s.final_residual);
-                worst.iterations = worst.iterations.max(s.iterations);
-                for c in 0..m.n_cells() {
-                    unew[c][i] = x[c];
-                }
-            }
+            // solve(UEqn == -ε ∇p_rgh)
+            let extra: Vec<Vec3> = (0..m.n_cells())
+                .map(|c| gp[c].map(|g| -(self.eps[c] * g * m.cell_volumes[c])))
+                .collect();
+            let (unew, worst) = eq.solve(m, &self.u, &extra, &self.ctl.u_solver);
             self.u = unew;
             self.correct_u_boundary();
             self.report.u_solve = worst;
@@ -1056,7 +983,7 @@ impl FluidBackend for NativeFluid {
         let dt = self.ctl.dt;
         for corr in 0..self.ctl.n_correctors {
             // Re-apply slip boundary coefficients at the current U.
-            let (a, h) = self.a_and_h(&eq);
+            let (a, h) = eq.a_and_h(&self.mesh, &self.u);
             let m = &self.mesh;
             let rau: Vec<f64> = (0..nc).map(|c| m.cell_volumes[c] / a[c]).collect();
             let hbya: Vec<Vec3> = (0..nc).map(|c| scale(h[c], 1.0 / a[c])).collect();

@@ -29,7 +29,8 @@
 //!
 //! A one-phase [`NativeVof`] is the native one-phase PISO ([`NativeFluid`]): no alpha.
 use super::backend::{CouplingFields, FluidBackend, StepReport};
-use super::matrix::{bicgstab, pcg, LduAddr, LduMatrix, SolveStats};
+use super::fvm::MomentumEqn;
+use super::matrix::{pcg, LduAddr, LduMatrix};
 use super::piso::{corrected_boundary_grad, FluidBc, NativeFluid, PisoControls, VoidFractionRate};
 use super::solid_flux::{self, SolidBoundary};
 use super::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
@@ -78,14 +79,6 @@ fn p_boundary(
             BKind::Empty => 0.0,
         };
     }
-}
-
-/// Momentum matrix for the three velocity components (shared off-diagonals).
-struct MomentumEqn {
-    m: LduMatrix,
-    source: Vec<Vec3>,
-    int_coeffs: Vec<Vec3>,
-    bnd_coeffs: Vec<Vec3>,
 }
 
 /// The native two-phase solver.
@@ -904,12 +897,7 @@ impl VofSolver {
         let nif = m.n_internal_faces();
         let nb = m.n_boundary_faces();
         let dt = self.ctl.dt;
-        let mut eq = MomentumEqn {
-            m: LduMatrix::new(nc, nif),
-            source: vec![ZERO; nc],
-            int_coeffs: vec![ZERO; nb],
-            bnd_coeffs: vec![ZERO; nb],
-        };
+        let mut eq = MomentumEqn::new(m);
         let eps_mu: Vec<f64> = (0..nc).map(|c| self.eps[c] * self.mu[c]).collect();
         let eps_mu_b: Vec<f64> = (0..nb)
             .map(|b| self.eps[m.owner[nif + b]] * self.mu_b[b])
@@ -977,41 +965,6 @@ impl VofSolver {
             axpy(&mut eq.source[c], v, self.f_explicit[c]);
         }
         eq
-    }
-
-    fn component_diag(&self, eq: &MomentumEqn, i: usize) -> Vec<f64> {
-        let nif = self.nif();
-        let mut d = eq.m.diag.clone();
-        for b in 0..eq.int_coeffs.len() {
-            d[self.mesh.owner[nif + b]] += eq.int_coeffs[b][i];
-        }
-        d
-    }
-
-    fn a_and_h(&self, eq: &MomentumEqn) -> (Vec<f64>, Vec<Vec3>) {
-        let m = &self.mesh;
-        let nc = m.n_cells();
-        let nif = m.n_internal_faces();
-        let diags: Vec<Vec<f64>> = (0..3).map(|i| self.component_diag(eq, i)).collect();
-        let a: Vec<f64> = (0..nc)
-            .map(|c| (diags[0][c] + diags[1][c] + diags[2][c]) / 3.0)
-            .collect();
-        let mut h = eq.source.clone();
-        for b in 0..eq.bnd_coeffs.len() {
-            let c = m.owner[nif + b];
-            h[c] = add(h[c], eq.bnd_coeffs[b]);
-        }
-        for f in 0..nif {
-            let (o, n) = (m.owner[f], m.neighbour[f]);
-            axpy(&mut h[o], -eq.m.upper[f], self.u[n]);
-            axpy(&mut h[n], -eq.m.lower[f], self.u[o]);
-        }
-        for c in 0..nc {
-            for i in 0..3 {
-                h[c][i] -= (diags[i][c] - a[c]) * self.u[c][i];
-            }
-        }
-        (a, h)
     }
 
     /// (f_σ - gh_f snGrad ρ - snGrad p_rgh) |S| on every face.
@@ -1193,31 +1146,11 @@ impl FluidBackend for VofSolver {
         if self.ctl.momentum_predictor {
             let m = &self.mesh;
             let rhs = self.reconstruct(&self.gravity_pressure_face());
-            let addr = LduAddr {
-                l: &m.owner[..m.n_internal_faces()],
-                u: &m.neighbour,
-            };
-            let nif = m.n_internal_faces();
-            let mut worst = SolveStats::default();
-            let mut unew = self.u.clone();
-            for i in 0..3 {
-                let mut mat = eq.m.clone();
-                mat.diag = self.component_diag(&eq, i);
-                let mut b: Vec<f64> = (0..m.n_cells())
-                    .map(|c| eq.source[c][i] + self.eps[c] * rhs[c][i] * m.cell_volumes[c])
-                    .collect();
-                for bf in 0..eq.bnd_coeffs.len() {
-                    b[m.owner[nif + bf]] += eq.bnd_coeffs[bf][i];
-                }
-                let mut x: Vec<f64> = self.u.iter().map(|u| u[i]).collect();
-                let s = bicgstab(&mat, addr, &b, &mut x, &self.ctl.u_solver);
-                worst.initial_residual = worst.initial_residual.max(s.initial_residual);
-                worst.final_residual = worst.final_residual.max(s.final_residual);
-                worst.iterations = worst.iterations.max(s.iterations);
-                for c in 0..m.n_cells() {
-                    unew[c][i] = x[c];
-                }
-            }
+            // solve(UEqn == ε reconstruct((f_σ - gh_f snGrad ρ - snGrad p_rgh)|S|))
+            let extra: Vec<Vec3> = (0..m.n_cells())
+                .map(|c| rhs[c].map(|r| self.eps[c] * r * m.cell_volumes[c]))
+                .collect();
+            let (unew, worst) = eq.solve(m, &self.u, &extra, &self.ctl.u_solver);
             self.u = unew;
             self.correct_u_boundary();
             self.report.u_solve = worst;
@@ -1239,7 +1172,7 @@ impl FluidBackend for VofSolver {
         let dt = self.ctl.dt;
         let mut first_solve = true;
         for _corr in 0..self.ctl.n_correctors {
-            let (a, h) = self.a_and_h(&eq);
+            let (a, h) = eq.a_and_h(&self.mesh, &self.u);
             let m = &self.mesh;
             let rau: Vec<f64> = (0..nc).map(|c| m.cell_volumes[c] / a[c]).collect();
             let hbya: Vec<Vec3> = (0..nc).map(|c| scale(h[c], 1.0 / a[c])).collect();
