@@ -129,6 +129,17 @@ pub fn courant(m: &PolyMesh, u: &[Vec3], dt: f64) -> (f64, f64) {
 /// OpenFOAM's flux Courant number, max over cells of 0.5 Σ_f |φ_f| Δt / V (boundary faces
 /// with `live(b)`).
 pub fn flux_courant(m: &PolyMesh, phi: &[f64], dt: f64, live: impl Fn(usize) -> bool) -> f64 {
+    flux_courant_in(m, phi, dt, live, |_| true)
+}
+
+/// [`flux_courant`] over the cells `c` with `keep(c)` (0 if none).
+pub fn flux_courant_in(
+    m: &PolyMesh,
+    phi: &[f64],
+    dt: f64,
+    live: impl Fn(usize) -> bool,
+    keep: impl Fn(usize) -> bool,
+) -> f64 {
     let nif = m.n_internal_faces();
     let mut sum = vec![0.0; m.n_cells()];
     for f in 0..m.n_faces() {
@@ -140,6 +151,7 @@ pub fn flux_courant(m: &PolyMesh, phi: &[f64], dt: f64, live: impl Fn(usize) -> 
         }
     }
     (0..m.n_cells())
+        .filter(|&c| keep(c))
         .map(|c| 0.5 * sum[c] / m.cell_volumes[c] * dt)
         .fold(0.0, f64::max)
 }

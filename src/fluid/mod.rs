@@ -9,6 +9,7 @@ pub mod matrix;
 pub mod piso;
 pub mod solid_flux;
 mod state;
+pub mod time_step;
 pub mod vof;
 pub mod vof_cases;
 pub mod vof_cuts;

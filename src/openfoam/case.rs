@@ -15,6 +15,7 @@
 //! writes).
 use crate::error::{GritError, Result};
 use crate::fluid::piso::{Convection, VoidFractionRate};
+use crate::fluid::time_step::TimeStepControl;
 use crate::fluid::vof_setup::{FluidSetup, Phases};
 use crate::fluid::FluidBc;
 use crate::mesh::write_poly_mesh;
@@ -26,8 +27,12 @@ use std::path::Path;
 pub enum Flavour {
     /// The grit plugin (openfoam-ext): PISO dictionary, gritProperties.
     Plugin,
-    /// Debian's `interFoam`, run for `n_steps` fixed steps, fields written at the end.
-    InterFoam { n_steps: usize },
+    /// Debian's `interFoam`, run to `n_steps` x the setup's Δt, fields written at the end:
+    /// in steps of that Δt, or with `adjust` in interFoam's adjustable ones.
+    InterFoam {
+        n_steps: usize,
+        adjust: Option<TimeStepControl>,
+    },
 }
 
 fn header(class: &str, location: &str, object: &str) -> String {
@@ -171,19 +176,32 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
     write(dir, "constant/turbulenceProperties", &s)?;
 
     // system/controlDict
-    let (app, end_steps, write_steps) = match flavour {
-        Flavour::Plugin => ("gritFoam", 1_000_000_000usize, 1_000_000_000usize),
-        Flavour::InterFoam { n_steps } => ("interFoam", n_steps, n_steps),
+    let (app, end_steps, write_steps, adjust) = match flavour {
+        Flavour::Plugin => ("gritFoam", 1_000_000_000usize, 1_000_000_000usize, None),
+        Flavour::InterFoam { n_steps, adjust } => {
+            // Adjustable steps: write every step and keep the last.
+            let every = if adjust.is_some() { 1 } else { n_steps };
+            ("interFoam", n_steps, every, adjust)
+        }
+    };
+    let (adjust_word, co) = match adjust {
+        Some(a) => ("yes", [a.max_co, a.max_alpha_co, a.max_dt]),
+        None => ("no", [1e30, 1e30, 1.0]),
     };
     let mut s = header("dictionary", "system", "controlDict");
     let _ = writeln!(
         s,
         "application     {app};\nstartFrom       startTime;\nstartTime       0;\nstopAt          endTime;\n\
          endTime         {:.17e};\ndeltaT          {:.17e};\nwriteControl    timeStep;\nwriteInterval   {write_steps};\n\
-         purgeWrite      0;\nwriteFormat     ascii;\nwritePrecision  17;\nwriteCompression off;\n\
-         timeFormat      general;\ntimePrecision   12;\nrunTimeModifiable false;\nadjustTimeStep  no;\nmaxCo 1e30;\nmaxAlphaCo 1e30;\nmaxDeltaT 1;",
+         purgeWrite      {};\nwriteFormat     ascii;\nwritePrecision  17;\nwriteCompression off;\n\
+         timeFormat      general;\ntimePrecision   12;\nrunTimeModifiable false;\nadjustTimeStep  {adjust_word};\n\
+         maxCo           {:.17e};\nmaxAlphaCo      {:.17e};\nmaxDeltaT       {:.17e};",
         ctl.dt * end_steps as f64,
-        ctl.dt
+        ctl.dt,
+        if adjust.is_some() { 1 } else { 0 },
+        co[0],
+        co[1],
+        co[2],
     );
     write(dir, "system/controlDict", &s)?;
 

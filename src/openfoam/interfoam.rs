@@ -5,6 +5,7 @@
 use super::case::{self, Flavour};
 use super::ffi;
 use crate::error::{GritError, Result};
+use crate::fluid::time_step::TimeStepControl;
 use crate::fluid::vof_setup::FluidSetup;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -42,6 +43,17 @@ pub fn interfoam_binary() -> std::result::Result<PathBuf, String> {
 
 /// Run interFoam for `n_steps` fixed steps of `setup.ctl.dt` in `dir` (created).
 pub fn run_interfoam(setup: &FluidSetup, n_steps: usize, dir: &Path) -> Result<InterFoamResult> {
+    run_interfoam_with(setup, n_steps, None, dir)
+}
+
+/// [`run_interfoam`] to `n_steps` x the setup's Δt in interFoam's adjustable steps under
+/// `adjust` (fixed steps: `None`).
+pub fn run_interfoam_with(
+    setup: &FluidSetup,
+    n_steps: usize,
+    adjust: Option<TimeStepControl>,
+    dir: &Path,
+) -> Result<InterFoamResult> {
     let bin = interfoam_binary().map_err(|m| GritError::Backend {
         backend: "interFoam".into(),
         message: m,
@@ -49,7 +61,7 @@ pub fn run_interfoam(setup: &FluidSetup, n_steps: usize, dir: &Path) -> Result<I
     let alpha_name = case::alpha_name(setup)
         .ok_or_else(|| GritError::invalid("fluid.phases", "one", "interFoam needs two phases"))?;
     let _ = std::fs::remove_dir_all(dir);
-    case::write_case(setup, dir, Flavour::InterFoam { n_steps })?;
+    case::write_case(setup, dir, Flavour::InterFoam { n_steps, adjust })?;
     let t0 = Instant::now();
     let out = Command::new(&bin)
         .arg("-case")
@@ -98,7 +110,11 @@ pub fn run_interfoam(setup: &FluidSetup, n_steps: usize, dir: &Path) -> Result<I
     Ok(InterFoamResult {
         case_dir: dir.to_path_buf(),
         time,
-        steps: n_steps,
+        // The steps interFoam ran: one "Time = " line each.
+        steps: String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .filter(|l| l.starts_with("Time = "))
+            .count(),
         alpha: case::read_internal_field(&tdir.join(&alpha_name), n)?,
         u: case::read_internal_field(&tdir.join("U"), n)?,
         p_rgh: case::read_internal_field(&tdir.join("p_rgh"), n)?,

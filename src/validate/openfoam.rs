@@ -27,6 +27,7 @@ use super::vof::{
 };
 use super::{Check, Report};
 use crate::error::Result;
+use crate::fluid::time_step::TimeStepControl;
 use crate::fluid::vof::NativeVof;
 use crate::fluid::vof_cases::{dam_break, dam_break_front, porous_flood, PorousFlood};
 use crate::fluid::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
@@ -35,7 +36,7 @@ use crate::fluid::{
     VoidFractionRate,
 };
 use crate::mesh::{box_mesh, OGridParams};
-use crate::openfoam::interfoam::{run_interfoam, InterFoamResult};
+use crate::openfoam::interfoam::{run_interfoam, run_interfoam_with, InterFoamResult};
 use crate::openfoam::OpenFoamFluid;
 use crate::vec3::Vec3;
 use std::time::Instant;
@@ -155,6 +156,7 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     let (w, tutorial) =
         dam_break_against_interfoam(size, Convection::LinearUpwind, DAM_BREAK_SIGMA, 2)?;
     v.extend(w);
+    v.extend(dam_break_adjustable(size)?);
     for (what, r) in [
         ("sigma 0.07 N/m", &with_sigma),
         ("sigma, linearUpwind and 2 alpha correctors", &tutorial),
@@ -165,6 +167,83 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
             max_diff(&r.alpha, &plain.alpha),
             f64::NAN,
             "max over cells |d alpha| against upwind, sigma = 0",
+        ));
+    }
+    Ok(v)
+}
+
+/// The tutorial-settings dam break in interFoam's adjustable time steps (maxCo 1,
+/// maxAlphaCo 1, maxDeltaT 1, from Δt = 1 ms) to half the fixed-step runs' end time: the
+/// plugin and the native VOF, stepped by [`TimeStepControl`], against interFoam. (To the
+/// full 0.1 s the steps that the Courant limit sets after the front hits the right wall
+/// amplify round-off: the step sizes agree to 1e-11 when the limit first binds and the end
+/// times to 1.4e-8, U to 3e-6.)
+fn dam_break_adjustable(size: VofValidationSize) -> Result<Vec<Check>> {
+    let mut setup = dam_break(size.dam_n, 1e-3)?;
+    if let Phases::Two(t) = &mut setup.phases {
+        t.sigma = DAM_BREAK_SIGMA;
+        t.n_alpha_corr = 2;
+    }
+    setup.ctl.convection = Convection::LinearUpwind;
+    let adjust = TimeStepControl {
+        max_co: 1.0,
+        max_alpha_co: 1.0,
+        max_dt: 1.0,
+    };
+    let n_steps = size.dam_steps / 2;
+    let end = setup.ctl.dt * n_steps as f64;
+    let n = setup.mesh.n_cells();
+    let dir = tempfile::Builder::new()
+        .prefix("grit-interfoam-")
+        .tempdir()
+        .map_err(|e| crate::error::GritError::io("When creating a temporary case", e))?;
+    let r = run_interfoam_with(&setup, n_steps, Some(adjust), &dir.path().join("dam"))?;
+    let mut of = OpenFoamFluid::new(&setup, None)?;
+    let mut nat = NativeVof::new(&setup)?;
+    let clear = |_| CouplingFields::clear(n);
+    let dam = "dam break, adjustable dt";
+    let mut v = vec![Check::info(
+        format!("{dam}: interFoam steps to t = {end} s"),
+        "interFoam",
+        r.steps as f64,
+        n_steps as f64,
+        format!("reference: the fixed 1 ms steps; t = {} s", r.time),
+    )];
+    let u_ref = flat3(&r.u);
+    let u_scale = max_norm3(&u_ref);
+    for (name, f) in [
+        ("plugin", &mut of as &mut dyn VofBackend),
+        ("native", &mut nat as &mut dyn VofBackend),
+    ] {
+        let steps = adjust.run_to(f, end, clear)?;
+        v.push(Check::judged(
+            format!("{dam}: {name} steps and end time vs interFoam"),
+            "interFoam",
+            steps as f64,
+            r.steps as f64,
+            (steps as f64 - r.steps as f64).abs() + (f.time() - r.time).abs() / r.time,
+            1e-9,
+            format!("t = {} s", f.time()),
+        ));
+        let da = max_diff(f.alpha().expect("two-phase"), &r.alpha);
+        v.push(Check::judged(
+            format!("{dam}: {name} alpha vs interFoam"),
+            "interFoam",
+            da,
+            0.0,
+            da,
+            1e-6,
+            "max over cells |d alpha|",
+        ));
+        let du = max_diff3(f.u(), &u_ref);
+        v.push(Check::judged(
+            format!("{dam}: {name} U vs interFoam"),
+            "interFoam",
+            du,
+            u_scale,
+            du / u_scale,
+            1e-6,
+            "max |dU| / max |U|",
         ));
     }
     Ok(v)
