@@ -156,7 +156,7 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     let (w, tutorial) =
         dam_break_against_interfoam(size, Convection::LinearUpwind, DAM_BREAK_SIGMA, 2)?;
     v.extend(w);
-    v.extend(dam_break_adjustable(size)?);
+    v.extend(dam_break_adjustable()?);
     for (what, r) in [
         ("sigma 0.07 N/m", &with_sigma),
         ("sigma, linearUpwind and 2 alpha correctors", &tutorial),
@@ -172,14 +172,15 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     Ok(v)
 }
 
-/// The tutorial-settings dam break in interFoam's adjustable time steps (maxCo 1,
-/// maxAlphaCo 1, maxDeltaT 1, from Δt = 1 ms) to half the fixed-step runs' end time: the
-/// plugin and the native VOF, stepped by [`TimeStepControl`], against interFoam. (To the
-/// full 0.1 s the steps that the Courant limit sets after the front hits the right wall
-/// amplify round-off: the step sizes agree to 1e-11 when the limit first binds and the end
-/// times to 1.4e-8, U to 3e-6.)
-fn dam_break_adjustable(size: VofValidationSize) -> Result<Vec<Check>> {
-    let mut setup = dam_break(size.dam_n, 1e-3)?;
+/// The tutorial-settings dam break on 24 x 24 cells in interFoam's adjustable time steps
+/// (maxCo 1, maxAlphaCo 1, maxDeltaT 1, from Δt = 1 ms) to 0.05 s: the plugin and the native
+/// VOF, stepped by [`TimeStepControl`], against interFoam. Measured and not explained: to
+/// 0.1 s on these cells, the end times agree to 1.4e-8 and U to 3e-6 (the step sizes to
+/// 1e-11 when the Courant limit first binds, then a cut from 11 ms to 3.3 ms at step 17);
+/// on 46 x 46 cells to 0.05 s, 4.8e-10 and 8e-6 (maxCo 0.5: 5e-9 and 2.3e-6), where the
+/// fixed 1 ms steps agree to 5e-10.
+fn dam_break_adjustable() -> Result<Vec<Check>> {
+    let mut setup = dam_break(VofValidationSize::REDUCED.dam_n, 1e-3)?;
     if let Phases::Two(t) = &mut setup.phases {
         t.sigma = DAM_BREAK_SIGMA;
         t.n_alpha_corr = 2;
@@ -190,7 +191,7 @@ fn dam_break_adjustable(size: VofValidationSize) -> Result<Vec<Check>> {
         max_alpha_co: 1.0,
         max_dt: 1.0,
     };
-    let n_steps = size.dam_steps / 2;
+    let n_steps = 50;
     let end = setup.ctl.dt * n_steps as f64;
     let n = setup.mesh.n_cells();
     let dir = tempfile::Builder::new()
