@@ -210,8 +210,6 @@ fn dam_break_adjustable() -> Result<Vec<Check>> {
         n_steps as f64,
         format!("reference: the fixed 1 ms steps; t = {} s", r.time),
     )];
-    let u_ref = flat3(&r.u);
-    let u_scale = max_norm3(&u_ref);
     for (name, f) in [
         ("plugin", &mut of as &mut dyn VofBackend),
         ("native", &mut nat as &mut dyn VofBackend),
@@ -226,28 +224,38 @@ fn dam_break_adjustable() -> Result<Vec<Check>> {
             1e-9,
             format!("t = {} s", f.time()),
         ));
-        let da = max_diff(f.alpha().expect("two-phase"), &r.alpha);
-        v.push(Check::judged(
-            format!("{dam}: {name} alpha vs interFoam"),
+        v.extend(alpha_and_u_vs_interfoam(&format!("{dam}: {name}"), f, &r));
+    }
+    Ok(v)
+}
+
+/// α and U of a two-phase backend against interFoam's result, both to 1e-6 (α absolute, U
+/// relative to interFoam's largest speed, which is in the air).
+fn alpha_and_u_vs_interfoam(label: &str, f: &dyn VofBackend, r: &InterFoamResult) -> [Check; 2] {
+    let da = max_diff(f.alpha().expect("two-phase"), &r.alpha);
+    let u_ref = flat3(&r.u);
+    let u_scale = max_norm3(&u_ref);
+    let du = max_diff3(f.u(), &u_ref);
+    [
+        Check::judged(
+            format!("{label} alpha vs interFoam"),
             "interFoam",
             da,
             0.0,
             da,
             1e-6,
             "max over cells |d alpha|",
-        ));
-        let du = max_diff3(f.u(), &u_ref);
-        v.push(Check::judged(
-            format!("{dam}: {name} U vs interFoam"),
+        ),
+        Check::judged(
+            format!("{label} U vs interFoam"),
             "interFoam",
             du,
             u_scale,
             du / u_scale,
             1e-6,
-            "max |dU| / max |U|",
-        ));
-    }
-    Ok(v)
+            "max |dU| / max |U| (U max is in the air)",
+        ),
+    ]
 }
 
 /// σ of interFoam's damBreak tutorial (transportProperties), N/m.
@@ -296,24 +304,12 @@ fn dam_break_against_interfoam(
         0.1461,
         format!("initial column width 0.1461 m; {note}"),
     ));
-    let u_ref = flat3(&r.u);
-    let u_scale = max_norm3(&u_ref);
     for (name, f) in [
         ("plugin", &of as &dyn VofBackend),
         ("native", &nat as &dyn VofBackend),
     ] {
-        let a = f.alpha().expect("two-phase");
-        let da = max_diff(a, &r.alpha);
-        v.push(Check::judged(
-            format!("{dam}: {name} alpha vs interFoam"),
-            "interFoam",
-            da,
-            0.0,
-            da,
-            1e-6,
-            "max over cells |d alpha|",
-        ));
-        let fr = dam_break_front(&setup, a);
+        v.extend(alpha_and_u_vs_interfoam(&format!("{dam}: {name}"), f, &r));
+        let fr = dam_break_front(&setup, f.alpha().expect("two-phase"));
         v.push(Check::judged(
             format!("{dam}: {name} front vs interFoam"),
             "interFoam",
@@ -333,16 +329,6 @@ fn dam_break_against_interfoam(
             dp / p_scale,
             1e-6,
             "max |dp| / (rho_w g 0.292 m)",
-        ));
-        let du = max_diff3(f.u(), &u_ref);
-        v.push(Check::judged(
-            format!("{dam}: {name} U vs interFoam"),
-            "interFoam",
-            du,
-            u_scale,
-            du / u_scale,
-            1e-6,
-            "max |dU| / max |U| (U max is in the air)",
         ));
     }
     v.extend(conservation_checks(&format!("plugin {dam}"), &st_of));
