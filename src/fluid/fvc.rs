@@ -126,6 +126,25 @@ pub fn courant(m: &PolyMesh, u: &[Vec3], dt: f64) -> (f64, f64) {
     (sum / m.n_cells() as f64, max)
 }
 
+/// OpenFOAM's fvc::surfaceIntegrate: per cell, the sum of the face field over its faces
+/// (outward: + on the owner, - on the neighbour; boundary faces with `live(b)`) over its volume.
+pub fn surface_integrate(m: &PolyMesh, ssf: &[f64], live: impl Fn(usize) -> bool) -> Vec<f64> {
+    let nif = m.n_internal_faces();
+    let mut sum = vec![0.0; m.n_cells()];
+    for f in 0..m.n_faces() {
+        if f < nif {
+            sum[m.owner[f]] += ssf[f];
+            sum[m.neighbour[f]] -= ssf[f];
+        } else if live(f - nif) {
+            sum[m.owner[f]] += ssf[f];
+        }
+    }
+    for (s, v) in sum.iter_mut().zip(&m.cell_volumes) {
+        *s /= v;
+    }
+    sum
+}
+
 /// OpenFOAM's flux Courant number, max over cells of 0.5 Σ_f |φ_f| Δt / V (boundary faces
 /// with `live(b)`).
 pub fn flux_courant(m: &PolyMesh, phi: &[f64], dt: f64, live: impl Fn(usize) -> bool) -> f64 {

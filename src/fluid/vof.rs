@@ -353,6 +353,10 @@ impl VofSolver {
         for f in 0..nif {
             self.nhatf[f] = dot(unit(self.interp_vec(&ga, f)), m.face_areas[f]);
         }
+        let sigma = self.tp.sigma;
+        if sigma == 0.0 {
+            return;
+        }
         // Boundary faces (the curvature's; the compression flux has none): the gradient's
         // patch value g_c + n (snGrad_b - n·g_c), as OpenFOAM's Gauss gradient sets it.
         for b in 0..m.n_boundary_faces() {
@@ -369,18 +373,9 @@ impl VofSolver {
         }
         // Thesis Eq. 3.36's F^σ by CSF (Brackbill et al. 1992, interFoam's interfaceProperties):
         // K = -div(n̂_f·S), σK per cell.
-        let sigma = self.tp.sigma;
-        if sigma > 0.0 {
-            let mut div = vec![0.0; m.n_cells()];
-            for f in 0..m.n_faces() {
-                div[m.owner[f]] += self.nhatf[f];
-                if f < nif {
-                    div[m.neighbour[f]] -= self.nhatf[f];
-                }
-            }
-            for (c, k) in self.sigma_k.iter_mut().enumerate() {
-                *k = sigma * -(div[c] / m.cell_volumes[c]);
-            }
+        let div = fvc::surface_integrate(m, &self.nhatf, |b| self.live(b));
+        for (k, d) in self.sigma_k.iter_mut().zip(div) {
+            *k = sigma * -d;
         }
     }
     /// The surface-tension force per volume normal to each face, interp(σK) snGrad(α₁)
@@ -734,17 +729,9 @@ impl VofSolver {
             phi_psi[f] += phir * a2f * a1;
         }
         // Continuity defect Sp = ddt(ε) + div(φ).
-        let mut div_phi = vec![0.0; nc];
-        for f in 0..nf {
-            if f < nif {
-                div_phi[m.owner[f]] += self.phi[f];
-                div_phi[m.neighbour[f]] -= self.phi[f];
-            } else if self.live(f - nif) {
-                div_phi[m.owner[f]] += self.phi[f];
-            }
-        }
+        let div_phi = fvc::surface_integrate(m, &self.phi, |b| self.live(b));
         let sp: Vec<f64> = (0..nc)
-            .map(|c| (self.eps[c] - self.eps_old[c]) * rdt + div_phi[c] / m.cell_volumes[c])
+            .map(|c| (self.eps[c] - self.eps_old[c]) * rdt + div_phi[c])
             .collect();
         let psi = &self.alpha;
         // ---- MULES::limit
@@ -871,17 +858,9 @@ impl VofSolver {
             phi_psi[f] = phi_bd[f] + lambda[f] * phi_corr[f];
         }
         // ---- explicitSolve
-        let mut psi_if = vec![0.0; nc];
-        for f in 0..nf {
-            if f < nif {
-                psi_if[m.owner[f]] += phi_psi[f];
-                psi_if[m.neighbour[f]] -= phi_psi[f];
-            } else if self.live(f - nif) {
-                psi_if[m.owner[f]] += phi_psi[f];
-            }
-        }
+        let psi_if = fvc::surface_integrate(m, &phi_psi, |b| self.live(b));
         for c in 0..nc {
-            let div = psi_if[c] / m.cell_volumes[c];
+            let div = psi_if[c];
             self.alpha[c] = (self.eps_old[c] * psi0[c] * rdt - div) / (self.eps[c] * rdt - sp[c]);
         }
         self.alpha_phi = phi_psi;
@@ -1405,21 +1384,11 @@ impl FluidBackend for VofSolver {
         self.update_outputs();
         let m = &self.mesh;
         let dt = self.ctl.dt;
-        let nif = m.n_internal_faces();
         let nc = m.n_cells();
-        let mut div = vec![0.0; nc];
-        for f in 0..m.n_faces() {
-            if f < nif {
-                div[m.owner[f]] += self.phi[f];
-                div[m.neighbour[f]] -= self.phi[f];
-            } else if self.live(f - nif) {
-                div[m.owner[f]] += self.phi[f];
-            }
-        }
+        let div = fvc::surface_integrate(m, &self.phi, |b| self.live(b));
         let mut cont = 0.0f64;
         for c in 0..nc {
-            let v = m.cell_volumes[c];
-            cont = cont.max(((div[c] / v + (self.eps[c] - self.eps_old[c]) / dt) * dt).abs());
+            cont = cont.max(((div[c] + (self.eps[c] - self.eps_old[c]) / dt) * dt).abs());
         }
         self.report.continuity_error = cont;
         self.report.courant_flux_max = fvc::flux_courant(m, &self.phi, dt, |b| self.live(b));
