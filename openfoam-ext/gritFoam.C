@@ -5,7 +5,8 @@
 
   One-phase step (mirrors grit's native PISO, src/fluid/piso.rs, term by term):
 
-    UEqn:  ddt(eps rho, U) + div(rho phi, U) - laplacian(eps mu, U) + Sp(Ksl, U)
+    UEqn:  ddt(eps rho, U) + div(rho phi, U) - laplacian(eps mu, U)
+             - div(eps mu dev2(T(grad U))) + Sp(Ksl, U)
                == Ksl Us + fExpl                      [solve with -eps grad(p_rgh)]
     rAU = 1/A,  HbyA = rAU H,  Dp = eps^2 rAU on faces across void-fraction steps
     phiHbyA = flux(eps HbyA) across steps + interpolate(eps) interpolate(rho rAU) ddtCorr
@@ -212,9 +213,9 @@ void setBoundaryFlux(GritOf& s)
 // Rhie-Chow time-derivative consistency flux per unit time (Euler), OpenFOAM's
 // fvcDdtPhiCorr with the eps-weighted old velocity:
 //   dphi = phi0 - interpolate(eps0 U0) . Sf,  coeff = 1 - min(|dphi|/(|phi0| + small), 1).
-// onePhase: internal faces only with small = 1e-300 (as grit's native PISO); two-phase:
-// boundary faces too except fixed-value velocity patches, small = SMALL (as interFoam).
-tmp<surfaceScalarField> ddtCorrFlux(const GritOf& s, bool internalOnly, scalar small)
+// small = SMALL (as interFoam). One phase: internal faces only (grit's Coupling::MODEL_A,
+// src/fluid/p_eqn.rs); two-phase: boundary faces too except fixed-value velocity patches.
+tmp<surfaceScalarField> ddtCorrFlux(const GritOf& s, bool internalOnly)
 {
     const fvMesh& mesh = *s.mesh;
     const surfaceScalarField& phi0 = s.phi->oldTime();
@@ -227,7 +228,7 @@ tmp<surfaceScalarField> ddtCorrFlux(const GritOf& s, bool internalOnly, scalar s
     (
         "ddtCouplingCoeff",
         scalar(1)
-      - min(mag(dphi)/(mag(phi0) + dimensionedScalar("small", phi0.dimensions(), small)), scalar(1))
+      - min(mag(dphi)/(mag(phi0) + dimensionedScalar("small", phi0.dimensions(), SMALL)), scalar(1))
     );
     surfaceScalarField::Boundary& cb = coeff.boundaryFieldRef();
     forAll(cb, patchi)
@@ -974,10 +975,7 @@ int grit_of_momentum_predictor(GritOf* h)
          ==
             (*s.ksl)*(*s.us) + *s.fExpl
         );
-        if (s.twoPhase)
-        {
-            tUEqn.ref() -= fvc::div(epsMu*dev2(T(fvc::grad(U))), "div(tauMuT)");
-        }
+        tUEqn.ref() -= fvc::div(epsMu*dev2(T(fvc::grad(U))), "div(tauMuT)");
         s.UEqn.reset(new fvVectorMatrix(tUEqn()));
         tUEqn.clear();
 
@@ -1064,7 +1062,7 @@ int grit_of_pressure_corrector(GritOf* h)
             {
                 phiHbyA +=
                     epsf*fvc::interpolate(*s.rho*rAU)
-                   *ddtCorrFlux(s, !s.twoPhase, s.twoPhase ? SMALL : 1e-300);
+                   *ddtCorrFlux(s, !s.twoPhase);
             }
             tmp<surfaceScalarField> tphig;
             if (s.twoPhase)

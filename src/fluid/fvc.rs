@@ -174,3 +174,131 @@ pub fn flux_courant_in(
         .map(|c| 0.5 * sum[c] / m.cell_volumes[c] * dt)
         .fold(0.0, f64::max)
 }
+
+/// The boundary value of a Gauss gradient G (G[i][j] = ∂U_j/∂x_i) of the owner cell `gc`
+/// as OpenFOAM's gaussGrad::correctBoundaryConditions sets it on a face of unit normal `n`
+/// whose snGrad(U) is `sn`: G_b = G_c + n ⊗ (sn - n·G_c).
+pub fn corrected_boundary_grad(gc: [Vec3; 3], n: Vec3, sn: Vec3) -> [Vec3; 3] {
+    // n·G: component j = Σ_i n_i G_ij.
+    let ng = [
+        n[0] * gc[0][0] + n[1] * gc[1][0] + n[2] * gc[2][0],
+        n[0] * gc[0][1] + n[1] * gc[1][1] + n[2] * gc[2][1],
+        n[0] * gc[0][2] + n[1] * gc[1][2] + n[2] * gc[2][2],
+    ];
+    let d = sub(sn, ng);
+    let mut gb = gc;
+    for i in 0..3 {
+        axpy(&mut gb[i], n[i], d);
+    }
+    gb
+}
+
+/// Gauss linear gradient of a vector field, g[c][i][j] = ∂U_j/∂x_i, with boundary values
+/// `ub` on the boundary faces for which `live(b)`.
+pub fn grad_vector(
+    m: &PolyMesh,
+    u: &[Vec3],
+    ub: &[Vec3],
+    live: impl Fn(usize) -> bool,
+) -> Vec<Tensor> {
+    let nif = m.n_internal_faces();
+    let mut g = vec![[ZERO; 3]; m.n_cells()];
+    let add_outer = |g: &mut Tensor, s: Vec3, v: Vec3, sign: f64| {
+        for i in 0..3 {
+            axpy(&mut g[i], sign * s[i], v);
+        }
+    };
+    for f in 0..nif {
+        let w = m.weights[f];
+        let uf = add(scale(u[m.owner[f]], w), scale(u[m.neighbour[f]], 1.0 - w));
+        add_outer(&mut g[m.owner[f]], m.face_areas[f], uf, 1.0);
+        add_outer(&mut g[m.neighbour[f]], m.face_areas[f], uf, -1.0);
+    }
+    for b in 0..ub.len() {
+        if live(b) {
+            add_outer(&mut g[m.owner[nif + b]], m.face_areas[nif + b], ub[b], 1.0);
+        }
+    }
+    for c in 0..m.n_cells() {
+        let iv = 1.0 / m.cell_volumes[c];
+        for i in 0..3 {
+            g[c][i] = scale(g[c][i], iv);
+        }
+    }
+    g
+}
+
+/// Boundary values of a vector's Gauss gradient `g` as OpenFOAM's gaussGrad corrects them,
+/// G_b = G_c + n ⊗ (snGrad(U)_b - n·G_c), snGrad(U)_b = (U_b - U_c) Δ on the faces where
+/// `fixed(b)` and zero elsewhere.
+pub fn grad_vector_boundary(
+    m: &PolyMesh,
+    g: &[Tensor],
+    u: &[Vec3],
+    ub: &[Vec3],
+    fixed: impl Fn(usize) -> bool,
+) -> Vec<Tensor> {
+    let nif = m.n_internal_faces();
+    (0..ub.len())
+        .map(|b| {
+            let f = nif + b;
+            let c = m.owner[f];
+            let n = scale(m.face_areas[f], 1.0 / m.mag_sf[f]);
+            let sn = if fixed(b) {
+                scale(sub(ub[b], u[c]), m.delta_coeffs[f])
+            } else {
+                ZERO
+            };
+            corrected_boundary_grad(g[c], n, sn)
+        })
+        .collect()
+}
+
+/// S·(k dev2(Gᵀ)) = k (Σ_i S_i G_ji - 2/3 tr(G) S_j), component j.
+fn s_dot_dev2_gt(s: Vec3, g: &Tensor, k: f64) -> Vec3 {
+    let tr = g[0][0] + g[1][1] + g[2][2];
+    let mut out = ZERO;
+    for j in 0..3 {
+        let mut v = 0.0;
+        for i in 0..3 {
+            v += s[i] * g[j][i];
+        }
+        out[j] = k * (v - 2.0 / 3.0 * tr * s[j]);
+    }
+    out
+}
+
+/// fvc::div(k dev2(∇Uᵀ)) times V: Σ_f S_f · interp(k dev2(∇Uᵀ)) per cell, from the gradient
+/// `g` (cells) and `gb` (boundary faces, counted where `live(b)`), with the coefficient `k_c`,
+/// `k_b` (εμ or μ) per cell and boundary face.
+pub fn div_dev2_grad_t(
+    m: &PolyMesh,
+    g: &[Tensor],
+    gb: &[Tensor],
+    k_c: &[f64],
+    k_b: &[f64],
+    live: impl Fn(usize) -> bool,
+) -> Vec<Vec3> {
+    let nif = m.n_internal_faces();
+    let mut d = vec![ZERO; m.n_cells()];
+    for f in 0..nif {
+        let (o, n) = (m.owner[f], m.neighbour[f]);
+        let w = m.weights[f];
+        let s = m.face_areas[f];
+        // Linear interpolation of X = k dev2(Gᵀ): w X_o + (1-w) X_n.
+        let x = add(
+            s_dot_dev2_gt(s, &g[o], w * k_c[o]),
+            s_dot_dev2_gt(s, &g[n], (1.0 - w) * k_c[n]),
+        );
+        d[o] = add(d[o], x);
+        d[n] = sub(d[n], x);
+    }
+    for b in 0..gb.len() {
+        if live(b) {
+            let f = nif + b;
+            let c = m.owner[f];
+            d[c] = add(d[c], s_dot_dev2_gt(m.face_areas[f], &gb[b], k_b[b]));
+        }
+    }
+    d
+}

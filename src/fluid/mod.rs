@@ -6,6 +6,7 @@ pub mod eps_step;
 pub mod fvc;
 mod fvm;
 pub mod matrix;
+pub mod p_eqn;
 pub mod piso;
 pub mod solid_flux;
 mod state;

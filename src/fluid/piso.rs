@@ -30,7 +30,8 @@ use super::backend::{CouplingFields, FluidBackend, StepReport};
 use super::eps_step;
 use super::fvc;
 use super::fvm::MomentumEqn;
-use super::matrix::{pcg, LduAddr, LduMatrix, SolverControls};
+use super::matrix::SolverControls;
+use super::p_eqn::{self, Coupling, PatchPressure};
 use super::solid_flux::{self, SolidBoundary};
 use crate::error::{GritError, Result};
 use crate::mesh::PolyMesh;
@@ -150,6 +151,9 @@ pub struct PisoControls {
     pub gravity: Vec3,
     pub p_solver: SolverControls,
     pub u_solver: SolverControls,
+    /// The pressure corrector's fixed-flux faces and cell velocity ([`p_eqn::Coupling`]; None:
+    /// the solver's own, MODEL_A for one phase, INTERFOAM for two).
+    pub pressure_coupling: Option<Coupling>,
 }
 
 /// The rate ∂ε/∂t of model A's continuity equation, as ε_old = ε - Δt ∂ε/∂t.
@@ -183,6 +187,7 @@ impl Default for PisoControls {
             gravity: [0.0, 0.0, -9.81],
             p_solver: SolverControls::new(1e-10, 0.0, 2000),
             u_solver: SolverControls::new(1e-10, 0.0, 1000),
+            pressure_coupling: None,
         }
     }
 }
@@ -616,32 +621,7 @@ impl NativeFluid {
     }
     /// Gauss linear gradient of U: g[c][i][j] = ∂U_j/∂x_i.
     fn grad_u(&self) -> Vec<[Vec3; 3]> {
-        let m = &self.mesh;
-        let mut g = vec![[ZERO; 3]; m.n_cells()];
-        let add_outer = |g: &mut [Vec3; 3], s: Vec3, u: Vec3, sign: f64| {
-            for i in 0..3 {
-                axpy(&mut g[i], sign * s[i], u);
-            }
-        };
-        for f in 0..m.n_internal_faces() {
-            let (o, n) = (m.owner[f], m.neighbour[f]);
-            let w = m.weights[f];
-            let uf = add(scale(self.u[o], w), scale(self.u[n], 1.0 - w));
-            add_outer(&mut g[o], m.face_areas[f], uf, 1.0);
-            add_outer(&mut g[n], m.face_areas[f], uf, -1.0);
-        }
-        let nif = m.n_internal_faces();
-        for b in 0..self.u_b.len() {
-            let f = nif + b;
-            add_outer(&mut g[m.owner[f]], m.face_areas[f], self.u_b[b], 1.0);
-        }
-        for c in 0..m.n_cells() {
-            let iv = 1.0 / m.cell_volumes[c];
-            for i in 0..3 {
-                g[c][i] = scale(g[c][i], iv);
-            }
-        }
-        g
+        fvc::grad_vector(&self.mesh, &self.u, &self.u_b, |_| true)
     }
     // ---------------------------------------------------------------- momentum
     fn assemble_momentum(&self) -> MomentumEqn {
@@ -654,8 +634,7 @@ impl NativeFluid {
         let dt = self.ctl.dt;
         let mut eq = MomentumEqn::new(m);
         let conv = self.ctl.convection;
-        let grad_u =
-            (self.ctl.n_non_orth > 0 || conv == Convection::LinearUpwind).then(|| self.grad_u());
+        let grad_u = self.grad_u();
         for f in 0..nif {
             let (o, n) = (m.owner[f], m.neighbour[f]);
             let w = m.weights[f];
@@ -667,9 +646,7 @@ impl NativeFluid {
             eq.m.upper[f] += phi * (1.0 - wc);
             eq.m.lower[f] -= phi * wc;
             eq.m.diag[n] -= phi * (1.0 - wc);
-            if let Some(g) = &grad_u {
-                conv.add_correction(m, f, phi, g, &mut eq.source);
-            }
+            conv.add_correction(m, f, phi, &grad_u, &mut eq.source);
             // Diffusion -laplacian(ε μ, U).
             let gamma = mu * (w * self.eps[o] + (1.0 - w) * self.eps[n]);
             let c = gamma * m.mag_sf[f] * m.delta_coeffs[f];
@@ -677,11 +654,11 @@ impl NativeFluid {
             eq.m.diag[n] += c;
             eq.m.upper[f] -= c;
             eq.m.lower[f] -= c;
-            if let (Some(g), true) = (&grad_u, self.ctl.n_non_orth > 0) {
+            if self.ctl.n_non_orth > 0 {
                 let k = m.non_orth_corr[f];
                 let mut corr = ZERO;
                 for i in 0..3 {
-                    let gf = add(scale(g[o][i], w), scale(g[n][i], 1.0 - w));
+                    let gf = add(scale(grad_u[o][i], w), scale(grad_u[n][i], 1.0 - w));
                     axpy(&mut corr, k[i], gf);
                 }
                 let corr = scale(corr, gamma * m.mag_sf[f]);
@@ -715,8 +692,15 @@ impl NativeFluid {
                 }
             }
         }
+        // -div(εμ dev2(∇Uᵀ)) on the left (Eq. 3.11's τ with the transpose and the
+        // dilatation, which ε steps make non-zero): its integral goes to the source.
+        let eps_mu: Vec<f64> = self.eps.iter().map(|e| e * mu).collect();
+        let eps_mu_b: Vec<f64> = (0..nb).map(|b| self.eps[m.owner[nif + b]] * mu).collect();
+        let gb = fvc::grad_vector_boundary(m, &grad_u, &self.u, &self.u_b, |b| !self.fixed_p(b));
+        let dev2 = fvc::div_dev2_grad_t(m, &grad_u, &gb, &eps_mu, &eps_mu_b, |_| true);
         for c in 0..nc {
             let v = m.cell_volumes[c];
+            eq.source[c] = add(eq.source[c], dev2[c]);
             // ddt(ε, U), implicit Euler.
             let a = rho * self.eps[c] * v / dt;
             eq.m.diag[c] += a;
@@ -815,7 +799,7 @@ impl NativeFluid {
                 _ => scale(sub(self.u_b[b], self.u[c]), m.delta_coeffs[f]),
             };
             let flux = scale(sn, m.mag_sf[f]);
-            let gb = corrected_boundary_grad(g[c], scale(s, 1.0 / m.mag_sf[f]), sn);
+            let gb = fvc::corrected_boundary_grad(g[c], scale(s, 1.0 / m.mag_sf[f]), sn);
             let tr = [dot(s, gb[0]), dot(s, gb[1]), dot(s, gb[2])];
             d[c] = add(d[c], scale(add(flux, tr), mu));
         }
@@ -864,24 +848,6 @@ impl NativeFluid {
         }
         e
     }
-}
-
-/// The boundary value of a Gauss gradient G (G[i][j] = ∂U_j/∂x_i) of the owner cell `gc`
-/// as OpenFOAM's gaussGrad::correctBoundaryConditions sets it on a face of unit normal `n`
-/// whose snGrad(U) is `sn`: G_b = G_c + n ⊗ (sn - n·G_c).
-pub(crate) fn corrected_boundary_grad(gc: [Vec3; 3], n: Vec3, sn: Vec3) -> [Vec3; 3] {
-    // n·G: component j = Σ_i n_i G_ij.
-    let ng = [
-        n[0] * gc[0][0] + n[1] * gc[1][0] + n[2] * gc[2][0],
-        n[0] * gc[0][1] + n[1] * gc[1][1] + n[2] * gc[2][1],
-        n[0] * gc[0][2] + n[1] * gc[1][2] + n[2] * gc[2][2],
-    ];
-    let d = sub(sn, ng);
-    let mut gb = gc;
-    for i in 0..3 {
-        axpy(&mut gb[i], n[i], d);
-    }
-    gb
 }
 
 impl FluidBackend for NativeFluid {
@@ -967,175 +933,65 @@ impl FluidBackend for NativeFluid {
     }
 
     fn pressure_corrector(&mut self) -> Result<()> {
-        let eq = match self.ueqn.take() {
-            Some(e) => e,
-            None => {
-                return Err(GritError::Backend {
-                    backend: "native fluid".into(),
-                    message: "pressure_corrector called before momentum_predictor".into(),
-                });
-            }
-        };
-        let nc = self.mesh.n_cells();
-        let nif = self.mesh.n_internal_faces();
-        let nb = self.mesh.n_boundary_faces();
-        let rho = self.props.rho;
-        let dt = self.ctl.dt;
-        for corr in 0..self.ctl.n_correctors {
-            // Re-apply slip boundary coefficients at the current U.
-            let (a, h) = eq.a_and_h(&self.mesh, &self.u);
-            let m = &self.mesh;
-            let rau: Vec<f64> = (0..nc).map(|c| m.cell_volumes[c] / a[c]).collect();
-            let hbya: Vec<Vec3> = (0..nc).map(|c| scale(h[c], 1.0 / a[c])).collect();
-            // Pressure diffusivity ε² rAU = π rAU₀, its face values and φHbyA across ε steps
-            // ([`eps_step`]).
-            for c in 0..nc {
-                (self.p_factor[c], self.rau0[c]) =
-                    eps_step::porous_factor(self.eps[c], self.ksl[c], m.cell_volumes[c], a[c]);
-            }
-            let faces = eps_step::Faces {
-                mesh: m,
-                pi: &self.p_factor,
-                rau0: &self.rau0,
-            };
-            let gam_f: Vec<f64> = (0..m.n_faces()).map(|f| faces.diffusivity(f)).collect();
-            let mut phi_hbya = vec![0.0; m.n_faces()];
-            for f in 0..nif {
-                let (o, n) = (m.owner[f], m.neighbour[f]);
-                let w = m.weights[f];
-                let ef = w * self.eps[o] + (1.0 - w) * self.eps[n];
-                let wq = faces.flux_weight(f);
-                let q = add(
-                    scale(hbya[o], wq * self.eps[o]),
-                    scale(hbya[n], (1.0 - wq) * self.eps[n]),
-                );
-                let mut ph = dot(q, m.face_areas[f]);
-                if self.ctl.ddt_corr {
-                    let uof = add(
-                        scale(self.u_old[o], w * self.eps_old[o]),
-                        scale(self.u_old[n], (1.0 - w) * self.eps_old[n]),
-                    );
-                    let dphi = self.phi_old[f] - dot(uof, m.face_areas[f]);
-                    let coeff = 1.0 - (dphi.abs() / (self.phi_old[f].abs() + 1e-300)).min(1.0);
-                    let rauf = w * rau[o] + (1.0 - w) * rau[n];
-                    ph += coeff * ef * rauf * rho / dt * dphi;
-                }
-                phi_hbya[f] = ph;
-            }
-            for b in 0..nb {
-                let f = nif + b;
-                let c = m.owner[f];
-                phi_hbya[f] = match &self.bcs[self.bpatch[b]] {
-                    FluidBc::Outlet(_) => self.eps[c] * dot(hbya[c], m.face_areas[f]),
-                    _ => self.phi[f],
-                };
-            }
-            let mut pm = LduMatrix::new(nc, nif);
-            for f in 0..nif {
-                let c = gam_f[f] * m.mag_sf[f] * m.delta_coeffs[f];
-                pm.diag[m.owner[f]] += c;
-                pm.diag[m.neighbour[f]] += c;
-                pm.upper[f] = -c;
-                pm.lower[f] = -c;
-            }
-            let mut src0 = vec![0.0; nc];
-            for c in 0..nc {
-                src0[c] = -m.cell_volumes[c] * (self.eps[c] - self.eps_old[c]) / dt;
-            }
-            for f in 0..m.n_faces() {
-                src0[m.owner[f]] -= phi_hbya[f];
-                if f < nif {
-                    src0[m.neighbour[f]] += phi_hbya[f];
-                }
-            }
-            for b in 0..nb {
-                let f = nif + b;
+        let eq = self.ueqn.take().ok_or_else(|| GritError::Backend {
+            backend: "native fluid".into(),
+            message: "pressure_corrector called before momentum_predictor".into(),
+        })?;
+        let m = &self.mesh;
+        let nif = m.n_internal_faces();
+        let patch: Vec<PatchPressure> = (0..m.n_boundary_faces())
+            .map(|b| {
                 if self.fixed_p(b) {
-                    let c = m.owner[f];
-                    let cb = gam_f[f] * m.mag_sf[f] * m.delta_coeffs[f];
-                    pm.diag[c] += cb;
-                    src0[c] += cb * self.p_rgh_b[b];
-                }
-            }
-            let addr = LduAddr {
-                l: &m.owner[..nif],
-                u: &m.neighbour,
-            };
-            self.p_drive = (0..nc)
-                .map(|c| scale(sub(hbya[c], self.u[c]), 1.0 / (rau[c] * self.eps[c])))
-                .collect();
-            let m = &self.mesh;
-            let n_no = if self.ctl.n_non_orth > 0 {
-                self.ctl.n_non_orth + 1
-            } else {
-                1
-            };
-            let mut p = self.p_rgh.clone();
-            let mut corr_flux = vec![0.0; nif];
-            for k in 0..n_no {
-                let mut src = src0.clone();
-                corr_flux.iter_mut().for_each(|v| *v = 0.0);
-                if self.ctl.n_non_orth > 0 {
-                    let g = fvc::grad(m, &p, &self.p_rgh_b, |_| true);
-                    for f in 0..nif {
-                        let (o, n) = (m.owner[f], m.neighbour[f]);
-                        let w = m.weights[f];
-                        let gf = add(scale(g[o], w), scale(g[n], 1.0 - w));
-                        let cf = gam_f[f] * m.mag_sf[f] * dot(m.non_orth_corr[f], gf);
-                        corr_flux[f] = cf;
-                        src[o] += cf;
-                        src[n] -= cf;
-                    }
-                }
-                let s = pcg(
-                    &pm,
-                    addr,
-                    &src,
-                    &mut p,
-                    &self.ctl.p_solver,
-                    m.upper_triangular,
-                );
-                if corr == 0 && k == 0 {
-                    self.report.p_solve_first = s;
-                }
-                self.report.p_solve_last = s;
-                self.report.p_iterations += s.iterations;
-            }
-            // Flux correction φ = φHbyA - pEqn.flux().
-            for f in 0..nif {
-                let (o, n) = (m.owner[f], m.neighbour[f]);
-                let c = gam_f[f] * m.mag_sf[f] * m.delta_coeffs[f];
-                self.phi[f] = phi_hbya[f] - (c * (p[n] - p[o]) + corr_flux[f]);
-            }
-            for b in 0..nb {
-                let f = nif + b;
-                if self.fixed_p(b) {
-                    let c = m.owner[f];
-                    let cb = gam_f[f] * m.mag_sf[f] * m.delta_coeffs[f];
-                    self.phi[f] = phi_hbya[f] - cb * (self.p_rgh_b[b] - p[c]);
+                    PatchPressure::FixedValue
                 } else {
-                    self.phi[f] = phi_hbya[f];
+                    PatchPressure::FixedFlux
                 }
-            }
-            for b in 0..nb {
-                let f = nif + b;
-                if !self.fixed_p(b) {
-                    let c = m.owner[f];
-                    let g = gam_f[f] * m.mag_sf[f];
-                    self.p_sngrad_b[b] = if g > 0.0 {
-                        (self.eps[c] * dot(hbya[c], m.face_areas[f]) - self.phi[f]) / g
-                    } else {
-                        0.0
-                    };
-                }
-            }
-            self.p_rgh = p;
+            })
+            .collect();
+        // Outlets are zero-gradient in U.
+        let u_b_old: Vec<Vec3> = (0..patch.len())
+            .map(|b| self.u_old[m.owner[nif + b]])
+            .collect();
+        let rho = vec![self.props.rho; m.n_cells()];
+        let rho_b = vec![self.props.rho; patch.len()];
+        for corr in 0..self.ctl.n_correctors {
+            let c = p_eqn::correct(
+                &p_eqn::Inputs {
+                    mesh: &self.mesh,
+                    eq: &eq,
+                    ctl: &self.ctl,
+                    patch: &patch,
+                    coupling: self.ctl.pressure_coupling.unwrap_or(Coupling::MODEL_A),
+                    u: &self.u,
+                    u_b: &self.u_b,
+                    u_old: &self.u_old,
+                    u_b_old: &u_b_old,
+                    phi_old: &self.phi_old,
+                    eps: &self.eps,
+                    eps_old: &self.eps_old,
+                    ksl: &self.ksl,
+                    rho: &rho,
+                    rho_b: &rho_b,
+                    g_flux: None,
+                    p_fixed: &self.p_rgh_b,
+                },
+                &self.p_rgh,
+                &self.p_rgh_b,
+            );
+            c.add_to(&mut self.report, corr);
+            self.p_drive = (0..c.hbya.len())
+                .map(|i| scale(sub(c.hbya[i], self.u[i]), 1.0 / (c.rau[i] * self.eps[i])))
+                .collect();
+            self.p_factor = c.pi;
+            self.rau0 = c.rau0;
+            self.p_sngrad_b = c.p_grad_b;
+            self.phi = c.phi;
+            self.p_rgh = c.p_rgh;
             self.correct_p_boundary();
-            self.u = eps_step::velocity(&self.mesh, &self.eps, &self.phi, |_| true);
+            self.u = c.u;
             self.correct_u_boundary();
             self.check_finite("the pressure corrector")?;
         }
-        self.ueqn = None;
         Ok(())
     }
 

@@ -31,7 +31,7 @@
 use super::backend::{CouplingFields, FluidBackend, StepReport};
 use super::fvm::MomentumEqn;
 use super::matrix::{pcg, LduAddr, LduMatrix};
-use super::piso::{corrected_boundary_grad, FluidBc, NativeFluid, PisoControls, VoidFractionRate};
+use super::piso::{FluidBc, NativeFluid, PisoControls, VoidFractionRate};
 use super::solid_flux::{self, SolidBoundary};
 use super::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
 use crate::error::{GritError, Result};
@@ -39,7 +39,6 @@ use crate::mesh::PolyMesh;
 use crate::vec3::Vec3;
 use crate::vec3::*;
 
-const SMALL: f64 = 1e-15;
 const ROOTVSMALL: f64 = 1e-150;
 
 /// Boundary face kinds.
@@ -58,28 +57,8 @@ impl BKind {
     }
 }
 
-use super::eps_step;
 use super::fvc::{self, Tensor};
-
-/// Boundary values of p_rgh: fixed on outlets, p_c + gradient/δ on fixedGradient faces.
-fn p_boundary(
-    m: &PolyMesh,
-    bk: &[BKind],
-    p_out: &[f64],
-    p_grad_b: &[f64],
-    p: &[f64],
-    pb: &mut [f64],
-) {
-    let nif = m.n_internal_faces();
-    for b in 0..pb.len() {
-        let f = nif + b;
-        pb[b] = match bk[b] {
-            BKind::Outlet => p_out[b],
-            BKind::Inlet | BKind::Wall => p[m.owner[f]] + p_grad_b[b] / m.delta_coeffs[f],
-            BKind::Empty => 0.0,
-        };
-    }
-}
+use super::p_eqn::{self, Coupling, PatchPressure};
 
 /// The native two-phase solver.
 pub struct VofSolver {
@@ -88,6 +67,8 @@ pub struct VofSolver {
     tp: TwoPhaseProps,
     ctl: PisoControls,
     bk: Vec<BKind>,
+    /// What each boundary face imposes on the pressure equation.
+    p_patch: Vec<PatchPressure>,
     u_in: Vec<Vec3>,
     p_out: Vec<f64>,
     p_ref: f64,
@@ -237,6 +218,14 @@ impl VofSolver {
             phases: setup.phases.clone(),
             tp,
             ctl: setup.ctl,
+            p_patch: bk
+                .iter()
+                .map(|k| match k {
+                    BKind::Inlet | BKind::Wall => PatchPressure::FixedFlux,
+                    BKind::Outlet => PatchPressure::FixedValue,
+                    BKind::Empty => PatchPressure::Empty,
+                })
+                .collect(),
             bk,
             u_in,
             p_out,
@@ -316,13 +305,12 @@ impl VofSolver {
         }
     }
     fn correct_p_boundary(&mut self) {
-        p_boundary(
+        self.p_rgh_b = p_eqn::p_boundary(
             &self.mesh,
-            &self.bk,
+            &self.p_patch,
             &self.p_out,
             &self.p_grad_b,
             &self.p_rgh,
-            &mut self.p_rgh_b,
         );
     }
     fn correct_alpha_boundary(&mut self) {
@@ -460,91 +448,15 @@ impl VofSolver {
     }
     /// Gauss linear gradient of a vector: g[c][i][j] = ∂U_j/∂x_i.
     fn grad_vec(&self, u: &[Vec3], ub: &[Vec3]) -> Vec<Tensor> {
-        let m = &self.mesh;
-        let nif = m.n_internal_faces();
-        let mut g = vec![[ZERO; 3]; m.n_cells()];
-        let add_outer = |g: &mut Tensor, s: Vec3, v: Vec3, sign: f64| {
-            for i in 0..3 {
-                axpy(&mut g[i], sign * s[i], v);
-            }
-        };
-        for f in 0..nif {
-            let uf = self.interp_vec(u, f);
-            add_outer(&mut g[m.owner[f]], m.face_areas[f], uf, 1.0);
-            add_outer(&mut g[m.neighbour[f]], m.face_areas[f], uf, -1.0);
-        }
-        for b in 0..ub.len() {
-            if self.live(b) {
-                add_outer(&mut g[m.owner[nif + b]], m.face_areas[nif + b], ub[b], 1.0);
-            }
-        }
-        for c in 0..m.n_cells() {
-            let iv = 1.0 / m.cell_volumes[c];
-            for i in 0..3 {
-                g[c][i] = scale(g[c][i], iv);
-            }
-        }
-        g
+        fvc::grad_vector(&self.mesh, u, ub, |b| self.live(b))
     }
-    /// Boundary values of grad(U) as OpenFOAM's gaussGrad corrects them:
-    /// G_b = G_c + n ⊗ (snGrad(U)_b - n·G_c).
+    /// Boundary values of grad(U) (fixed-velocity faces' snGrad, zero elsewhere).
     fn grad_u_boundary(&self, g: &[Tensor]) -> Vec<Tensor> {
-        let m = &self.mesh;
-        let nif = m.n_internal_faces();
-        (0..self.u_b.len())
-            .map(|b| {
-                let f = nif + b;
-                let c = m.owner[f];
-                let n = scale(m.face_areas[f], 1.0 / m.mag_sf[f]);
-                let sn = match self.bk[b] {
-                    BKind::Inlet | BKind::Wall => {
-                        scale(sub(self.u_b[b], self.u[c]), m.delta_coeffs[f])
-                    }
-                    _ => ZERO,
-                };
-                corrected_boundary_grad(g[c], n, sn)
-            })
-            .collect()
+        let fixes_u: Vec<bool> = self.bk.iter().map(|k| k.fixes_u()).collect();
+        fvc::grad_vector_boundary(&self.mesh, g, &self.u, &self.u_b, |b| fixes_u[b])
     }
-    /// S·(k dev2(Gᵀ)) = k (Σ_i S_i G_ji - 2/3 tr(G) S_j), component j.
-    fn s_dot_dev2_gt(s: Vec3, g: &Tensor, k: f64) -> Vec3 {
-        let tr = g[0][0] + g[1][1] + g[2][2];
-        let mut out = ZERO;
-        for j in 0..3 {
-            let mut v = 0.0;
-            for i in 0..3 {
-                v += s[i] * g[j][i];
-            }
-            out[j] = k * (v - 2.0 / 3.0 * tr * s[j]);
-        }
-        out
-    }
-    /// Σ_f S_f · interp(k dev2(∇Uᵀ)) per cell (not divided by V); `k_c`, `k_b` the cell and
-    /// boundary coefficient (εμ or μ).
     fn div_dev2_grad_ut(&self, g: &[Tensor], gb: &[Tensor], k_c: &[f64], k_b: &[f64]) -> Vec<Vec3> {
-        let m = &self.mesh;
-        let nif = m.n_internal_faces();
-        let mut d = vec![ZERO; m.n_cells()];
-        for f in 0..nif {
-            let (o, n) = (m.owner[f], m.neighbour[f]);
-            let w = m.weights[f];
-            let s = m.face_areas[f];
-            // interp of the tensor field X = k dev2(Gᵀ), linear: w X_o + (1-w) X_n.
-            let x = add(
-                Self::s_dot_dev2_gt(s, &g[o], w * k_c[o]),
-                Self::s_dot_dev2_gt(s, &g[n], (1.0 - w) * k_c[n]),
-            );
-            d[o] = add(d[o], x);
-            d[n] = sub(d[n], x);
-        }
-        for b in 0..gb.len() {
-            if self.live(b) {
-                let f = nif + b;
-                let c = m.owner[f];
-                d[c] = add(d[c], Self::s_dot_dev2_gt(m.face_areas[f], &gb[b], k_b[b]));
-            }
-        }
-        d
+        fvc::div_dev2_grad_t(&self.mesh, g, gb, k_c, k_b, |b| self.live(b))
     }
     /// fvc::reconstruct of a face field (given on every face; empty faces ignored).
     fn reconstruct(&self, ssf: &[f64]) -> Vec<Vec3> {
@@ -1144,236 +1056,41 @@ impl FluidBackend for VofSolver {
             backend: "native VOF".into(),
             message: "pressure_corrector called before momentum_predictor".into(),
         })?;
-        let nc = self.mesh.n_cells();
-        let nif = self.nif();
-        let nb = self.mesh.n_boundary_faces();
-        let nf = self.mesh.n_faces();
-        let dt = self.ctl.dt;
-        let mut first_solve = true;
-        for _corr in 0..self.ctl.n_correctors {
-            let (a, h) = eq.a_and_h(&self.mesh, &self.u);
-            let m = &self.mesh;
-            let rau: Vec<f64> = (0..nc).map(|c| m.cell_volumes[c] / a[c]).collect();
-            let hbya: Vec<Vec3> = (0..nc).map(|c| scale(h[c], 1.0 / a[c])).collect();
-            // constrainHbyA: fixed-velocity patches carry U_b.
-            let hbya_b: Vec<Vec3> = (0..nb)
-                .map(|b| {
-                    if self.bk[b].fixes_u() {
-                        self.u_b[b]
-                    } else {
-                        hbya[m.owner[nif + b]]
-                    }
-                })
-                .collect();
-            let mut pi = vec![0.0; nc];
-            let mut rau0 = vec![0.0; nc];
-            for c in 0..nc {
-                (pi[c], rau0[c]) =
-                    eps_step::porous_factor(self.eps[c], self.ksl[c], m.cell_volumes[c], a[c]);
-            }
-            let faces = eps_step::Faces {
-                mesh: m,
-                pi: &pi,
-                rau0: &rau0,
-            };
-            let dp: Vec<f64> = (0..nf).map(|f| faces.diffusivity(f)).collect();
-            let epsf = |f: usize| -> f64 {
-                if f < nif {
-                    self.interp(&self.eps, f)
-                } else {
-                    self.eps[m.owner[f]]
-                }
-            };
-            let rho_rau: Vec<f64> = (0..nc).map(|c| self.rho[c] * rau[c]).collect();
-            let sr = self.sn_grad(&self.rho, &self.rho_b);
-            let st = self.surface_tension_face();
-            let mut phi_hbya = vec![0.0; nf];
-            let mut phig = vec![0.0; nf];
-            for f in 0..nf {
-                let b = f.checked_sub(nif);
-                if let Some(b) = b {
-                    if !self.live(b) {
-                        continue;
-                    }
-                }
-                let s = m.face_areas[f];
-                let mut ph = match b {
-                    None => {
-                        let (o, n) = (m.owner[f], m.neighbour[f]);
-                        let wq = faces.flux_weight(f);
-                        dot(
-                            add(
-                                scale(hbya[o], wq * self.eps[o]),
-                                scale(hbya[n], (1.0 - wq) * self.eps[n]),
-                            ),
-                            s,
-                        )
-                    }
-                    Some(b) => epsf(f) * dot(hbya_b[b], s),
-                };
-                if self.ctl.ddt_corr && b.is_none_or(|b| !self.bk[b].fixes_u()) {
-                    let (eu0, rr) = match b {
-                        None => {
-                            let w = m.weights[f];
-                            let (o, n) = (m.owner[f], m.neighbour[f]);
-                            (
-                                add(
-                                    scale(self.u_old[o], w * self.eps_old[o]),
-                                    scale(self.u_old[n], (1.0 - w) * self.eps_old[n]),
-                                ),
-                                self.interp(&rho_rau, f),
-                            )
-                        }
-                        Some(b) => {
-                            let c = m.owner[f];
-                            (
-                                scale(self.u_b_old[b], self.eps_old[c]),
-                                self.rho_b[b] * rau[c],
-                            )
-                        }
-                    };
-                    let dphi = self.phi_old[f] - dot(eu0, s);
-                    let coeff = 1.0 - (dphi.abs() / (self.phi_old[f].abs() + SMALL)).min(1.0);
-                    ph += epsf(f) * rr * coeff * dphi / dt;
-                }
-                phig[f] = dp[f] * (st[f] - self.ghf[f] * sr[f]) * m.mag_sf[f];
-                phi_hbya[f] = ph + phig[f];
-            }
-            // fixedGradient of p_rgh on flux-specified patches.
-            for b in 0..nb {
-                if self.bk[b].fixes_u() {
-                    let f = nif + b;
-                    let c = m.owner[f];
-                    let phib = self.eps[c] * dot(self.u_b[b], m.face_areas[f]);
-                    let k = dp[f] * m.mag_sf[f];
-                    self.p_grad_b[b] = if k > 0.0 {
-                        (phi_hbya[f] - phib) / k
-                    } else {
-                        0.0
-                    };
-                }
-            }
-            let m = &self.mesh;
-            let mut pm = LduMatrix::new(nc, nif);
-            for f in 0..nif {
-                let c = dp[f] * m.mag_sf[f] * m.delta_coeffs[f];
-                pm.diag[m.owner[f]] += c;
-                pm.diag[m.neighbour[f]] += c;
-                pm.upper[f] = -c;
-                pm.lower[f] = -c;
-            }
-            let mut src0 = vec![0.0; nc];
-            for c in 0..nc {
-                src0[c] = -m.cell_volumes[c] * (self.eps[c] - self.eps_old[c]) / dt;
-            }
-            for f in 0..nf {
-                if f < nif {
-                    src0[m.owner[f]] -= phi_hbya[f];
-                    src0[m.neighbour[f]] += phi_hbya[f];
-                } else {
-                    src0[m.owner[f]] -= phi_hbya[f];
-                }
-            }
-            for b in 0..nb {
-                let f = nif + b;
-                let c = m.owner[f];
-                match self.bk[b] {
-                    BKind::Outlet => {
-                        let cb = dp[f] * m.mag_sf[f] * m.delta_coeffs[f];
-                        pm.diag[c] += cb;
-                        src0[c] += cb * self.p_rgh_b[b];
-                    }
-                    BKind::Inlet | BKind::Wall => {
-                        src0[c] += dp[f] * m.mag_sf[f] * self.p_grad_b[b];
-                    }
-                    BKind::Empty => {}
-                }
-            }
-            let addr = LduAddr {
-                l: &m.owner[..nif],
-                u: &m.neighbour,
-            };
-            let corrected = self.corrected();
-            let mut corr_flux = vec![0.0; nif];
-            for _k in 0..=self.ctl.n_non_orth {
-                let mut src = src0.clone();
-                if corrected {
-                    let g = self.grad_scalar(&self.p_rgh, &self.p_rgh_b);
-                    let m = &self.mesh;
-                    for f in 0..nif {
-                        let cf =
-                            dp[f] * m.mag_sf[f] * dot(m.non_orth_corr[f], self.interp_vec(&g, f));
-                        corr_flux[f] = cf;
-                        src[m.owner[f]] += cf;
-                        src[m.neighbour[f]] -= cf;
-                    }
-                }
-                let m = &self.mesh;
-                let mut p = self.p_rgh.clone();
-                let s = pcg(
-                    &pm,
-                    addr,
-                    &src,
-                    &mut p,
-                    &self.ctl.p_solver,
-                    m.upper_triangular,
-                );
-                if first_solve {
-                    self.report.p_solve_first = s;
-                    first_solve = false;
-                }
-                self.report.p_solve_last = s;
-                self.report.p_iterations += s.iterations;
-                self.p_rgh = p;
-                p_boundary(
-                    m,
-                    &self.bk,
-                    &self.p_out,
-                    &self.p_grad_b,
-                    &self.p_rgh,
-                    &mut self.p_rgh_b,
-                );
-            }
-            // pEqn.flux() on every face; φ and U.
-            let m = &self.mesh;
-            let mut pflux = vec![0.0; nf];
-            for f in 0..nif {
-                let (o, n) = (m.owner[f], m.neighbour[f]);
-                pflux[f] =
-                    dp[f] * m.mag_sf[f] * m.delta_coeffs[f] * (self.p_rgh[n] - self.p_rgh[o])
-                        + corr_flux[f];
-            }
-            for b in 0..nb {
-                let f = nif + b;
-                let c = m.owner[f];
-                pflux[f] = match self.bk[b] {
-                    BKind::Outlet => {
-                        dp[f] * m.mag_sf[f] * m.delta_coeffs[f] * (self.p_rgh_b[b] - self.p_rgh[c])
-                    }
-                    BKind::Inlet | BKind::Wall => dp[f] * m.mag_sf[f] * self.p_grad_b[b],
-                    BKind::Empty => 0.0,
-                };
-            }
-            let mut corr_face = vec![0.0; nf];
-            for f in 0..nf {
-                self.phi[f] = phi_hbya[f] - pflux[f];
-                corr_face[f] = if dp[f] > 0.0 {
-                    (phig[f] - pflux[f]) / dp[f]
-                } else {
-                    0.0
-                };
-            }
-            let rec = self.reconstruct(&corr_face);
-            let foam = (0..nc)
-                .map(|c| add(hbya[c], scale(rec[c], rau[c] * self.eps[c])))
-                .collect();
-            let faces = eps_step::Faces {
-                mesh: &self.mesh,
-                pi: &pi,
-                rau0: &rau0,
-            };
-            self.u =
-                eps_step::velocity_near_steps(&faces, &self.eps, &self.phi, foam, |b| self.live(b));
+        let sr = self.sn_grad(&self.rho, &self.rho_b);
+        let st = self.surface_tension_face();
+        let g_flux: Vec<f64> = (0..self.mesh.n_faces())
+            .map(|f| st[f] - self.ghf[f] * sr[f])
+            .collect();
+        for corr in 0..self.ctl.n_correctors {
+            let c = p_eqn::correct(
+                &p_eqn::Inputs {
+                    mesh: &self.mesh,
+                    eq: &eq,
+                    ctl: &self.ctl,
+                    patch: &self.p_patch,
+                    coupling: self.ctl.pressure_coupling.unwrap_or(Coupling::INTERFOAM),
+                    u: &self.u,
+                    u_b: &self.u_b,
+                    u_old: &self.u_old,
+                    u_b_old: &self.u_b_old,
+                    phi_old: &self.phi_old,
+                    eps: &self.eps,
+                    eps_old: &self.eps_old,
+                    ksl: &self.ksl,
+                    rho: &self.rho,
+                    rho_b: &self.rho_b,
+                    g_flux: Some(&g_flux),
+                    p_fixed: &self.p_out,
+                },
+                &self.p_rgh,
+                &self.p_rgh_b,
+            );
+            c.add_to(&mut self.report, corr);
+            self.phi = c.phi;
+            self.p_rgh = c.p_rgh;
+            self.p_rgh_b = c.p_rgh_b;
+            self.p_grad_b = c.p_grad_b;
+            self.u = c.u;
             self.correct_u_boundary();
             self.check_finite("the pressure corrector")?;
         }

@@ -1,6 +1,6 @@
 //! Small two-phase cases used by the VOF validation (`grit validate vof`) and the tests:
 //! a 2-D dam break (the interFoam tutorial's geometry without the obstacle), a 2-D drop at
-//! rest held by surface tension, and a water flood through a fixed porous bed saturated with
+//! rest held by surface tension, water started through a duct from an inlet, and a water flood through a fixed porous bed saturated with
 //! heavy oil (a Set IV W-HO analogue).
 use super::piso::{Convection, FluidBc, FluidProps, PisoControls, VoidFractionRate};
 use super::vof_setup::{FluidSetup, Phases, TwoPhaseProps};
@@ -13,6 +13,34 @@ pub const AIR: FluidProps = FluidProps {
     rho: 1.0,
     nu: 1.48e-5,
 };
+
+/// A 2 x 1 x 1 mm duct of 8 x 4 x 4 cells, water started at 1 cm/s through the inlet
+/// (`xmin`) to a fixed-pressure outlet (`xmax`, p = 0), no-slip walls; "water" and "water2"
+/// (the same fluid) with α from 1 at the inlet to 0 at the outlet, so that the two-phase
+/// solver solves one phase's equations. Default PISO controls (Δt = 1 µs).
+pub fn inlet_duct() -> Result<FluidSetup> {
+    let mesh = box_mesh([0.0; 3], [2e-3, 1e-3, 1e-3], [8, 4, 4])?;
+    let bcs = mesh
+        .patches
+        .iter()
+        .map(|p| {
+            Ok(match p.name.as_str() {
+                "xmin" => FluidBc::uniform_inlet(&mesh, "xmin", [1e-2, 0.0, 0.0])?,
+                "xmax" => FluidBc::Outlet(0.0),
+                _ => FluidBc::Wall,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let tp = TwoPhaseProps::new("water", FluidProps::WATER, "water2", FluidProps::WATER);
+    let alpha0 = mesh
+        .cell_centres
+        .iter()
+        .map(|c| 1.0 - c[0] / 2e-3)
+        .collect();
+    let mut s = FluidSetup::new(mesh, Phases::Two(tp), bcs, PisoControls::default());
+    s.alpha0 = Some(alpha0);
+    Ok(s)
+}
 
 /// The dam break of OpenFOAM's damBreak tutorial (0.584 m square, water column 0.1461 m wide
 /// and 0.292 m high at the left wall), without the obstacle: `n` × `n` cells, one cell thick
@@ -45,6 +73,7 @@ pub fn dam_break(n: usize, dt: f64) -> Result<FluidSetup> {
         gravity: [0.0, -9.81, 0.0],
         p_solver: SolverControls::new(1e-10, 0.0, 2000),
         u_solver: SolverControls::new(1e-10, 0.0, 1000),
+        pressure_coupling: None,
     };
     let mut s = FluidSetup::new(mesh, Phases::Two(tp), bcs, ctl);
     s.alpha0 = Some(alpha0);
@@ -202,6 +231,7 @@ pub fn porous_flood(p: &PorousFlood) -> Result<(FluidSetup, CouplingFields)> {
         gravity: [0.0, 0.0, -9.81],
         p_solver: SolverControls::new(1e-12, 0.0, 2000),
         u_solver: SolverControls::new(1e-12, 0.0, 1000),
+        pressure_coupling: None,
     };
     let mut s = FluidSetup::new(mesh, Phases::Two(tp), bcs, ctl);
     s.alpha0 = Some(vec![0.0; n]);

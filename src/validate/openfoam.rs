@@ -29,7 +29,7 @@ use super::{Check, Report};
 use crate::error::Result;
 use crate::fluid::time_step::TimeStepControl;
 use crate::fluid::vof::NativeVof;
-use crate::fluid::vof_cases::{dam_break, dam_break_front, porous_flood, PorousFlood};
+use crate::fluid::vof_cases::{dam_break, dam_break_front, inlet_duct, porous_flood, PorousFlood};
 use crate::fluid::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
 use crate::fluid::{
     sample_bcs, Convection, CouplingFields, FluidBackend, FluidProps, NativeFluid, PisoControls,
@@ -157,6 +157,7 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         dam_break_against_interfoam(size, Convection::LinearUpwind, DAM_BREAK_SIGMA, 2)?;
     v.extend(w);
     v.extend(dam_break_adjustable()?);
+    v.extend(inlet_duct_checks()?);
     for (what, r) in [
         ("sigma 0.07 N/m", &with_sigma),
         ("sigma, linearUpwind and 2 alpha correctors", &tutorial),
@@ -167,6 +168,77 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
             max_diff(&r.alpha, &plain.alpha),
             f64::NAN,
             "max over cells |d alpha| against upwind, sigma = 0",
+        ));
+    }
+    Ok(v)
+}
+
+/// The inlet duct ([`inlet_duct`]), 100 steps of 1 µs: the plugin and the native VOF
+/// against interFoam through an inlet and an outlet (the dam break has neither), and how far
+/// the core's cell velocity is from plug flow after the impulsive start, in interFoam (its
+/// cell velocity, HbyA + rAU reconstruct(pressure flux / rAU_f), alternates from cell to cell
+/// next to the inlet) and in the one-phase solver (the velocity its face fluxes carry,
+/// Coupling::MODEL_A).
+fn inlet_duct_checks() -> Result<Vec<Check>> {
+    let setup = inlet_duct()?;
+    let m = &setup.mesh;
+    let n = m.n_cells();
+    let steps = 100;
+    let dir = tempfile::Builder::new()
+        .prefix("grit-interfoam-")
+        .tempdir()
+        .map_err(|e| crate::error::GritError::io("When creating a temporary case", e))?;
+    let r = run_interfoam(&setup, steps, &dir.path().join("inletDuct"))?;
+    let clear = |_| CouplingFields::clear(n);
+    let mut of = OpenFoamFluid::new(&setup, None)?;
+    run_tracked(&mut of, steps, clear)?;
+    let mut nat = NativeVof::new(&setup)?;
+    run_tracked(&mut nat, steps, clear)?;
+    let mut one = NativeFluid::new(m.clone(), FluidProps::WATER, setup.bcs.clone(), setup.ctl)?;
+    for _ in 0..steps {
+        one.step(&CouplingFields::clear(n))?;
+    }
+    let mut v = Vec::new();
+    let u_ref = flat3(&r.u);
+    for (name, f) in [
+        ("plugin", &of as &dyn VofBackend),
+        ("native", &nat as &dyn VofBackend),
+    ] {
+        let [alpha, _] = alpha_and_u_vs_interfoam(&format!("inlet duct: {name}"), f, &r);
+        v.push(alpha);
+        // Not judged: U_x is 1.6e-6 above interFoam's in every cell from the first step on
+        // (the cells' integral too; the plugin's and the native's agree to round-off),
+        // whether or not the momentum predictor, ddtCorr, gravity or the second corrector
+        // run, and at ν / 100; unexplained (issue 13).
+        v.push(Check::info(
+            format!("inlet duct: {name} U vs interFoam"),
+            "interFoam",
+            max_diff3(f.u(), &u_ref) / max_norm3(&u_ref),
+            0.0,
+            "max |dU| / max |U|; not judged: 1.6e-6 from the first step on, unexplained",
+        ));
+    }
+    // The core: the cells off the walls (the middle 2 x 2 of the 4 x 4 cross-section).
+    let core = |c: usize| {
+        let x = m.cell_centres[c];
+        (x[1] - 5e-4).abs() < 2.6e-4 && (x[2] - 5e-4).abs() < 2.6e-4
+    };
+    let plug = |u: &[Vec3]| {
+        (0..n)
+            .filter(|&c| core(c))
+            .map(|c| (u[c][0] / 1e-2 - 1.0).abs())
+            .fold(0.0, f64::max)
+    };
+    for (name, u) in [
+        ("interFoam", flat3(&r.u)),
+        ("one-phase native", one.u().to_vec()),
+    ] {
+        v.push(Check::info(
+            format!("inlet duct: {name} core max |U_x / U_in - 1|"),
+            "plug flow",
+            plug(&u),
+            0.0,
+            format!("{n} cells, {steps} steps of 1 µs; walls no-slip"),
         ));
     }
     Ok(v)
