@@ -29,7 +29,7 @@
 use super::backend::{CouplingFields, FluidBackend, StepReport};
 use super::eps_step;
 use super::fvc;
-use super::fvm::MomentumEqn;
+use super::fvm::{MomentumEqn, MomentumTerms, VelocityPatch};
 use super::matrix::SolverControls;
 use super::p_eqn::{self, Coupling, PatchPressure};
 use super::solid_flux::{self, SolidBoundary};
@@ -626,96 +626,61 @@ impl NativeFluid {
     // ---------------------------------------------------------------- momentum
     fn assemble_momentum(&self) -> MomentumEqn {
         let m = &self.mesh;
-        let nc = m.n_cells();
-        let nif = m.n_internal_faces();
-        let nb = m.n_boundary_faces();
-        let rho = self.props.rho;
-        let mu = self.props.mu();
-        let dt = self.ctl.dt;
-        let mut eq = MomentumEqn::new(m);
-        let conv = self.ctl.convection;
-        let grad_u = self.grad_u();
-        for f in 0..nif {
-            let (o, n) = (m.owner[f], m.neighbour[f]);
-            let w = m.weights[f];
-            // Convection ρ div(φ - ε φ_mesh, U): the flux relative to the (moving) mesh.
-            let ef = w * self.eps[o] + (1.0 - w) * self.eps[n];
-            let phi = rho * (self.phi[f] - ef * self.mesh_swept[f] / dt);
-            let wc = conv.weight(w, phi);
-            eq.m.diag[o] += phi * wc;
-            eq.m.upper[f] += phi * (1.0 - wc);
-            eq.m.lower[f] -= phi * wc;
-            eq.m.diag[n] -= phi * (1.0 - wc);
-            conv.add_correction(m, f, phi, &grad_u, &mut eq.source);
-            // Diffusion -laplacian(ε μ, U).
-            let gamma = mu * (w * self.eps[o] + (1.0 - w) * self.eps[n]);
-            let c = gamma * m.mag_sf[f] * m.delta_coeffs[f];
-            eq.m.diag[o] += c;
-            eq.m.diag[n] += c;
-            eq.m.upper[f] -= c;
-            eq.m.lower[f] -= c;
-            if self.ctl.n_non_orth > 0 {
-                let k = m.non_orth_corr[f];
-                let mut corr = ZERO;
-                for i in 0..3 {
-                    let gf = add(scale(grad_u[o][i], w), scale(grad_u[n][i], 1.0 - w));
-                    axpy(&mut corr, k[i], gf);
-                }
-                let corr = scale(corr, gamma * m.mag_sf[f]);
-                eq.source[o] = add(eq.source[o], corr);
-                eq.source[n] = sub(eq.source[n], corr);
-            }
-        }
-        for b in 0..nb {
-            let f = nif + b;
-            let c = m.owner[f];
-            let gamma = mu * self.eps[c];
-            let cb = gamma * m.mag_sf[f] * m.delta_coeffs[f];
-            let phi = rho * (self.phi[f] - self.eps[c] * self.mesh_swept[f] / dt);
-            match &self.bcs[self.bpatch[b]] {
-                FluidBc::Inlet(_) | FluidBc::Wall => {
-                    let ub = self.u_b[b];
-                    eq.int_coeffs[b] = [cb; 3];
-                    eq.bnd_coeffs[b] = sub(scale(ub, cb), scale(ub, phi));
-                }
-                FluidBc::Outlet(_) => {
-                    eq.int_coeffs[b] = [phi; 3];
-                }
-                FluidBc::Slip => {
-                    let nrm = scale(m.face_areas[f], 1.0 / m.mag_sf[f]);
-                    let uc = self.u[c];
-                    for i in 0..3 {
-                        eq.int_coeffs[b][i] = cb * nrm[i] * nrm[i];
-                        let off: f64 = (0..3).filter(|&j| j != i).map(|j| nrm[j] * uc[j]).sum();
-                        eq.bnd_coeffs[b][i] = -cb * nrm[i] * off;
-                    }
-                }
-            }
-        }
-        // -div(εμ dev2(∇Uᵀ)) on the left (Eq. 3.11's τ with the transpose and the
-        // dilatation, which ε steps make non-zero): its integral goes to the source.
+        let (nc, nif, nb) = (m.n_cells(), m.n_internal_faces(), m.n_boundary_faces());
+        let (rho, mu, dt) = (self.props.rho, self.props.mu(), self.ctl.dt);
+        // Convection ρ div(φ - ε φ_mesh, U): the flux relative to the (moving) mesh.
+        let mass_flux: Vec<f64> = (0..m.n_faces())
+            .map(|f| {
+                let ef = if f < nif {
+                    let w = m.weights[f];
+                    w * self.eps[m.owner[f]] + (1.0 - w) * self.eps[m.neighbour[f]]
+                } else {
+                    self.eps[m.owner[f]]
+                };
+                rho * (self.phi[f] - ef * self.mesh_swept[f] / dt)
+            })
+            .collect();
         let eps_mu: Vec<f64> = self.eps.iter().map(|e| e * mu).collect();
         let eps_mu_b: Vec<f64> = (0..nb).map(|b| self.eps[m.owner[nif + b]] * mu).collect();
-        let gb = fvc::grad_vector_boundary(m, &grad_u, &self.u, &self.u_b, |b| !self.fixed_p(b));
-        let dev2 = fvc::div_dev2_grad_t(m, &grad_u, &gb, &eps_mu, &eps_mu_b, |_| true);
-        for c in 0..nc {
-            let v = m.cell_volumes[c];
-            eq.source[c] = add(eq.source[c], dev2[c]);
-            // ddt(ε, U), implicit Euler.
-            let a = rho * self.eps[c] * v / dt;
-            eq.m.diag[c] += a;
-            // The old level in the cell's volume at the step's start (moving mesh).
-            axpy(
-                &mut eq.source[c],
-                rho * self.eps_old[c] * self.v_old[c] / dt,
-                self.u_old[c],
-            );
-            // Implicit drag Sp(K_sl) and its explicit partner K_sl U_s + f_explicit.
-            eq.m.diag[c] += self.ksl[c] * v;
-            axpy(&mut eq.source[c], self.ksl[c] * v, self.u_p_avg[c]);
-            axpy(&mut eq.source[c], v, self.f_explicit[c]);
-        }
-        eq
+        let patch: Vec<VelocityPatch> = (0..nb)
+            .map(|b| match &self.bcs[self.bpatch[b]] {
+                FluidBc::Inlet(_) | FluidBc::Wall => VelocityPatch::FixedValue,
+                FluidBc::Outlet(_) => VelocityPatch::ZeroGradient,
+                FluidBc::Slip => VelocityPatch::Slip,
+            })
+            .collect();
+        let grad_u = self.grad_u();
+        let grad_u_b =
+            fvc::grad_vector_boundary(m, &grad_u, &self.u, &self.u_b, |b| !self.fixed_p(b));
+        // ddt(ε, U), implicit Euler; the old level in the cell's volume at the step's start
+        // (moving mesh).
+        let ddt: Vec<f64> = (0..nc)
+            .map(|c| rho * self.eps[c] * m.cell_volumes[c] / dt)
+            .collect();
+        let ddt_old: Vec<f64> = (0..nc)
+            .map(|c| rho * self.eps_old[c] * self.v_old[c] / dt)
+            .collect();
+        MomentumEqn::assemble(
+            m,
+            &MomentumTerms {
+                mass_flux: &mass_flux,
+                eps_mu: &eps_mu,
+                eps_mu_b: &eps_mu_b,
+                patch: &patch,
+                u: &self.u,
+                u_b: &self.u_b,
+                grad_u: &grad_u,
+                grad_u_b: &grad_u_b,
+                convection: self.ctl.convection,
+                non_orthogonal: self.ctl.n_non_orth > 0,
+                ddt: &ddt,
+                ddt_old: &ddt_old,
+                u_old: &self.u_old,
+                ksl: &self.ksl,
+                u_s: &self.u_p_avg,
+                f_explicit: &self.f_explicit,
+            },
+        )
     }
 
     fn check_finite(&self, what: &str) -> Result<()> {

@@ -29,7 +29,7 @@
 //!
 //! A one-phase [`NativeVof`] is the native one-phase PISO ([`NativeFluid`]): no alpha.
 use super::backend::{CouplingFields, FluidBackend, StepReport};
-use super::fvm::MomentumEqn;
+use super::fvm::{MomentumEqn, MomentumTerms, VelocityPatch};
 use super::matrix::{pcg, LduAddr, LduMatrix};
 use super::piso::{FluidBc, NativeFluid, PisoControls, VoidFractionRate};
 use super::solid_flux::{self, SolidBoundary};
@@ -784,78 +784,48 @@ impl VofSolver {
     // ------------------------------------------------------------ momentum
     fn assemble_momentum(&self) -> MomentumEqn {
         let m = &self.mesh;
-        let nc = m.n_cells();
         let nif = m.n_internal_faces();
-        let nb = m.n_boundary_faces();
+        let (nc, nb) = (m.n_cells(), m.n_boundary_faces());
         let dt = self.ctl.dt;
-        let mut eq = MomentumEqn::new(m);
         let eps_mu: Vec<f64> = (0..nc).map(|c| self.eps[c] * self.mu[c]).collect();
         let eps_mu_b: Vec<f64> = (0..nb)
             .map(|b| self.eps[m.owner[nif + b]] * self.mu_b[b])
             .collect();
         let grad_u = self.grad_vec(&self.u, &self.u_b);
-        let corrected = self.corrected();
-        for f in 0..nif {
-            let (o, n) = (m.owner[f], m.neighbour[f]);
-            let w = m.weights[f];
-            let phi = self.rho_phi[f];
-            let conv = self.ctl.convection;
-            let wc = conv.weight(w, phi);
-            eq.m.diag[o] += phi * wc;
-            eq.m.upper[f] += phi * (1.0 - wc);
-            eq.m.lower[f] -= phi * wc;
-            eq.m.diag[n] -= phi * (1.0 - wc);
-            conv.add_correction(m, f, phi, &grad_u, &mut eq.source);
-            let gamma = w * eps_mu[o] + (1.0 - w) * eps_mu[n];
-            let c = gamma * m.mag_sf[f] * m.delta_coeffs[f];
-            eq.m.diag[o] += c;
-            eq.m.diag[n] += c;
-            eq.m.upper[f] -= c;
-            eq.m.lower[f] -= c;
-            if corrected {
-                let k = m.non_orth_corr[f];
-                let mut corr = ZERO;
-                for i in 0..3 {
-                    let gf = add(scale(grad_u[o][i], w), scale(grad_u[n][i], 1.0 - w));
-                    axpy(&mut corr, k[i], gf);
-                }
-                let corr = scale(corr, gamma * m.mag_sf[f]);
-                eq.source[o] = add(eq.source[o], corr);
-                eq.source[n] = sub(eq.source[n], corr);
-            }
-        }
-        for b in 0..nb {
-            let f = nif + b;
-            match self.bk[b] {
-                BKind::Empty => {}
-                BKind::Inlet | BKind::Wall => {
-                    let cb = eps_mu_b[b] * m.mag_sf[f] * m.delta_coeffs[f];
-                    let ub = self.u_b[b];
-                    eq.int_coeffs[b] = [cb; 3];
-                    eq.bnd_coeffs[b] = sub(scale(ub, cb), scale(ub, self.rho_phi[f]));
-                }
-                BKind::Outlet => {
-                    eq.int_coeffs[b] = [self.rho_phi[f]; 3];
-                }
-            }
-        }
-        // -div(εμ dev2(∇Uᵀ)) on the left: its integral goes to the source.
-        let gb = self.grad_u_boundary(&grad_u);
-        let d = self.div_dev2_grad_ut(&grad_u, &gb, &eps_mu, &eps_mu_b);
-        for c in 0..nc {
-            let v = m.cell_volumes[c];
-            eq.source[c] = add(eq.source[c], d[c]);
-            eq.m.diag[c] += self.eps_rho[c] * v / dt;
-            axpy(
-                &mut eq.source[c],
-                self.eps_rho_old[c] * v / dt,
-                self.u_old[c],
-            );
-            eq.m.diag[c] += self.ksl[c] * v;
-            axpy(&mut eq.source[c], self.ksl[c] * v, self.us[c]);
-            axpy(&mut eq.source[c], v, self.f_explicit[c]);
-        }
-        eq
+        let grad_u_b = self.grad_u_boundary(&grad_u);
+        let patch: Vec<VelocityPatch> = self
+            .bk
+            .iter()
+            .map(|k| match k {
+                BKind::Inlet | BKind::Wall => VelocityPatch::FixedValue,
+                BKind::Outlet => VelocityPatch::ZeroGradient,
+                BKind::Empty => VelocityPatch::Empty,
+            })
+            .collect();
+        let v = &m.cell_volumes;
+        let ddt: Vec<f64> = (0..nc).map(|c| self.eps_rho[c] * v[c] / dt).collect();
+        let ddt_old: Vec<f64> = (0..nc).map(|c| self.eps_rho_old[c] * v[c] / dt).collect();
+        MomentumEqn::assemble(
+            m,
+            &MomentumTerms {
+                mass_flux: &self.rho_phi,
+                eps_mu: &eps_mu,
+                eps_mu_b: &eps_mu_b,
+                patch: &patch,
+                u: &self.u,
+                u_b: &self.u_b,
+                grad_u: &grad_u,
+                grad_u_b: &grad_u_b,
+                convection: self.ctl.convection,
+                non_orthogonal: self.corrected(),
+                ddt: &ddt,
+                ddt_old: &ddt_old,
+                u_old: &self.u_old,
+                ksl: &self.ksl,
+                u_s: &self.us,
+                f_explicit: &self.f_explicit,
+            },
+        )
     }
 
     /// (f_σ - gh_f snGrad ρ - snGrad p_rgh) |S| on every face.
