@@ -194,14 +194,16 @@ void quietFoam()
     FatalIOError.throwExceptions();
 }
 
-// Superficial flux on the fixed-velocity patches: eps_b U_b . Sf (walls give 0).
+// Superficial flux on the fixed-velocity patches: eps_b U_b . Sf (walls give 0); not on
+// inflow-outflow velocity patches (pressureInletOutletVelocity: fixesValue, assignable),
+// whose flux the pressure sets.
 void setBoundaryFlux(GritOf& s)
 {
     surfaceScalarField::Boundary& phib = s.phi->boundaryFieldRef();
     forAll(phib, patchi)
     {
         const fvPatchVectorField& Up = s.U->boundaryField()[patchi];
-        if (Up.fixesValue())
+        if (Up.fixesValue() && !Up.assignable())
         {
             phib[patchi] =
                 s.eps->boundaryField()[patchi]

@@ -18,6 +18,10 @@ pub(crate) enum VelocityPatch {
     ZeroGradient,
     /// Zero normal velocity and zero shear (OpenFOAM's slip).
     Slip,
+    /// Zero-gradient where fluid leaves, the normal component zero-gradient and the
+    /// tangential zero where it enters (OpenFOAM's pressureInletOutletVelocity, a
+    /// directionMixed condition with valueFraction (φ < 0) (I - n n)).
+    PressureInletOutlet,
     /// No face (empty patches).
     Empty,
 }
@@ -117,6 +121,22 @@ impl MomentumEqn {
                     eq.bnd_coeffs[b] = sub(scale(ub, cb), scale(ub, phi));
                 }
                 VelocityPatch::ZeroGradient => eq.int_coeffs[b] = [phi; 3],
+                VelocityPatch::PressureInletOutlet => {
+                    // directionMixed's coefficients: the diagonal d_i = √|vf_ii| implicit,
+                    // the rest through the face value U_b (transformFvPatchField).
+                    let nrm = scale(m.face_areas[f], 1.0 / m.mag_sf[f]);
+                    let (uc, ub) = (t.u[m.owner[f]], t.u_b[b]);
+                    for i in 0..3 {
+                        let d = if phi < 0.0 {
+                            (1.0 - nrm[i] * nrm[i]).abs().sqrt()
+                        } else {
+                            0.0
+                        };
+                        eq.int_coeffs[b][i] = phi * (1.0 - d) + cb * d;
+                        eq.bnd_coeffs[b][i] =
+                            -phi * (ub[i] - (1.0 - d) * uc[i]) + cb * ((ub[i] - uc[i]) + d * uc[i]);
+                    }
+                }
                 VelocityPatch::Slip => {
                     let nrm = scale(m.face_areas[f], 1.0 / m.mag_sf[f]);
                     let uc = t.u[m.owner[f]];

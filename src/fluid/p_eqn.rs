@@ -22,6 +22,10 @@ pub enum PatchPressure {
     FixedValue,
     /// The flux fixed by the face's velocity, φ_b = ε_c U_b·S (inlets, walls, slip walls).
     FixedFlux,
+    /// p_rgh fixed where the velocity is inflow-outflow (FluidBc::Open, OpenFOAM's
+    /// directionMixed pressureInletOutletVelocity): as FixedValue, but U counts as fixed for
+    /// ddtCorr (none on these faces) while HbyA is the cell's (the field is assignable).
+    Open,
     /// No flux and no face (empty patches of 1-D and 2-D meshes).
     Empty,
 }
@@ -96,7 +100,7 @@ pub(crate) struct Inputs<'a> {
     pub rho_b: &'a [f64],
     /// φ_g / (D_p |S|) per face: f_σ - g·x_f snGrad ρ (None: one phase, ρ uniform).
     pub g_flux: Option<&'a [f64]>,
-    /// p_rgh on fixed-value faces.
+    /// p_rgh on fixed-value and open faces.
     pub p_fixed: &'a [f64],
 }
 
@@ -141,7 +145,7 @@ pub fn p_boundary(
     let nif = m.n_internal_faces();
     (0..patch.len())
         .map(|b| match patch[b] {
-            PatchPressure::FixedValue => p_fixed[b],
+            PatchPressure::FixedValue | PatchPressure::Open => p_fixed[b],
             PatchPressure::FixedFlux => p[m.owner[nif + b]] + grad[b] / m.delta_coeffs[nif + b],
             PatchPressure::Empty => 0.0,
         })
@@ -218,7 +222,9 @@ pub(crate) fn correct(inp: &Inputs, p_rgh: &[f64], p_rgh_b: &[f64]) -> Corrected
                 epsf * dot(hb, s)
             }
         };
-        if inp.ctl.ddt_corr && !fixed_flux && (b.is_none() || inp.coupling.outlet_ddt_corr) {
+        let open = b.is_some_and(|b| inp.patch[b] == PatchPressure::Open);
+        if inp.ctl.ddt_corr && !fixed_flux && !open && (b.is_none() || inp.coupling.outlet_ddt_corr)
+        {
             let (eu0, rr) = match b {
                 None => {
                     let w = m.weights[f];
@@ -280,7 +286,7 @@ pub(crate) fn correct(inp: &Inputs, p_rgh: &[f64], p_rgh_b: &[f64]) -> Corrected
         let f = nif + b;
         let c = m.owner[f];
         match inp.patch[b] {
-            PatchPressure::FixedValue => {
+            PatchPressure::FixedValue | PatchPressure::Open => {
                 let cb = dp[f] * m.mag_sf[f] * m.delta_coeffs[f];
                 pm.diag[c] += cb;
                 src0[c] += cb * inp.p_fixed[b];
@@ -332,7 +338,7 @@ pub(crate) fn correct(inp: &Inputs, p_rgh: &[f64], p_rgh_b: &[f64]) -> Corrected
     for b in 0..nb {
         let f = nif + b;
         pflux[f] = match inp.patch[b] {
-            PatchPressure::FixedValue => {
+            PatchPressure::FixedValue | PatchPressure::Open => {
                 dp[f] * m.mag_sf[f] * m.delta_coeffs[f] * (pb[b] - p[m.owner[f]])
             }
             PatchPressure::FixedFlux => dp[f] * m.mag_sf[f] * p_grad_b[b],

@@ -203,9 +203,21 @@ pub enum FluidBc {
     Slip,
     /// Fixed pressure p [Pa] (full pressure, gravity included); zero-gradient velocity.
     Outlet(f64),
+    /// Open to the surroundings at p [Pa] (two phases; interFoam's atmosphere): the total
+    /// pressure p - ½ρ|U|² where fluid enters (totalPressure on p_rgh), the velocity
+    /// zero-gradient where it leaves and normal to the patch where it enters
+    /// (pressureInletOutletVelocity), and the second phase entering (inletOutlet, α₁ = 0).
+    Open(f64),
 }
 
 impl FluidBc {
+    /// The pressure a fixed-pressure patch (outlet or open) holds.
+    pub fn pressure(&self) -> Option<f64> {
+        match self {
+            FluidBc::Outlet(p) | FluidBc::Open(p) => Some(*p),
+            _ => None,
+        }
+    }
     /// Radially inward velocity of magnitude `u_in` at each face of `patch`, about the z axis
     /// through the origin (thesis Ch. 4: injection from the side wall at constant velocity).
     pub fn radial_inlet(mesh: &PolyMesh, patch: &str, u_in: f64) -> Result<FluidBc> {
@@ -353,6 +365,13 @@ impl NativeFluid {
             ));
         }
         for (i, bc) in bcs.iter().enumerate() {
+            if let FluidBc::Open(_) = bc {
+                return Err(GritError::invalid(
+                    format!("fluid.boundary.{}", mesh.patches[i].name),
+                    "open",
+                    "an open boundary lets the second phase in: it needs two phases",
+                ));
+            }
             if let FluidBc::Inlet(v) = bc {
                 if v.len() != mesh.patches[i].size {
                     return Err(GritError::invalid(
@@ -553,7 +572,7 @@ impl NativeFluid {
                     let n = scale(self.mesh.face_areas[f], 1.0 / self.mesh.mag_sf[f]);
                     sub(self.u[c], scale(n, dot(self.u[c], n)))
                 }
-                FluidBc::Outlet(_) => self.u[c],
+                FluidBc::Outlet(_) | FluidBc::Open(_) => self.u[c],
             };
         }
     }
@@ -584,7 +603,7 @@ impl NativeFluid {
                     self.eps[c] * dot(self.u_b[b], self.mesh.face_areas[f])
                 }
                 FluidBc::Slip => 0.0,
-                FluidBc::Outlet(_) => self.phi[f],
+                FluidBc::Outlet(_) | FluidBc::Open(_) => self.phi[f],
             };
         }
     }
@@ -645,7 +664,7 @@ impl NativeFluid {
         let patch: Vec<VelocityPatch> = (0..nb)
             .map(|b| match &self.bcs[self.bpatch[b]] {
                 FluidBc::Inlet(_) | FluidBc::Wall => VelocityPatch::FixedValue,
-                FluidBc::Outlet(_) => VelocityPatch::ZeroGradient,
+                FluidBc::Outlet(_) | FluidBc::Open(_) => VelocityPatch::ZeroGradient,
                 FluidBc::Slip => VelocityPatch::Slip,
             })
             .collect();
@@ -787,7 +806,7 @@ impl NativeFluid {
         self.eps_old = solid_flux::eps_old(&self.mesh, c, self.ctl.dt, |b| {
             let uw = self.wall_velocity(self.bpatch[b]);
             match self.bcs[self.bpatch[b]] {
-                FluidBc::Outlet(_) => SolidBoundary::Outlet(uw),
+                FluidBc::Outlet(_) | FluidBc::Open(_) => SolidBoundary::Outlet(uw),
                 FluidBc::Wall => SolidBoundary::Wall(uw),
                 FluidBc::Inlet(_) | FluidBc::Slip => SolidBoundary::Closed,
             }

@@ -47,6 +47,8 @@ enum BKind {
     Inlet,
     Wall,
     Outlet,
+    /// FluidBc::Open: fixed (total) pressure, the velocity and α₁ inflow-outflow.
+    Open,
     Empty,
 }
 
@@ -54,6 +56,14 @@ impl BKind {
     /// Velocity fixed on this face (inlet, wall).
     fn fixes_u(self) -> bool {
         matches!(self, BKind::Inlet | BKind::Wall)
+    }
+    /// U's snGrad is (U_b - U_c) Δ on this face (fixed and inflow-outflow velocity).
+    fn sn_grad_u(self) -> bool {
+        matches!(self, BKind::Inlet | BKind::Wall | BKind::Open)
+    }
+    /// Pressure fixed on this face (outlet, open).
+    fn fixes_p(self) -> bool {
+        matches!(self, BKind::Outlet | BKind::Open)
     }
 }
 
@@ -187,15 +197,19 @@ impl VofSolver {
                             BKind::Inlet
                         }
                         FluidBc::Wall => BKind::Wall,
-                        FluidBc::Outlet(_) => {
+                        FluidBc::Outlet(_) | FluidBc::Open(_) => {
                             p_out[b] = p_out_by_patch[pi].as_ref().expect("outlet values")[k];
-                            BKind::Outlet
+                            if let FluidBc::Open(_) = setup.bcs[pi] {
+                                BKind::Open
+                            } else {
+                                BKind::Outlet
+                            }
                         }
                         FluidBc::Slip => {
                             return Err(GritError::invalid(
                                 format!("fluid.boundary.{}", p.name),
                                 "slip",
-                                "the two-phase solver supports inlet, wall and outlet conditions (and empty patches)",
+                                "the two-phase solver supports inlet, wall, outlet and open conditions (and empty patches)",
                             ))
                         }
                     }
@@ -223,6 +237,7 @@ impl VofSolver {
                 .map(|k| match k {
                     BKind::Inlet | BKind::Wall => PatchPressure::FixedFlux,
                     BKind::Outlet => PatchPressure::FixedValue,
+                    BKind::Open => PatchPressure::Open,
                     BKind::Empty => PatchPressure::Empty,
                 })
                 .collect(),
@@ -300,6 +315,15 @@ impl VofSolver {
                 BKind::Inlet => self.u_in[b],
                 BKind::Wall => ZERO,
                 BKind::Outlet => self.u[c],
+                // pressureInletOutletVelocity: entering, the normal component only.
+                BKind::Open if self.phi[nif + b] < 0.0 => {
+                    let n = scale(
+                        self.mesh.face_areas[nif + b],
+                        1.0 / self.mesh.mag_sf[nif + b],
+                    );
+                    scale(n, dot(n, self.u[c]))
+                }
+                BKind::Open => self.u[c],
                 BKind::Empty => ZERO,
             };
         }
@@ -308,7 +332,7 @@ impl VofSolver {
         self.p_rgh_b = p_eqn::p_boundary(
             &self.mesh,
             &self.p_patch,
-            &self.p_out,
+            &self.total_pressure(),
             &self.p_grad_b,
             &self.p_rgh,
         );
@@ -319,6 +343,8 @@ impl VofSolver {
             let c = self.mesh.owner[nif + b];
             self.alpha_b[b] = match self.bk[b] {
                 BKind::Inlet => self.tp.inlet_alpha,
+                // inletOutlet: the second phase enters.
+                BKind::Open if self.phi[nif + b] < 0.0 => 0.0,
                 _ => self.alpha[c],
             };
         }
@@ -450,10 +476,12 @@ impl VofSolver {
     fn grad_vec(&self, u: &[Vec3], ub: &[Vec3]) -> Vec<Tensor> {
         fvc::grad_vector(&self.mesh, u, ub, |b| self.live(b))
     }
-    /// Boundary values of grad(U) (fixed-velocity faces' snGrad, zero elsewhere).
+    /// Boundary values of grad(U) (snGrad of the fixed and inflow-outflow velocity faces,
+    /// zero elsewhere).
     fn grad_u_boundary(&self, g: &[Tensor]) -> Vec<Tensor> {
-        let fixes_u: Vec<bool> = self.bk.iter().map(|k| k.fixes_u()).collect();
-        fvc::grad_vector_boundary(&self.mesh, g, &self.u, &self.u_b, |b| fixes_u[b])
+        fvc::grad_vector_boundary(&self.mesh, g, &self.u, &self.u_b, |b| {
+            self.bk[b].sn_grad_u()
+        })
     }
     fn div_dev2_grad_ut(&self, g: &[Tensor], gb: &[Tensor], k_c: &[f64], k_b: &[f64]) -> Vec<Vec3> {
         fvc::div_dev2_grad_t(&self.mesh, g, gb, k_c, k_b, |b| self.live(b))
@@ -494,6 +522,21 @@ impl VofSolver {
             })
             .collect()
     }
+    /// p_rgh on the fixed-pressure faces: the outlets' value; on open faces OpenFOAM's
+    /// totalPressure, p₀ - ½ρ_b|U_b|² where fluid enters (φ_b < 0), p₀ where it leaves.
+    fn total_pressure(&self) -> Vec<f64> {
+        let nif = self.nif();
+        (0..self.bk.len())
+            .map(|b| {
+                if self.bk[b] == BKind::Open && self.phi[nif + b] < 0.0 {
+                    let u = self.u_b[b];
+                    self.p_out[b] - 0.5 * self.rho_b[b] * dot(u, u)
+                } else {
+                    self.p_out[b]
+                }
+            })
+            .collect()
+    }
     /// snGrad of p_rgh: fixedGradient faces give their gradient.
     fn sn_grad_p(&self) -> Vec<f64> {
         let mut s = self.sn_grad(&self.p_rgh, &self.p_rgh_b);
@@ -510,7 +553,7 @@ impl VofSolver {
     /// pcorr = 0 on outlets, zero-gradient on the fixed-flux patches.
     fn correct_phi(&mut self) {
         let m = &self.mesh;
-        if !self.bk.contains(&BKind::Outlet) {
+        if !self.bk.iter().any(|k| k.fixes_p()) {
             return;
         }
         let nc = m.n_cells();
@@ -536,7 +579,7 @@ impl VofSolver {
             }
         }
         for b in 0..self.bk.len() {
-            if self.bk[b] == BKind::Outlet {
+            if self.bk[b].fixes_p() {
                 let f = nif + b;
                 pm.diag[m.owner[f]] += m.mag_sf[f] * m.delta_coeffs[f];
             }
@@ -558,7 +601,7 @@ impl VofSolver {
             self.phi[f] -= m.mag_sf[f] * m.delta_coeffs[f] * (pc[m.neighbour[f]] - pc[m.owner[f]]);
         }
         for b in 0..self.bk.len() {
-            if self.bk[b] == BKind::Outlet {
+            if self.bk[b].fixes_p() {
                 let f = nif + b;
                 self.phi[f] -= m.mag_sf[f] * m.delta_coeffs[f] * (0.0 - pc[m.owner[f]]);
             }
@@ -690,8 +733,8 @@ impl VofSolver {
             }
             let f = nif + b;
             let c = m.owner[f];
-            if self.bk[b] == BKind::Inlet {
-                // fixesValue patch
+            if matches!(self.bk[b], BKind::Inlet | BKind::Open) {
+                // fixesValue patch (fixedValue, inletOutlet)
                 psi_maxn[c] = psi_maxn[c].max(self.alpha_b[b]);
                 psi_minn[c] = psi_minn[c].min(self.alpha_b[b]);
             }
@@ -799,6 +842,7 @@ impl VofSolver {
             .map(|k| match k {
                 BKind::Inlet | BKind::Wall => VelocityPatch::FixedValue,
                 BKind::Outlet => VelocityPatch::ZeroGradient,
+                BKind::Open => VelocityPatch::PressureInletOutlet,
                 BKind::Empty => VelocityPatch::Empty,
             })
             .collect();
@@ -893,7 +937,7 @@ impl VofSolver {
             d[n] = sub(d[n], flux);
         }
         for b in 0..nb {
-            if self.bk[b].fixes_u() {
+            if self.bk[b].sn_grad_u() {
                 let f = nif + b;
                 let c = m.owner[f];
                 let flux = scale(
@@ -970,7 +1014,7 @@ impl FluidBackend for VofSolver {
             self.eps_old.copy_from_slice(&c.eps);
         } else if solid {
             self.eps_old = solid_flux::eps_old(&self.mesh, c, self.ctl.dt, |b| match self.bk[b] {
-                BKind::Outlet => SolidBoundary::Outlet(ZERO),
+                BKind::Outlet | BKind::Open => SolidBoundary::Outlet(ZERO),
                 BKind::Wall => SolidBoundary::Wall(ZERO),
                 BKind::Inlet | BKind::Empty => SolidBoundary::Closed,
             });
@@ -1032,6 +1076,7 @@ impl FluidBackend for VofSolver {
             .map(|f| st[f] - self.ghf[f] * sr[f])
             .collect();
         for corr in 0..self.ctl.n_correctors {
+            let p_fixed = self.total_pressure();
             let c = p_eqn::correct(
                 &p_eqn::Inputs {
                     mesh: &self.mesh,
@@ -1050,7 +1095,7 @@ impl FluidBackend for VofSolver {
                     rho: &self.rho,
                     rho_b: &self.rho_b,
                     g_flux: Some(&g_flux),
-                    p_fixed: &self.p_out,
+                    p_fixed: &p_fixed,
                 },
                 &self.p_rgh,
                 &self.p_rgh_b,

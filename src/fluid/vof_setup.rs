@@ -213,7 +213,7 @@ impl FluidSetup {
         let mut s = ZERO;
         let mut a = 0.0;
         for (i, bc) in self.bcs.iter().enumerate() {
-            if matches!(bc, FluidBc::Outlet(_)) {
+            if bc.pressure().is_some() {
                 for f in self.mesh.patches[i].faces() {
                     let w = self.mesh.mag_sf[f];
                     s = add(s, scale(self.mesh.face_centres[f], w));
@@ -238,7 +238,7 @@ impl FluidSetup {
                 let mut s = 0.0;
                 let mut n = 0.0;
                 for (i, bc) in self.bcs.iter().enumerate() {
-                    if matches!(bc, FluidBc::Outlet(_)) {
+                    if bc.pressure().is_some() {
                         for f in self.mesh.patches[i].faces() {
                             let c = self.mesh.owner[f];
                             s += self.alpha0.as_ref().map(|a| a[c]).unwrap_or(0.0);
@@ -261,7 +261,7 @@ impl FluidSetup {
         let mut vals: Vec<Option<Vec<f64>>> = vec![None; self.bcs.len()];
         let mut means = Vec::new();
         for (i, bc) in self.bcs.iter().enumerate() {
-            if let FluidBc::Outlet(p) = bc {
+            if let Some(p) = bc.pressure() {
                 let v: Vec<f64> = self.mesh.patches[i]
                     .faces()
                     .map(|f| p - rho * dot(g, sub(self.mesh.face_centres[f], x0)))

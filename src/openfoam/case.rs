@@ -9,6 +9,7 @@
 //! | `Inlet(v)`      | fixedValue (per face)     | fixedGradient¹                 | fixedValue α_in  |
 //! | `Wall`          | fixedValue (0 0 0)        | fixedGradient¹                 | zeroGradient     |
 //! | `Outlet(p)`     | zeroGradient              | fixedValue p - ρ g·(x-x₀) - p_ref | zeroGradient  |
+//! | `Open(p)`       | pressureInletOutletVelocity | totalPressure, p₀ as `Outlet` | inletOutlet 0 |
 //!
 //! ¹ the plugin sets the gradient every corrector so that the pressure flux closes the
 //! prescribed boundary flux (interFoam's `fixedFluxPressure`, which the InterFoam flavour
@@ -284,6 +285,7 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
                     "type            fixedValue;\n        value           uniform (0 0 0);".into()
                 }
                 FluidBc::Outlet(_) => "type            zeroGradient;".into(),
+                FluidBc::Open(_) => "type            pressureInletOutletVelocity;\n        value           uniform (0 0 0);".into(),
             }
         };
         let _ = writeln!(s, "    {}\n    {{\n        {body}\n    }}", p.name);
@@ -305,6 +307,10 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
                     "type            fixedValue;\n        value           {};",
                     scalar_list(p_out[i].as_ref().expect("outlet values"))
                 ),
+                FluidBc::Open(_) => {
+                    let v = scalar_list(p_out[i].as_ref().expect("outlet values"));
+                    format!("type            totalPressure;\n        p0              {v};\n        value           {v};")
+                }
                 _ => match flavour {
                     Flavour::Plugin => {
                         "type            fixedGradient;\n        gradient        uniform 0;".into()
@@ -342,6 +348,7 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
                         "type            fixedValue;\n        value           uniform {:e};",
                         t.inlet_alpha
                     ),
+                    FluidBc::Open(_) => "type            inletOutlet;\n        inletValue      uniform 0;\n        value           uniform 0;".into(),
                     _ => "type            zeroGradient;".into(),
                 }
             };

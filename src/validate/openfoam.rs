@@ -32,8 +32,8 @@ use crate::fluid::vof::NativeVof;
 use crate::fluid::vof_cases::{dam_break, dam_break_front, inlet_duct, porous_flood, PorousFlood};
 use crate::fluid::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
 use crate::fluid::{
-    sample_bcs, Convection, CouplingFields, FluidBackend, FluidProps, NativeFluid, PisoControls,
-    VoidFractionRate,
+    sample_bcs, Convection, CouplingFields, FluidBackend, FluidBc, FluidProps, NativeFluid,
+    PisoControls, VoidFractionRate,
 };
 use crate::mesh::{box_mesh, OGridParams};
 use crate::openfoam::interfoam::{run_interfoam, run_interfoam_with, InterFoamResult};
@@ -146,16 +146,52 @@ fn timed_steps(
 
 /// (a): the dam break against interFoam.
 pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
-    let (mut v, plain) = dam_break_against_interfoam(size, Convection::Upwind, 0.0, 1)?;
+    let plain_settings = DamBreak {
+        conv: Convection::Upwind,
+        sigma: 0.0,
+        n_alpha_corr: 1,
+        open_top: false,
+        steps: None,
+    };
+    let (mut v, plain) = dam_break_against_interfoam(size, plain_settings)?;
     // The tutorial's surface tension (water-air, 0.07 N/m), U scheme and nAlphaCorr (its
     // MULESCorr aside): the same comparisons, and how much each moves interFoam's own
     // interface (the comparisons' tolerance must be below it).
-    let (w, with_sigma) =
-        dam_break_against_interfoam(size, Convection::Upwind, DAM_BREAK_SIGMA, 1)?;
+    let sigma_settings = DamBreak {
+        sigma: DAM_BREAK_SIGMA,
+        ..plain_settings
+    };
+    let (w, with_sigma) = dam_break_against_interfoam(size, sigma_settings)?;
     v.extend(w);
-    let (w, tutorial) =
-        dam_break_against_interfoam(size, Convection::LinearUpwind, DAM_BREAK_SIGMA, 2)?;
+    let tutorial_settings = DamBreak {
+        conv: Convection::LinearUpwind,
+        n_alpha_corr: 2,
+        ..sigma_settings
+    };
+    let (w, tutorial) = dam_break_against_interfoam(size, tutorial_settings)?;
     v.extend(w);
+    // With the tutorial's atmosphere at the top (totalPressure, pressureInletOutletVelocity,
+    // inletOutlet) to 0.5 s, and a closed top beside it in interFoam alone.
+    let half_second = DamBreak {
+        steps: Some(500),
+        ..tutorial_settings
+    };
+    let (w, open) = dam_break_against_interfoam(
+        size,
+        DamBreak {
+            open_top: true,
+            ..half_second
+        },
+    )?;
+    v.extend(w);
+    let closed = interfoam_dam_break(size, half_second)?;
+    v.push(Check::info(
+        "dam break: the open top moves interFoam's alpha at 0.5 s by",
+        "interFoam",
+        max_diff(&open.alpha, &closed.alpha),
+        f64::NAN,
+        "max over cells |d alpha| against a fixed-pressure top (tutorial settings)",
+    ));
     v.extend(dam_break_adjustable()?);
     v.extend(inlet_duct_checks()?);
     for (what, r) in [
@@ -336,39 +372,68 @@ const DAM_BREAK_SIGMA: f64 = 0.07;
 /// [`dam_break`] with U scheme `conv`, surface tension `sigma` and `n_alpha_corr` alpha
 /// correctors: interFoam, then the plugin and the native VOF against it; returns the checks
 /// and interFoam's result.
-fn dam_break_against_interfoam(
-    size: VofValidationSize,
+/// A dam-break variant: U scheme, surface tension, alpha correctors, the top open to the
+/// atmosphere (FluidBc::Open, the tutorial's) or a fixed-pressure outlet, and the steps of
+/// 1 ms (None: the validation size's).
+#[derive(Clone, Copy)]
+struct DamBreak {
     conv: Convection,
     sigma: f64,
     n_alpha_corr: usize,
-) -> Result<(Vec<Check>, InterFoamResult)> {
-    let mut v = Vec::new();
+    open_top: bool,
+    steps: Option<usize>,
+}
+
+/// The setup of variant `d`, its label and its steps.
+fn dam_break_variant(size: VofValidationSize, d: DamBreak) -> Result<(FluidSetup, String, usize)> {
     let mut setup = dam_break(size.dam_n, 1e-3)?;
     if let Phases::Two(t) = &mut setup.phases {
-        t.sigma = sigma;
-        t.n_alpha_corr = n_alpha_corr;
+        t.sigma = d.sigma;
+        t.n_alpha_corr = d.n_alpha_corr;
     }
-    setup.ctl.convection = conv;
-    let dam = match (conv, sigma > 0.0) {
+    setup.ctl.convection = d.conv;
+    let (conv, sigma, n_alpha_corr) = (d.conv, d.sigma, d.n_alpha_corr);
+    let mut dam = match (conv, sigma > 0.0) {
         (Convection::Upwind, false) => "dam break".to_string(),
         (Convection::Upwind, true) => format!("dam break, sigma {sigma} N/m"),
         _ => format!("dam break, {conv:?}, sigma {sigma} N/m, nAlphaCorr {n_alpha_corr}"),
     };
-    let n = setup.mesh.n_cells();
+    let steps = d.steps.unwrap_or(size.dam_steps);
+    if d.open_top {
+        let top = setup.mesh.patches.iter().position(|p| p.name == "ymax");
+        setup.bcs[top.expect("the dam break's top patch")] = FluidBc::Open(0.0);
+        dam = format!("{dam}, open top, to {} s", steps as f64 * 1e-3);
+    }
+    Ok((setup, dam, steps))
+}
+
+/// interFoam alone on variant `d`.
+fn interfoam_dam_break(size: VofValidationSize, d: DamBreak) -> Result<InterFoamResult> {
+    let (setup, _, steps) = dam_break_variant(size, d)?;
     let dir = tempfile::Builder::new()
         .prefix("grit-interfoam-")
         .tempdir()
         .map_err(|e| crate::error::GritError::io("When creating a temporary case", e))?;
-    let r = run_interfoam(&setup, size.dam_steps, &dir.path().join("damBreak"))?;
+    run_interfoam(&setup, steps, &dir.path().join("damBreak"))
+}
+
+fn dam_break_against_interfoam(
+    size: VofValidationSize,
+    d: DamBreak,
+) -> Result<(Vec<Check>, InterFoamResult)> {
+    let mut v = Vec::new();
+    let (setup, dam, steps) = dam_break_variant(size, d)?;
+    let n = setup.mesh.n_cells();
+    let r = interfoam_dam_break(size, d)?;
     let clear = |_| CouplingFields::clear(n);
     let mut of = OpenFoamFluid::new(&setup, None)?;
-    let st_of = run_tracked(&mut of, size.dam_steps, clear)?;
+    let st_of = run_tracked(&mut of, steps, clear)?;
     let mut nat = NativeVof::new(&setup)?;
-    let st_nat = run_tracked(&mut nat, size.dam_steps, clear)?;
+    let st_nat = run_tracked(&mut nat, steps, clear)?;
     let p_scale = FluidProps::WATER.rho * 9.81 * 0.292;
     let front_ref = dam_break_front(&setup, &r.alpha);
     let t = r.time;
-    let note = format!("{n} cells, {} steps of 1 ms, t = {t} s", size.dam_steps);
+    let note = format!("{n} cells, {} steps of 1 ms, t = {t} s", steps);
     v.push(Check::info(
         format!("{dam}: interFoam front x"),
         "interFoam",
@@ -407,7 +472,7 @@ fn dam_break_against_interfoam(
     v.push(Check::info(
         format!("{dam}: interFoam ms / step"),
         "timing",
-        r.wall_s / size.dam_steps as f64 * 1e3,
+        r.wall_s / steps as f64 * 1e3,
         f64::NAN,
         "whole process incl. start-up and writing",
     ));
