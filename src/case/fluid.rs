@@ -545,7 +545,7 @@ pub fn validate_fluid(f: &Fluid, dem_dt: Option<f64>) -> Result<()> {
         return Err(GritError::invalid(
             "fluid.convection",
             &f.convection,
-            "must be \"linear\", \"upwind\" or \"linearUpwind\"",
+            "must be \"linear\", \"upwind\", \"linearUpwind\" or \"vanLeer\"",
         ));
     }
     if f.n_correctors == 0 || f.n_correctors > 20 {

@@ -302,3 +302,37 @@ pub fn div_dev2_grad_t(
     }
     d
 }
+
+/// OpenFOAM's Gauss vanLeer (limitedLinear TVD, NVDTVD's r) face weights of the owner on the
+/// internal faces, limiter ψ(r) = (r + |r|) / (1 + |r|) on the scalar `v` (boundary values
+/// `vb`; vectors limit on |U|², limitFuncs::magSqr): ψ w + (1 - ψ) pos0(φ).
+pub fn van_leer_weights(
+    m: &PolyMesh,
+    phi: &[f64],
+    v: &[f64],
+    vb: &[f64],
+    live: impl Fn(usize) -> bool,
+) -> Vec<f64> {
+    let g = grad(m, v, vb, live);
+    (0..m.n_internal_faces())
+        .map(|f| {
+            let (o, n) = (m.owner[f], m.neighbour[f]);
+            let d = sub(m.cell_centres[n], m.cell_centres[o]);
+            let gradf = v[n] - v[o];
+            let gradcf = if phi[f] > 0.0 {
+                dot(d, g[o])
+            } else {
+                dot(d, g[n])
+            };
+            let sign = |x: f64| if x >= 0.0 { 1.0 } else { -1.0 };
+            let r = if gradcf.abs() >= 1000.0 * gradf.abs() {
+                2.0 * 1000.0 * sign(gradcf) * sign(gradf) - 1.0
+            } else {
+                2.0 * (gradcf / gradf) - 1.0
+            };
+            let lim = (r + r.abs()) / (1.0 + r.abs());
+            let pos0 = if phi[f] >= 0.0 { 1.0 } else { 0.0 };
+            lim * m.weights[f] + (1.0 - lim) * pos0
+        })
+        .collect()
+}

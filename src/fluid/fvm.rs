@@ -81,11 +81,13 @@ impl MomentumEqn {
         let nif = m.n_internal_faces();
         let mut eq = MomentumEqn::new(m);
         let conv = t.convection;
+        let live = |b: usize| t.patch[b] != VelocityPatch::Empty;
+        let wcs = conv.weights(m, t.mass_flux, t.u, t.u_b, live);
         for f in 0..nif {
             let (o, n) = (m.owner[f], m.neighbour[f]);
             let w = m.weights[f];
             let phi = t.mass_flux[f];
-            let wc = conv.weight(w, phi);
+            let wc = wcs[f];
             eq.m.diag[o] += phi * wc;
             eq.m.upper[f] += phi * (1.0 - wc);
             eq.m.lower[f] -= phi * wc;
@@ -149,7 +151,6 @@ impl MomentumEqn {
             }
         }
         // -div(εμ dev2(∇Uᵀ)) on the left: its integral goes to the source.
-        let live = |b: usize| t.patch[b] != VelocityPatch::Empty;
         let d = fvc::div_dev2_grad_t(m, t.grad_u, t.grad_u_b, t.eps_mu, t.eps_mu_b, live);
         for c in 0..m.n_cells() {
             let v = m.cell_volumes[c];

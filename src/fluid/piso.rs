@@ -80,6 +80,8 @@ pub enum Convection {
     /// Gauss linearUpwind grad(U): upwind in the matrix plus the explicit correction
     /// (x_f - x_C)·∇U_C of the upwind cell C (second order; interFoam's damBreak).
     LinearUpwind,
+    /// Gauss vanLeer: TVD, the limiter on |U|² (OpenFOAM's vanLeer for vectors).
+    VanLeer,
 }
 
 impl Convection {
@@ -89,20 +91,30 @@ impl Convection {
             "linear" => Some(Convection::Linear),
             "upwind" => Some(Convection::Upwind),
             "linearUpwind" => Some(Convection::LinearUpwind),
+            "vanLeer" => Some(Convection::VanLeer),
             _ => None,
         }
     }
 
-    /// The owner's weight of a face with flux `phi` in the matrix (`w`: the linear weight).
-    pub fn weight(self, w: f64, phi: f64) -> f64 {
+    /// The owner's weight on each internal face in the matrix of div(φ, U), φ the mass flux
+    /// per face, U with boundary values `u_b` on the faces where `live(b)`.
+    pub fn weights(
+        self,
+        m: &PolyMesh,
+        phi: &[f64],
+        u: &[Vec3],
+        u_b: &[Vec3],
+        live: impl Fn(usize) -> bool,
+    ) -> Vec<f64> {
+        let pos0 = |f: usize| if phi[f] >= 0.0 { 1.0 } else { 0.0 };
+        let nif = m.n_internal_faces();
         match self {
-            Convection::Linear => w,
-            Convection::Upwind | Convection::LinearUpwind => {
-                if phi >= 0.0 {
-                    1.0
-                } else {
-                    0.0
-                }
+            Convection::Linear => m.weights[..nif].to_vec(),
+            Convection::Upwind | Convection::LinearUpwind => (0..nif).map(pos0).collect(),
+            Convection::VanLeer => {
+                let mag2: Vec<f64> = u.iter().map(|v| dot(*v, *v)).collect();
+                let mag2_b: Vec<f64> = u_b.iter().map(|v| dot(*v, *v)).collect();
+                fvc::van_leer_weights(m, phi, &mag2, &mag2_b, live)
             }
         }
     }

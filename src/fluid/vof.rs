@@ -613,31 +613,12 @@ impl VofSolver {
     fn alpha_flux_vanleer(&self) -> Vec<f64> {
         let m = &self.mesh;
         let nif = m.n_internal_faces();
-        let ga = self.grad_scalar(&self.alpha, &self.alpha_b);
+        let wl = fvc::van_leer_weights(m, &self.phi, &self.alpha, &self.alpha_b, |b| self.live(b));
         (0..m.n_faces())
             .map(|f| {
                 if f < nif {
-                    let (o, n) = (m.owner[f], m.neighbour[f]);
-                    let phi = self.phi[f];
-                    let d = sub(m.cell_centres[n], m.cell_centres[o]);
-                    let (pp, pn) = (self.alpha[o], self.alpha[n]);
-                    let gradf = pn - pp;
-                    let gradcf = if phi > 0.0 {
-                        dot(d, ga[o])
-                    } else {
-                        dot(d, ga[n])
-                    };
-                    let sign = |x: f64| if x >= 0.0 { 1.0 } else { -1.0 };
-                    let r = if gradcf.abs() >= 1000.0 * gradf.abs() {
-                        2.0 * 1000.0 * sign(gradcf) * sign(gradf) - 1.0
-                    } else {
-                        2.0 * (gradcf / gradf) - 1.0
-                    };
-                    let lim = (r + r.abs()) / (1.0 + r.abs());
-                    let w = m.weights[f];
-                    let pos0 = if phi >= 0.0 { 1.0 } else { 0.0 };
-                    let wl = lim * w + (1.0 - lim) * pos0;
-                    phi * (wl * pp + (1.0 - wl) * pn)
+                    let (pp, pn) = (self.alpha[m.owner[f]], self.alpha[m.neighbour[f]]);
+                    self.phi[f] * (wl[f] * pp + (1.0 - wl[f]) * pn)
                 } else if self.live(f - nif) {
                     self.phi[f] * self.alpha_b[f - nif]
                 } else {

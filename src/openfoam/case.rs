@@ -212,6 +212,7 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
         Convection::Linear => "Gauss linear",
         Convection::Upwind => "Gauss upwind",
         Convection::LinearUpwind => "Gauss linearUpwind grad(U)",
+        Convection::VanLeer => "Gauss vanLeer",
     };
     let mut s = header("dictionary", "system", "fvSchemes");
     let _ = writeln!(

@@ -170,6 +170,21 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     };
     let (w, tutorial) = dam_break_against_interfoam(size, tutorial_settings)?;
     v.extend(w);
+    let (w, van_leer) = dam_break_against_interfoam(
+        size,
+        DamBreak {
+            conv: Convection::VanLeer,
+            ..tutorial_settings
+        },
+    )?;
+    v.extend(w);
+    v.push(Check::info(
+        "dam break: vanLeer for U instead of linearUpwind moves interFoam's alpha by",
+        "interFoam",
+        max_diff(&van_leer.alpha, &tutorial.alpha),
+        f64::NAN,
+        "max over cells |d alpha| (sigma 0.07 N/m, nAlphaCorr 2)",
+    ));
     // With the tutorial's atmosphere at the top (totalPressure, pressureInletOutletVelocity,
     // inletOutlet) to 0.5 s, and a closed top beside it in interFoam alone.
     let half_second = DamBreak {
