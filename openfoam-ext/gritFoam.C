@@ -57,6 +57,10 @@
 #include "fvCFD.H"
 #include "immiscibleIncompressibleTwoPhaseMixture.H"
 #include "MULES.H"
+#include "CMULES.H"
+#include "EulerDdtScheme.H"
+#include "gaussConvectionScheme.H"
+#include "upwind.H"
 #include "fixedGradientFvPatchFields.H"
 #include "emptyFvPatch.H"
 #include "emptyFvPatchFields.H"
@@ -568,17 +572,60 @@ void solveAlpha(GritOf& s)
             (eps.primitiveField() - eps.oldTime().primitiveField())*rDeltaT + divPhi;
     }
 
-    // interFoam's nAlphaCorr (MULESCorr off): each corrector solves from alpha1.oldTime()
-    // with the fluxes (and interface normal) of the last alpha1.
-    const label nAlphaCorr = mesh.solverDict(alpha1.name()).get<label>("nAlphaCorr");
+    const dictionary& alphaControls = mesh.solverDict(alpha1.name());
+    const label nAlphaCorr = alphaControls.get<label>("nAlphaCorr");
+    const bool MULESCorr = alphaControls.getOrDefault<bool>("MULESCorr", false);
+    *s.phiAlpha = phi;
+    if (MULESCorr)
+    {
+        // interFoam's implicit upwind predictor, with eps as the "density" and Sp as in the
+        // explicit solve.
+        fvScalarMatrix alpha1Eqn
+        (
+            fv::EulerDdtScheme<scalar>(mesh).fvmDdt(eps, alpha1)
+          + fv::gaussConvectionScheme<scalar>(mesh, phi, upwind<scalar>(mesh, phi))
+               .fvmDiv(phi, alpha1)
+         ==
+            fvm::Sp(Sp, alpha1)
+        );
+        alpha1Eqn.solve();
+        *s.alphaPhi = alpha1Eqn.flux();
+        alpha2 = scalar(1) - alpha1;
+        mix.correct();
+    }
     for (label aCorr = 0; aCorr < nAlphaCorr; aCorr++)
     {
         surfaceScalarField phir(phic*mix.nHatf());
-        *s.alphaPhi =
+        surfaceScalarField alphaPhiUn
+        (
             fvc::flux(phi, alpha1, "div(phi,alpha)")
-          + fvc::flux(-fvc::flux(-phir, alpha2, "div(phirb,alpha)"), alpha1, "div(phirb,alpha)");
-        *s.phiAlpha = phi;
-        MULES::explicitSolve(eps, alpha1, phi, *s.alphaPhi, Sp, zeroField(), oneField(), zeroField());
+          + fvc::flux(-fvc::flux(-phir, alpha2, "div(phirb,alpha)"), alpha1, "div(phirb,alpha)")
+        );
+        if (MULESCorr)
+        {
+            // interFoam's: the high-order flux's difference from the predictor's, limited;
+            // the second and later correctors under-relaxed by 1/2.
+            surfaceScalarField alphaPhiCorr(alphaPhiUn - *s.alphaPhi);
+            volScalarField alpha10("alpha10", alpha1);
+            const volScalarField::Internal Su(-Sp*alpha1.internalField());
+            MULES::correct(eps, alpha1, alphaPhiUn, alphaPhiCorr, Sp, Su, oneField(), zeroField());
+            if (aCorr == 0)
+            {
+                *s.alphaPhi += alphaPhiCorr;
+            }
+            else
+            {
+                alpha1 = 0.5*alpha1 + 0.5*alpha10;
+                *s.alphaPhi += 0.5*alphaPhiCorr;
+            }
+        }
+        else
+        {
+            // nAlphaCorr with MULESCorr off: each corrector solves from alpha1.oldTime()
+            // with the fluxes (and interface normal) of the last alpha1.
+            *s.alphaPhi = alphaPhiUn;
+            MULES::explicitSolve(eps, alpha1, phi, *s.alphaPhi, Sp, zeroField(), oneField(), zeroField());
+        }
         alpha2 = scalar(1) - alpha1;
         mix.correct();
     }

@@ -33,9 +33,12 @@ pub struct Fluid {
     /// Surface tension sigma of the two fluids [N/m] (Eq. 3.36's F^sigma, CSF); 0: none.
     #[serde(default)]
     pub surface_tension: f64,
-    /// Alpha correctors per fluid step (interFoam's nAlphaCorr, explicit MULES).
+    /// Alpha correctors per fluid step (interFoam's nAlphaCorr).
     #[serde(default = "one_usize")]
     pub n_alpha_corr: usize,
+    /// interFoam's MULESCorr: implicit upwind predictor, limited corrections.
+    #[serde(default)]
+    pub mules_corr: bool,
     /// Breakthrough: the first time the injected fluid makes up this fraction of the fluid
     /// produced through the outlet (per coupling step).
     #[serde(default = "default_breakthrough")]
@@ -375,6 +378,7 @@ impl Fluid {
         t.c_alpha = self.c_alpha;
         t.sigma = self.surface_tension;
         t.n_alpha_corr = self.n_alpha_corr;
+        t.mules_corr = self.mules_corr;
         t.inlet_alpha = 1.0;
         Ok(Phases::Two(t))
     }

@@ -30,7 +30,7 @@
 //! A one-phase [`NativeVof`] is the native one-phase PISO ([`NativeFluid`]): no alpha.
 use super::backend::{CouplingFields, FluidBackend, StepReport};
 use super::fvm::{MomentumEqn, MomentumTerms, VelocityPatch};
-use super::matrix::{pcg, LduAddr, LduMatrix};
+use super::matrix::{bicgstab, pcg, LduAddr, LduMatrix};
 use super::piso::{FluidBc, NativeFluid, PisoControls, VoidFractionRate};
 use super::solid_flux::{self, SolidBoundary};
 use super::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
@@ -39,6 +39,7 @@ use crate::mesh::PolyMesh;
 use crate::vec3::Vec3;
 use crate::vec3::*;
 
+const SMALL: f64 = 1e-15;
 const ROOTVSMALL: f64 = 1e-150;
 
 /// Boundary face kinds.
@@ -628,33 +629,33 @@ impl VofSolver {
             .collect()
     }
 
-    /// One explicit MULES step for α₁ with ε as the "density" (OpenFOAM's
-    /// MULES::explicitSolve(rho, psi, phi, phiPsi, Sp, Su = 0, psiMax = 1, psiMin = 0)).
+    /// The alpha equation: explicit MULES with ε as the "density" (OpenFOAM's
+    /// MULES::explicitSolve(rho, psi, phi, phiPsi, Sp, Su = 0, psiMax = 1, psiMin = 0)), or
+    /// interFoam's MULESCorr (implicit upwind predictor, MULES::correct).
     fn solve_alpha(&mut self) {
-        // interFoam's nAlphaCorr (MULESCorr off): each corrector solves from the step's old
-        // α with the fluxes (and interface normal) of the last.
-        let psi0 = self.alpha.clone();
-        for _ in 0..self.tp.n_alpha_corr {
-            self.alpha_corrector(&psi0);
+        if self.tp.mules_corr {
+            self.alpha_mules_corr();
+        } else {
+            // interFoam's nAlphaCorr (MULESCorr off): each corrector solves from the step's
+            // old α with the fluxes (and interface normal) of the last.
+            let psi0 = self.alpha.clone();
+            for _ in 0..self.tp.n_alpha_corr {
+                self.alpha_corrector(&psi0);
+            }
         }
         let (r1, r2) = (self.tp.phase1.rho, self.tp.phase2.rho);
         for f in 0..self.mesh.n_faces() {
             self.rho_phi[f] = self.alpha_phi[f] * (r1 - r2) + self.phi[f] * r2;
         }
+        self.phi_alpha.copy_from_slice(&self.phi);
     }
 
-    /// One explicit MULES solve of α₁ from the old level `psi0` with the fluxes of the
-    /// current α₁; ρ, μ and the interface follow.
-    fn alpha_corrector(&mut self, psi0: &[f64]) {
+    /// The high-order flux of α₁: vanLeer plus the compression flux φ_r α₁,f α₂,f (linear;
+    /// none on boundary faces).
+    fn alpha_flux(&self) -> Vec<f64> {
         let m = &self.mesh;
-        let nc = m.n_cells();
-        let nif = m.n_internal_faces();
-        let nf = m.n_faces();
-        let dt = self.ctl.dt;
-        let rdt = 1.0 / dt;
-        // Compression flux φ_r α₁,f α₂,f (linear), zero on boundary faces.
         let mut phi_psi = self.alpha_flux_vanleer();
-        for f in 0..nif {
+        for f in 0..m.n_internal_faces() {
             let phic = self.tp.c_alpha * (self.phi[f] / m.mag_sf[f]).abs();
             let phir = phic * self.nhatf[f];
             let a1 = self.interp(&self.alpha, f);
@@ -664,31 +665,26 @@ impl VofSolver {
             };
             phi_psi[f] += phir * a2f * a1;
         }
-        // Continuity defect Sp = ddt(ε) + div(φ).
-        let div_phi = fvc::surface_integrate(m, &self.phi, |b| self.live(b));
-        let sp: Vec<f64> = (0..nc)
+        phi_psi
+    }
+
+    /// Continuity defect Sp = ddt(ε) + div(φ) per cell.
+    fn alpha_sp(&self) -> Vec<f64> {
+        let rdt = 1.0 / self.ctl.dt;
+        let div_phi = fvc::surface_integrate(&self.mesh, &self.phi, |b| self.live(b));
+        (0..self.mesh.n_cells())
             .map(|c| (self.eps[c] - self.eps_old[c]) * rdt + div_phi[c])
-            .collect();
+            .collect()
+    }
+
+    /// MULES's local extrema of ψ = α₁ (neighbours and fixed-value faces, within [0, 1]) and
+    /// the sums of the correction flux into (Σφ⁺) and out of (-Σφ⁻) each cell.
+    fn mules_extrema(&self, phi_corr: &[f64]) -> [Vec<f64>; 4] {
+        let m = &self.mesh;
+        let (nc, nif) = (m.n_cells(), m.n_internal_faces());
         let psi = &self.alpha;
-        // ---- MULES::limit
-        let mut phi_bd = vec![0.0; nf];
-        for f in 0..nif {
-            let phi = self.phi[f];
-            phi_bd[f] = phi
-                * if phi >= 0.0 {
-                    psi[m.owner[f]]
-                } else {
-                    psi[m.neighbour[f]]
-                };
-        }
-        phi_bd[nif..nf].copy_from_slice(&phi_psi[nif..nf]);
-        let phi_corr: Vec<f64> = (0..nf).map(|f| phi_psi[f] - phi_bd[f]).collect();
-        let mut lambda = vec![1.0; nf];
-        // ---- MULES::limiter
-        let (psi_max, psi_min) = (1.0f64, 0.0f64);
-        let mut psi_maxn = vec![psi_min; nc];
-        let mut psi_minn = vec![psi_max; nc];
-        let mut sum_phi_bd = vec![0.0; nc];
+        let mut psi_maxn = vec![0.0f64; nc];
+        let mut psi_minn = vec![1.0f64; nc];
         let mut sum_phip = vec![0.0; nc];
         let mut m_sum_phim = vec![0.0; nc];
         for f in 0..nif {
@@ -697,8 +693,6 @@ impl VofSolver {
             psi_minn[o] = psi_minn[o].min(psi[n]);
             psi_maxn[n] = psi_maxn[n].max(psi[o]);
             psi_minn[n] = psi_minn[n].min(psi[o]);
-            sum_phi_bd[o] += phi_bd[f];
-            sum_phi_bd[n] -= phi_bd[f];
             let pc = phi_corr[f];
             if pc > 0.0 {
                 sum_phip[o] += pc;
@@ -719,7 +713,6 @@ impl VofSolver {
                 psi_maxn[c] = psi_maxn[c].max(self.alpha_b[b]);
                 psi_minn[c] = psi_minn[c].min(self.alpha_b[b]);
             }
-            sum_phi_bd[c] += phi_bd[f];
             let pc = phi_corr[f];
             if pc > 0.0 {
                 sum_phip[c] += pc;
@@ -728,16 +721,27 @@ impl VofSolver {
             }
         }
         for c in 0..nc {
-            psi_maxn[c] = psi_maxn[c].min(psi_max);
-            psi_minn[c] = psi_minn[c].max(psi_min);
-            let v = m.cell_volumes[c];
-            let a = self.eps[c] * rdt - sp[c];
-            let r0 = self.eps_old[c] * rdt * psi0[c];
-            let mx = v * (a * psi_maxn[c] - r0) + sum_phi_bd[c];
-            let mn = v * (-a * psi_minn[c] + r0) - sum_phi_bd[c];
-            psi_maxn[c] = mx;
-            psi_minn[c] = mn;
+            psi_maxn[c] = psi_maxn[c].min(1.0);
+            psi_minn[c] = psi_minn[c].max(0.0);
         }
+        [psi_maxn, psi_minn, sum_phip, m_sum_phim]
+    }
+
+    /// MULES's limiter iterations: the face limiter λ of `phi_corr` from the cells' allowed
+    /// in- and outflow `q_max`, `q_min` and the sums of `mules_extrema`. `outlet_phi`: limit
+    /// the boundary faces with φ + φ_corr > SMALL² too (limiterCorr), with this φ.
+    fn mules_lambda(
+        &self,
+        phi_corr: &[f64],
+        q_max: &[f64],
+        q_min: &[f64],
+        sum_phip: &[f64],
+        m_sum_phim: &[f64],
+        outlet_phi: Option<&[f64]>,
+    ) -> Vec<f64> {
+        let m = &self.mesh;
+        let (nc, nif, nf) = (m.n_cells(), m.n_internal_faces(), m.n_faces());
+        let mut lambda = vec![1.0; nf];
         let mut suml_phip = vec![0.0; nc];
         let mut m_suml_phim = vec![0.0; nc];
         for _ in 0..self.tp.n_limiter_iter {
@@ -771,10 +775,10 @@ impl VofSolver {
                 // max(min(x, 1), 0) as OpenFOAM writes it (also maps NaN to 0, unlike clamp).
                 #[allow(clippy::manual_clamp)]
                 {
-                    suml_phip[c] = ((suml_phip[c] + psi_maxn[c]) / (m_sum_phim[c] + ROOTVSMALL))
+                    suml_phip[c] = ((suml_phip[c] + q_max[c]) / (m_sum_phim[c] + ROOTVSMALL))
                         .min(1.0)
                         .max(0.0);
-                    m_suml_phim[c] = ((m_suml_phim[c] + psi_minn[c]) / (sum_phip[c] + ROOTVSMALL))
+                    m_suml_phim[c] = ((m_suml_phim[c] + q_min[c]) / (sum_phip[c] + ROOTVSMALL))
                         .min(1.0)
                         .max(0.0);
                 }
@@ -789,7 +793,69 @@ impl VofSolver {
                     lambda[f].min(lambdam[o].min(lambdap[n]))
                 };
             }
+            if let Some(phi) = outlet_phi {
+                for b in 0..m.n_boundary_faces() {
+                    let f = nif + b;
+                    if self.live(b) && phi[f] + phi_corr[f] > SMALL * SMALL {
+                        let c = m.owner[f];
+                        lambda[f] = if phi_corr[f] > 0.0 {
+                            lambda[f].min(lambdap[c])
+                        } else {
+                            lambda[f].min(lambdam[c])
+                        };
+                    }
+                }
+            }
         }
+        lambda
+    }
+
+    /// One explicit MULES solve of α₁ from the old level `psi0` with the fluxes of the
+    /// current α₁; ρ, μ and the interface follow.
+    fn alpha_corrector(&mut self, psi0: &[f64]) {
+        let m = &self.mesh;
+        let nc = m.n_cells();
+        let nif = m.n_internal_faces();
+        let nf = m.n_faces();
+        let rdt = 1.0 / self.ctl.dt;
+        let mut phi_psi = self.alpha_flux();
+        let sp = self.alpha_sp();
+        let psi = &self.alpha;
+        // ---- MULES::limit: the upwind flux and the correction to it.
+        let mut phi_bd = vec![0.0; nf];
+        for f in 0..nif {
+            let phi = self.phi[f];
+            phi_bd[f] = phi
+                * if phi >= 0.0 {
+                    psi[m.owner[f]]
+                } else {
+                    psi[m.neighbour[f]]
+                };
+        }
+        phi_bd[nif..nf].copy_from_slice(&phi_psi[nif..nf]);
+        let phi_corr: Vec<f64> = (0..nf).map(|f| phi_psi[f] - phi_bd[f]).collect();
+        // ---- MULES::limiter
+        let [psi_maxn, psi_minn, sum_phip, m_sum_phim] = self.mules_extrema(&phi_corr);
+        let mut sum_phi_bd = vec![0.0; nc];
+        for f in 0..nif {
+            sum_phi_bd[m.owner[f]] += phi_bd[f];
+            sum_phi_bd[m.neighbour[f]] -= phi_bd[f];
+        }
+        for b in 0..m.n_boundary_faces() {
+            if self.live(b) {
+                sum_phi_bd[m.owner[nif + b]] += phi_bd[nif + b];
+            }
+        }
+        let mut q_max = vec![0.0; nc];
+        let mut q_min = vec![0.0; nc];
+        for c in 0..nc {
+            let v = m.cell_volumes[c];
+            let a = self.eps[c] * rdt - sp[c];
+            let r0 = self.eps_old[c] * rdt * psi0[c];
+            q_max[c] = v * (a * psi_maxn[c] - r0) + sum_phi_bd[c];
+            q_min[c] = v * (-a * psi_minn[c] + r0) - sum_phi_bd[c];
+        }
+        let lambda = self.mules_lambda(&phi_corr, &q_max, &q_min, &sum_phip, &m_sum_phim, None);
         for f in 0..nf {
             phi_psi[f] = phi_bd[f] + lambda[f] * phi_corr[f];
         }
@@ -800,9 +866,124 @@ impl VofSolver {
             self.alpha[c] = (self.eps_old[c] * psi0[c] * rdt - div) / (self.eps[c] * rdt - sp[c]);
         }
         self.alpha_phi = phi_psi;
-        self.phi_alpha.copy_from_slice(&self.phi);
         self.correct_alpha_boundary();
         self.update_mixture();
+    }
+
+    /// interFoam's MULESCorr: the implicit upwind predictor of α₁ and its flux, then
+    /// `n_alpha_corr` limited corrections by the high-order flux (MULES::correct).
+    fn alpha_mules_corr(&mut self) {
+        let m = &self.mesh;
+        let (nc, nif, nf) = (m.n_cells(), m.n_internal_faces(), m.n_faces());
+        let rdt = 1.0 / self.ctl.dt;
+        let sp = self.alpha_sp();
+        // ddt(ε, α₁) + div(φ, α₁) upwind == Sp α₁ (fvm).
+        let mut am = LduMatrix::new(nc, nif);
+        let mut src = vec![0.0; nc];
+        for f in 0..nif {
+            let phi = self.phi[f];
+            let w = if phi >= 0.0 { 1.0 } else { 0.0 };
+            am.lower[f] = -w * phi;
+            am.upper[f] = am.lower[f] + phi;
+            am.diag[m.owner[f]] -= am.lower[f];
+            am.diag[m.neighbour[f]] -= am.upper[f];
+        }
+        // Boundary faces: φ_b α_b, implicit where α_b is the cell's.
+        let inflow_fixed: Vec<Option<f64>> = (0..m.n_boundary_faces())
+            .map(|b| match self.bk[b] {
+                BKind::Inlet => Some(self.tp.inlet_alpha),
+                BKind::Open if self.phi[nif + b] < 0.0 => Some(0.0),
+                _ => None,
+            })
+            .collect();
+        for b in 0..m.n_boundary_faces() {
+            if !self.live(b) {
+                continue;
+            }
+            let f = nif + b;
+            let c = m.owner[f];
+            match inflow_fixed[b] {
+                Some(a) => src[c] -= self.phi[f] * a,
+                None => am.diag[c] += self.phi[f],
+            }
+        }
+        for c in 0..nc {
+            let v = m.cell_volumes[c];
+            am.diag[c] += rdt * self.eps[c] * v;
+            src[c] += rdt * self.eps_old[c] * self.alpha[c] * v;
+            am.diag[c] -= v * sp[c];
+        }
+        let addr = LduAddr {
+            l: &m.owner[..nif],
+            u: &m.neighbour,
+        };
+        let mut x = self.alpha.clone();
+        bicgstab(&am, addr, &src, &mut x, &self.ctl.u_solver);
+        self.alpha = x;
+        // alpha1Eqn.flux(): the upwind flux of the solved α₁.
+        let mut phi10 = vec![0.0; nf];
+        for f in 0..nif {
+            phi10[f] =
+                am.upper[f] * self.alpha[m.neighbour[f]] - am.lower[f] * self.alpha[m.owner[f]];
+        }
+        for b in 0..m.n_boundary_faces() {
+            if self.live(b) {
+                let f = nif + b;
+                phi10[f] = self.phi[f] * inflow_fixed[b].unwrap_or(self.alpha[m.owner[f]]);
+            }
+        }
+        self.correct_alpha_boundary();
+        self.update_mixture();
+        for a_corr in 0..self.tp.n_alpha_corr {
+            let m = &self.mesh;
+            let phi_un = self.alpha_flux();
+            let mut phi_corr: Vec<f64> = (0..nf).map(|f| phi_un[f] - phi10[f]).collect();
+            let alpha10 = self.alpha.clone();
+            // MULES::correct(ε, α₁, φ_un, φ_corr, Sp, Su = -Sp α₁, 1, 0): limiterCorr.
+            let su: Vec<f64> = (0..nc).map(|c| -sp[c] * self.alpha[c]).collect();
+            let [psi_maxn, psi_minn, sum_phip, m_sum_phim] = self.mules_extrema(&phi_corr);
+            let mut q_max = vec![0.0; nc];
+            let mut q_min = vec![0.0; nc];
+            for c in 0..nc {
+                let v = m.cell_volumes[c];
+                let a = self.eps[c] * rdt - sp[c];
+                let r = self.eps[c] * self.alpha[c] * rdt;
+                q_max[c] = v * (a * psi_maxn[c] - su[c] - r);
+                q_min[c] = v * (su[c] - a * psi_minn[c] + r);
+            }
+            let lambda = self.mules_lambda(
+                &phi_corr,
+                &q_max,
+                &q_min,
+                &sum_phip,
+                &m_sum_phim,
+                Some(&phi_un),
+            );
+            for f in 0..nf {
+                phi_corr[f] *= lambda[f];
+            }
+            let psi_if = fvc::surface_integrate(m, &phi_corr, |b| self.live(b));
+            for c in 0..nc {
+                self.alpha[c] = (self.eps[c] * self.alpha[c] * rdt + su[c] - psi_if[c])
+                    / (self.eps[c] * rdt - sp[c]);
+            }
+            // Under-relax the correction for all but the first corrector.
+            if a_corr == 0 {
+                for f in 0..nf {
+                    phi10[f] += phi_corr[f];
+                }
+            } else {
+                for c in 0..nc {
+                    self.alpha[c] = 0.5 * self.alpha[c] + 0.5 * alpha10[c];
+                }
+                for f in 0..nf {
+                    phi10[f] += 0.5 * phi_corr[f];
+                }
+            }
+            self.correct_alpha_boundary();
+            self.update_mixture();
+        }
+        self.alpha_phi = phi10;
     }
 
     // ------------------------------------------------------------ momentum

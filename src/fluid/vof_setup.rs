@@ -23,9 +23,15 @@ pub struct TwoPhaseProps {
     /// in the damBreak tutorial: with 3, a porosity jump of the W-HO flood overshot α = 1 by
     /// 2.7e-8, with 5 it stays within round-off).
     pub n_limiter_iter: usize,
-    /// Alpha correctors per step (interFoam's nAlphaCorr with MULESCorr off): the explicit
-    /// MULES solve repeated from the step's old α with the flux of the last α; >= 1.
+    /// Alpha correctors per step (interFoam's nAlphaCorr): with `mules_corr` off the explicit
+    /// MULES solve repeated from the step's old α with the flux of the last α, with it the
+    /// limited correction of the implicit upwind predictor (the second and later
+    /// under-relaxed by 1/2); >= 1.
     pub n_alpha_corr: usize,
+    /// interFoam's MULESCorr: an implicit upwind predictor for α₁ (ddt(ε, α₁) + div(φ, α₁)
+    /// upwind = Sp α₁, solved), then the high-order flux's difference from it limited by
+    /// MULES::correct (limiterCorr), `n_alpha_corr` times.
+    pub mules_corr: bool,
     /// α₁ of the fluid entering through every inlet patch.
     pub inlet_alpha: f64,
     /// Before the alpha equation, make the flux consistent with this step's void fraction
@@ -48,6 +54,7 @@ impl TwoPhaseProps {
             sigma: 0.0,
             n_limiter_iter: 5,
             n_alpha_corr: 1,
+            mules_corr: false,
             inlet_alpha: 1.0,
             correct_phi: true,
         }

@@ -248,8 +248,16 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
         let _ = writeln!(
             s,
             "    \"alpha.{}.*\"\n    {{\n        nAlphaCorr      {};\n        nAlphaSubCycles 1;\n        \
-             cAlpha          {:e};\n        MULESCorr       no;\n        nLimiterIter    {};\n    }}",
-            t.names[0], t.n_alpha_corr, t.c_alpha, t.n_limiter_iter
+             cAlpha          {:e};\n        MULESCorr       {};\n        nLimiterIter    {};\n        \
+             solver          PBiCGStab;\n        preconditioner  DILU;\n        tolerance       {:e};\n        \
+             relTol          0;\n        maxIter         {};\n    }}",
+            t.names[0],
+            t.n_alpha_corr,
+            t.c_alpha,
+            if t.mules_corr { "yes" } else { "no" },
+            t.n_limiter_iter,
+            us.tolerance,
+            us.max_iter
         );
     }
     s.push_str("}\n\n");

@@ -23,6 +23,9 @@ pub struct InterFoamResult {
     pub p_rgh: Vec<f64>,
     /// interFoam's p = p_rgh + ρ gh (no p_ref).
     pub p: Vec<f64>,
+    /// The least and greatest α over the run, from the log's Min()/Max() after each alpha
+    /// solve (NaN without them).
+    pub alpha_range: (f64, f64),
     pub wall_s: f64,
 }
 
@@ -119,6 +122,27 @@ pub fn run_interfoam_with(
         u: case::read_internal_field(&tdir.join("U"), n)?,
         p_rgh: case::read_internal_field(&tdir.join("p_rgh"), n)?,
         p: case::read_internal_field(&tdir.join("p"), n)?,
+        alpha_range: alpha_range(&String::from_utf8_lossy(&out.stdout), &alpha_name),
         wall_s,
     })
+}
+
+/// The least and greatest α₁ in interFoam's log lines "... Min(alpha.X) = a  Max(alpha.X) = b".
+fn alpha_range(log: &str, alpha_name: &str) -> (f64, f64) {
+    let (min_key, max_key) = (
+        format!("Min({alpha_name}) = "),
+        format!("Max({alpha_name}) = "),
+    );
+    let value = |line: &str, key: &str| -> Option<f64> {
+        let rest = &line[line.find(key)? + key.len()..];
+        rest.split_whitespace().next()?.parse().ok()
+    };
+    let (mut lo, mut hi) = (f64::NAN, f64::NAN);
+    for line in log.lines() {
+        if let (Some(a), Some(b)) = (value(line, &min_key), value(line, &max_key)) {
+            lo = if lo.is_nan() { a } else { lo.min(a) };
+            hi = if hi.is_nan() { b } else { hi.max(b) };
+        }
+    }
+    (lo, hi)
 }

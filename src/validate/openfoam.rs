@@ -150,6 +150,7 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         conv: Convection::Upwind,
         sigma: 0.0,
         n_alpha_corr: 1,
+        mules_corr: false,
         open_top: false,
         steps: None,
     };
@@ -206,6 +207,24 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         max_diff(&open.alpha, &closed.alpha),
         f64::NAN,
         "max over cells |d alpha| against a fixed-pressure top (tutorial settings)",
+    ));
+    // The tutorial's settings in full (MULESCorr too) on its geometry without the obstacle,
+    // in fixed 1 ms steps.
+    let (w, corr) = dam_break_against_interfoam(
+        size,
+        DamBreak {
+            mules_corr: true,
+            open_top: true,
+            ..half_second
+        },
+    )?;
+    v.extend(w);
+    v.push(Check::info(
+        "dam break: MULESCorr moves interFoam's alpha at 0.5 s by",
+        "interFoam",
+        max_diff(&corr.alpha, &open.alpha),
+        f64::NAN,
+        "max over cells |d alpha| against explicit MULES (open top, tutorial settings)",
     ));
     v.extend(dam_break_adjustable()?);
     v.extend(inlet_duct_checks()?);
@@ -395,6 +414,7 @@ struct DamBreak {
     conv: Convection,
     sigma: f64,
     n_alpha_corr: usize,
+    mules_corr: bool,
     open_top: bool,
     steps: Option<usize>,
 }
@@ -405,6 +425,14 @@ fn dam_break_variant(size: VofValidationSize, d: DamBreak) -> Result<(FluidSetup
     if let Phases::Two(t) = &mut setup.phases {
         t.sigma = d.sigma;
         t.n_alpha_corr = d.n_alpha_corr;
+        t.mules_corr = d.mules_corr;
+    }
+    if d.mules_corr {
+        // The α predictor's solve (the U solver's controls) to round-off: at 1e-10 the
+        // native diagonal-preconditioned BiCGStab stops further from the solution than
+        // OpenFOAM's DILU one, and the MULES limiter amplifies the difference (α 2.2e-7 off
+        // interFoam after 100 steps; 1.1e-10 at 1e-15).
+        setup.ctl.u_solver.tolerance = 1e-15;
     }
     setup.ctl.convection = d.conv;
     let (conv, sigma, n_alpha_corr) = (d.conv, d.sigma, d.n_alpha_corr);
@@ -413,6 +441,9 @@ fn dam_break_variant(size: VofValidationSize, d: DamBreak) -> Result<(FluidSetup
         (Convection::Upwind, true) => format!("dam break, sigma {sigma} N/m"),
         _ => format!("dam break, {conv:?}, sigma {sigma} N/m, nAlphaCorr {n_alpha_corr}"),
     };
+    if d.mules_corr {
+        dam = format!("{dam}, MULESCorr");
+    }
     let steps = d.steps.unwrap_or(size.dam_steps);
     if d.open_top {
         let top = setup.mesh.patches.iter().position(|p| p.name == "ymax");
@@ -483,7 +514,25 @@ fn dam_break_against_interfoam(
             "max |dp| / (rho_w g 0.292 m)",
         ));
     }
-    v.extend(conservation_checks(&format!("plugin {dam}"), &st_of));
+    let mut cons = conservation_checks(&format!("plugin {dam}"), &st_of);
+    if d.mules_corr {
+        // MULESCorr's limited correction of the implicit predictor is bounded only
+        // approximately: the extremes over the run against interFoam's (its log).
+        let (lo, hi) = r.alpha_range;
+        for c in cons.iter_mut().filter(|c| c.against.starts_with("bound")) {
+            let reference = if c.against == "bound 0" { lo } else { hi };
+            *c = Check::judged(
+                c.name.clone(),
+                "interFoam",
+                c.measured,
+                reference,
+                (c.measured - reference).abs(),
+                1e-6,
+                "MULESCorr: not bounded to round-off; interFoam's extreme over the run",
+            );
+        }
+    }
+    v.extend(cons);
     v.push(Check::info(
         format!("{dam}: interFoam ms / step"),
         "timing",
