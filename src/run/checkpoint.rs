@@ -192,12 +192,88 @@ fn load_file(path: &Path, missing: &str) -> Result<Checkpoint> {
     let mut r = BufReader::new(f);
     let magic: String = bincode::deserialize_from(&mut r)
         .map_err(|e| bad(format!("not a grit checkpoint ({e})")))?;
-    if magic != MAGIC {
+    let damaged = |e: bincode::Error| bad(format!("damaged checkpoint ({e})"));
+    let c: Checkpoint = match magic.as_str() {
+        MAGIC => return bincode::deserialize_from(&mut r).map_err(damaged),
+        // v6 and v7 differ from v8 in the produce stage's fluid state only, v5 also lacks the
+        // cursor's CPU seconds: read at a stage boundary (a sample, a checkpoint before
+        // production), where there is no fluid state.
+        V6 | V7 => bincode::deserialize_from(&mut r).map_err(damaged)?,
+        V5 => bincode::deserialize_from::<_, CheckpointV5>(&mut r)
+            .map_err(damaged)?
+            .into(),
+        _ => {
+            return Err(bad(format!(
+                "checkpoint format {magic}, this grit reads {MAGIC} (and {V5} to {V7} at a stage boundary): use the grit that wrote it"
+            )))
+        }
+    };
+    if c.stage_state.is_some() {
         return Err(bad(format!(
-            "checkpoint format {magic}, this grit reads {MAGIC}: use the grit that wrote it"
+            "checkpoint format {magic} inside a produce stage, whose fluid state this grit ({MAGIC}) reads differently: resume it with the grit that wrote it"
         )));
     }
-    bincode::deserialize_from(&mut r).map_err(|e| bad(format!("damaged checkpoint ({e})")))
+    Ok(c)
+}
+
+/// Older formats this grit reads at a stage boundary ([`load_file`]).
+const V5: &str = "grit-checkpoint-v5";
+const V6: &str = "grit-checkpoint-v6";
+const V7: &str = "grit-checkpoint-v7";
+
+/// [`Cursor`] before the stage's CPU seconds (format v5).
+#[derive(Serialize, Deserialize)]
+struct CursorV5 {
+    stage: usize,
+    step: u64,
+    started: bool,
+    notes: Vec<String>,
+    stage_wall_s: f64,
+    max_kinetic_energy: f64,
+    max_overlap_ratio: f64,
+    control: ControlState,
+}
+
+/// [`Checkpoint`] of format v5.
+#[derive(Serialize, Deserialize)]
+struct CheckpointV5 {
+    case_toml: String,
+    origin: String,
+    cursor: CursorV5,
+    summary_json: String,
+    particle_steps: f64,
+    elapsed_s: f64,
+    files: Vec<(String, u64)>,
+    backend: Vec<u8>,
+    stage_state: Option<Vec<u8>>,
+}
+
+impl From<CheckpointV5> for Checkpoint {
+    /// The stage's CPU seconds so far unknown: 0 (at a stage boundary, none were spent).
+    fn from(c: CheckpointV5) -> Self {
+        let k = c.cursor;
+        Checkpoint {
+            case_toml: c.case_toml,
+            origin: c.origin,
+            cursor: Cursor {
+                stage: k.stage,
+                step: k.step,
+                started: k.started,
+                notes: k.notes,
+                stage_wall_s: k.stage_wall_s,
+                stage_cpu_s: 0.0,
+                max_kinetic_energy: k.max_kinetic_energy,
+                max_overlap_ratio: k.max_overlap_ratio,
+                control: k.control,
+            },
+            summary_json: c.summary_json,
+            particle_steps: c.particle_steps,
+            elapsed_s: c.elapsed_s,
+            files: c.files,
+            backend: c.backend,
+            stage_state: c.stage_state,
+        }
+    }
 }
 
 impl Checkpoint {
@@ -212,4 +288,70 @@ impl Checkpoint {
 /// Remove the checkpoint of a finished run.
 pub fn remove(dir: &Path) {
     let _ = std::fs::remove_file(path(dir));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v5(stage_state: Option<Vec<u8>>) -> CheckpointV5 {
+        CheckpointV5 {
+            case_toml: "[case]".into(),
+            origin: "ch5".into(),
+            cursor: CursorV5 {
+                stage: 5,
+                step: 0,
+                started: false,
+                notes: vec!["perforated".into()],
+                stage_wall_s: 12.5,
+                max_kinetic_energy: 1e-9,
+                max_overlap_ratio: 0.01,
+                control: ControlState::Consolidate { held: 3, last: 7 },
+            },
+            summary_json: "{}".into(),
+            particle_steps: 4.5e9,
+            elapsed_s: 3600.0,
+            files: vec![("rings.csv".into(), 65)],
+            backend: vec![1, 2, 3, 4],
+            stage_state,
+        }
+    }
+
+    fn write(dir: &Path, magic: &str, c: &CheckpointV5) {
+        let f = std::fs::File::create(dir.join(SAMPLE)).unwrap();
+        bincode::serialize_into(BufWriter::new(f), &(magic, c)).unwrap();
+    }
+
+    /// A sample written in format v5 (no stage CPU seconds in the cursor) reads back field
+    /// by field; one inside a produce stage is refused in words, as is an unknown format.
+    #[test]
+    fn older_samples_read_at_a_stage_boundary() {
+        let dir = tempfile::tempdir().unwrap();
+        write(dir.path(), V5, &v5(None));
+        let c = load_sample(dir.path()).unwrap();
+        assert_eq!(
+            (
+                c.cursor.stage,
+                c.cursor.notes.clone(),
+                c.cursor.stage_wall_s
+            ),
+            (5, vec!["perforated".to_string()], 12.5)
+        );
+        assert_eq!(c.cursor.stage_cpu_s, 0.0);
+        assert!(matches!(
+            c.cursor.control,
+            ControlState::Consolidate { held: 3, last: 7 }
+        ));
+        assert_eq!((c.particle_steps, c.elapsed_s), (4.5e9, 3600.0));
+        assert_eq!(
+            (c.backend, c.files),
+            (vec![1, 2, 3, 4], vec![("rings.csv".to_string(), 65)])
+        );
+        write(dir.path(), V5, &v5(Some(vec![9])));
+        let e = load_sample(dir.path()).err().unwrap().to_string();
+        assert!(e.contains("inside a produce stage"), "{e}");
+        write(dir.path(), "grit-checkpoint-v4", &v5(None));
+        let e = load_sample(dir.path()).err().unwrap().to_string();
+        assert!(e.contains("use the grit that wrote it"), "{e}");
+    }
 }
