@@ -338,16 +338,20 @@ impl VofSolver {
             &self.p_rgh,
         );
     }
+    /// α₁ fixed on boundary face `b` at the current flux: the inlet's, 0 where fluid enters an
+    /// open face (inletOutlet: the second phase enters); None where α₁ is the cell's.
+    fn alpha_fixed(&self, b: usize) -> Option<f64> {
+        match self.bk[b] {
+            BKind::Inlet => Some(self.tp.inlet_alpha),
+            BKind::Open if self.phi[self.nif() + b] < 0.0 => Some(0.0),
+            _ => None,
+        }
+    }
     fn correct_alpha_boundary(&mut self) {
         let nif = self.nif();
         for b in 0..self.alpha_b.len() {
             let c = self.mesh.owner[nif + b];
-            self.alpha_b[b] = match self.bk[b] {
-                BKind::Inlet => self.tp.inlet_alpha,
-                // inletOutlet: the second phase enters.
-                BKind::Open if self.phi[nif + b] < 0.0 => 0.0,
-                _ => self.alpha[c],
-            };
+            self.alpha_b[b] = self.alpha_fixed(b).unwrap_or(self.alpha[c]);
         }
     }
     /// ρ, μ per cell and boundary face, the interface normal flux n̂_f·S and σ K
@@ -890,11 +894,7 @@ impl VofSolver {
         }
         // Boundary faces: φ_b α_b, implicit where α_b is the cell's.
         let inflow_fixed: Vec<Option<f64>> = (0..m.n_boundary_faces())
-            .map(|b| match self.bk[b] {
-                BKind::Inlet => Some(self.tp.inlet_alpha),
-                BKind::Open if self.phi[nif + b] < 0.0 => Some(0.0),
-                _ => None,
-            })
+            .map(|b| self.alpha_fixed(b))
             .collect();
         for b in 0..m.n_boundary_faces() {
             if !self.live(b) {

@@ -179,12 +179,11 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         },
     )?;
     v.extend(w);
-    v.push(Check::info(
-        "dam break: vanLeer for U instead of linearUpwind moves interFoam's alpha by",
-        "interFoam",
-        max_diff(&van_leer.alpha, &tutorial.alpha),
-        f64::NAN,
-        "max over cells |d alpha| (sigma 0.07 N/m, nAlphaCorr 2)",
+    v.push(moves_alpha(
+        "vanLeer for U instead of linearUpwind moves",
+        &van_leer,
+        &tutorial,
+        "(sigma 0.07 N/m, nAlphaCorr 2)",
     ));
     // With the tutorial's atmosphere at the top (totalPressure, pressureInletOutletVelocity,
     // inletOutlet) to 0.5 s, and a closed top beside it in interFoam alone.
@@ -201,12 +200,11 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     )?;
     v.extend(w);
     let closed = interfoam_dam_break(size, half_second)?;
-    v.push(Check::info(
-        "dam break: the open top moves interFoam's alpha at 0.5 s by",
-        "interFoam",
-        max_diff(&open.alpha, &closed.alpha),
-        f64::NAN,
-        "max over cells |d alpha| against a fixed-pressure top (tutorial settings)",
+    v.push(moves_alpha(
+        "the open top moves",
+        &open,
+        &closed,
+        "against a fixed-pressure top at 0.5 s (tutorial settings)",
     ));
     // The tutorial's settings in full (MULESCorr too) on its geometry without the obstacle,
     // in fixed 1 ms steps.
@@ -219,12 +217,11 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         },
     )?;
     v.extend(w);
-    v.push(Check::info(
-        "dam break: MULESCorr moves interFoam's alpha at 0.5 s by",
-        "interFoam",
-        max_diff(&corr.alpha, &open.alpha),
-        f64::NAN,
-        "max over cells |d alpha| against explicit MULES (open top, tutorial settings)",
+    v.push(moves_alpha(
+        "MULESCorr moves",
+        &corr,
+        &open,
+        "against explicit MULES at 0.5 s (open top, tutorial settings)",
     ));
     v.extend(dam_break_adjustable()?);
     v.extend(inlet_duct_checks()?);
@@ -232,12 +229,11 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         ("sigma 0.07 N/m", &with_sigma),
         ("sigma, linearUpwind and 2 alpha correctors", &tutorial),
     ] {
-        v.push(Check::info(
-            format!("dam break: {what} move interFoam's alpha by"),
-            "interFoam",
-            max_diff(&r.alpha, &plain.alpha),
-            f64::NAN,
-            "max over cells |d alpha| against upwind, sigma = 0",
+        v.push(moves_alpha(
+            &format!("{what} move"),
+            r,
+            &plain,
+            "against upwind, sigma = 0",
         ));
     }
     Ok(v)
@@ -312,6 +308,18 @@ fn inlet_duct_checks() -> Result<Vec<Check>> {
         ));
     }
     Ok(v)
+}
+
+/// How far one dam-break variant (`what`: its name and verb) moves interFoam's own α from
+/// another: the size any agreement with interFoam must be small against.
+fn moves_alpha(what: &str, a: &InterFoamResult, b: &InterFoamResult, against: &str) -> Check {
+    Check::info(
+        format!("dam break: {what} interFoam's alpha by"),
+        "interFoam",
+        max_diff(&a.alpha, &b.alpha),
+        f64::NAN,
+        format!("max over cells |d alpha| {against}"),
+    )
 }
 
 /// The tutorial-settings dam break on 24 x 24 cells in interFoam's adjustable time steps
