@@ -87,6 +87,8 @@ pub(crate) struct Inputs<'a> {
     pub ctl: &'a PisoControls,
     pub patch: &'a [PatchPressure],
     pub coupling: Coupling,
+    /// The step's last corrector: its last pressure solve uses `ctl.p_final_solver`.
+    pub final_corrector: bool,
     pub u: &'a [Vec3],
     pub u_b: &'a [Vec3],
     pub u_old: &'a [Vec3],
@@ -303,7 +305,7 @@ pub(crate) fn correct(inp: &Inputs, p_rgh: &[f64], p_rgh_b: &[f64]) -> Corrected
     let mut pb = p_rgh_b.to_vec();
     let mut corr_flux = vec![0.0; nif];
     let (mut first, mut last, mut iterations) = (None, SolveStats::default(), 0);
-    for _ in 0..=inp.ctl.n_non_orth {
+    for non_orth in 0..=inp.ctl.n_non_orth {
         let mut src = src0.clone();
         if inp.ctl.n_non_orth > 0 {
             let g = fvc::grad(m, &p, &pb, live);
@@ -321,7 +323,11 @@ pub(crate) fn correct(inp: &Inputs, p_rgh: &[f64], p_rgh_b: &[f64]) -> Corrected
             addr,
             &src,
             &mut p,
-            &inp.ctl.p_solver,
+            if inp.final_corrector && non_orth == inp.ctl.n_non_orth {
+                &inp.ctl.p_final_solver
+            } else {
+                &inp.ctl.p_solver
+            },
             m.upper_triangular,
         );
         first.get_or_insert(s);

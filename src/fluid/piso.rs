@@ -162,6 +162,9 @@ pub struct PisoControls {
     /// Gravity g [m/s²].
     pub gravity: Vec3,
     pub p_solver: SolverControls,
+    /// The last pressure solve of a step (OpenFOAM's `p_rghFinal` / `pFinal`: the last
+    /// non-orthogonal corrector of the last corrector).
+    pub p_final_solver: SolverControls,
     pub u_solver: SolverControls,
     /// The pressure corrector's fixed-flux faces and cell velocity ([`p_eqn::Coupling`]; None:
     /// the solver's own, MODEL_A for one phase, INTERFOAM for two).
@@ -198,6 +201,7 @@ impl Default for PisoControls {
             void_fraction_rate: VoidFractionRate::SolidFlux,
             gravity: [0.0, 0.0, -9.81],
             p_solver: SolverControls::new(1e-10, 0.0, 2000),
+            p_final_solver: SolverControls::new(1e-10, 0.0, 2000),
             u_solver: SolverControls::new(1e-10, 0.0, 1000),
             pressure_coupling: None,
         }
@@ -958,6 +962,7 @@ impl FluidBackend for NativeFluid {
                     ctl: &self.ctl,
                     patch: &patch,
                     coupling: self.ctl.pressure_coupling.unwrap_or(Coupling::MODEL_A),
+                    final_corrector: corr + 1 == self.ctl.n_correctors,
                     u: &self.u,
                     u_b: &self.u_b,
                     u_old: &self.u_old,

@@ -918,7 +918,7 @@ impl VofSolver {
             u: &m.neighbour,
         };
         let mut x = self.alpha.clone();
-        bicgstab(&am, addr, &src, &mut x, &self.ctl.u_solver);
+        bicgstab(&am, addr, &src, &mut x, &self.tp.alpha_solver);
         self.alpha = x;
         // alpha1Eqn.flux(): the upwind flux of the solved α₁.
         let mut phi10 = vec![0.0; nf];
@@ -1246,6 +1246,7 @@ impl FluidBackend for VofSolver {
                     ctl: &self.ctl,
                     patch: &self.p_patch,
                     coupling: self.ctl.pressure_coupling.unwrap_or(Coupling::INTERFOAM),
+                    final_corrector: corr + 1 == self.ctl.n_correctors,
                     u: &self.u,
                     u_b: &self.u_b,
                     u_old: &self.u_old,

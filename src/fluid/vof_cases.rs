@@ -72,6 +72,7 @@ pub fn dam_break(n: usize, dt: f64) -> Result<FluidSetup> {
         void_fraction_rate: VoidFractionRate::SolidFlux,
         gravity: [0.0, -9.81, 0.0],
         p_solver: SolverControls::new(1e-10, 0.0, 2000),
+        p_final_solver: SolverControls::new(1e-10, 0.0, 2000),
         u_solver: SolverControls::new(1e-10, 0.0, 1000),
         pressure_coupling: None,
     };
@@ -230,6 +231,7 @@ pub fn porous_flood(p: &PorousFlood) -> Result<(FluidSetup, CouplingFields)> {
         void_fraction_rate: VoidFractionRate::SolidFlux,
         gravity: [0.0, 0.0, -9.81],
         p_solver: SolverControls::new(1e-12, 0.0, 2000),
+        p_final_solver: SolverControls::new(1e-12, 0.0, 2000),
         u_solver: SolverControls::new(1e-12, 0.0, 1000),
         pressure_coupling: None,
     };

@@ -2,6 +2,7 @@
 //! ([`super::vof::NativeVof`]) and the OpenFOAM plugin (`crate::openfoam::OpenFoamFluid`), so
 //! that both backends are built from the same description and write the same case.
 use super::piso::{FluidBc, FluidProps, PisoControls};
+use super::SolverControls;
 use crate::error::{GritError, Result};
 use crate::mesh::{PatchKind, PolyMesh};
 use crate::vec3::Vec3;
@@ -32,6 +33,8 @@ pub struct TwoPhaseProps {
     /// upwind = Sp α₁, solved), then the high-order flux's difference from it limited by
     /// MULES::correct (limiterCorr), `n_alpha_corr` times.
     pub mules_corr: bool,
+    /// The MULESCorr predictor's linear solve (OpenFOAM's `"alpha.<name1>.*"` solver).
+    pub alpha_solver: SolverControls,
     /// α₁ of the fluid entering through every inlet patch.
     pub inlet_alpha: f64,
     /// Before the alpha equation, make the flux consistent with this step's void fraction
@@ -55,6 +58,7 @@ impl TwoPhaseProps {
             n_limiter_iter: 5,
             n_alpha_corr: 1,
             mules_corr: false,
+            alpha_solver: SolverControls::new(1e-10, 0.0, 1000),
             inlet_alpha: 1.0,
             correct_phi: true,
         }

@@ -1,9 +1,9 @@
 //! Build a polyMesh from hexahedral cells given by their 8 vertices (OpenFOAM `hex` model
 //! ordering: 0-3 the bottom quad counter-clockwise seen from the top, 4-7 above them).
 //! Faces are matched by their vertex sets, internal faces are put in upper-triangular order and
-//! boundary faces are assigned to patches by a classifier on (face centre, unit normal).
+//! boundary faces are assigned to patches by a classifier on (face centre, unit normal, vertices).
 use super::poly_mesh::{face_centre_area, Patch, PatchKind, PolyMesh};
-use crate::error::Result;
+use crate::error::{GritError, Result};
 use crate::vec3::Vec3;
 use crate::vec3::*;
 use rustc_hash::FxHashMap;
@@ -18,13 +18,14 @@ pub const HEX_FACES: [[usize; 4]; 6] = [
     [4, 5, 6, 7],
 ];
 
-/// Assemble the mesh. `patches` lists (name, kind); `classify(centre, unit_normal)` returns the
-/// patch index of a boundary face.
+/// Assemble the mesh. `patches` lists (name, kind); `classify(centre, unit_normal, vertices)`
+/// returns (patch index, rank) of a boundary face. A patch's faces are ordered by rank, faces of
+/// equal rank by cell, then by the cell's face in [`HEX_FACES`] order.
 pub fn build_hex_mesh(
     points: Vec<Vec3>,
     cells: &[[usize; 8]],
     patches: &[(&str, PatchKind)],
-    classify: impl Fn(Vec3, Vec3) -> usize,
+    classify: impl Fn(Vec3, Vec3, &[usize; 4]) -> (usize, usize),
 ) -> Result<PolyMesh> {
     let mut lookup: FxHashMap<[usize; 4], usize> = FxHashMap::default();
     // (vertices as seen from the first cell, first cell, second cell)
@@ -44,17 +45,26 @@ pub fn build_hex_mesh(
         }
     }
     let mut internal: Vec<(usize, usize, [usize; 4])> = Vec::new();
-    let mut boundary: Vec<Vec<[usize; 4]>> = vec![Vec::new(); patches.len()];
-    let mut boundary_owner: Vec<Vec<usize>> = vec![Vec::new(); patches.len()];
+    // Per patch: (rank, vertices, owner).
+    let mut boundary: Vec<Vec<(usize, [usize; 4], usize)>> = vec![Vec::new(); patches.len()];
     for (verts, c1, c2) in found {
         match c2 {
             Some(c2) => internal.push((c1, c2, verts)),
             None => {
                 let (ctr, s) = face_centre_area(&points, &verts);
                 let n = scale(s, 1.0 / norm(s));
-                let p = classify(ctr, n);
-                boundary[p].push(verts);
-                boundary_owner[p].push(c1);
+                let (p, rank) = classify(ctr, n, &verts);
+                let Some(faces) = boundary.get_mut(p) else {
+                    return Err(GritError::invalid(
+                        format!("hex mesh boundary face {verts:?}"),
+                        p,
+                        format!(
+                            "the classifier must return a patch index below {}",
+                            patches.len()
+                        ),
+                    ));
+                };
+                faces.push((rank, verts, c1));
             }
         }
     }
@@ -69,9 +79,11 @@ pub fn build_hex_mesh(
         neighbour.push(n);
     }
     let mut plist = Vec::new();
-    for (i, (name, kind)) in patches.iter().enumerate() {
+    for ((name, kind), mut pfaces) in patches.iter().zip(boundary) {
         let start = faces.len();
-        for (v, &o) in boundary[i].iter().zip(&boundary_owner[i]) {
+        // Stable: faces of equal rank stay in cell order.
+        pfaces.sort_by_key(|&(rank, _, _)| rank);
+        for &(_, v, o) in &pfaces {
             faces.push(v.to_vec());
             owner.push(o);
         }
@@ -79,7 +91,7 @@ pub fn build_hex_mesh(
             name: name.to_string(),
             kind: kind.clone(),
             start,
-            size: boundary[i].len(),
+            size: pfaces.len(),
         });
     }
     PolyMesh::new(points, faces, owner, neighbour, plist)
@@ -145,10 +157,10 @@ pub fn box_mesh(lo: Vec3, hi: Vec3, n: [usize; 3]) -> Result<PolyMesh> {
         ("zmin", PatchKind::Wall),
         ("zmax", PatchKind::Wall),
     ];
-    build_hex_mesh(pts, &cells, &names, |_, nrm| {
+    build_hex_mesh(pts, &cells, &names, |_, nrm, _| {
         let k = (0..3)
             .max_by(|&a, &b| nrm[a].abs().total_cmp(&nrm[b].abs()))
             .unwrap();
-        2 * k + usize::from(nrm[k] > 0.0)
+        (2 * k + usize::from(nrm[k] > 0.0), 0)
     })
 }

@@ -462,7 +462,7 @@ fn extrude(
         ("top", PatchKind::Wall),
         ("bottom", PatchKind::Wall),
     ];
-    build_hex_mesh(points, &cells, &patches, |c, n| classify(c, n[2]))
+    build_hex_mesh(points, &cells, &patches, |c, n, _| (classify(c, n[2]), 0))
 }
 
 /// Outlet area of a generated mesh next to the nominal π r_out² [m²].

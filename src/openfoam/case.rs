@@ -231,18 +231,27 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
 
     // system/fvSolution
     let ps = &ctl.p_solver;
+    let pf = &ctl.p_final_solver;
     let us = &ctl.u_solver;
     let mut s = header("dictionary", "system", "fvSolution");
     let _ = writeln!(
         s,
         "solvers\n{{\n    p_rgh\n    {{\n        solver          PCG;\n        preconditioner  DIC;\n        \
          tolerance       {:e};\n        relTol          {:e};\n        maxIter         {};\n    }}\n    \
-         p_rghFinal\n    {{\n        $p_rgh;\n    }}\n    \
+         p_rghFinal\n    {{\n        $p_rgh;\n        tolerance       {:e};\n        relTol          {:e};\n        maxIter         {};\n    }}\n    \
          U\n    {{\n        solver          PBiCGStab;\n        preconditioner  DILU;\n        \
          tolerance       {:e};\n        relTol          {:e};\n        maxIter         {};\n    }}\n    \
          UFinal\n    {{\n        $U;\n    }}\n    \
          \"pcorr.*\"\n    {{\n        $p_rgh;\n    }}",
-        ps.tolerance, ps.rel_tol, ps.max_iter, us.tolerance, us.rel_tol, us.max_iter
+        ps.tolerance,
+        ps.rel_tol,
+        ps.max_iter,
+        pf.tolerance,
+        pf.rel_tol,
+        pf.max_iter,
+        us.tolerance,
+        us.rel_tol,
+        us.max_iter
     );
     if let Phases::Two(t) = &setup.phases {
         let _ = writeln!(
@@ -256,8 +265,8 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
             t.c_alpha,
             if t.mules_corr { "yes" } else { "no" },
             t.n_limiter_iter,
-            us.tolerance,
-            us.max_iter
+            t.alpha_solver.tolerance,
+            t.alpha_solver.max_iter
         );
     }
     s.push_str("}\n\n");

@@ -276,6 +276,7 @@ pub fn fixed_bed_fluid(s: &FixedBedSetup, two_phase: bool) -> Result<FluidSetup>
         // Horizontal duct with a vertical outlet plane: no gravity (see FixedBedSetup).
         gravity: ZERO,
         p_solver: crate::fluid::SolverControls::new(1e-14, 0.0, 5000),
+        p_final_solver: crate::fluid::SolverControls::new(1e-14, 0.0, 5000),
         u_solver: crate::fluid::SolverControls::new(1e-14, 0.0, 5000),
         ..Default::default()
     };

@@ -27,7 +27,7 @@ use super::vof::{
 };
 use super::{Check, Report};
 use crate::error::Result;
-use crate::fluid::time_step::TimeStepControl;
+use crate::fluid::time_step::{RunControl, TimeStepControl};
 use crate::fluid::vof::NativeVof;
 use crate::fluid::vof_cases::{dam_break, dam_break_front, inlet_duct, porous_flood, PorousFlood};
 use crate::fluid::vof_setup::{FluidSetup, Phases, TwoPhaseProps, VofBackend};
@@ -364,7 +364,12 @@ fn dam_break_adjustable() -> Result<Vec<Check>> {
         ("plugin", &mut of as &mut dyn VofBackend),
         ("native", &mut nat as &mut dyn VofBackend),
     ] {
-        let steps = adjust.run_to(f, end, clear)?;
+        let run = RunControl {
+            end,
+            adjust: Some(adjust),
+            write: None,
+        };
+        let steps = run.run(f, clear, |_, _| Ok(()))?;
         v.push(Check::judged(
             format!("{dam}: {name} steps and end time vs interFoam"),
             "interFoam",
@@ -434,9 +439,12 @@ fn dam_break_variant(size: VofValidationSize, d: DamBreak) -> Result<(FluidSetup
         t.sigma = d.sigma;
         t.n_alpha_corr = d.n_alpha_corr;
         t.mules_corr = d.mules_corr;
+        if d.mules_corr {
+            t.alpha_solver.tolerance = 1e-15;
+        }
     }
     if d.mules_corr {
-        // The α predictor's solve (the U solver's controls) to round-off: at 1e-10 the
+        // The α predictor's and U's solves to round-off: at 1e-10 the
         // native diagonal-preconditioned BiCGStab stops further from the solution than
         // OpenFOAM's DILU one, and the MULES limiter amplifies the difference (α 2.2e-7 off
         // interFoam after 100 steps; 1.1e-10 at 1e-15).
