@@ -15,6 +15,10 @@ for p in openfoam libopenfoam; do
   v=$(dpkg-query -W -f='${Version}' "$p" 2>/dev/null || true)
   [ "$v" = "$OPENFOAM_VERSION" ] || missing="$missing $p=$OPENFOAM_VERSION"
 done
+# The stock tutorials (validate vof runs the damBreak one unmodified; architecture-independent,
+# hence no +b1).
+v=$(dpkg-query -W -f='${Version}' openfoam-examples 2>/dev/null || true)
+[ "$v" = "1912.200626-1" ] || missing="$missing openfoam-examples=1912.200626-1"
 if [ -n "$missing" ]; then
   $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq $missing

@@ -8,6 +8,7 @@ pub mod cpu;
 pub mod dem;
 pub mod error;
 pub mod fluid;
+pub mod foam_case;
 #[cfg(feature = "liggghts")]
 pub mod liggghts;
 pub mod mesh;

@@ -96,11 +96,13 @@ impl RunControl {
     }
 
     /// Run `f` from its time to `end` (a step starts while t < end - Δt/2, Δt set before
-    /// each); `on_write(f, steps)` at each write time. Returns the number of steps.
+    /// each); `on_step(f, steps)` after each step, `on_write(f, steps)` after a step that
+    /// ends at a write time. Returns the number of steps.
     pub fn run(
         &self,
         f: &mut dyn VofBackend,
         mut coupling: impl FnMut(usize) -> CouplingFields,
+        mut on_step: impl FnMut(&dyn VofBackend, usize),
         mut on_write: impl FnMut(&dyn VofBackend, usize) -> Result<()>,
     ) -> Result<usize> {
         let start = f.time();
@@ -116,6 +118,7 @@ impl RunControl {
             }
             f.step(&coupling(steps))?;
             steps += 1;
+            on_step(f, steps);
             let write = match self.write {
                 None => false,
                 Some(WriteControl::TimeStep(n)) => steps % n.max(1) == 0,

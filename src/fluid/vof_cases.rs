@@ -135,18 +135,43 @@ pub fn static_drop(n: usize, radius: f64, sigma: f64, dt: f64) -> Result<FluidSe
 /// The dam-break front: the largest x at which the bottom row of cells holds α ≥ 0.5
 /// (linear interpolation between cell centres), as in Martin & Moyce's surge front.
 pub fn dam_break_front(setup: &FluidSetup, alpha: &[f64]) -> f64 {
-    let m = &setup.mesh;
-    let dy = m
+    crossing(&setup.mesh, alpha, 1, 0, false)
+}
+
+/// The front of the water layer attached to the left wall: along the bottom row from the
+/// left, where α first falls below 0.5 (with an obstacle on the floor, water that has gone
+/// over it and landed beyond is not this front).
+pub fn surge_front(setup: &FluidSetup, alpha: &[f64]) -> f64 {
+    crossing(&setup.mesh, alpha, 1, 0, true)
+}
+
+/// The water column's height at the left wall: up the leftmost column of cells from the
+/// floor, where α first falls below 0.5.
+pub fn column_height(setup: &FluidSetup, alpha: &[f64]) -> f64 {
+    crossing(&setup.mesh, alpha, 0, 1, true)
+}
+
+/// Along the line of cells whose centres have the least coordinate `across`, the coordinate
+/// `along` where α crosses 0.5 downwards, interpolated linearly between centres: the first
+/// crossing from the start of the line, or the last (the largest coordinate still wet).
+fn crossing(
+    m: &crate::mesh::PolyMesh,
+    alpha: &[f64],
+    across: usize,
+    along: usize,
+    first_crossing: bool,
+) -> f64 {
+    let first = m
         .cell_centres
         .iter()
-        .map(|c| c[1])
+        .map(|c| c[across])
         .fold(f64::INFINITY, f64::min);
     let mut row: Vec<(f64, f64)> = m
         .cell_centres
         .iter()
         .zip(alpha)
-        .filter(|(c, _)| (c[1] - dy).abs() < 1e-9)
-        .map(|(c, &a)| (c[0], a))
+        .filter(|(c, _)| (c[across] - first).abs() < 1e-9)
+        .map(|(c, &a)| (c[along], a))
         .collect();
     row.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut front = row.first().map(|r| r.0).unwrap_or(0.0);
@@ -158,6 +183,8 @@ pub fn dam_break_front(setup: &FluidSetup, alpha: &[f64]) -> f64 {
             } else {
                 x1
             };
+        } else if first_crossing {
+            break;
         }
     }
     front

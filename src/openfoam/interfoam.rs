@@ -29,19 +29,50 @@ pub struct InterFoamResult {
     pub wall_s: f64,
 }
 
-/// Path of Debian's interFoam, or why it is not there.
-pub fn interfoam_binary() -> std::result::Result<PathBuf, String> {
+/// Path of one of Debian's OpenFOAM applications (interFoam, blockMesh, setFields).
+fn foam_binary(app: &str) -> Result<PathBuf> {
     for d in std::env::var("PATH")
         .unwrap_or_default()
         .split(':')
         .chain(["/usr/bin"])
     {
-        let p = Path::new(d).join("interFoam");
+        let p = Path::new(d).join(app);
         if p.is_file() {
             return Ok(p);
         }
     }
-    Err("interFoam not found (apt-get install openfoam)".into())
+    Err(GritError::Backend {
+        backend: app.into(),
+        message: format!("{app} not found (apt-get install openfoam)"),
+    })
+}
+
+/// Run Debian's OpenFOAM application `app` on the case in `dir`, its output in
+/// `dir/log.<app>`; returns its standard output and the wall time.
+pub fn run_foam_app(app: &str, dir: &Path) -> Result<(String, f64)> {
+    let bin = foam_binary(app)?;
+    let t0 = Instant::now();
+    let out = Command::new(&bin)
+        .arg("-case")
+        .arg(dir)
+        .envs(ffi::foam_env())
+        .output()
+        .map_err(|e| GritError::io(format!("When running {}", bin.display()), e))?;
+    let wall_s = t0.elapsed().as_secs_f64();
+    let log = dir.join(format!("log.{app}"));
+    std::fs::write(&log, [&out.stdout[..], &out.stderr[..]].concat())
+        .map_err(|e| GritError::io(format!("When writing {}", log.display()), e))?;
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    if !out.status.success() {
+        let all = format!("{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+        let lines: Vec<&str> = all.lines().collect();
+        let tail = lines[lines.len().saturating_sub(30)..].join("\n");
+        return Err(GritError::Backend {
+            backend: app.into(),
+            message: format!("failed ({}) in {}:\n{tail}", out.status, dir.display()),
+        });
+    }
+    Ok((stdout, wall_s))
 }
 
 /// Run interFoam for `n_steps` fixed steps of `setup.ctl.dt` in `dir` (created).
@@ -57,55 +88,12 @@ pub fn run_interfoam_with(
     adjust: Option<TimeStepControl>,
     dir: &Path,
 ) -> Result<InterFoamResult> {
-    let bin = interfoam_binary().map_err(|m| GritError::Backend {
-        backend: "interFoam".into(),
-        message: m,
-    })?;
     let alpha_name = case::alpha_name(setup)
         .ok_or_else(|| GritError::invalid("fluid.phases", "one", "interFoam needs two phases"))?;
     let _ = std::fs::remove_dir_all(dir);
     case::write_case(setup, dir, Flavour::InterFoam { n_steps, adjust })?;
-    let t0 = Instant::now();
-    let out = Command::new(&bin)
-        .arg("-case")
-        .arg(dir)
-        .envs(ffi::foam_env())
-        .output()
-        .map_err(|e| GritError::io(format!("When running {}", bin.display()), e))?;
-    let wall_s = t0.elapsed().as_secs_f64();
-    std::fs::write(
-        dir.join("log.interFoam"),
-        [&out.stdout[..], &out.stderr[..]].concat(),
-    )
-    .map_err(|e| GritError::io("When writing log.interFoam", e))?;
-    if !out.status.success() {
-        let tail: String = String::from_utf8_lossy(&out.stdout)
-            .lines()
-            .chain(String::from_utf8_lossy(&out.stderr).lines())
-            .collect::<Vec<_>>()
-            .iter()
-            .rev()
-            .take(30)
-            .rev()
-            .cloned()
-            .collect::<Vec<_>>()
-            .join("\n");
-        return Err(GritError::Backend {
-            backend: "interFoam".into(),
-            message: format!("failed ({}) in {}:\n{tail}", out.status, dir.display()),
-        });
-    }
-    // The last time directory.
-    let mut best: Option<(f64, PathBuf)> = None;
-    for e in std::fs::read_dir(dir).map_err(|e| GritError::io("When listing the case", e))? {
-        let e = e.map_err(|e| GritError::io("When listing the case", e))?;
-        if let Ok(t) = e.file_name().to_string_lossy().parse::<f64>() {
-            if t > 0.0 && best.as_ref().is_none_or(|(b, _)| t > *b) {
-                best = Some((t, e.path()));
-            }
-        }
-    }
-    let (time, tdir) = best.ok_or_else(|| GritError::Backend {
+    let (stdout, wall_s) = run_foam_app("interFoam", dir)?;
+    let (time, tdir) = time_dirs(dir)?.pop().ok_or_else(|| GritError::Backend {
         backend: "interFoam".into(),
         message: format!("no time directory written in {}", dir.display()),
     })?;
@@ -114,17 +102,30 @@ pub fn run_interfoam_with(
         case_dir: dir.to_path_buf(),
         time,
         // The steps interFoam ran: one "Time = " line each.
-        steps: String::from_utf8_lossy(&out.stdout)
-            .lines()
-            .filter(|l| l.starts_with("Time = "))
-            .count(),
+        steps: stdout.lines().filter(|l| l.starts_with("Time = ")).count(),
         alpha: case::read_internal_field(&tdir.join(&alpha_name), n)?,
         u: case::read_internal_field(&tdir.join("U"), n)?,
         p_rgh: case::read_internal_field(&tdir.join("p_rgh"), n)?,
         p: case::read_internal_field(&tdir.join("p"), n)?,
-        alpha_range: alpha_range(&String::from_utf8_lossy(&out.stdout), &alpha_name),
+        alpha_range: alpha_range(&stdout, &alpha_name),
         wall_s,
     })
+}
+
+/// The time directories after 0 of the case in `dir`, earliest first.
+pub fn time_dirs(dir: &Path) -> Result<Vec<(f64, PathBuf)>> {
+    let list = |e| GritError::io(format!("When listing {}", dir.display()), e);
+    let mut v = Vec::new();
+    for e in std::fs::read_dir(dir).map_err(list)? {
+        let e = e.map_err(list)?;
+        if let Ok(t) = e.file_name().to_string_lossy().parse::<f64>() {
+            if t > 0.0 {
+                v.push((t, e.path()));
+            }
+        }
+    }
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(v)
 }
 
 /// The least and greatest α₁ in interFoam's log lines "... Min(alpha.X) = a  Max(alpha.X) = b".

@@ -2,6 +2,7 @@
 //! bar.
 pub mod checkpoint;
 pub mod driver;
+pub mod fluid_case;
 pub mod output;
 pub mod paraview;
 pub mod production;

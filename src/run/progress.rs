@@ -11,6 +11,8 @@ pub struct Progress {
     start: Instant,
     last_line: Cell<Instant>,
     quiet: bool,
+    /// What `len` counts: "steps", or a unit of simulated time.
+    unit: &'static str,
 }
 
 const LINE_EVERY: Duration = Duration::from_secs(15);
@@ -18,12 +20,23 @@ const LINE_EVERY: Duration = Duration::from_secs(15);
 impl Progress {
     /// `terminal`: draw a bar; otherwise log lines unless `quiet`.
     pub fn new(terminal: bool, quiet: bool, stage: &str, len: u64) -> Progress {
+        Progress::in_time(terminal, quiet, stage, len, "steps")
+    }
+
+    /// Progress counted in `unit` (e.g. simulated ms) instead of steps.
+    pub fn in_time(
+        terminal: bool,
+        quiet: bool,
+        stage: &str,
+        len: u64,
+        unit: &'static str,
+    ) -> Progress {
         let bar = (terminal && !quiet).then(|| {
             let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
             bar.set_style(
-                ProgressStyle::with_template(
-                    "{prefix:>12} [{elapsed_precise}] {bar:30} {pos}/{len} steps, ETA {eta} {msg}",
-                )
+                ProgressStyle::with_template(&format!(
+                    "{{prefix:>12}} [{{elapsed_precise}}] {{bar:30}} {{pos}}/{{len}} {unit}, ETA {{eta}} {{msg}}"
+                ))
                 .expect("static template")
                 .progress_chars("=> "),
             );
@@ -38,6 +51,7 @@ impl Progress {
             start: now,
             last_line: Cell::new(now),
             quiet,
+            unit,
         }
     }
 
@@ -51,9 +65,13 @@ impl Progress {
                 self.last_line.set(Instant::now());
                 let el = self.start.elapsed().as_secs_f64();
                 let eta = el / step.max(1) as f64 * self.len.saturating_sub(step) as f64;
+                let done = match self.unit {
+                    "steps" => format!("step {step}/{}", self.len),
+                    unit => format!("{step}/{} {unit}", self.len),
+                };
                 eprintln!(
-                    "  {} step {step}/{} ({:.0} s, ETA {:.0} s at most) {msg}",
-                    self.stage, self.len, el, eta
+                    "  {} {done} ({el:.0} s, ETA {eta:.0} s at most) {msg}",
+                    self.stage
                 );
             }
             None => {}

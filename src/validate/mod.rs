@@ -7,6 +7,8 @@ pub mod fluid;
 pub mod liggghts;
 #[cfg(feature = "openfoam")]
 pub mod openfoam;
+#[cfg(feature = "openfoam")]
+pub mod stock_dam_break;
 pub mod vof;
 
 use std::fmt;

@@ -369,7 +369,7 @@ fn dam_break_adjustable() -> Result<Vec<Check>> {
             adjust: Some(adjust),
             write: None,
         };
-        let steps = run.run(f, clear, |_, _| Ok(()))?;
+        let steps = run.run(f, clear, |_, _| {}, |_, _| Ok(()))?;
         v.push(Check::judged(
             format!("{dam}: {name} steps and end time vs interFoam"),
             "interFoam",
@@ -1074,6 +1074,7 @@ pub fn run_all(size: VofValidationSize) -> Result<Report> {
     let mut r = run_native(size)?;
     r.title = "grit validate vof: two-phase VOF, native and the OpenFOAM plugin against Debian's interFoam".into();
     r.extend(dam_break_checks(size)?);
+    r.extend(super::stock_dam_break::stock_dam_break_checks()?);
     r.extend(porous_checks(size)?);
     r.extend(one_phase_checks(size)?);
     r.extend(solid_flux_checks(size)?);

@@ -74,7 +74,7 @@ pub fn sample_mesh(
 }
 
 /// The fluid of `backend.fluid` for this setup: the native PISO / VOF or the OpenFOAM plugin.
-pub(super) fn fluid_backend(
+pub(crate) fn fluid_backend(
     backend: FluidEngine,
     setup: &FluidSetup,
 ) -> Result<Box<dyn VofBackend>> {
