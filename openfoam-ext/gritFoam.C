@@ -1135,7 +1135,10 @@ int grit_of_pressure_corrector(GritOf* h)
                  ==
                     fvc::div(phiHbyA) + fvc::ddt(eps)
                 );
-                recordP(s, pEqn.solve(), firstSolve);
+                // The step's last pressure solve with p_rghFinal's controls, as interFoam's
+                // p_rgh.select(pimple.finalInnerIter()).
+                const bool finalSolve = corr == s.nCorr - 1 && nonOrth == s.nNonOrth;
+                recordP(s, pEqn.solve(mesh.solverDict(p_rgh.select(finalSolve))), firstSolve);
                 firstSolve = false;
                 if (nonOrth == s.nNonOrth)
                 {

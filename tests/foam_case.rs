@@ -73,10 +73,11 @@ fn the_stock_dam_break_runs_on_both_backends_with_its_write_times() {
         for (t, want) in times.iter().zip([0.0, 0.05, 0.1]) {
             assert!((t - want).abs() < 1e-12, "write at {t}, wanted {want}");
         }
-        // fluid.csv: one row per step. Natively the water volume is conserved while no water
-        // reaches the open top (to 0.1 s): Σ α V changes by the solver tolerances only
-        // (interFoam's log: its volume fraction constant to its 6 digits). The plugin gains
-        // 1.8e-5 of it by 0.1 s, not explained yet (issue 13's note): not asserted here.
+        // fluid.csv: one row per step; the water volume conserved while no water reaches the
+        // open top (to 0.1 s): Σ α V changes by the solver tolerances only (interFoam's log:
+        // its volume fraction constant to its 6 digits). The α equation carries the flux's
+        // continuity defect as a source, so a last pressure solve stopped at p_rgh's relTol
+        // 0.05 instead of p_rghFinal's 0 shows here (the plugin did: +1.8e-5 by 0.1 s).
         let csv = std::fs::read_to_string(out.join("fluid.csv")).unwrap();
         let rows: Vec<Vec<f64>> = csv
             .lines()
@@ -85,9 +86,7 @@ fn the_stock_dam_break_runs_on_both_backends_with_its_write_times() {
             .collect();
         assert!(rows.len() > 20, "{} steps", rows.len());
         let (v0, v1) = (rows[0][4], rows[rows.len() - 1][4]);
-        if backend == "native" {
-            assert!((v1 - v0).abs() / v0 < 1e-5, "water volume {v0} -> {v1}");
-        }
+        assert!((v1 - v0).abs() / v0 < 1e-6, "water volume {v0} -> {v1}");
         assert!((rows[rows.len() - 1][1] - 0.1).abs() < 1e-12);
         assert!(out.join("vtk/fluid_00002.vtk").is_file());
     }

@@ -601,14 +601,7 @@ mod tests {
 
     /// One block on the box [lo, hi] with `box_mesh`'s six patches.
     fn box_spec(lo: Vec3, hi: Vec3, cells: [usize; 3], grading: [f64; 3]) -> BlockMeshSpec {
-        let sides = [
-            ("xmin", PatchKind::Patch),
-            ("xmax", PatchKind::Patch),
-            ("ymin", PatchKind::Wall),
-            ("ymax", PatchKind::Wall),
-            ("zmin", PatchKind::Wall),
-            ("zmax", PatchKind::Wall),
-        ];
+        let sides = crate::mesh::hex_builder::BOX_PATCHES;
         BlockMeshSpec {
             scale: 1.0,
             vertices: corners(lo, hi),

@@ -116,6 +116,16 @@ pub fn graded_nodes(n: usize, ratio: f64) -> Vec<f64> {
     out
 }
 
+/// The six sides of [`box_mesh`], in order.
+pub const BOX_PATCHES: [(&str, PatchKind); 6] = [
+    ("xmin", PatchKind::Patch),
+    ("xmax", PatchKind::Patch),
+    ("ymin", PatchKind::Wall),
+    ("ymax", PatchKind::Wall),
+    ("zmin", PatchKind::Wall),
+    ("zmax", PatchKind::Wall),
+];
+
 /// Axis-aligned box [lo, hi] of nx × ny × nz hexes, with the six sides as patches named
 /// `xmin, xmax, ymin, ymax, zmin, zmax` (in that order).
 pub fn box_mesh(lo: Vec3, hi: Vec3, n: [usize; 3]) -> Result<PolyMesh> {
@@ -149,15 +159,7 @@ pub fn box_mesh(lo: Vec3, hi: Vec3, n: [usize; 3]) -> Result<PolyMesh> {
             }
         }
     }
-    let names = [
-        ("xmin", PatchKind::Patch),
-        ("xmax", PatchKind::Patch),
-        ("ymin", PatchKind::Wall),
-        ("ymax", PatchKind::Wall),
-        ("zmin", PatchKind::Wall),
-        ("zmax", PatchKind::Wall),
-    ];
-    build_hex_mesh(pts, &cells, &names, |_, nrm, _| {
+    build_hex_mesh(pts, &cells, &BOX_PATCHES, |_, nrm, _| {
         let k = (0..3)
             .max_by(|&a, &b| nrm[a].abs().total_cmp(&nrm[b].abs()))
             .unwrap();
