@@ -99,6 +99,9 @@ pub struct FluidSetup {
     pub alpha0: Option<Vec<f64>>,
     /// Initial velocity per cell (default at rest).
     pub u0: Option<Vec<Vec3>>,
+    /// The reference point x₀ of p = p_rgh + ρ g·(x - x₀) + p_ref (interFoam's hRef: x₀ =
+    /// hRef cmptMag(g)/|g|); None: grit's own, [`FluidSetup::h_ref_point`].
+    pub h_ref: Option<Vec3>,
 }
 
 impl FluidSetup {
@@ -110,6 +113,7 @@ impl FluidSetup {
             ctl,
             alpha0: None,
             u0: None,
+            h_ref: None,
         }
     }
 
@@ -218,6 +222,9 @@ impl FluidSetup {
     /// One phase: the origin (as the native PISO). Two phases: the centroid of the outlet
     /// faces, so that p_rgh on a level outlet does not depend on the mixture density there.
     pub fn h_ref_point(&self) -> Vec3 {
+        if let Some(x) = self.h_ref {
+            return x;
+        }
         if !self.phases.is_two_phase() {
             return ZERO;
         }

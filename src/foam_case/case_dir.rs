@@ -56,13 +56,17 @@ pub fn read_case(dir: &Path) -> Result<FoamCase> {
         }
     }
     let g = read("constant/g")?.vector("value")?;
-    if dir.join("constant/hRef").is_file() {
-        notes.push(
-            "constant/hRef is not read: grit splits p = p_rgh + ρ g·(x - x_ref) at the \
-             fixed-pressure patch (p_rgh and the flow are the same, p differs by a constant)"
-                .into(),
-        );
-    }
+    // interFoam's gh = g·x - ghRef, ghRef = g·(cmptMag(g)/|g|) hRef (gh.H; hRef 0 without
+    // constant/hRef), so x₀ = cmptMag(g)/|g| hRef. The
+    // split p = p_rgh + ρ gh matters, since the momentum predictor meets the last step's
+    // p_rgh with this step's ρ.
+    let h_ref_file = dir.join("constant/hRef");
+    let h_ref = if h_ref_file.is_file() {
+        Dict::read(&h_ref_file)?.scalar("value")?
+    } else {
+        0.0
+    };
+    let g_mag = norm(g);
 
     let alpha_name = format!("alpha.{}", tp.names[0]);
     let u_dict = field_dict(dir, "U")?;
@@ -91,7 +95,16 @@ pub fn read_case(dir: &Path) -> Result<FoamCase> {
     } else {
         p_solver
     };
-    let u_solver = solver(solvers, "U")?;
+    // interFoam's one outer corrector is its final one: the momentum predictor solves with
+    // UFinal (and fails without it); grit falls back to U.
+    let u_solver = solver(
+        solvers,
+        if solvers.get("UFinal").is_some() {
+            "UFinal"
+        } else {
+            "U"
+        },
+    )?;
     let alpha = solvers.dict(&alpha_name)?;
     if alpha.opt_label("nAlphaSubCycles")?.unwrap_or(1) != 1 {
         return Err(alpha.error(
@@ -146,6 +159,11 @@ pub fn read_case(dir: &Path) -> Result<FoamCase> {
     let mut setup = FluidSetup::new(mesh, Phases::Two(tp), bcs, ctl);
     setup.alpha0 = Some(fields.alpha);
     setup.u0 = Some(fields.u);
+    setup.h_ref = Some(if g_mag > 0.0 {
+        scale([g[0].abs(), g[1].abs(), g[2].abs()], h_ref / g_mag)
+    } else {
+        ZERO
+    });
     setup.check()?;
     let run = run_control(&control)?;
     Ok(FoamCase {

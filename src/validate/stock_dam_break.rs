@@ -2,8 +2,8 @@
 //! blockMesh, setFields and interFoam on one copy (the tutorial's Allrun), `grit run`'s
 //! fluid-only path ([`crate::foam_case`], [`crate::run::fluid_case`]) on another, with grit's
 //! own block mesher and setFields, on the native VOF and on the plugin, to t = 0.5 s.
-//! Compared every 0.05 s: the surge front on the floor, the column height at the left wall
-//! (each within one cell) and the water volume (within 1 %). The tutorial's linear solvers
+//! Compared every 0.05 s: the surge front on the floor, the column height at the left wall,
+//! the rightmost wet floor cell (each within one cell) and the water volume (within 1 %). The tutorial's linear solvers
 //! stop early (p_rgh relTol 0.05, U and α smoothSolver to 1e-6 and 1e-8), so the fields agree
 //! to the solver tolerances, not to round-off: α is reported, not judged.
 use super::Check;
@@ -223,6 +223,7 @@ pub fn stock_dam_break_checks() -> Result<Vec<Check>> {
         let (mut front, mut column, mut volume, mut alpha) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
         let mut missing = Vec::new();
         let mut wet = Vec::new();
+        let mut wet_off = 0.0f64;
         for (t, a_ref) in &reference {
             let Some((_, a)) = at_writes.iter().find(|(tg, _)| (tg - t).abs() < 1e-9) else {
                 missing.push(*t);
@@ -231,9 +232,7 @@ pub fn stock_dam_break_checks() -> Result<Vec<Check>> {
             let [f_ref, c_ref, v_ref, w_ref] = measures(setup, a_ref);
             let [f, c, vol, w] = measures(setup, a);
             wet.push(format!("{t}: {w:.4} ({w_ref:.4})"));
-            eprintln!(
-                "DBG {name} t={t} front {f} ref {f_ref} col {c} ref {c_ref} vol {vol} ref {v_ref}"
-            );
+            wet_off = wet_off.max((w - w_ref).abs() / cell_size_at(setup, 1, 0, w_ref));
             front = front.max((f - f_ref).abs() / cell_size_at(setup, 1, 0, f_ref));
             column = column.max((c - c_ref).abs() / cell_size_at(setup, 0, 1, c_ref));
             volume = volume.max((vol - v_ref).abs() / v_ref);
@@ -281,13 +280,17 @@ pub fn stock_dam_break_checks() -> Result<Vec<Check>> {
             0.01,
             format!("max of |ΔV| / V ({times})"),
         ));
-        v.push(Check::info(
-            format!("{label}: {name} rightmost wet floor cell"),
+        v.push(Check::judged(
+            format!("{label}: {name} rightmost wet floor cell vs interFoam"),
             "interFoam",
-            f64::NAN,
-            f64::NAN,
+            wet_off,
+            0.0,
+            worst(wet_off),
+            1.0,
             format!(
-                "x [m] where the floor is last wet (α ≥ 0.5) at t [s]: grit (interFoam): {}",
+                "max of |Δx| / the floor cell's width there, x [m] where the floor is last \
+                 wet (α ≥ 0.5; at 0.5 s the splash beyond the obstacle) at t [s]: grit \
+                 (interFoam): {}",
                 wet.join(", ")
             ),
         ));
