@@ -135,6 +135,14 @@ fn what_grit_cannot_run_is_refused_with_file_and_line() {
         }
         assert!(!err.contains("panicked"), "{err}");
     }
+    // A directory that is no case.
+    let empty = tempfile::tempdir().unwrap();
+    let o = grit_run(empty.path(), &empty.path().join("out"), &[]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("without system/controlDict"),
+        "{err}"
+    );
     // Keys other than the fluid backend are the case's dictionaries' business.
     let (tmp, dir) = tutorial_copy(&[]);
     let o = grit_run(

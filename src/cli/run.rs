@@ -40,11 +40,14 @@ pub fn main(a: RunArgs) -> Result<()> {
         done(&s, dir, start);
         return Ok(());
     }
-    if let Some(dir) = a
-        .case
-        .as_deref()
-        .filter(|d| grit::foam_case::is_foam_case(d))
-    {
+    if let Some(dir) = a.case.as_deref().filter(|d| d.is_dir()) {
+        if !grit::foam_case::is_foam_case(dir) {
+            anyhow::bail!(
+                "{} is a directory without system/controlDict: give a case file (TOML) or an \
+                 interFoam case directory",
+                dir.display()
+            );
+        }
         return foam_case(dir, &a, progress, start);
     }
     let (case, origin) = super::case_or_default(a.case.as_deref(), &a.settings)?;
