@@ -206,25 +206,16 @@ fn phases(t: &Dict) -> Result<(TwoPhaseProps, f64)> {
             ));
         }
         Ok(FluidProps {
-            rho: scalar_or_dimensioned(p, "rho")?,
-            nu: scalar_or_dimensioned(p, "nu")?,
+            rho: p.scalar("rho")?,
+            nu: p.scalar("nu")?,
         })
     };
     let tp = TwoPhaseProps::new(&names[0], props(&names[0])?, &names[1], props(&names[1])?);
     let sigma = match t.get("sigma") {
-        Some(_) => scalar_or_dimensioned(t, "sigma")?,
+        Some(_) => t.scalar("sigma")?,
         None => 0.0,
     };
     Ok((tp, sigma))
-}
-
-/// `rho 1000;` or the older `rho rho [1 -3 0 0 0 0 0] 1000;`: the last number.
-fn scalar_or_dimensioned(d: &Dict, key: &str) -> Result<f64> {
-    use super::dict::Token;
-    match d.tokens(key)?.last() {
-        Some(Token::Num(x)) => Ok(*x),
-        _ => Err(d.error(key, "expected a number")),
-    }
 }
 
 /// 0/<name>, or 0/<name>.orig as restore0Dir would copy it.

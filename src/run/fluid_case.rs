@@ -119,14 +119,9 @@ pub fn run_foam_case(
                 &format!("step {step}, t = {:.4e} s, dt = {:.3e} s", f.time(), f.dt()),
             );
         },
-        |f, step| {
+        |f, _| {
             write(f, &mut pvd)?;
-            on_write(f)?;
-            progress.update(
-                (f.time() * per_s) as u64,
-                &format!("step {step}, t = {:.4e} s, dt = {:.3e} s", f.time(), f.dt()),
-            );
-            Ok(())
+            on_write(f)
         },
     );
     progress.finish();
