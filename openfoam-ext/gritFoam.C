@@ -61,6 +61,7 @@
 #include "EulerDdtScheme.H"
 #include "gaussConvectionScheme.H"
 #include "upwind.H"
+#include "subCycle.H"
 #include "fixedGradientFvPatchFields.H"
 #include "emptyFvPatch.H"
 #include "emptyFvPatchFields.H"
@@ -541,15 +542,16 @@ void correctPhi(GritOf& s)
     *s.phi -= pcorrEqn.flux();
 }
 
-// The alpha equation, explicit MULES with the void fraction as the "density".
-void solveAlpha(GritOf& s)
+// One (sub-)step of the alpha equation over the time's deltaT, explicit MULES (or interFoam's
+// MULESCorr) with the void fraction eps as the "density": eps.oldTime() at its start, eps at
+// its end. Leaves its alpha flux in s.alphaPhi.
+void alphaStep(GritOf& s, const volScalarField& eps)
 {
     const fvMesh& mesh = *s.mesh;
     immiscibleIncompressibleTwoPhaseMixture& mix = *s.mixture;
     volScalarField& alpha1 = mix.alpha1();
     volScalarField& alpha2 = mix.alpha2();
     const surfaceScalarField& phi = *s.phi;
-    const volScalarField& eps = *s.eps;
 
     // Standard face-flux compression coefficient; no compression on boundary faces.
     surfaceScalarField phic(mix.cAlpha()*mag(phi/mesh.magSf()));
@@ -628,6 +630,64 @@ void solveAlpha(GritOf& s)
         }
         alpha2 = scalar(1) - alpha1;
         mix.correct();
+    }
+}
+
+// The alpha equation in nAlphaSubCycles sub-steps (interFoam's alphaEqnSubCycle.H), eps linear
+// in time between the step's two levels; rhoPhi (and the alpha flux) the sub-steps' time
+// mean. eps.oldTime() is read before the sub-cycle: inside it the time index moves on, and
+// touching eps's old level there would overwrite it.
+void solveAlpha(GritOf& s)
+{
+    const fvMesh& mesh = *s.mesh;
+    immiscibleIncompressibleTwoPhaseMixture& mix = *s.mixture;
+    volScalarField& alpha1 = mix.alpha1();
+    volScalarField& alpha2 = mix.alpha2();
+    const surfaceScalarField& phi = *s.phi;
+    const label nSub =
+        mesh.solverDict(alpha1.name()).getOrDefault<label>("nAlphaSubCycles", 1);
+    if (nSub == 1)
+    {
+        alphaStep(s, *s.eps);
+    }
+    else
+    {
+        const scalarField e0(s.eps->oldTime().primitiveField());
+        const scalarField e1(s.eps->primitiveField());
+        surfaceScalarField alphaPhiSum
+        (
+            IOobject("gritAlphaPhiSum", mesh.time().timeName(), mesh),
+            mesh,
+            dimensionedScalar(s.alphaPhi->dimensions(), Zero)
+        );
+        label k = 0;
+        for
+        (
+            subCycle<volScalarField> alphaSubCycle(alpha1, nSub);
+            !(++alphaSubCycle).end();
+            ++k
+        )
+        {
+            volScalarField epsSub
+            (
+                IOobject("gritEpsSub", mesh.time().timeName(), mesh),
+                mesh,
+                dimensionedScalar(dimless, Zero),
+                zeroGradientFvPatchScalarField::typeName
+            );
+            volScalarField& epsSub0 = epsSub.oldTime();
+            const scalar a = scalar(k)/nSub;
+            const scalar b = scalar(k + 1)/nSub;
+            if (k == 0) epsSub0.primitiveFieldRef() = e0;
+            else epsSub0.primitiveFieldRef() = e0 + a*(e1 - e0);
+            if (k + 1 == nSub) epsSub.primitiveFieldRef() = e1;
+            else epsSub.primitiveFieldRef() = e0 + b*(e1 - e0);
+            epsSub0.correctBoundaryConditions();
+            epsSub.correctBoundaryConditions();
+            alphaStep(s, epsSub);
+            alphaPhiSum += (*s.alphaPhi)/scalar(nSub);
+        }
+        *s.alphaPhi = alphaPhiSum;
     }
 
     const dimensionedScalar& rho1 = mix.rho1();

@@ -108,9 +108,9 @@ fn what_grit_cannot_run_is_refused_with_file_and_line() {
         ),
         (
             "system/fvSolution",
-            "nAlphaSubCycles 1;",
-            "nAlphaSubCycles 2;",
-            &["fvSolution:", "nAlphaSubCycles"],
+            "nOuterCorrectors    1;",
+            "nOuterCorrectors    2;",
+            &["fvSolution:", "nOuterCorrectors", "PISO"],
         ),
         (
             "system/fvSchemes",
@@ -155,4 +155,21 @@ fn what_grit_cannot_run_is_refused_with_file_and_line() {
         !o.status.success() && err.contains("backend.fluid"),
         "{err}"
     );
+}
+
+#[test]
+fn n_alpha_sub_cycles_is_read_as_interfoam_reads_it() {
+    use grit::fluid::vof_setup::Phases;
+    for (entry, want) in [
+        ("nAlphaSubCycles 1;", 1),
+        ("nAlphaSubCycles 3;", 3),
+        ("nAlphaSubCycles 0;", 1),
+    ] {
+        let (_tmp, dir) = tutorial_copy(&[("system/fvSolution", "nAlphaSubCycles 1;", entry)]);
+        let case = grit::foam_case::read_case(&dir).unwrap();
+        let Phases::Two(t) = &case.setup.phases else {
+            panic!("damBreak is two-phase")
+        };
+        assert_eq!(t.n_alpha_sub_cycles, want, "{entry}");
+    }
 }

@@ -39,6 +39,9 @@ pub struct Fluid {
     /// interFoam's MULESCorr: implicit upwind predictor, limited corrections.
     #[serde(default)]
     pub mules_corr: bool,
+    /// Sub-steps of the alpha equation per fluid step (interFoam's nAlphaSubCycles).
+    #[serde(default = "one_usize")]
+    pub n_alpha_sub_cycles: usize,
     /// Breakthrough: the first time the injected fluid makes up this fraction of the fluid
     /// produced through the outlet (per coupling step).
     #[serde(default = "default_breakthrough")]
@@ -379,6 +382,7 @@ impl Fluid {
         t.sigma = self.surface_tension;
         t.n_alpha_corr = self.n_alpha_corr;
         t.mules_corr = self.mules_corr;
+        t.n_alpha_sub_cycles = self.n_alpha_sub_cycles;
         t.inlet_alpha = 1.0;
         Ok(Phases::Two(t))
     }
@@ -448,6 +452,13 @@ pub fn validate_fluid(f: &Fluid, dem_dt: Option<f64>) -> Result<()> {
         return Err(GritError::invalid(
             "fluid.n_alpha_corr",
             f.n_alpha_corr,
+            "must be 1 to 20",
+        ));
+    }
+    if !(1..=20).contains(&f.n_alpha_sub_cycles) {
+        return Err(GritError::invalid(
+            "fluid.n_alpha_sub_cycles",
+            f.n_alpha_sub_cycles,
             "must be 1 to 20",
         ));
     }

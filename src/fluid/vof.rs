@@ -635,20 +635,36 @@ impl VofSolver {
 
     /// The alpha equation: explicit MULES with ε as the "density" (OpenFOAM's
     /// MULES::explicitSolve(rho, psi, phi, phiPsi, Sp, Su = 0, psiMax = 1, psiMin = 0)), or
-    /// interFoam's MULESCorr (implicit upwind predictor, MULES::correct).
+    /// interFoam's MULESCorr (implicit upwind predictor, MULES::correct), in
+    /// `n_alpha_sub_cycles` sub-steps (interFoam's alphaEqnSubCycle.H, whose ρφ is the sub-steps'
+    /// time mean; here the α flux is too, so that it carries the step's whole transport).
     fn solve_alpha(&mut self) {
-        if self.tp.mules_corr {
-            self.alpha_mules_corr();
-        } else {
-            // interFoam's nAlphaCorr (MULESCorr off): each corrector solves from the step's
-            // old α with the fluxes (and interface normal) of the last.
-            let psi0 = self.alpha.clone();
-            for _ in 0..self.tp.n_alpha_corr {
-                self.alpha_corrector(&psi0);
+        let n_sub = self.tp.n_alpha_sub_cycles;
+        let nf = self.mesh.n_faces();
+        let mut alpha_phi_mean = vec![0.0; nf];
+        for k in 0..n_sub {
+            let sub = AlphaSubStep::new(&self.eps_old, &self.eps, self.ctl.dt, k, n_sub);
+            if self.tp.mules_corr {
+                self.alpha_mules_corr(&sub);
+            } else {
+                // interFoam's nAlphaCorr (MULESCorr off): each corrector solves from the
+                // sub-step's old α with the fluxes (and interface normal) of the last.
+                let psi0 = self.alpha.clone();
+                for _ in 0..self.tp.n_alpha_corr {
+                    self.alpha_corrector(&sub, &psi0);
+                }
+            }
+            if n_sub > 1 {
+                for (m, a) in alpha_phi_mean.iter_mut().zip(&self.alpha_phi) {
+                    *m += a / n_sub as f64;
+                }
             }
         }
+        if n_sub > 1 {
+            self.alpha_phi = alpha_phi_mean;
+        }
         let (r1, r2) = (self.tp.phase1.rho, self.tp.phase2.rho);
-        for f in 0..self.mesh.n_faces() {
+        for f in 0..nf {
             self.rho_phi[f] = self.alpha_phi[f] * (r1 - r2) + self.phi[f] * r2;
         }
         self.phi_alpha.copy_from_slice(&self.phi);
@@ -672,12 +688,11 @@ impl VofSolver {
         phi_psi
     }
 
-    /// Continuity defect Sp = ddt(ε) + div(φ) per cell.
-    fn alpha_sp(&self) -> Vec<f64> {
-        let rdt = 1.0 / self.ctl.dt;
+    /// Continuity defect Sp = ddt(ε) + div(φ) per cell over sub-step `sub`.
+    fn alpha_sp(&self, sub: &AlphaSubStep) -> Vec<f64> {
         let div_phi = fvc::surface_integrate(&self.mesh, &self.phi, |b| self.live(b));
         (0..self.mesh.n_cells())
-            .map(|c| (self.eps[c] - self.eps_old[c]) * rdt + div_phi[c])
+            .map(|c| (sub.eps[c] - sub.eps_old[c]) * sub.rdt + div_phi[c])
             .collect()
     }
 
@@ -814,16 +829,16 @@ impl VofSolver {
         lambda
     }
 
-    /// One explicit MULES solve of α₁ from the old level `psi0` with the fluxes of the
-    /// current α₁; ρ, μ and the interface follow.
-    fn alpha_corrector(&mut self, psi0: &[f64]) {
+    /// One explicit MULES solve of α₁ over `sub` from the old level `psi0` with the fluxes of
+    /// the current α₁; ρ, μ and the interface follow.
+    fn alpha_corrector(&mut self, sub: &AlphaSubStep, psi0: &[f64]) {
         let m = &self.mesh;
         let nc = m.n_cells();
         let nif = m.n_internal_faces();
         let nf = m.n_faces();
-        let rdt = 1.0 / self.ctl.dt;
+        let (rdt, eps, eps_old) = (sub.rdt, &sub.eps, &sub.eps_old);
         let mut phi_psi = self.alpha_flux();
-        let sp = self.alpha_sp();
+        let sp = self.alpha_sp(sub);
         let psi = &self.alpha;
         // ---- MULES::limit: the upwind flux and the correction to it.
         let mut phi_bd = vec![0.0; nf];
@@ -854,8 +869,8 @@ impl VofSolver {
         let mut q_min = vec![0.0; nc];
         for c in 0..nc {
             let v = m.cell_volumes[c];
-            let a = self.eps[c] * rdt - sp[c];
-            let r0 = self.eps_old[c] * rdt * psi0[c];
+            let a = eps[c] * rdt - sp[c];
+            let r0 = eps_old[c] * rdt * psi0[c];
             q_max[c] = v * (a * psi_maxn[c] - r0) + sum_phi_bd[c];
             q_min[c] = v * (-a * psi_minn[c] + r0) - sum_phi_bd[c];
         }
@@ -867,7 +882,7 @@ impl VofSolver {
         let psi_if = fvc::surface_integrate(m, &phi_psi, |b| self.live(b));
         for c in 0..nc {
             let div = psi_if[c];
-            self.alpha[c] = (self.eps_old[c] * psi0[c] * rdt - div) / (self.eps[c] * rdt - sp[c]);
+            self.alpha[c] = (eps_old[c] * psi0[c] * rdt - div) / (eps[c] * rdt - sp[c]);
         }
         self.alpha_phi = phi_psi;
         self.correct_alpha_boundary();
@@ -875,12 +890,12 @@ impl VofSolver {
     }
 
     /// interFoam's MULESCorr: the implicit upwind predictor of α₁ and its flux, then
-    /// `n_alpha_corr` limited corrections by the high-order flux (MULES::correct).
-    fn alpha_mules_corr(&mut self) {
+    /// `n_alpha_corr` limited corrections by the high-order flux (MULES::correct), over `sub`.
+    fn alpha_mules_corr(&mut self, sub: &AlphaSubStep) {
         let m = &self.mesh;
         let (nc, nif, nf) = (m.n_cells(), m.n_internal_faces(), m.n_faces());
-        let rdt = 1.0 / self.ctl.dt;
-        let sp = self.alpha_sp();
+        let (rdt, eps, eps_old) = (sub.rdt, &sub.eps, &sub.eps_old);
+        let sp = self.alpha_sp(sub);
         // ddt(ε, α₁) + div(φ, α₁) upwind == Sp α₁ (fvm).
         let mut am = LduMatrix::new(nc, nif);
         let mut src = vec![0.0; nc];
@@ -909,8 +924,8 @@ impl VofSolver {
         }
         for c in 0..nc {
             let v = m.cell_volumes[c];
-            am.diag[c] += rdt * self.eps[c] * v;
-            src[c] += rdt * self.eps_old[c] * self.alpha[c] * v;
+            am.diag[c] += rdt * eps[c] * v;
+            src[c] += rdt * eps_old[c] * self.alpha[c] * v;
             am.diag[c] -= v * sp[c];
         }
         let addr = LduAddr {
@@ -946,8 +961,8 @@ impl VofSolver {
             let mut q_min = vec![0.0; nc];
             for c in 0..nc {
                 let v = m.cell_volumes[c];
-                let a = self.eps[c] * rdt - sp[c];
-                let r = self.eps[c] * self.alpha[c] * rdt;
+                let a = eps[c] * rdt - sp[c];
+                let r = eps[c] * self.alpha[c] * rdt;
                 q_max[c] = v * (a * psi_maxn[c] - su[c] - r);
                 q_min[c] = v * (su[c] - a * psi_minn[c] + r);
             }
@@ -964,8 +979,8 @@ impl VofSolver {
             }
             let psi_if = fvc::surface_integrate(m, &phi_corr, |b| self.live(b));
             for c in 0..nc {
-                self.alpha[c] = (self.eps[c] * self.alpha[c] * rdt + su[c] - psi_if[c])
-                    / (self.eps[c] * rdt - sp[c]);
+                self.alpha[c] =
+                    (eps[c] * self.alpha[c] * rdt + su[c] - psi_if[c]) / (eps[c] * rdt - sp[c]);
             }
             // Under-relax the correction for all but the first corrector.
             if a_corr == 0 {
@@ -1308,6 +1323,39 @@ impl FluidBackend for VofSolver {
     }
 }
 
+/// One sub-step k of n of the alpha equation over a fluid step Δt: ε at its start and end,
+/// linear in time between the step's old and new levels (the ε of the exchanges at both ends
+/// of the step), and 1 / (Δt / n). With n = 1 the step's own two levels.
+struct AlphaSubStep {
+    eps_old: Vec<f64>,
+    eps: Vec<f64>,
+    rdt: f64,
+}
+
+impl AlphaSubStep {
+    fn new(eps_old: &[f64], eps: &[f64], dt: f64, k: usize, n: usize) -> Self {
+        let at = |j: usize| -> Vec<f64> {
+            match j {
+                0 => eps_old.to_vec(),
+                j if j == n => eps.to_vec(),
+                j => {
+                    let s = j as f64 / n as f64;
+                    eps_old
+                        .iter()
+                        .zip(eps)
+                        .map(|(a, b)| a + s * (b - a))
+                        .collect()
+                }
+            }
+        };
+        AlphaSubStep {
+            eps_old: at(k),
+            eps: at(k + 1),
+            rdt: n as f64 / dt,
+        }
+    }
+}
+
 fn volume_mean(m: &PolyMesh, v: &[f64]) -> f64 {
     let mut s = 0.0;
     let mut w = 0.0;
@@ -1323,7 +1371,7 @@ pub enum NativeVof {
     /// One phase: the native one-phase PISO (no alpha equation).
     One {
         fluid: Box<NativeFluid>,
-        phases: Phases,
+        phases: Box<Phases>,
         rho: Vec<f64>,
         mu: Vec<f64>,
     },
@@ -1357,7 +1405,7 @@ impl NativeVof {
                 let n = setup.mesh.n_cells();
                 Ok(NativeVof::One {
                     fluid: Box::new(f),
-                    phases: setup.phases.clone(),
+                    phases: Box::new(setup.phases.clone()),
                     rho: vec![p.rho; n],
                     mu: vec![p.mu(); n],
                 })

@@ -33,6 +33,10 @@ pub struct TwoPhaseProps {
     /// upwind = Sp α₁, solved), then the high-order flux's difference from it limited by
     /// MULES::correct (limiterCorr), `n_alpha_corr` times.
     pub mules_corr: bool,
+    /// Sub-steps of the alpha equation per fluid step (interFoam's nAlphaSubCycles), each
+    /// Δt / n with ε linear in time between the step's two levels; ρφ (and the α flux) is
+    /// their time mean; >= 1.
+    pub n_alpha_sub_cycles: usize,
     /// The MULESCorr predictor's linear solve (OpenFOAM's `"alpha.<name1>.*"` solver).
     pub alpha_solver: SolverControls,
     /// α₁ of the fluid entering through every inlet patch.
@@ -58,6 +62,7 @@ impl TwoPhaseProps {
             n_limiter_iter: 5,
             n_alpha_corr: 1,
             mules_corr: false,
+            n_alpha_sub_cycles: 1,
             alpha_solver: SolverControls::new(1e-10, 0.0, 1000),
             inlet_alpha: 1.0,
             correct_phi: true,
@@ -162,6 +167,13 @@ impl FluidSetup {
                         "fluid.c_alpha",
                         t.c_alpha,
                         "must be >= 0",
+                    ));
+                }
+                if t.n_alpha_sub_cycles == 0 {
+                    return Err(GritError::invalid(
+                        "fluid.n_alpha_sub_cycles",
+                        0,
+                        "must be >= 1",
                     ));
                 }
                 if !(0.0..=1.0).contains(&t.inlet_alpha) {

@@ -106,12 +106,6 @@ pub fn read_case(dir: &Path) -> Result<FoamCase> {
         },
     )?;
     let alpha = solvers.dict(&alpha_name)?;
-    if alpha.opt_label("nAlphaSubCycles")?.unwrap_or(1) != 1 {
-        return Err(alpha.error(
-            "nAlphaSubCycles",
-            "grit solves α once per step: set nAlphaSubCycles 1",
-        ));
-    }
     if pimple.opt_label("nOuterCorrectors")?.unwrap_or(1) != 1 {
         return Err(pimple.error(
             "nOuterCorrectors",
@@ -150,6 +144,8 @@ pub fn read_case(dir: &Path) -> Result<FoamCase> {
     tp.c_alpha = alpha.opt_scalar("cAlpha")?.unwrap_or(0.0);
     tp.n_alpha_corr = alpha.opt_label("nAlphaCorr")?.unwrap_or(1);
     tp.n_limiter_iter = alpha.opt_label("nLimiterIter")?.unwrap_or(3);
+    // interFoam sub-cycles for nAlphaSubCycles > 1 and solves once otherwise (0 included).
+    tp.n_alpha_sub_cycles = alpha.opt_label("nAlphaSubCycles")?.unwrap_or(1).max(1);
     tp.mules_corr = alpha.opt_switch("MULESCorr")?.unwrap_or(false);
     if tp.mules_corr {
         tp.alpha_solver = solver(solvers, &alpha_name)?;

@@ -256,12 +256,13 @@ pub fn write_case(setup: &FluidSetup, dir: &Path, flavour: Flavour) -> Result<f6
     if let Phases::Two(t) = &setup.phases {
         let _ = writeln!(
             s,
-            "    \"alpha.{}.*\"\n    {{\n        nAlphaCorr      {};\n        nAlphaSubCycles 1;\n        \
+            "    \"alpha.{}.*\"\n    {{\n        nAlphaCorr      {};\n        nAlphaSubCycles {};\n        \
              cAlpha          {:e};\n        MULESCorr       {};\n        nLimiterIter    {};\n        \
              solver          PBiCGStab;\n        preconditioner  DILU;\n        tolerance       {:e};\n        \
              relTol          0;\n        maxIter         {};\n    }}",
             t.names[0],
             t.n_alpha_corr,
+            t.n_alpha_sub_cycles,
             t.c_alpha,
             if t.mules_corr { "yes" } else { "no" },
             t.n_limiter_iter,

@@ -151,6 +151,7 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         sigma: 0.0,
         n_alpha_corr: 1,
         mules_corr: false,
+        n_alpha_sub_cycles: 1,
         open_top: false,
         steps: None,
     };
@@ -208,20 +209,33 @@ pub fn dam_break_checks(size: VofValidationSize) -> Result<Vec<Check>> {
     ));
     // The tutorial's settings in full (MULESCorr too) on its geometry without the obstacle,
     // in fixed 1 ms steps.
-    let (w, corr) = dam_break_against_interfoam(
-        size,
-        DamBreak {
-            mules_corr: true,
-            open_top: true,
-            ..half_second
-        },
-    )?;
+    let corr_settings = DamBreak {
+        mules_corr: true,
+        open_top: true,
+        ..half_second
+    };
+    let (w, corr) = dam_break_against_interfoam(size, corr_settings)?;
     v.extend(w);
     v.push(moves_alpha(
         "MULESCorr moves",
         &corr,
         &open,
         "against explicit MULES at 0.5 s (open top, tutorial settings)",
+    ));
+    // The same in 3 alpha sub-cycles per step.
+    let (w, sub) = dam_break_against_interfoam(
+        size,
+        DamBreak {
+            n_alpha_sub_cycles: 3,
+            ..corr_settings
+        },
+    )?;
+    v.extend(w);
+    v.push(moves_alpha(
+        "nAlphaSubCycles 3 moves",
+        &sub,
+        &corr,
+        "against 1 at 0.5 s (open top, tutorial settings, MULESCorr)",
     ));
     v.extend(dam_break_adjustable()?);
     v.extend(inlet_duct_checks()?);
@@ -428,6 +442,7 @@ struct DamBreak {
     sigma: f64,
     n_alpha_corr: usize,
     mules_corr: bool,
+    n_alpha_sub_cycles: usize,
     open_top: bool,
     steps: Option<usize>,
 }
@@ -439,6 +454,7 @@ fn dam_break_variant(size: VofValidationSize, d: DamBreak) -> Result<(FluidSetup
         t.sigma = d.sigma;
         t.n_alpha_corr = d.n_alpha_corr;
         t.mules_corr = d.mules_corr;
+        t.n_alpha_sub_cycles = d.n_alpha_sub_cycles;
         if d.mules_corr {
             t.alpha_solver.tolerance = 1e-15;
         }
@@ -459,6 +475,9 @@ fn dam_break_variant(size: VofValidationSize, d: DamBreak) -> Result<(FluidSetup
     };
     if d.mules_corr {
         dam = format!("{dam}, MULESCorr");
+    }
+    if d.n_alpha_sub_cycles > 1 {
+        dam = format!("{dam}, nAlphaSubCycles {}", d.n_alpha_sub_cycles);
     }
     let steps = d.steps.unwrap_or(size.dam_steps);
     if d.open_top {
@@ -633,6 +652,35 @@ pub fn porous_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         1e-6,
     ));
     v.extend(conservation_checks("plugin porous flood, eps(t)", &st_of));
+    // And in 3 alpha sub-cycles per step (ε linear in time within the step).
+    let mut setup = setup;
+    if let Phases::Two(t) = &mut setup.phases {
+        t.n_alpha_sub_cycles = 3;
+    }
+    let mut of = OpenFoamFluid::new(&setup, None)?;
+    let st_of = run_tracked(&mut of, size.flood_steps, |k| flood_coupling(&cf, 0.02, k))?;
+    let mut nat = NativeVof::new(&setup)?;
+    let st_nat = run_tracked(&mut nat, size.flood_steps, |k| flood_coupling(&cf, 0.02, k))?;
+    let label = format!(
+        "porous flood box, eps(t), nAlphaSubCycles 3 ({} cells)",
+        setup.mesh.n_cells()
+    );
+    v.extend(compare_fields(
+        &label,
+        "native VOF",
+        &of,
+        &nat,
+        p_scale,
+        1e-6,
+    ));
+    v.extend(conservation_checks(
+        "plugin porous flood, eps(t), nAlphaSubCycles 3",
+        &st_of,
+    ));
+    v.extend(conservation_checks(
+        "native porous flood, eps(t), nAlphaSubCycles 3",
+        &st_nat,
+    ));
 
     // O-grid sample, CO2 (1 MPa) displacing water, Set III inflow, fixed bed.
     let mesh = sample_mesh(if size == VofValidationSize::FULL {
