@@ -13,6 +13,9 @@ pub struct Progress {
     quiet: bool,
     /// What `len` counts: "steps", or a unit of simulated time.
     unit: &'static str,
+    /// The position of the first update: a resumed stage starts part-way, and its rate is
+    /// that of the steps since.
+    first: Cell<Option<u64>>,
 }
 
 const LINE_EVERY: Duration = Duration::from_secs(15);
@@ -52,19 +55,27 @@ impl Progress {
             last_line: Cell::new(now),
             quiet,
             unit,
+            first: Cell::new(None),
         }
     }
 
     pub fn update(&self, step: u64, msg: &str) {
+        let fresh = self.first.get().is_none();
+        let first = self.first.get().unwrap_or(step);
+        self.first.set(Some(first));
         match &self.bar {
             Some(bar) => {
                 bar.set_position(step);
+                if fresh {
+                    // The rate from here on, not from a jump to a resumed stage's position.
+                    bar.reset_eta();
+                }
                 bar.set_message(msg.to_string());
             }
             None if !self.quiet && self.last_line.get().elapsed() >= LINE_EVERY => {
                 self.last_line.set(Instant::now());
                 let el = self.start.elapsed().as_secs_f64();
-                let eta = el / step.max(1) as f64 * self.len.saturating_sub(step) as f64;
+                let eta = eta(el, first, step, self.len);
                 let done = match self.unit {
                     "steps" => format!("step {step}/{}", self.len),
                     unit => format!("{step}/{} {unit}", self.len),
@@ -82,5 +93,20 @@ impl Progress {
         if let Some(bar) = &self.bar {
             bar.finish_and_clear();
         }
+    }
+}
+
+/// Seconds left for `len` at the rate since position `first`, reached `elapsed` s ago.
+fn eta(elapsed: f64, first: u64, step: u64, len: u64) -> f64 {
+    elapsed / step.saturating_sub(first).max(1) as f64 * len.saturating_sub(step) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_resumed_stage_is_timed_from_where_it_resumed() {
+        // Resumed at step 500 of 1000: 100 steps in 10 s leave 400 steps, 40 s.
+        assert_eq!(super::eta(10.0, 500, 600, 1000), 40.0);
+        assert_eq!(super::eta(10.0, 0, 100, 1000), 90.0);
     }
 }
