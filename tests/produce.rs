@@ -617,14 +617,15 @@ fn csv_rows(path: &std::path::Path) -> Vec<Vec<f64>> {
 fn two_phase_production_conserves_the_injected_water_and_reports_cuts() {
     let steps = 300;
     let n = 10;
-    let (s, out, _dir) = run(&case_text(
+    let (s, out, _dir) = run(&(case_text(
         "water",
         n,
         steps,
         "reservoir = \"heavy_oil\"\nreservoir_viscosity = 161.796e-6\nddt_void_fraction = false",
     )
     // Table 4-1 Set IV's injection velocity: 2.4e-4 of the pore volume in 3 µs.
-    .replace("inlet_velocity = 5e-5", "inlet_velocity = 2.83e-2"));
+    .replace("inlet_velocity = 5e-5", "inlet_velocity = 2.83e-2")
+        + "\n[output]\nrings_every = 100\n"));
     let p = &s["production"];
     let t = &p["two_phase"];
     assert_eq!(t["injected"], "water");
@@ -662,6 +663,18 @@ fn two_phase_production_conserves_the_injected_water_and_reports_cuts() {
     assert!(
         hi > 1e-4,
         "the water entered the inlet cells: alpha max {hi}"
+    );
+    // fluid_rings.csv: at the end, the bins' pore volumes times their injected share add up
+    // to the water in the mesh (every cell is within the sample's height here).
+    let rings = csv_rows(&out.join("fluid_rings.csv"));
+    let t_end = rings.last().unwrap()[0];
+    let last: Vec<&Vec<f64>> = rings.iter().filter(|r| r[0] == t_end).collect();
+    assert!(last.len() > 1 && last.iter().map(|r| r[4]).sum::<f64>() > 0.0);
+    let water: f64 = last.iter().map(|r| r[6] * r[7]).sum();
+    let pores: f64 = last.iter().map(|r| r[6]).sum();
+    assert!(
+        (water - v1).abs() < 1e-6 * v1 && (pores - fluid).abs() < 1e-8 * fluid,
+        "bins: water {water:e} of {pores:e}, the mesh {v1:e} of {fluid:e} (t = {t_end})"
     );
     // Water cut = injected cut here (phase 1 is water), oil cut its complement.
     let last = cuts.last().unwrap();

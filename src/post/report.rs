@@ -7,7 +7,11 @@
 //!   Table 5-3);
 //! - `sand.png`, `sand_classes.png`: cumulative produced sand against time, and the produced
 //!   mass per size class at the end (Figs. 5.17-5.18, Table 6-4);
-//! - `report.md`: the same numbers as tables (Tables 5-3, 5-4 and the produced sand).
+//! - two phases (Ch. 7): `cuts.png`, the injected fluid's cut of the produced fluid, the water
+//!   cut and the outlet cells' α against time (Table 7-2); `fluid_rings.png`, the injected
+//!   fluid's share of the pore volume along the radius at six times (fluid_rings.csv);
+//! - `report.md`: the same numbers as tables (Tables 5-3, 5-4, the produced sand and the fluid
+//!   along the radius at the end).
 use super::plot::{line_plot, Series};
 use crate::case::Case;
 use crate::error::{GritError, Result};
@@ -52,20 +56,36 @@ fn read(path: &Path) -> Result<String> {
     })
 }
 
-/// The rows of a CSV file as (header, rows of fields).
+/// The rows of a CSV file as (header, rows of fields), each row as long as the header. A
+/// last line without its newline is one a running run is writing: left out.
 fn csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<String>>)> {
-    let text = read(path)?;
+    let mut text = read(path)?;
+    if !text.ends_with('\n') {
+        text.truncate(text.rfind('\n').map_or(0, |i| i + 1));
+    }
     let mut lines = text.lines();
-    let header = lines
+    let header: Vec<String> = lines
         .next()
         .ok_or_else(|| bad(path, "empty file"))?
         .split(',')
         .map(str::to_string)
         .collect();
-    let rows = lines
-        .filter(|l| !l.is_empty())
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect();
+    let mut rows = Vec::new();
+    for (i, l) in lines.enumerate().filter(|(_, l)| !l.is_empty()) {
+        let row: Vec<String> = l.split(',').map(str::to_string).collect();
+        if row.len() != header.len() {
+            return Err(bad(
+                path,
+                format!(
+                    "line {}: {} fields, the header has {}",
+                    i + 2,
+                    row.len(),
+                    header.len()
+                ),
+            ));
+        }
+        rows.push(row);
+    }
     Ok((header, rows))
 }
 
@@ -336,8 +356,169 @@ pub fn write(run: &Path, case: &Case) -> Result<Report> {
             }
         }
     }
+    two_phase(run, &case.case.name, &dir, &mut md, &mut files)?;
     let path = dir.join("report.md");
     std::fs::write(&path, md)
         .map_err(|e| GritError::io(format!("When writing {}", path.display()), e))?;
     Ok(Report { dir, files })
+}
+
+/// Column `name` of a CSV header, or an error naming the file.
+fn column(path: &Path, h: &[String], name: &str) -> Result<usize> {
+    h.iter()
+        .position(|c| c == name)
+        .ok_or_else(|| bad(path, format!("no column '{name}'")))
+}
+
+/// The two-phase figures of a run with cuts.csv and fluid_rings.csv (either may be absent).
+fn two_phase(
+    run: &Path,
+    name: &str,
+    dir: &Path,
+    md: &mut String,
+    files: &mut Vec<String>,
+) -> Result<()> {
+    let cuts_path = run.join("cuts.csv");
+    if cuts_path.is_file() {
+        let (h, rows) = csv(&cuts_path)?;
+        // The injected fluid's columns are named after it: <name>_cut, ...
+        let injected = h
+            .iter()
+            .find_map(|c| c.strip_suffix("_cut_cumulative"))
+            .filter(|n| *n != "water" && *n != "oil")
+            .ok_or_else(|| bad(&cuts_path, "no '<injected>_cut_cumulative' column"))?
+            .to_string();
+        let cols = [
+            (format!("{injected}_cut"), "injected cut, per step"),
+            (
+                format!("{injected}_cut_cumulative"),
+                "injected cut, cumulative",
+            ),
+            (
+                format!("alpha_{injected}_outlet_cells"),
+                "alpha, outlet cells",
+            ),
+            ("water_cut_cumulative".to_string(), "water cut, cumulative"),
+        ];
+        let tc = column(&cuts_path, &h, "time_s")?;
+        let mut series = Vec::new();
+        for (c, label) in &cols {
+            let i = column(&cuts_path, &h, c)?;
+            let pts = rows
+                .iter()
+                .map(|r| {
+                    Ok((
+                        number(&cuts_path, &r[tc])? * 1e3,
+                        number(&cuts_path, &r[i])?,
+                    ))
+                })
+                .collect::<Result<Vec<_>>>()?;
+            series.push(Series::line(*label, pts));
+        }
+        line_plot(
+            &dir.join("cuts.png"),
+            &format!("{name}: produced fluid ({injected} injected)"),
+            "time in produce stage [ms]",
+            "fraction [-]",
+            &series,
+        )?;
+        files.push("cuts.png".into());
+    }
+    let rings_path = run.join("fluid_rings.csv");
+    if !rings_path.is_file() {
+        return Ok(());
+    }
+    let (h, rows) = csv(&rings_path)?;
+    let [tc, bc, r0, r1, ec, ic, uc, lc] = [
+        "time",
+        "bin",
+        "r_inner",
+        "r_outer",
+        "eps",
+        "injected",
+        "injected_upper",
+        "injected_lower",
+    ]
+    .map(|c| column(&rings_path, &h, c));
+    let (tc, bc, r0, r1, ec, ic, uc, lc) = (tc?, bc?, r0?, r1?, ec?, ic?, uc?, lc?);
+    // The profiles, one per time.
+    let mut profiles: Vec<(f64, Vec<[f64; 6]>)> = Vec::new();
+    for r in &rows {
+        let t = number(&rings_path, &r[tc])?;
+        let row = [
+            number(&rings_path, &r[bc])?,
+            0.5 * (number(&rings_path, &r[r0])? + number(&rings_path, &r[r1])?),
+            number(&rings_path, &r[ec])?,
+            number(&rings_path, &r[ic])?,
+            number(&rings_path, &r[uc])?,
+            number(&rings_path, &r[lc])?,
+        ];
+        match profiles.last_mut() {
+            Some((tp, v)) if *tp == t => v.push(row),
+            _ => profiles.push((t, vec![row])),
+        }
+    }
+    let Some((t_last, last)) = profiles.last() else {
+        return Ok(());
+    };
+    let n = profiles.len();
+    let picks: Vec<usize> = if n <= 6 {
+        (0..n).collect()
+    } else {
+        (0..6).map(|k| k * (n - 1) / 5).collect()
+    };
+    let series: Vec<Series> = picks
+        .iter()
+        .map(|&k| {
+            let (t, v) = &profiles[k];
+            let pts = v
+                .iter()
+                .filter(|q| q[3].is_finite())
+                .map(|q| (q[1] * 1e3, q[3]))
+                .collect();
+            Series::line(format!("t = {:.2} ms", t * 1e3), pts).with_markers()
+        })
+        .collect();
+    line_plot(
+        &dir.join("fluid_rings.png"),
+        &format!("{name}: injected fluid along the radius"),
+        "bin mid radius [mm]",
+        "injected share of pore volume [-]",
+        &series,
+    )?;
+    files.push("fluid_rings.png".into());
+    let _ = write!(
+        md,
+        "\n## The fluid along the radius at t = {:.4} ms (fluid_rings.csv)\n\n| bin | mid radius [mm] | ε | injected | upper half | lower half |\n|---|---|---|---|---|---|\n",
+        t_last * 1e3
+    );
+    for q in last {
+        let _ = writeln!(
+            md,
+            "| {} | {:.3} | {:.4} | {:.4} | {:.4} | {:.4} |",
+            q[0],
+            q[1] * 1e3,
+            q[2],
+            q[3],
+            q[4],
+            q[5]
+        );
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_line_being_written_is_left_out_and_a_short_row_is_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("sand.csv");
+        std::fs::write(&p, "time,mass\n1,2\n3,4\n5,").unwrap();
+        let (h, rows) = super::csv(&p).unwrap();
+        assert_eq!(h, ["time", "mass"]);
+        assert_eq!(rows, [["1", "2"], ["3", "4"]]);
+        std::fs::write(&p, "time,mass\n1,2\n3\n5,6\n").unwrap();
+        let e = super::csv(&p).unwrap_err().to_string();
+        assert!(e.contains("sand.csv") && e.contains("line 3"), "{e}");
+    }
 }

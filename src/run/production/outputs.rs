@@ -4,8 +4,9 @@
 use super::{CouplingSample, Production, SandRow, TwoPhaseSummary};
 use crate::coupling::adaptive::AdaptiveStats;
 use crate::error::{GritError, Result};
+use crate::post::fluid_rings::{fluid_ring_stats, FluidRingRow, FLUID_RINGS_HEADER};
 use crate::post::plot::{line_plot, Series};
-use crate::post::RingRow;
+use crate::post::{RingGeometry, RingRow};
 use serde::{Deserialize, Serialize};
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -118,6 +119,8 @@ pub(super) struct StageSeries {
     sand_csv: CsvFile,
     coupling_csv: CsvFile,
     cuts_csv: Option<CsvFile>,
+    /// Two phases: fluid_rings.csv, the fluid along the radius at the ring series' times.
+    fluid_rings_csv: Option<CsvFile>,
 }
 
 /// The series kept for the end of the stage (a checkpoint holds them).
@@ -159,6 +162,10 @@ impl StageSeries {
         };
         let mut coupling_csv = CsvFile::create(dir.join("coupling.csv"))?;
         coupling_csv.write(|w| writeln!(w, "time,dem_step,outlet_velocity,jet_velocity,u_max,inlet_flux,outlet_flux,mean_particle_velocity,mean_drag,mean_pressure,mean_viscous,courant_mean,courant_max,n_outside,n_above,drag_balance,continuity,p_iterations,top_wall_z,top_stress,mean_drag_over_weight,max_uplift_over_weight,coupling_interval"))?;
+        let fluid_rings_csv = match prod.two_phase {
+            Some(_) => Some(fluid_rings_csv(dir)?),
+            None => None,
+        };
         Ok(StageSeries {
             kept: KeptSeries {
                 t_start,
@@ -168,6 +175,7 @@ impl StageSeries {
             sand_csv,
             coupling_csv,
             cuts_csv,
+            fluid_rings_csv,
         })
     }
 
@@ -182,6 +190,14 @@ impl StageSeries {
                 Some(_) => Some(CsvFile::append(dir.join("cuts.csv"))?),
                 None => None,
             },
+            // A checkpoint of a grit that wrote no fluid_rings.csv goes on with a new one.
+            fluid_rings_csv: match prod.two_phase {
+                Some(_) if dir.join(FLUID_RINGS).is_file() => {
+                    Some(CsvFile::append(dir.join(FLUID_RINGS))?)
+                }
+                Some(_) => Some(fluid_rings_csv(dir)?),
+                None => None,
+            },
         })
     }
 
@@ -192,7 +208,10 @@ impl StageSeries {
 
     /// Flush the files (before a checkpoint records their lengths); the kept series.
     pub(super) fn flush(&mut self) -> Result<&KeptSeries> {
-        if let Some(c) = self.cuts_csv.as_mut() {
+        for c in [self.cuts_csv.as_mut(), self.fluid_rings_csv.as_mut()]
+            .into_iter()
+            .flatten()
+        {
             c.flush()?;
         }
         self.sand_csv.flush()?;
@@ -233,6 +252,31 @@ impl StageSeries {
     }
 
     /// The ring statistics at time `time`.
+    /// Rows of fluid_rings.csv at `time` (two phases).
+    pub(super) fn fluid_rings(&mut self, time: f64, rows: &[FluidRingRow]) -> Result<()> {
+        let Some(c) = self.fluid_rings_csv.as_mut() else {
+            return Ok(());
+        };
+        c.write(|w| {
+            for r in rows {
+                writeln!(
+                    w,
+                    "{time:.9e},{},{:.6e},{:.6e},{},{:.6e},{:.9e},{:.9e},{:.6e},{:.6e}",
+                    r.bin,
+                    r.r_inner,
+                    r.r_outer,
+                    r.cells,
+                    r.eps,
+                    r.pore_volume,
+                    r.injected,
+                    r.injected_upper,
+                    r.injected_lower
+                )?;
+            }
+            Ok(())
+        })
+    }
+
     pub(super) fn rings(&mut self, time: f64, rows: Vec<RingRow>) {
         self.kept.rings.push((time - self.kept.t_start, rows));
     }
@@ -248,6 +292,14 @@ impl StageSeries {
 }
 
 impl Production {
+    /// The fluid along the radius of the sample `geo` (two phases; None for one).
+    pub fn fluid_ring_rows(&self, geo: &RingGeometry) -> Option<Vec<FluidRingRow>> {
+        self.fluid
+            .alpha()
+            .filter(|_| self.two_phase.is_some())
+            .map(|a| fluid_ring_stats(geo, self.fluid.mesh(), &self.last_eps, a))
+    }
+
     /// Fluid cells to a legacy VTK file.
     pub fn write_fluid_vtk(&self, path: &Path, title: &str) -> Result<()> {
         crate::post::vtk::write_fluid_cells(
@@ -267,6 +319,15 @@ impl Production {
             },
         )
     }
+}
+
+const FLUID_RINGS: &str = "fluid_rings.csv";
+
+/// A new fluid_rings.csv in `dir`, with its header.
+fn fluid_rings_csv(dir: &Path) -> Result<CsvFile> {
+    let mut c = CsvFile::create(dir.join(FLUID_RINGS))?;
+    c.write(|w| writeln!(w, "{FLUID_RINGS_HEADER}"))?;
+    Ok(c)
 }
 
 fn csv(path: &Path) -> Result<BufWriter<File>> {

@@ -107,6 +107,9 @@ impl CouplingHooks for StageHooks<'_, '_> {
         }
         let rings_every = self.rings_every;
         if step.is_multiple_of(rings_every) {
+            if let Some(rows) = prod.fluid_ring_rows(&d.ring_geometry()) {
+                self.series.fluid_rings(d.dem.time(), &rows)?;
+            }
             self.series.rings(d.dem.time(), d.rings_now()?);
         }
         Ok((rings_every - step % rings_every).min(d.steps_to_duty(&self.duties, step)))
@@ -245,6 +248,9 @@ impl<'a> Driver<'a> {
         // Final rows and files.
         let last = prod.sand_row(self.dem.as_ref());
         series.sand_row(&last)?;
+        if let Some(rows) = prod.fluid_ring_rows(&self.ring_geometry()) {
+            series.fluid_rings(self.dem.time(), &rows)?;
+        }
         series.rings(self.dem.time(), self.rings_now()?);
         let path = dir
             .join("vtk")
