@@ -383,12 +383,13 @@ tmp<volVectorField> stepGrad(const GritOf& s, const volScalarField& p)
     return tg;
 }
 
-// Two phases: the flux's velocity reconstruct(phi)/eps in cells with a face across a step of
-// pi and two rings around them, interFoam's (U on entry) where pi is even, blended over the
-// first 1e-3 of contrast (grit's eps_step::velocity_near_steps).
-void velocityNearSteps(const GritOf& s, volVectorField& U)
+// The share of each cell's velocity taken from its fluxes (grit's eps_step::flux_velocity_share):
+// one phase all of it; two phases 1 in cells with a face across a step of pi and two rings
+// around them, 0 where pi is even, linear over the first 1e-3 of contrast.
+scalarField fluxVelocityShare(const GritOf& s)
 {
     const fvMesh& mesh = *s.mesh;
+    if (!s.twoPhase) return scalarField(mesh.nCells(), 1.0);
     const labelUList& own = mesh.owner();
     const labelUList& nei = mesh.neighbour();
     scalarField lambda(mesh.nCells(), 0.0);
@@ -400,7 +401,7 @@ void velocityNearSteps(const GritOf& s, volVectorField& U)
         lambda[own[f]] = max(lambda[own[f]], l);
         lambda[nei[f]] = max(lambda[nei[f]], l);
     }
-    if (max(lambda) == 0) return;
+    if (max(lambda) == 0) return lambda;
     for (label ring = 0; ring < 2; ring++)
     {
         const scalarField prev(lambda);
@@ -410,6 +411,37 @@ void velocityNearSteps(const GritOf& s, volVectorField& U)
             lambda[nei[f]] = max(lambda[nei[f]], prev[own[f]]);
         }
     }
+    return lambda;
+}
+
+// ddtCorr on interFoam's share of the cell velocity only: where the velocity is the fluxes'
+// own, phi0 - flux(eps0 U0) is the part of the old flux the cells cannot carry, and fed back
+// step after step it grows (grit's p_eqn.rs). A face takes the larger share of its cells.
+void keepDdtCorrOffFluxVelocity(const fvMesh& mesh, const scalarField& lambda, surfaceScalarField& corr)
+{
+    const labelUList& own = mesh.owner();
+    const labelUList& nei = mesh.neighbour();
+    scalarField& ci = corr.primitiveFieldRef();
+    forAll(ci, f)
+    {
+        ci[f] *= 1 - max(lambda[own[f]], lambda[nei[f]]);
+    }
+    surfaceScalarField::Boundary& cb = corr.boundaryFieldRef();
+    forAll(cb, patchi)
+    {
+        const labelUList& fc = mesh.boundary()[patchi].faceCells();
+        forAll(cb[patchi], i)
+        {
+            cb[patchi][i] *= 1 - lambda[fc[i]];
+        }
+    }
+}
+
+// Two phases: the flux's velocity reconstruct(phi)/eps blended into interFoam's (U on entry)
+// by the share lambda of fluxVelocityShare (grit's eps_step::velocity_near_steps).
+void velocityNearSteps(const GritOf& s, const scalarField& lambda, volVectorField& U)
+{
+    if (max(lambda) == 0) return;
     const volVectorField Uflux(fvc::reconstruct(*s.phi)/(*s.eps));
     vectorField& u = U.primitiveFieldRef();
     forAll(u, c)
@@ -1167,11 +1199,16 @@ int grit_of_pressure_corrector(GritOf* h)
                         (wq*e[o]*h[o] + (1 - wq)*e[n]*h[n]) & Sf[f];
                 }
             }
+            const scalarField share(fluxVelocityShare(s));
             if (s.ddtCorr)
             {
-                phiHbyA +=
-                    epsf*fvc::interpolate(*s.rho*rAU)
-                   *ddtCorrFlux(s, !s.twoPhase);
+                surfaceScalarField corr
+                (
+                    "gritDdtCorr",
+                    epsf*fvc::interpolate(*s.rho*rAU)*ddtCorrFlux(s, !s.twoPhase)
+                );
+                keepDdtCorrOffFluxVelocity(mesh, share, corr);
+                phiHbyA += corr;
             }
             tmp<surfaceScalarField> tphig;
             if (s.twoPhase)
@@ -1206,7 +1243,7 @@ int grit_of_pressure_corrector(GritOf* h)
                     if (s.twoPhase)
                     {
                         U = HbyA + rAU*eps*fvc::reconstruct((tphig() - pEqn.flux())/Dp);
-                        velocityNearSteps(s, U);
+                        velocityNearSteps(s, share, U);
                     }
                     else
                     {

@@ -151,18 +151,10 @@ const STEP_CONTRAST: f64 = 1e-3;
 /// across: 7e-2 U_s with no ring, 9.5e-3 with one, 1.2e-5 with two, 1.1e-7 with four).
 const STEP_RINGS: usize = 2;
 
-/// The two-phase cell velocity: `foam` (interFoam's HbyA + rAU ε reconstruct((φ_g - pflux) /
-/// D_p), whose balance of pressure and gravity at faces keeps an interface between two
-/// fluids sharp; U from the fluxes moves the dam break's front 8 mm in 0.1 s) in cells where
-/// π is even, the flux's ([`velocity`]) in cells with a face across a π step and STEP_RINGS
-/// rings around them, blended linearly over the first STEP_CONTRAST of contrast.
-pub fn velocity_near_steps(
-    faces: &Faces,
-    eps: &[f64],
-    phi: &[f64],
-    foam: Vec<Vec3>,
-    live: impl Fn(usize) -> bool,
-) -> Vec<Vec3> {
+/// The share λ of each cell's velocity that two phases take from the fluxes: 1 in cells with a
+/// face across a π step and STEP_RINGS rings around them, 0 where π is even, linear over the
+/// first STEP_CONTRAST of contrast.
+pub fn flux_velocity_share(faces: &Faces) -> Vec<f64> {
     let m = faces.mesh;
     let mut lambda = vec![0.0f64; m.n_cells()];
     for f in 0..m.n_internal_faces() {
@@ -173,7 +165,7 @@ pub fn velocity_near_steps(
         lambda[n] = lambda[n].max(l);
     }
     if lambda.iter().all(|&l| l == 0.0) {
-        return foam;
+        return lambda;
     }
     for _ in 0..STEP_RINGS {
         let prev = lambda.clone();
@@ -183,11 +175,29 @@ pub fn velocity_near_steps(
             lambda[n] = lambda[n].max(prev[o]);
         }
     }
+    lambda
+}
+
+/// The two-phase cell velocity: `foam` (interFoam's HbyA + rAU ε reconstruct((φ_g - pflux) /
+/// D_p), whose balance of pressure and gravity at faces keeps an interface between two
+/// fluids sharp; U from the fluxes moves the dam break's front 8 mm in 0.1 s) blended with
+/// the flux's ([`velocity`]) by the share `lambda` of [`flux_velocity_share`].
+pub fn velocity_near_steps(
+    m: &PolyMesh,
+    lambda: &[f64],
+    eps: &[f64],
+    phi: &[f64],
+    foam: Vec<Vec3>,
+    live: impl Fn(usize) -> bool,
+) -> Vec<Vec3> {
+    if lambda.iter().all(|&l| l == 0.0) {
+        return foam;
+    }
     let own = velocity(m, eps, phi, live);
     foam.into_iter()
         .zip(own)
         .zip(lambda)
-        .map(|((u_f, u_o), l)| add(scale(u_f, 1.0 - l), scale(u_o, l)))
+        .map(|((u_f, u_o), l)| add(scale(u_f, 1.0 - l), scale(u_o, *l)))
         .collect()
 }
 

@@ -179,6 +179,11 @@ pub(crate) fn correct(inp: &Inputs, p_rgh: &[f64], p_rgh_b: &[f64]) -> Corrected
         rau0: &rau0,
     };
     let dp: Vec<f64> = (0..nf).map(|f| faces.diffusivity(f)).collect();
+    // The share of each cell's velocity taken from the fluxes; ddtCorr acts on the rest.
+    let share = match inp.coupling.velocity {
+        CellVelocity::FromFluxes => vec![1.0; nc],
+        CellVelocity::InterFoam => eps_step::flux_velocity_share(&faces),
+    };
     let rho_rau: Vec<f64> = (0..nc).map(|c| inp.rho[c] * rau[c]).collect();
     let interp = |v: &[f64], f: usize| {
         let w = m.weights[f];
@@ -246,7 +251,16 @@ pub(crate) fn correct(inp: &Inputs, p_rgh: &[f64], p_rgh_b: &[f64]) -> Corrected
             };
             let dphi = inp.phi_old[f] - dot(eu0, s);
             let coeff = 1.0 - (dphi.abs() / (inp.phi_old[f].abs() + SMALL)).min(1.0);
-            ph += epsf * rr * coeff * dphi / dt;
+            // Where the cell velocity is the fluxes' own, φ_old - flux(ε_old U_old) is the
+            // part of the old flux the cells cannot carry: fed back each step it grows
+            // (measured: a swirl of 0.08 m/s from round-off, ×1.5 per step, on the mini
+            // O-grid with a 0.0139 m/s inflow). ddtCorr acts on interFoam's velocity only.
+            let keep = 1.0
+                - match b {
+                    None => share[m.owner[f]].max(share[m.neighbour[f]]),
+                    Some(_) => share[m.owner[f]],
+                };
+            ph += keep * epsf * rr * coeff * dphi / dt;
         }
         if let Some(g) = inp.g_flux {
             phig[f] = dp[f] * g[f] * m.mag_sf[f];
@@ -368,7 +382,7 @@ pub(crate) fn correct(inp: &Inputs, p_rgh: &[f64], p_rgh_b: &[f64]) -> Corrected
             let foam = (0..nc)
                 .map(|c| add(hbya[c], scale(rec[c], rau[c] * inp.eps[c])))
                 .collect();
-            eps_step::velocity_near_steps(&faces, inp.eps, &phi, foam, live)
+            eps_step::velocity_near_steps(m, &share, inp.eps, &phi, foam, live)
         }
     };
     Corrected {
