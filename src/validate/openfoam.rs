@@ -636,51 +636,28 @@ pub fn porous_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         "",
     ));
 
-    // The same bed with its void fraction changing in time (correctPhi every step).
-    let setup = positions_rate(&setup);
-    let mut of = OpenFoamFluid::new(&setup, None)?;
-    let st_of = run_tracked(&mut of, size.flood_steps, |k| flood_coupling(&cf, 0.02, k))?;
-    let mut nat = NativeVof::new(&setup)?;
-    run_tracked(&mut nat, size.flood_steps, |k| flood_coupling(&cf, 0.02, k))?;
-    let label = format!("porous flood box, eps(t) ({} cells)", setup.mesh.n_cells());
-    v.extend(compare_fields(
-        &label,
-        "native VOF",
-        &of,
-        &nat,
+    // The same bed with its void fraction changing in time (correctPhi every step), and that
+    // in 3 alpha sub-cycles per step (ε linear in time within the step).
+    let mut setup = positions_rate(&setup);
+    v.extend(flood_eps_t(
+        &setup,
+        &cf,
+        size.flood_steps,
         p_scale,
-        1e-6,
-    ));
-    v.extend(conservation_checks("plugin porous flood, eps(t)", &st_of));
-    // And in 3 alpha sub-cycles per step (ε linear in time within the step).
-    let mut setup = setup;
+        "eps(t)",
+        false,
+    )?);
     if let Phases::Two(t) = &mut setup.phases {
         t.n_alpha_sub_cycles = 3;
     }
-    let mut of = OpenFoamFluid::new(&setup, None)?;
-    let st_of = run_tracked(&mut of, size.flood_steps, |k| flood_coupling(&cf, 0.02, k))?;
-    let mut nat = NativeVof::new(&setup)?;
-    let st_nat = run_tracked(&mut nat, size.flood_steps, |k| flood_coupling(&cf, 0.02, k))?;
-    let label = format!(
-        "porous flood box, eps(t), nAlphaSubCycles 3 ({} cells)",
-        setup.mesh.n_cells()
-    );
-    v.extend(compare_fields(
-        &label,
-        "native VOF",
-        &of,
-        &nat,
+    v.extend(flood_eps_t(
+        &setup,
+        &cf,
+        size.flood_steps,
         p_scale,
-        1e-6,
-    ));
-    v.extend(conservation_checks(
-        "plugin porous flood, eps(t), nAlphaSubCycles 3",
-        &st_of,
-    ));
-    v.extend(conservation_checks(
-        "native porous flood, eps(t), nAlphaSubCycles 3",
-        &st_nat,
-    ));
+        "eps(t), nAlphaSubCycles 3",
+        true,
+    )?);
 
     // O-grid sample, CO2 (1 MPa) displacing water, Set III inflow, fixed bed.
     let mesh = sample_mesh(if size == VofValidationSize::FULL {
@@ -736,6 +713,35 @@ pub fn porous_checks(size: VofValidationSize) -> Result<Vec<Check>> {
         f64::NAN,
         "",
     ));
+    Ok(v)
+}
+
+/// The porous flood of `setup` with its bed's ε oscillating (amplitude 0.02), plugin against
+/// native: the fields, the plugin's phase balances and, with `native_balance`, the native's.
+fn flood_eps_t(
+    setup: &FluidSetup,
+    cf: &CouplingFields,
+    steps: usize,
+    p_scale: f64,
+    what: &str,
+    native_balance: bool,
+) -> Result<Vec<Check>> {
+    let mut of = OpenFoamFluid::new(setup, None)?;
+    let st_of = run_tracked(&mut of, steps, |k| flood_coupling(cf, 0.02, k))?;
+    let mut nat = NativeVof::new(setup)?;
+    let st_nat = run_tracked(&mut nat, steps, |k| flood_coupling(cf, 0.02, k))?;
+    let label = format!("porous flood box, {what} ({} cells)", setup.mesh.n_cells());
+    let mut v = compare_fields(&label, "native VOF", &of, &nat, p_scale, 1e-6);
+    v.extend(conservation_checks(
+        &format!("plugin porous flood, {what}"),
+        &st_of,
+    ));
+    if native_balance {
+        v.extend(conservation_checks(
+            &format!("native porous flood, {what}"),
+            &st_nat,
+        ));
+    }
     Ok(v)
 }
 
