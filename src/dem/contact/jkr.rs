@@ -52,26 +52,58 @@ pub fn overlap_constant(y_eff: f64, w: f64) -> f64 {
 }
 
 /// sqrt of the contact radius on the stable branch (a >= a_D) for overlap `delta` >= delta_D.
-/// `s_guess` (the last step's value, 0 if none) warm-starts the Newton iteration.
+/// `s_guess` (the last step's value, 0 if none) warm-starts the iteration.
 ///
 /// With s = sqrt(a) the overlap relation is the quartic f(s) = s^4 - R* c s - R* delta = 0.
 /// f is convex, so Newton from any point right of the root decreases monotonically onto it,
 /// and one step from a point left of it (with f' > 0) lands right of it.
-/// s0 = max((2 R* c)^(1/3), (2 R* delta)^(1/4)) is right of the root. The iteration stops when
-/// Newton's estimate of the error left after the step, f''/(2 f') ds^2 = 6 s^2 ds^2 / f',
-/// is below 1e-13 s (this also holds near D, where f' -> 0).
-#[inline]
+///
+/// Warm start: the slope at the last step's root, 1 / f'(s_guess), does not depend on this
+/// step's overlap, so its division runs beside the contact's kinematics instead of after
+/// them. A Newton step with it, then a chord step with the same slope (together third order)
+/// nearly always converge, and the result is kept when the error Newton estimates from the
+/// residual, f / f', is below 1e-13 s. Otherwise, and from a cold start
+/// s0 = max((2 R* c)^(1/3), (2 R* delta)^(1/4)) (right of the root), Newton runs until the
+/// error left after a step, f''/(2 f') ds^2 = 6 s^2 ds^2 / f', is below 1e-13 s (this also
+/// holds near D, where f' -> 0).
+#[inline(always)]
 pub fn solve_sqrt_a(delta: f64, r_eff: f64, c: f64, s_guess: f64) -> f64 {
-    let rc = r_eff * c;
-    let rd = r_eff * delta;
-    let mut s = s_guess;
-    if !(s > 0.0 && 4.0 * s * s * s >= 1.5 * rc) {
-        s = (2.0 * rc).cbrt().max((2.0 * rd.max(0.0)).sqrt().sqrt());
+    let (rc, rd) = (r_eff * c, r_eff * delta);
+    let s = s_guess;
+    if s > 0.0 && 4.0 * s * s * s >= 1.5 * rc {
+        let inv_slope = 1.0 / quartic_slope(s, rc);
+        let s1 = s - quartic(s, rc, rd) * inv_slope;
+        let s2 = s1 - quartic(s1, rc, rd) * inv_slope;
+        if quartic(s2, rc, rd).abs() <= 1e-13 * s2 * quartic_slope(s2, rc) {
+            return s2;
+        }
+        newton(s2, rc, rd)
+    } else {
+        let cold = (2.0 * rc).cbrt().max((2.0 * rd.max(0.0)).sqrt().sqrt());
+        newton(cold, rc, rd)
     }
+}
+
+/// f(s) = s^4 - R* c s - R* delta.
+#[inline(always)]
+fn quartic(s: f64, rc: f64, rd: f64) -> f64 {
+    s * s * s * s - rc * s - rd
+}
+
+/// f'(s) = 4 s^3 - R* c.
+#[inline(always)]
+fn quartic_slope(s: f64, rc: f64) -> f64 {
+    4.0 * s * s * s - rc
+}
+
+/// Newton from `s` (right of the root, or left with f' > 0) to the root; kept out of the
+/// pair pass, which rarely needs it.
+#[cold]
+#[inline(never)]
+fn newton(mut s: f64, rc: f64, rd: f64) -> f64 {
     for _ in 0..60 {
-        let s3 = s * s * s;
-        let fp = 4.0 * s3 - rc;
-        let ds = (s3 * s - rc * s - rd) / fp;
+        let fp = quartic_slope(s, rc);
+        let ds = quartic(s, rc, rd) / fp;
         s -= ds;
         if 6.0 * s * ds * ds <= 1e-13 * fp {
             break;
@@ -104,6 +136,31 @@ mod tests {
                     ((got - a) / a).abs() < 1e-9,
                     "a={a} got={got} guess={guess}"
                 );
+            }
+        }
+    }
+
+    /// The warm path (two steps from the last step's root, kept when the residual says so)
+    /// against the parametric curve, for the overlap changes of a step (relative 1e-9 to
+    /// 1e-3) on both sides of the root, from near C to deep compression; and against the
+    /// Newton iteration from a cold start.
+    #[test]
+    fn warm_start_converges_to_the_curve() {
+        let (c, ac) = (overlap_constant(Y, W), a_c(R, Y, W));
+        for k in 0..120 {
+            let a = ac * (1.0 + 0.1 * k as f64);
+            let d = overlap(a, R, Y, W);
+            for step in [1e-9, 1e-6, 1e-4, 1e-3] {
+                for sign in [-1.0, 1.0] {
+                    // last step's root, at the overlap a step earlier
+                    let d_last = d - sign * step * d.abs();
+                    let s_last = solve_sqrt_a(d_last, R, c, 0.0);
+                    let s = solve_sqrt_a(d, R, c, s_last);
+                    assert!(((s * s - a) / a).abs() < 1e-12, "a={a} step={step}");
+                    // each within 1e-13 s of the root
+                    let cold = solve_sqrt_a(d, R, c, 0.0);
+                    assert!(((s - cold) / cold).abs() < 2e-13, "a={a} step={step}");
+                }
             }
         }
     }
