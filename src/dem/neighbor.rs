@@ -113,7 +113,14 @@ impl PairList {
             }
             c
         };
-        let lin = |c: [usize; 3]| (c[2] * nd[1] + c[1]) * nd[0] + c[0];
+        // Cells are numbered with the axis of most cells slowest and the one of fewest
+        // fastest: the pairs of a particle then reach the fewest cells ahead (for a flat
+        // sample, a column of cells rather than a whole layer), so the second particle's
+        // data and the gather's column records are more often still in cache.
+        let mut axes = [0usize, 1, 2];
+        axes.sort_by_key(|&k| std::cmp::Reverse(nd[k]));
+        let [slow, mid, fast] = axes;
+        let lin = |c: [usize; 3]| (c[slow] * nd[mid] + c[mid]) * nd[fast] + c[fast];
         let mut order: Vec<usize> = (0..n).collect();
         let keys: Vec<usize> = p.x.iter().map(|x| lin(cell_of(x))).collect();
         order.sort_unstable_by_key(|&i| (keys[i], i));
