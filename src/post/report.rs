@@ -96,11 +96,7 @@ fn number(path: &Path, s: &str) -> Result<f64> {
 
 fn rings(path: &Path) -> Result<Vec<Ring>> {
     let (h, rows) = csv(path)?;
-    let col = |name: &str| {
-        h.iter()
-            .position(|c| c == name)
-            .ok_or_else(|| bad(path, format!("no column '{name}'")))
-    };
+    let col = |name: &str| column(path, &h, name);
     let (st, la, ri, r0, r1, po, nb) = (
         col("stage")?,
         col("label")?,
@@ -291,11 +287,7 @@ pub fn write(run: &Path, case: &Case) -> Result<Report> {
     let sand_path = run.join("sand.csv");
     if sand_path.exists() {
         let (h, rows) = csv(&sand_path)?;
-        let col = |name: &str| {
-            h.iter()
-                .position(|c| c == name)
-                .ok_or_else(|| bad(&sand_path, format!("no column '{name}'")))
-        };
+        let col = |name: &str| column(&sand_path, &h, name);
         let (tc, mc, dc) = (col("time")?, col("produced_mass")?, col("deleted_mass")?);
         let mass_cols: Vec<usize> = (0..h.len()).filter(|&i| h[i].starts_with("m_")).collect();
         let t0 = match rows.first() {
