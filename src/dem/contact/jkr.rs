@@ -62,7 +62,8 @@ pub fn overlap_constant(y_eff: f64, w: f64) -> f64 {
 /// step's overlap, so its division runs beside the contact's kinematics instead of after
 /// them. A Newton step with it, then a chord step with the same slope (together third order)
 /// nearly always converge, and the result is kept when the error Newton estimates from the
-/// residual, f / f', is below 1e-13 s. Otherwise, and from a cold start
+/// residual, f / f', is below 1e-13 s. Otherwise Newton goes on from the Newton step (right of
+/// the root whatever the overlap did since the last step), and from a cold start
 /// s0 = max((2 R* c)^(1/3), (2 R* delta)^(1/4)) (right of the root), Newton runs until the
 /// error left after a step, f''/(2 f') ds^2 = 6 s^2 ds^2 / f', is below 1e-13 s (this also
 /// holds near D, where f' -> 0).
@@ -74,10 +75,12 @@ pub fn solve_sqrt_a(delta: f64, r_eff: f64, c: f64, s_guess: f64) -> f64 {
         let inv_slope = 1.0 / quartic_slope(s, rc);
         let s1 = s - quartic(s, rc, rd) * inv_slope;
         let s2 = s1 - quartic(s1, rc, rd) * inv_slope;
-        if quartic(s2, rc, rd).abs() <= 1e-13 * s2 * quartic_slope(s2, rc) {
+        if s2 > 0.0 && quartic(s2, rc, rd).abs() <= 1e-13 * s2 * quartic_slope(s2, rc) {
             return s2;
         }
-        newton(s2, rc, rd)
+        // The chord step may overshoot far when the overlap jumped (violent motion, a stale
+        // history); the Newton step s1 is right of the root (f convex, f'(s_guess) > 0).
+        newton(s1, rc, rd)
     } else {
         let cold = (2.0 * rc).cbrt().max((2.0 * rd.max(0.0)).sqrt().sqrt());
         newton(cold, rc, rd)
@@ -142,8 +145,9 @@ mod tests {
 
     /// The warm path (two steps from the last step's root, kept when the residual says so)
     /// against the parametric curve, for the overlap changes of a step (relative 1e-9 to
-    /// 1e-3) on both sides of the root, from near C to deep compression; and against the
-    /// Newton iteration from a cold start.
+    /// 1e-3) and for jumps (0.5 to 1e3, as in a violent or unstable run) on both sides of the
+    /// root, from near C to deep compression; and against the Newton iteration from a cold
+    /// start.
     #[test]
     fn warm_start_converges_to_the_curve() {
         let (c, ac) = (overlap_constant(Y, W), a_c(R, Y, W));
@@ -160,6 +164,14 @@ mod tests {
                     // each within 1e-13 s of the root
                     let cold = solve_sqrt_a(d, R, c, 0.0);
                     assert!(((s - cold) / cold).abs() < 2e-13, "a={a} step={step}");
+                }
+            }
+            if d > 0.0 {
+                for jump in [2.0, 10.0, 1e3] {
+                    for d_last in [d / jump, d * jump] {
+                        let s = solve_sqrt_a(d, R, c, solve_sqrt_a(d_last, R, c, 0.0));
+                        assert!(((s * s - a) / a).abs() < 1e-12, "a={a} jump from {d_last}");
+                    }
                 }
             }
         }
