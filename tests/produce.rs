@@ -275,8 +275,12 @@ fn top_wall_follows_the_overburden_servo() {
 /// Loaded: the servo sample (tests/cases/good/servo.toml, 300 grains consolidated to 1 MPa)
 /// produced in water with `overburden_stress` 1.5 MPa. The servo must press the top wall
 /// down until the grains carry 1.5 MPa, and hold it there: the stress of the coupling rows
-/// starts at the consolidation's 1 MPa, and over the second half of the stage stays within 2 %
-/// of the target (the servo is proportional: its error decays, nothing holds it off target).
+/// starts at the consolidation's 1 MPa, and over the last quarter of the stage stays within
+/// 2 % of the target (the servo is proportional: its error decays, nothing holds it off
+/// target). The unbonded packing gives way now and then as it is loaded (the stress falls by
+/// up to 15 % and the servo brings it back), so the stage is 30000 steps: over five seeds, on
+/// two builds, the last quarter held within 0.5 % in all ten runs, and after 6000 steps, the
+/// earlier length, nine of the ten were still 6 to 29 % off. With the gain at 0.02: 20 % off.
 #[test]
 fn overburden_servo_loads_the_sample_to_its_target_and_holds_it() {
     let base = std::fs::read_to_string(
@@ -284,7 +288,7 @@ fn overburden_servo_loads_the_sample_to_its_target_and_holds_it() {
     )
     .unwrap();
     let text = format!(
-        "{base}\n[[stages]]\nkind = \"produce\"\nsteps = 6000\noverburden_stress = 1.5e6\nservo_gain = 1.0\nseries_every = 1\n\n\
+        "{base}\n[[stages]]\nkind = \"produce\"\nsteps = 30000\noverburden_stress = 1.5e6\nservo_gain = 1.0\nseries_every = 1\n\n\
          [fluid]\nphase = \"water\"\ninlet_velocity = 1e-3\noutlet_pressure = 1e6\ncoupling_interval = 50\noutlet_radius = 0.3e-3\n\
          [fluid.mesh]\nn_core = 3\nn_transition = 1\nn_outer = 1\nn_z = 1\ncell_check = \"warn\"\n"
     );
@@ -302,7 +306,7 @@ fn overburden_servo_loads_the_sample_to_its_target_and_holds_it() {
         "starts at the consolidation's stress: {:e}",
         stress[0]
     );
-    let held = &stress[stress.len() / 2..];
+    let held = &stress[3 * stress.len() / 4..];
     let worst = held
         .iter()
         .map(|s| (s - target).abs() / target)
