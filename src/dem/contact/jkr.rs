@@ -69,8 +69,7 @@ pub fn overlap_constant(y_eff: f64, w: f64) -> f64 {
 /// holds near D, where f' -> 0).
 #[inline(always)]
 pub fn solve_sqrt_a(delta: f64, r_eff: f64, c: f64, s_guess: f64) -> f64 {
-    let (rc, rd) = (r_eff * c, r_eff * delta);
-    let s = s_guess;
+    let (rc, rd, s) = (r_eff * c, r_eff * delta, s_guess);
     if s > 0.0 && 4.0 * s * s * s >= 1.5 * rc {
         let inv_slope = 1.0 / quartic_slope(s, rc);
         let s1 = s - quartic(s, rc, rd) * inv_slope;

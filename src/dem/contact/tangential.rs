@@ -67,7 +67,8 @@ fn keep_length(rotated: Vec3, len0_sq: f64) -> Vec3 {
 mod tests {
     use super::*;
     /// Turning the spring into the new tangent plane keeps its length and leaves it normal to
-    /// n, for normals that turned by 1e-8 to 0.5 rad (across the series' bound at x = 1e-5, here at 1e-2 rad).
+    /// n, for normals that turned by 1e-8 to 0.5 rad (across the series' bound at x = 1e-5,
+    /// here at 1e-2 rad).
     #[test]
     fn rotation_keeps_the_length() {
         let xi0 = [3e-7, -1e-7, 0.0];
