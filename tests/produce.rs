@@ -811,3 +811,84 @@ fn openfoam_fluid_without_the_feature_says_how_to_enable_it() {
         "{e}"
     );
 }
+
+/// A produce run that may fail: its error, and its directory.
+fn try_run(text: &str) -> (Result<(), String>, std::path::PathBuf, tempfile::TempDir) {
+    let case = Case::from_toml(text, "test").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let opts = grit::run::RunOptions {
+        out: out.clone(),
+        threads: 1,
+        progress: false,
+        quiet: true,
+    };
+    let r = grit::run::run(&case, "test", &opts).map_err(|e| e.to_string());
+    (r.map(|_| ()), out, dir)
+}
+
+/// Largest fluid speed of each coupling.csv row.
+fn u_max(out: &std::path::Path) -> Vec<f64> {
+    csv_rows(&out.join("coupling.csv"))
+        .iter()
+        .map(|r| r[4])
+        .collect()
+}
+
+/// The exchange in heavy oil with a coupling period far beyond the grains' drag relaxation
+/// time (3e-5 s against ~2e-5 s in this loose lattice) swings and grows until the contacts
+/// fail: without the watch, the largest fluid speed grows 100-fold within 40 coupling steps
+/// (the reference: the run itself). The watch (src/coupling/oscillation.rs) stops it while
+/// the speed is still within 2 x of its start, says why and what N to try; at that N the run
+/// holds (no report, speed steady), and the adaptive rule, allowed the long period, halves N
+/// once and runs to the end.
+#[test]
+fn oscillation_watch_stops_a_growing_exchange_and_adaptive_halves_n() {
+    let n = 3000;
+    let steps = 60 * n;
+    let unwatched = try_run(&case_text(
+        "heavy_oil",
+        n,
+        steps,
+        "oscillation_watch = false",
+    ));
+    let u = u_max(&unwatched.1);
+    let grown = u.iter().position(|&v| v > 100.0 * u[2]);
+    assert!(
+        grown.is_some_and(|k| k < 40),
+        "without the watch the exchange should blow up within 40 coupling steps: u_max {u:?}"
+    );
+    let (watched, out, _d) = try_run(&case_text("heavy_oil", n, steps, ""));
+    let e = watched.expect_err("the watch should stop the run");
+    assert!(
+        e.contains("oscillates with the coupling period")
+            && e.contains("lower fluid.coupling_interval to 1500 or less"),
+        "{e}"
+    );
+    let u = u_max(&out);
+    assert!(
+        u.iter().all(|&v| v < 2.0 * u[2]),
+        "stopped too late: u_max {u:?}"
+    );
+    // At the N it suggests: no report over 60 coupling steps, the speed steady.
+    let (half, out, _d) = try_run(&case_text("heavy_oil", n / 2, 60 * n / 2, ""));
+    half.expect("N = 1500 holds");
+    let u = u_max(&out);
+    assert!(u.iter().all(|&v| v < 2.0 * u[2]), "u_max {u:?}");
+    // Adaptive, allowed N = 3000: halved once, to the end.
+    let adaptive = case_text(
+        "heavy_oil",
+        n,
+        steps,
+        &format!("coupling_interval_max = {n}"),
+    )
+    .replace(
+        &format!("coupling_interval = {n}"),
+        "coupling_interval = \"adaptive\"",
+    );
+    let (s, _out, _d) = run(&adaptive);
+    let a = &s["production"]["adaptive"];
+    assert_eq!(a["oscillation_cuts"], 1, "{a}");
+    assert_eq!(a["max_n"], n, "{a}");
+    assert_eq!(a["min_n"].as_u64().unwrap(), n / 2, "{a}");
+}

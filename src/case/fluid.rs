@@ -67,6 +67,11 @@ pub struct Fluid {
     /// Adaptive N: the bound on the largest cell Courant number (Eq. 6.3).
     #[serde(default = "one_f")]
     pub courant_bound: f64,
+    /// Watch for an exchange that oscillates with the coupling period and grows
+    /// (src/coupling/oscillation.rs): a fixed N stops the run early with the N to try, an
+    /// adaptive N halves. false: no watch (the overlap watchdog stops such a run later).
+    #[serde(default = "yes")]
+    pub oscillation_watch: bool,
     /// "centre" or "divided" (CFDEM voidFractionModel).
     #[serde(default = "default_void_fraction")]
     pub void_fraction: String,

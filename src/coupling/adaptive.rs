@@ -45,6 +45,10 @@ pub struct AdaptiveStats {
     pub by_climent: u64,
     pub by_courant: u64,
     pub by_max: u64,
+    /// Times a growing oscillation of the exchange halved N and the largest N allowed
+    /// (src/coupling/oscillation.rs).
+    #[serde(default)]
+    pub oscillation_cuts: u64,
     /// Coupling steps at which even N = 1 broke a bound (the DEM step is too large for it).
     pub violated_at_one: u64,
     /// Sum of the N picked (mean_n's numerator).

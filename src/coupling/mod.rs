@@ -7,6 +7,7 @@ pub mod adaptive;
 pub mod di_felice;
 pub mod exchange;
 pub mod locate;
+pub mod oscillation;
 pub mod viscous_skip;
 
 pub use exchange::{

@@ -14,7 +14,7 @@ use std::io::{BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 /// Format tag: bump when the layout of [`Checkpoint`] or of a backend state changes.
-const MAGIC: &str = "grit-checkpoint-v8";
+const MAGIC: &str = "grit-checkpoint-v9";
 pub const FILE: &str = "checkpoint.bin";
 pub const SAMPLE: &str = "sample.bin";
 
@@ -195,16 +195,16 @@ fn load_file(path: &Path, missing: &str) -> Result<Checkpoint> {
     let damaged = |e: bincode::Error| bad(format!("damaged checkpoint ({e})"));
     let c: Checkpoint = match magic.as_str() {
         MAGIC => return bincode::deserialize_from(&mut r).map_err(damaged),
-        // v6 and v7 differ from v8 in the produce stage's fluid state only, v5 also lacks the
+        // v6 to v8 differ from v9 in the produce stage's state only, v5 also lacks the
         // cursor's CPU seconds: read at a stage boundary (a sample, a checkpoint before
         // production), where there is no fluid state.
-        V6 | V7 => bincode::deserialize_from(&mut r).map_err(damaged)?,
+        V6 | V7 | V8 => bincode::deserialize_from(&mut r).map_err(damaged)?,
         V5 => bincode::deserialize_from::<_, CheckpointV5>(&mut r)
             .map_err(damaged)?
             .into(),
         _ => {
             return Err(bad(format!(
-                "checkpoint format {magic}, this grit reads {MAGIC} (and {V5} to {V7} at a stage boundary): use the grit that wrote it"
+                "checkpoint format {magic}, this grit reads {MAGIC} (and {V5} to {V8} at a stage boundary): use the grit that wrote it"
             )))
         }
     };
@@ -220,6 +220,7 @@ fn load_file(path: &Path, missing: &str) -> Result<Checkpoint> {
 const V5: &str = "grit-checkpoint-v5";
 const V6: &str = "grit-checkpoint-v6";
 const V7: &str = "grit-checkpoint-v7";
+const V8: &str = "grit-checkpoint-v8";
 
 /// [`Cursor`] before the stage's CPU seconds (format v5).
 #[derive(Serialize, Deserialize)]

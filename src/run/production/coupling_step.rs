@@ -2,6 +2,7 @@
 //! the last step, its forces to the DEM (constant for the next N DEM steps), one fluid step,
 //! and the state that coupling.csv records.
 use super::Production;
+use crate::coupling::oscillation::{Oscillation, GROWTH, WINDOW};
 use crate::coupling::{Exchange, FluidState, Particles};
 use crate::dem::{DemBackend, Vec3};
 use crate::error::{GritError, Result};
@@ -65,6 +66,60 @@ pub struct StageTimers {
 }
 
 impl Production {
+    /// A growing oscillation of the exchange (src/coupling/oscillation.rs): with the adaptive
+    /// rule, N halves from the next period on and stays at most that; with a fixed N, or at
+    /// N = 1, the run stops.
+    fn oscillating(&mut self, o: Oscillation, dem: &dyn DemBackend) -> Result<()> {
+        let growth = if o.held >= WINDOW {
+            format!(
+                "grew more than {GROWTH} x per {WINDOW} coupling steps at {} coupling steps in a row (the last {:.1} x)",
+                o.held, o.growth
+            )
+        } else {
+            format!(
+                "grew {:.1} x over the last {WINDOW} coupling steps",
+                o.growth
+            )
+        };
+        let sign = format!(
+            "the fluid velocity's change per coupling step, reversing (mean cosine between successive changes {:.2}), {growth}",
+            o.mean_cosine
+        );
+        let period = self.interval as f64 * dem.dt();
+        match &mut self.adaptive {
+            Some(a) if self.interval > 1 => {
+                let n = self.interval / 2;
+                a.max = n;
+                a.stats.oscillation_cuts += 1;
+                self.interval = n;
+                self.fluid.set_dt(n as f64 * dem.dt());
+                eprintln!(
+                    "warning: produce at t = {:.6e} s: {sign}; the adaptive coupling interval is now at most {n} (was {})",
+                    dem.time(),
+                    2 * n
+                );
+                Ok(())
+            }
+            _ => Err(GritError::Unstable {
+                stage: "produce".into(),
+                step: dem.step(),
+                sign,
+                cause: format!(
+                    "the exchange oscillates with the coupling period ({period:.3e} s, N = {}): the grains' fluid forces, held for N DEM steps, lag the fluid their motion displaces, as in a viscous fluid through a dense bed",
+                    self.interval
+                ),
+                fix: if self.interval > 1 {
+                    format!(
+                        "lower fluid.coupling_interval to {} or less, or set it to \"adaptive\" (which halves N when this happens)",
+                        self.interval / 2
+                    )
+                } else {
+                    "lower the produce stage's dem_dt (the coupling period is one DEM step)".into()
+                },
+            }),
+        }
+    }
+
     /// One coupling step: exchange, forces to the DEM, one fluid step.
     pub(super) fn couple(&mut self, dem: &mut dyn DemBackend) -> Result<CouplingSample> {
         let t0 = Instant::now();
@@ -157,6 +212,13 @@ impl Production {
             }
         }
         let rep: StepReport = self.fluid.step(&ex.fields)?;
+        if let Some(o) = self
+            .oscillation
+            .as_mut()
+            .and_then(|w| w.observe(self.fluid.u()))
+        {
+            self.oscillating(o, dem)?;
+        }
         self.timers.fluid += t1.elapsed();
         self.timers.coupling_cpu_s += crate::cpu::thread_seconds() - cpu0;
         if let Some(tp) = &mut self.two_phase {

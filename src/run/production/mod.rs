@@ -16,7 +16,10 @@
 //! 1. the model-A exchange (void fraction, Di Felice drag with implicit K_sl, -V∇p, V∇·τ) from
 //!    the particles' positions and velocities and the fluid of the last step;
 //! 2. those forces go to the particles and stay constant for the next N DEM steps;
-//! 3. one PISO step of the fluid with the exchange's ε, K_sl and sources (CFDEM's order).
+//! 3. one PISO step of the fluid with the exchange's ε, K_sl and sources (CFDEM's order);
+//! 4. the watch for an exchange that oscillates with the coupling period and grows
+//!    (`fluid.oscillation_watch`, src/coupling/oscillation.rs): it stops a fixed-N run early,
+//!    with the N to try, and halves an adaptive N.
 //!
 //! Above the mesh the particles are outside it. With `fluid.outlet_jet` (default)
 //! the fluid leaving the outlet is taken as a plug flow of the outlet's mean velocity
@@ -65,6 +68,7 @@ pub use two_phase::TwoPhaseSummary;
 
 use crate::case::{check_dt, Case, Container, CouplingInterval, Fluid as FluidCase, ProduceStage};
 use crate::coupling::adaptive::AdaptiveInterval;
+use crate::coupling::oscillation::OscillationWatch;
 use crate::coupling::viscous_skip::ViscousSkip;
 use crate::coupling::{Coupler, CouplingParams, DragTreatment, VoidFractionModel};
 use crate::dem::walls::Servo;
@@ -96,6 +100,8 @@ pub struct Production {
     /// DEM step (within the stage) of the next coupling step.
     next_coupling: u64,
     pub viscous_skip: ViscousSkip,
+    /// `fluid.oscillation_watch`: the watch for a growing oscillation of the exchange.
+    oscillation: Option<OscillationWatch>,
     /// The top wall's height at the start of the stage (the top of the mesh), the outlet
     /// radius of the mesh and the DEM's hole radius.
     opening: Opening,
@@ -324,6 +330,7 @@ impl Production {
                 adaptive,
                 next_coupling: 0,
                 viscous_skip,
+                oscillation: fc.oscillation_watch.then(OscillationWatch::default),
                 opening,
                 servo,
                 loaded_area,

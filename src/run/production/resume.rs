@@ -6,6 +6,7 @@
 use super::{CouplingSample, Opening, Production, Removed, StageTimers, TwoPhase};
 use crate::case::{Case, Fluid as FluidCase, ProduceStage};
 use crate::coupling::adaptive::AdaptiveInterval;
+use crate::coupling::oscillation::OscillationWatch;
 use crate::coupling::viscous_skip::ViscousSkip;
 use crate::dem::{DemBackend, Vec3};
 use crate::error::{decode_state, encode_state, Result};
@@ -27,6 +28,7 @@ struct Saved {
     adaptive: Option<AdaptiveInterval>,
     next_coupling: u64,
     viscous_skip: ViscousSkip,
+    oscillation: Option<OscillationWatch>,
     max_wall_shift: f64,
     mesh_top: f64,
     flow_volumes: [f64; 2],
@@ -64,6 +66,7 @@ impl Production {
                     adaptive: self.adaptive.clone(),
                     next_coupling: self.next_coupling,
                     viscous_skip: self.viscous_skip.clone(),
+                    oscillation: self.oscillation.clone(),
                     max_wall_shift: self.max_wall_shift,
                     mesh_top: self.mesh_top(),
                     flow_volumes: self.flow_volumes,
@@ -109,6 +112,7 @@ impl Production {
         p.adaptive = s.adaptive;
         p.next_coupling = s.next_coupling;
         p.viscous_skip = s.viscous_skip;
+        p.oscillation = s.oscillation;
         p.max_wall_shift = s.max_wall_shift;
         p.flow_volumes = s.flow_volumes;
         p.initial_mass = s.initial_mass;

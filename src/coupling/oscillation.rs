@@ -1,0 +1,206 @@
+//! Watch for an exchange that oscillates with the coupling period and grows.
+//!
+//! The forces a coupling step gives the grains (Di Felice drag, -V_p ∇p) come from the fluid
+//! of the last fluid step, which the grains' velocities of the step before drove (CFDEM's
+//! order), and they stay constant for N DEM steps. Where the grains' drag relaxation time is
+//! short against the period, as for heavy oil in a packed bed (with ∂ε/∂t the pressure of the
+//! fluid the grains displace acts back on them), this lagged feedback over-corrects: the fluid
+//! velocity swings back and forth with a period of a few coupling steps and grows until the
+//! contacts fail. Measured on the mini heavy-oil sample (docs/measurements.md): at 2e-8 s DEM
+//! steps N = 30 decays, N = 40 and 50 grow; without ∂ε/∂t N = 50 decays and N = 100 grows. A
+//! one-cell stability bound (a closed column of the cell's ε and K_sl) lands in that range for
+//! the bed's lower void fractions but is 15 x too strict for its most compact cell, so grit
+//! watches the oscillation itself instead of predicting it.
+//!
+//! At every coupling step the change of the fluid velocity over the step, ΔU (all cells), is
+//! compared with the last one. Over the last [`WINDOW`] coupling steps: the RMS of |ΔU| against
+//! the RMS over the [`WINDOW`] steps before (the growth g), and the mean cosine between
+//! successive changes (a smooth acceleration has cosines near 1, a swing near 0 or -1). The
+//! exchange oscillates and grows when its changes reverse (mean cosine below [`MAX_COSINE`]),
+//! are above [`FLOOR`] of the RMS velocity (not round-off), and g exceeds [`GROWTH`] at
+//! [`WINDOW`] coupling steps in a row (a slow growth: at least 1.5 x per window over three
+//! windows) or [`FAST_GROWTH`] at one (a fast one, caught before it breaks the packing).
+use crate::vec3::Vec3;
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+
+/// Coupling steps per window (two periods of the slowest oscillation measured).
+pub const WINDOW: usize = 8;
+/// Growth per window that counts when held for a window.
+pub const GROWTH: f64 = 1.5;
+/// Growth per window that counts at once.
+pub const FAST_GROWTH: f64 = 10.0;
+/// Largest mean cosine between successive changes of an oscillation.
+pub const MAX_COSINE: f64 = 0.5;
+/// Smallest RMS change, relative to the RMS velocity, that counts.
+pub const FLOOR: f64 = 1e-4;
+
+/// A growing oscillation, as found.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Oscillation {
+    /// Growth of the RMS change over the last [`WINDOW`] coupling steps against the
+    /// [`WINDOW`] before.
+    pub growth: f64,
+    /// Mean cosine between successive changes over the last [`WINDOW`] steps.
+    pub mean_cosine: f64,
+    /// Coupling steps in a row at which the growth counted.
+    pub held: usize,
+}
+
+/// One coupling step's change: |ΔU|², |U|² and the cosine with the change before.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize)]
+struct Change {
+    size2: f64,
+    u2: f64,
+    cosine: f64,
+}
+
+/// The watch's state between coupling steps (a checkpoint keeps it).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct OscillationWatch {
+    last_u: Vec<Vec3>,
+    last_change: Vec<Vec3>,
+    /// The last 2 x [`WINDOW`] changes, oldest first.
+    changes: VecDeque<Change>,
+    /// Coupling steps in a row at which the growth exceeded [`GROWTH`].
+    held: usize,
+}
+
+fn dot(a: &[Vec3], b: &[Vec3]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| x[0] * y[0] + x[1] * y[1] + x[2] * y[2])
+        .sum()
+}
+
+impl OscillationWatch {
+    /// The fluid velocity `u` (per cell) after a coupling step's fluid step; Some when the
+    /// exchange oscillates and grows (the watch then starts over).
+    pub fn observe(&mut self, u: &[Vec3]) -> Option<Oscillation> {
+        if self.last_u.len() != u.len() {
+            *self = OscillationWatch {
+                last_u: u.to_vec(),
+                ..Default::default()
+            };
+            return None;
+        }
+        let change: Vec<Vec3> = u
+            .iter()
+            .zip(&self.last_u)
+            .map(|(a, b)| [a[0] - b[0], a[1] - b[1], a[2] - b[2]])
+            .collect();
+        let size2 = dot(&change, &change);
+        let before = dot(&self.last_change, &self.last_change);
+        let cosine = if self.last_change.len() == change.len() && size2 > 0.0 && before > 0.0 {
+            dot(&change, &self.last_change) / (size2 * before).sqrt()
+        } else {
+            1.0
+        };
+        self.last_u.copy_from_slice(u);
+        self.last_change = change;
+        if self.changes.len() == 2 * WINDOW {
+            self.changes.pop_front();
+        }
+        self.changes.push_back(Change {
+            size2,
+            u2: dot(u, u),
+            cosine,
+        });
+        if self.changes.len() < 2 * WINDOW {
+            return None;
+        }
+        let (old, new) = self.changes.as_slices();
+        let all: Vec<Change> = old.iter().chain(new).copied().collect();
+        let (earlier, last) = all.split_at(WINDOW);
+        let mean =
+            |w: &[Change], f: fn(&Change) -> f64| w.iter().map(f).sum::<f64>() / w.len() as f64;
+        let rms_last = mean(last, |c| c.size2).sqrt();
+        let growth = rms_last / mean(earlier, |c| c.size2).sqrt();
+        let mean_cosine = mean(last, |c| c.cosine);
+        let swing = mean_cosine < MAX_COSINE && rms_last > FLOOR * mean(last, |c| c.u2).sqrt();
+        self.held = if swing && growth > GROWTH {
+            self.held + 1
+        } else {
+            0
+        };
+        if !(swing && (growth > FAST_GROWTH || self.held >= WINDOW)) {
+            return None;
+        }
+        let found = Oscillation {
+            growth,
+            mean_cosine,
+            held: self.held,
+        };
+        self.restart();
+        Some(found)
+    }
+
+    /// Start over from the next fluid step (after the coupling period changed).
+    pub fn restart(&mut self) {
+        *self = OscillationWatch {
+            last_u: std::mem::take(&mut self.last_u),
+            ..Default::default()
+        };
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Feed the watch U_k = base (0.1 + 1e-3 trend^k) + 1e-3 ρ^k cos(k θ) · shape over
+    /// `steps` steps; the coupling step at which it reports, if any.
+    fn first_report(rho: f64, theta: f64, trend: f64, steps: u32) -> Option<(u32, Oscillation)> {
+        let mut w = OscillationWatch::default();
+        let shape = [[1.0, -0.5, 0.2], [0.3, 0.8, -1.0], [-0.7, 0.1, 0.4]];
+        for k in 0..steps {
+            let a = 1e-3 * rho.powi(k as i32) * (k as f64 * theta).cos();
+            let base = 0.1 + 1e-3 * trend.powi(k as i32);
+            let u: Vec<Vec3> = shape
+                .iter()
+                .map(|s| [base + a * s[0], a * s[1], base * 0.5 + a * s[2]])
+                .collect();
+            if let Some(o) = w.observe(&u) {
+                return Some((k, o));
+            }
+        }
+        None
+    }
+
+    /// A swing with a period of 2 or 4 coupling steps growing 10 % per step (2.1 x per
+    /// window) is found once its growth has held for a window, one growing 40 % per step (15 x
+    /// per window) as soon as two windows are in; decaying or steady swings are not, nor a
+    /// swing growing 3 % per step (1.27 x per window, below [`GROWTH`]), nor a flow
+    /// accelerating as fast, nor round-off.
+    #[test]
+    fn finds_growing_swings_and_nothing_else() {
+        let w = WINDOW as u32;
+        for theta in [std::f64::consts::PI, std::f64::consts::FRAC_PI_2] {
+            // Step 0 has no change; the windows are full at step 2 W.
+            let (k, o) = first_report(1.1, theta, 1.0, 200).expect("slow swing");
+            assert_eq!((k, o.held), (3 * w - 1, WINDOW), "slow swing found at {k}");
+            let per_window = 1.1f64.powi(w as i32);
+            assert!(
+                (o.growth / per_window - 1.0).abs() < 0.1,
+                "growth {}",
+                o.growth
+            );
+            assert!(o.mean_cosine < MAX_COSINE);
+            let (k, o) = first_report(1.4, theta, 1.0, 200).expect("fast swing");
+            assert_eq!((k, o.held), (2 * w, 1), "fast swing found at {k}");
+            for rho in [0.95, 1.0, 1.03] {
+                assert_eq!(first_report(rho, theta, 1.0, 400), None, "rho {rho}");
+            }
+        }
+        // The flow accelerating 40 % per step with a steady swing on it: the changes grow as
+        // fast as the fast swing's, but they point one way (cosine near 1).
+        let accelerating = first_report(1.0, std::f64::consts::PI, 1.4, 60);
+        assert_eq!(accelerating, None);
+        // Round-off: a swing of 1e-12 of U that grows does not count.
+        let mut w = OscillationWatch::default();
+        for k in 0..64 {
+            let a = 1e-16 * 1.1f64.powi(k) * if k % 2 == 0 { 1.0 } else { -1.0 };
+            assert_eq!(w.observe(&[[0.1 + a, 0.0, 0.0]]), None);
+        }
+    }
+}
