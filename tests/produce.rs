@@ -839,9 +839,11 @@ fn u_max(out: &std::path::Path) -> Vec<f64> {
 /// time (3e-5 s against ~2e-5 s in this loose lattice) swings and grows until the contacts
 /// fail: without the watch, the largest fluid speed grows 100-fold within 40 coupling steps
 /// (the reference: the run itself). The watch (src/coupling/oscillation.rs) stops it while
-/// the speed is still within 2 x of its start, says why and what N to try; at that N the run
-/// holds (no report, speed steady), and the adaptive rule, allowed the long period, halves N
-/// once and runs to the end.
+/// the speed is within 10 x of its start (it waits for a growth held over 9 coupling steps,
+/// which one event cannot make: here the speed grows 1.5 x per step), says why and what N to
+/// try; at that N the run holds (no report, speed steady), and the adaptive rule, allowed the
+/// long period, halves N once and runs to the end. A faster growth, which the overlap
+/// watchdog stops first, gets the coupling interval named in that message.
 #[test]
 fn oscillation_watch_stops_a_growing_exchange_and_adaptive_halves_n() {
     let n = 3000;
@@ -867,8 +869,17 @@ fn oscillation_watch_stops_a_growing_exchange_and_adaptive_halves_n() {
     );
     let u = u_max(&out);
     assert!(
-        u.iter().all(|&v| v < 2.0 * u[2]),
+        u.iter().all(|&v| v < 10.0 * u[2]),
         "stopped too late: u_max {u:?}"
+    );
+    // Growing 2 x per step (N = 4000), the overlap watchdog stops the run before the watch has
+    // held its window; its message then names the coupling interval too.
+    let (fast, _out, _d) = try_run(&case_text("heavy_oil", 4000, 60 * 4000, ""));
+    let e = fast.expect_err("N = 4000 blows up");
+    assert!(
+        e.contains("after the RMS fluid velocity grew")
+            && e.contains("or lower fluid.coupling_interval (to 1000 or less)"),
+        "{e}"
     );
     // At the N it suggests: no report over 60 coupling steps, the speed steady.
     let (half, out, _d) = try_run(&case_text("heavy_oil", n / 2, 60 * n / 2, ""));

@@ -16,20 +16,21 @@
 //! compared with the last one. Over the last [`WINDOW`] coupling steps: the RMS of |ΔU| against
 //! the RMS over the [`WINDOW`] steps before (the growth g), and the mean cosine between
 //! successive changes (a smooth acceleration has cosines near 1, a swing near 0 or -1). The
-//! exchange oscillates and grows when its changes reverse (mean cosine below [`MAX_COSINE`]),
-//! are above [`FLOOR`] of the RMS velocity (not round-off), and g exceeds [`GROWTH`] at
-//! [`WINDOW`] coupling steps in a row (a slow growth: at least 1.5 x per window over three
-//! windows) or [`FAST_GROWTH`] at one (a fast one, caught before it breaks the packing).
+//! exchange oscillates and grows when, at more than [`WINDOW`] coupling steps in a row, its
+//! changes reverse (mean cosine below [`MAX_COSINE`]), are above [`FLOOR`] of the RMS velocity
+//! (not round-off) and g exceeds [`GROWTH`]. One event (a grain leaving, a bond breaking) lifts
+//! g for at most [`WINDOW`] steps, until it falls into the window before; a growth holds.
+//! Thresholds from the mini heavy-oil runs (docs/measurements.md): a stable run at N = 10
+//! held g > 1.2 (cosine < 0.5) for at most 4 steps over 4 ms; the oscillation at N = 25 that
+//! grew from 0.06 to 6 m/s held it 68 steps, from its start.
 use crate::vec3::Vec3;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 
 /// Coupling steps per window (two periods of the slowest oscillation measured).
 pub const WINDOW: usize = 8;
-/// Growth per window that counts when held for a window.
-pub const GROWTH: f64 = 1.5;
-/// Growth per window that counts at once.
-pub const FAST_GROWTH: f64 = 10.0;
+/// Growth per window that counts.
+pub const GROWTH: f64 = 1.2;
 /// Largest mean cosine between successive changes of an oscillation.
 pub const MAX_COSINE: f64 = 0.5;
 /// Smallest RMS change, relative to the RMS velocity, that counts.
@@ -43,7 +44,7 @@ pub struct Oscillation {
     pub growth: f64,
     /// Mean cosine between successive changes over the last [`WINDOW`] steps.
     pub mean_cosine: f64,
-    /// Coupling steps in a row at which the growth counted.
+    /// Coupling steps in a row at which the growth counted ([`WINDOW`] + 1).
     pub held: usize,
 }
 
@@ -64,6 +65,10 @@ pub struct OscillationWatch {
     changes: VecDeque<Change>,
     /// Coupling steps in a row at which the growth exceeded [`GROWTH`].
     held: usize,
+    /// The last step's growth and mean cosine (0 until two windows are in): coupling.csv's
+    /// `swing_growth` and `swing_cosine`.
+    pub growth: f64,
+    pub cosine: f64,
 }
 
 fn dot(a: &[Vec3], b: &[Vec3]) -> f64 {
@@ -117,13 +122,14 @@ impl OscillationWatch {
         let rms_last = mean(last, |c| c.size2).sqrt();
         let growth = rms_last / mean(earlier, |c| c.size2).sqrt();
         let mean_cosine = mean(last, |c| c.cosine);
+        (self.growth, self.cosine) = (growth, mean_cosine);
         let swing = mean_cosine < MAX_COSINE && rms_last > FLOOR * mean(last, |c| c.u2).sqrt();
         self.held = if swing && growth > GROWTH {
             self.held + 1
         } else {
             0
         };
-        if !(swing && (growth > FAST_GROWTH || self.held >= WINDOW)) {
+        if self.held <= WINDOW {
             return None;
         }
         let found = Oscillation {
@@ -133,6 +139,15 @@ impl OscillationWatch {
         };
         self.restart();
         Some(found)
+    }
+
+    /// The RMS fluid velocity at the oldest and the newest of the last 2 x [`WINDOW`]
+    /// coupling steps, and the steps between them (None before two steps).
+    pub fn recent_speeds(&self) -> Option<(f64, f64, usize)> {
+        let (first, last) = (self.changes.front()?, self.changes.back()?);
+        let n = self.last_u.len().max(1) as f64;
+        let rms = |c: &Change| (c.u2 / n).sqrt();
+        (self.changes.len() > 1).then(|| (rms(first), rms(last), self.changes.len() - 1))
     }
 
     /// Start over from the next fluid step (after the coupling period changed).
@@ -168,29 +183,37 @@ mod tests {
     }
 
     /// A swing with a period of 2 or 4 coupling steps growing 10 % per step (2.1 x per
-    /// window) is found once its growth has held for a window, one growing 40 % per step (15 x
-    /// per window) as soon as two windows are in; decaying or steady swings are not, nor a
-    /// swing growing 3 % per step (1.27 x per window, below [`GROWTH`]), nor a flow
-    /// accelerating as fast, nor round-off.
+    /// window) or 40 % (15 x) is found once its growth has held for a window; decaying or
+    /// steady swings are not, nor one growing 2 % per step (1.17 x per window, below
+    /// [`GROWTH`]), nor one jump in a steady swing, nor a flow accelerating as fast, nor
+    /// round-off.
     #[test]
     fn finds_growing_swings_and_nothing_else() {
         let w = WINDOW as u32;
         for theta in [std::f64::consts::PI, std::f64::consts::FRAC_PI_2] {
-            // Step 0 has no change; the windows are full at step 2 W.
-            let (k, o) = first_report(1.1, theta, 1.0, 200).expect("slow swing");
-            assert_eq!((k, o.held), (3 * w - 1, WINDOW), "slow swing found at {k}");
-            let per_window = 1.1f64.powi(w as i32);
-            assert!(
-                (o.growth / per_window - 1.0).abs() < 0.1,
-                "growth {}",
-                o.growth
-            );
-            assert!(o.mean_cosine < MAX_COSINE);
-            let (k, o) = first_report(1.4, theta, 1.0, 200).expect("fast swing");
-            assert_eq!((k, o.held), (2 * w, 1), "fast swing found at {k}");
-            for rho in [0.95, 1.0, 1.03] {
+            for rho in [1.1, 1.4] {
+                // Step 0 has no change; two windows are in at step 2 W, the growth has held
+                // for W + 1 steps at 3 W.
+                let (k, o) = first_report(rho, theta, 1.0, 200).expect("growing swing");
+                assert_eq!((k, o.held), (3 * w, WINDOW + 1), "found at {k}");
+                let per_window = rho.powi(w as i32);
+                assert!(
+                    (o.growth / per_window - 1.0).abs() < 0.1,
+                    "growth {}",
+                    o.growth
+                );
+                assert!(o.mean_cosine < MAX_COSINE);
+            }
+            for rho in [0.95, 1.0, 1.02] {
                 assert_eq!(first_report(rho, theta, 1.0, 400), None, "rho {rho}");
             }
+        }
+        // One jump of 20 x the swing, at step 50, in a steady swing.
+        let mut w = OscillationWatch::default();
+        for k in 0..200 {
+            let a = 1e-3 * if k % 2 == 0 { 1.0 } else { -1.0 };
+            let jump = if k >= 50 { 2e-2 } else { 0.0 };
+            assert_eq!(w.observe(&[[0.1 + a + jump, -a, 0.0]]), None, "step {k}");
         }
         // The flow accelerating 40 % per step with a steady swing on it: the changes grow as
         // fast as the fast swing's, but they point one way (cosine near 1).

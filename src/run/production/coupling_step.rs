@@ -53,6 +53,11 @@ pub struct CouplingSample {
     pub max_uplift_over_weight: f64,
     /// Pressure-solver iterations of the step.
     pub p_iterations: usize,
+    /// The oscillation watch's growth of the fluid velocity's change over the last 8
+    /// coupling steps and the mean cosine between successive changes
+    /// (src/coupling/oscillation.rs; 0 without the watch or before 16 steps).
+    pub swing_growth: f64,
+    pub swing_cosine: f64,
 }
 
 /// Wall time per part of the coupled stage.
@@ -70,20 +75,9 @@ impl Production {
     /// rule, N halves from the next period on and stays at most that; with a fixed N, or at
     /// N = 1, the run stops.
     fn oscillating(&mut self, o: Oscillation, dem: &dyn DemBackend) -> Result<()> {
-        let growth = if o.held >= WINDOW {
-            format!(
-                "grew more than {GROWTH} x per {WINDOW} coupling steps at {} coupling steps in a row (the last {:.1} x)",
-                o.held, o.growth
-            )
-        } else {
-            format!(
-                "grew {:.1} x over the last {WINDOW} coupling steps",
-                o.growth
-            )
-        };
         let sign = format!(
-            "the fluid velocity's change per coupling step, reversing (mean cosine between successive changes {:.2}), {growth}",
-            o.mean_cosine
+            "the fluid velocity's change per coupling step, reversing (mean cosine between successive changes {:.2}), grew more than {GROWTH} x per {WINDOW} coupling steps at {} coupling steps in a row (the last {:.1} x)",
+            o.mean_cosine, o.held, o.growth
         );
         let period = self.interval as f64 * dem.dt();
         match &mut self.adaptive {
@@ -117,6 +111,45 @@ impl Production {
                     "lower the produce stage's dem_dt (the coupling period is one DEM step)".into()
                 },
             }),
+        }
+    }
+
+    /// A watchdog's stop (an overlap, a NaN, a grain through a wall) after the RMS fluid
+    /// velocity grew 5-fold or more within the last 16 coupling steps: a growth too fast for
+    /// the oscillation watch to confirm, which its remedy names.
+    pub(super) fn explain(&self, e: GritError) -> GritError {
+        let grew = self
+            .oscillation
+            .as_ref()
+            .and_then(|w| w.recent_speeds())
+            .filter(|&(a, b, _)| b >= 5.0 * a && a > 0.0);
+        match (e, grew) {
+            (
+                GritError::Unstable {
+                    stage,
+                    step,
+                    sign,
+                    cause,
+                    fix,
+                },
+                Some((a, b, k)),
+            ) => GritError::Unstable {
+                stage,
+                step,
+                sign: format!(
+                    "{sign}, after the RMS fluid velocity grew from {a:.3e} to {b:.3e} m/s over {k} coupling steps"
+                ),
+                cause: format!(
+                    "{cause}; or the exchange is unstable at this coupling period ({:.3e} s, N = {})",
+                    self.fluid.dt(),
+                    self.interval
+                ),
+                fix: format!(
+                    "{fix}; or lower fluid.coupling_interval (to {} or less)",
+                    (self.interval / 4).max(1)
+                ),
+            },
+            (e, _) => e,
         }
     }
 
@@ -304,6 +337,8 @@ impl Production {
             top_stress: dem.top_force() / self.loaded_area,
             mean_drag_over_weight: drag_w / np,
             max_uplift_over_weight: uplift_w.max(0.0),
+            swing_growth: self.oscillation.as_ref().map_or(0.0, |w| w.growth),
+            swing_cosine: self.oscillation.as_ref().map_or(0.0, |w| w.cosine),
         };
         self.last_sample = s;
         self.last_drag = drag;

@@ -161,7 +161,7 @@ impl StageSeries {
             None => None,
         };
         let mut coupling_csv = CsvFile::create(dir.join("coupling.csv"))?;
-        coupling_csv.write(|w| writeln!(w, "time,dem_step,outlet_velocity,jet_velocity,u_max,inlet_flux,outlet_flux,mean_particle_velocity,mean_drag,mean_pressure,mean_viscous,courant_mean,courant_max,n_outside,n_above,drag_balance,continuity,p_iterations,top_wall_z,top_stress,mean_drag_over_weight,max_uplift_over_weight,coupling_interval"))?;
+        coupling_csv.write(|w| writeln!(w, "time,dem_step,outlet_velocity,jet_velocity,u_max,inlet_flux,outlet_flux,mean_particle_velocity,mean_drag,mean_pressure,mean_viscous,courant_mean,courant_max,n_outside,n_above,drag_balance,continuity,p_iterations,top_wall_z,top_stress,mean_drag_over_weight,max_uplift_over_weight,coupling_interval,swing_growth,swing_cosine"))?;
         let fluid_rings_csv = match prod.two_phase {
             Some(_) => Some(fluid_rings_csv(dir)?),
             None => None,
@@ -234,12 +234,12 @@ impl StageSeries {
         self.coupling_csv.write(|w| {
             writeln!(
                 w,
-                "{:.9e},{},{:.6e},{:.6e},{:.6e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{},{},{:.3e},{:.3e},{},{:.9e},{:.6e},{:.6e},{:.6e},{}",
+                "{:.9e},{},{:.6e},{:.6e},{:.6e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{},{},{:.3e},{:.3e},{},{:.9e},{:.6e},{:.6e},{:.6e},{},{:.4},{:.4}",
                 s.time, s.dem_step, s.outlet_velocity, s.jet_velocity, s.u_max, s.inlet_flux, s.outlet_flux,
                 s.mean_particle_velocity, s.mean_drag, s.mean_pressure, s.mean_viscous,
                 s.courant_mean, s.courant_max, s.n_outside, s.n_above, s.drag_balance,
                 s.continuity, s.p_iterations, s.top_wall_z, s.top_stress,
-                s.mean_drag_over_weight, s.max_uplift_over_weight, prod.interval
+                s.mean_drag_over_weight, s.max_uplift_over_weight, prod.interval, s.swing_growth, s.swing_cosine
             )
         })?;
         if let (Some(c), Some(row)) = (

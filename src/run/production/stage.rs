@@ -238,7 +238,7 @@ impl<'a> Driver<'a> {
         };
         let looped = prod.advance(from, total, &mut hooks);
         hooks.duties.finish();
-        looped?;
+        looped.map_err(|e| prod.explain(e))?;
         let spent = hooks.clock.spent(hooks.driver.dem.as_ref());
         let StageHooks {
             mut series, max, ..
