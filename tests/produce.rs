@@ -516,7 +516,14 @@ fn adaptive_interval_follows_its_schedule_and_conserves_momentum() {
     assert!(balance < 1e-10, "drag balance {balance:e}");
     let rows = coupling_rows(&out);
     assert_eq!(rows.len() as u64, p["coupling_steps"].as_u64().unwrap());
-    let n_col = rows[0].len() - 1;
+    let header = std::fs::read_to_string(out.join("coupling.csv")).unwrap();
+    let n_col = header
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|h| h == "coupling_interval")
+        .unwrap();
     for w in rows.windows(2) {
         assert_eq!(w[1][1] - w[0][1], w[0][n_col], "{:?} -> {:?}", w[0], w[1]);
     }
@@ -838,10 +845,9 @@ fn u_max(out: &std::path::Path) -> Vec<f64> {
 /// The exchange in heavy oil with a coupling period far beyond the grains' drag relaxation
 /// time (3e-5 s against ~2e-5 s in this loose lattice) swings and grows until the contacts
 /// fail: without the watch, the largest fluid speed grows 100-fold within 40 coupling steps
-/// (the reference: the run itself). The watch (src/coupling/oscillation.rs) stops it while
-/// the speed is within 10 x of its start (it waits for a growth held over 9 coupling steps,
-/// which one event cannot make: here the speed grows 1.5 x per step), says why and what N to
-/// try; at that N the run holds (no report, speed steady), and the adaptive rule, allowed the
+/// (the reference: the run itself). The watch (src/coupling/oscillation.rs) stops the same
+/// run before that (it waits for a growth over two windows of 8 coupling steps held for 4,
+/// which one event cannot make), says why and what N to try; at that N the run holds (no report, speed steady), and the adaptive rule, allowed the
 /// long period, halves N once and runs to the end. A faster growth, which the overlap
 /// watchdog stops first, gets the coupling interval named in that message.
 #[test]
@@ -867,11 +873,10 @@ fn oscillation_watch_stops_a_growing_exchange_and_adaptive_halves_n() {
             && e.contains("lower fluid.coupling_interval to 1500 or less"),
         "{e}"
     );
-    let u = u_max(&out);
-    assert!(
-        u.iter().all(|&v| v < 10.0 * u[2]),
-        "stopped too late: u_max {u:?}"
-    );
+    // The same run up to the stop, which comes before the speed grew 100-fold.
+    let w = u_max(&out);
+    assert_eq!(w[..], u[..w.len()]);
+    assert!(w.len() <= grown.unwrap(), "stopped too late: u_max {w:?}");
     // Growing 2 x per step (N = 4000), the overlap watchdog stops the run before the watch has
     // held its window; its message then names the coupling interval too.
     let (fast, _out, _d) = try_run(&case_text("heavy_oil", 4000, 60 * 4000, ""));

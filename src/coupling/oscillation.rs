@@ -13,16 +13,18 @@
 //! watches the oscillation itself instead of predicting it.
 //!
 //! At every coupling step the change of the fluid velocity over the step, ΔU (all cells), is
-//! compared with the last one. Over the last [`WINDOW`] coupling steps: the RMS of |ΔU| against
-//! the RMS over the [`WINDOW`] steps before (the growth g), and the mean cosine between
-//! successive changes (a smooth acceleration has cosines near 1, a swing near 0 or -1). The
-//! exchange oscillates and grows when, at more than [`WINDOW`] coupling steps in a row, its
-//! changes reverse (mean cosine below [`MAX_COSINE`]), are above [`FLOOR`] of the RMS velocity
-//! (not round-off) and g exceeds [`GROWTH`]. One event (a grain leaving, a bond breaking) lifts
-//! g for at most [`WINDOW`] steps, until it falls into the window before; a growth holds.
-//! Thresholds from the mini heavy-oil runs (docs/measurements.md): a stable run at N = 10
-//! held g > 1.2 (cosine < 0.5) for at most 4 steps over 4 ms; the oscillation at N = 25 that
-//! grew from 0.06 to 6 m/s held it 68 steps, from its start.
+//! compared with the last one. Over the last three windows of [`WINDOW`] coupling steps each:
+//! the RMS of |ΔU| per window, and the mean cosine between successive changes over the last
+//! two (a smooth acceleration has cosines near 1, a swing near 0 or -1). The exchange
+//! oscillates and grows when, at [`HOLD`] coupling steps in a row, its changes reverse (mean
+//! cosine below [`MAX_COSINE`]), the last window's RMS change is above [`FLOOR`] of the RMS
+//! velocity, and each window's RMS change exceeds [`GROWTH`] x the one before it. An event (a
+//! grain leaving, the packing giving way under the servo) raises one window against the one
+//! before; it does not raise two in a row unless it grows for longer than a window.
+//! Thresholds from the mini heavy-oil runs (docs/measurements.md): the oscillation at N = 25
+//! that grew from 0.06 to 6 m/s grew 1.44 x per window; a stable run at N = 10 never held
+//! 1.2 x per window for more than 4 steps, even with one window; the servo test's packing
+//! giving way (tests/produce.rs) raised one window 3.9 x, at changes far below 1 % of U.
 use crate::vec3::Vec3;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
@@ -31,10 +33,12 @@ use std::collections::VecDeque;
 pub const WINDOW: usize = 8;
 /// Growth per window that counts.
 pub const GROWTH: f64 = 1.2;
+/// Coupling steps in a row at which two windows in a row grew.
+pub const HOLD: usize = 4;
 /// Largest mean cosine between successive changes of an oscillation.
 pub const MAX_COSINE: f64 = 0.5;
 /// Smallest RMS change, relative to the RMS velocity, that counts.
-pub const FLOOR: f64 = 1e-4;
+pub const FLOOR: f64 = 1e-2;
 
 /// A growing oscillation, as found.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -42,9 +46,9 @@ pub struct Oscillation {
     /// Growth of the RMS change over the last [`WINDOW`] coupling steps against the
     /// [`WINDOW`] before.
     pub growth: f64,
-    /// Mean cosine between successive changes over the last [`WINDOW`] steps.
+    /// Mean cosine between successive changes over the last 2 x [`WINDOW`] steps.
     pub mean_cosine: f64,
-    /// Coupling steps in a row at which the growth counted ([`WINDOW`] + 1).
+    /// Coupling steps in a row at which the growth counted ([`HOLD`]).
     pub held: usize,
 }
 
@@ -61,9 +65,9 @@ struct Change {
 pub struct OscillationWatch {
     last_u: Vec<Vec3>,
     last_change: Vec<Vec3>,
-    /// The last 2 x [`WINDOW`] changes, oldest first.
+    /// The last 3 x [`WINDOW`] changes, oldest first.
     changes: VecDeque<Change>,
-    /// Coupling steps in a row at which the growth exceeded [`GROWTH`].
+    /// Coupling steps in a row at which two windows in a row grew.
     held: usize,
     /// The last step's growth and mean cosine (0 until two windows are in): coupling.csv's
     /// `swing_growth` and `swing_cosine`.
@@ -103,7 +107,7 @@ impl OscillationWatch {
         };
         self.last_u.copy_from_slice(u);
         self.last_change = change;
-        if self.changes.len() == 2 * WINDOW {
+        if self.changes.len() == 3 * WINDOW {
             self.changes.pop_front();
         }
         self.changes.push_back(Change {
@@ -111,25 +115,26 @@ impl OscillationWatch {
             u2: dot(u, u),
             cosine,
         });
-        if self.changes.len() < 2 * WINDOW {
+        if self.changes.len() < 3 * WINDOW {
             return None;
         }
-        let (old, new) = self.changes.as_slices();
-        let all: Vec<Change> = old.iter().chain(new).copied().collect();
-        let (earlier, last) = all.split_at(WINDOW);
+        let all: Vec<Change> = self.changes.iter().copied().collect();
         let mean =
             |w: &[Change], f: fn(&Change) -> f64| w.iter().map(f).sum::<f64>() / w.len() as f64;
-        let rms_last = mean(last, |c| c.size2).sqrt();
-        let growth = rms_last / mean(earlier, |c| c.size2).sqrt();
-        let mean_cosine = mean(last, |c| c.cosine);
+        let rms: Vec<f64> = all
+            .chunks(WINDOW)
+            .map(|w| mean(w, |c| c.size2).sqrt())
+            .collect();
+        let last = &all[2 * WINDOW..];
+        let growth = rms[2] / rms[1];
+        let mean_cosine = mean(&all[WINDOW..], |c| c.cosine);
         (self.growth, self.cosine) = (growth, mean_cosine);
-        let swing = mean_cosine < MAX_COSINE && rms_last > FLOOR * mean(last, |c| c.u2).sqrt();
-        self.held = if swing && growth > GROWTH {
-            self.held + 1
-        } else {
-            0
-        };
-        if self.held <= WINDOW {
+        let grows = growth > GROWTH
+            && rms[1] > GROWTH * rms[0]
+            && mean_cosine < MAX_COSINE
+            && rms[2] > FLOOR * mean(last, |c| c.u2).sqrt();
+        self.held = if grows { self.held + 1 } else { 0 };
+        if self.held < HOLD {
             return None;
         }
         let found = Oscillation {
@@ -141,7 +146,7 @@ impl OscillationWatch {
         Some(found)
     }
 
-    /// The RMS fluid velocity at the oldest and the newest of the last 2 x [`WINDOW`]
+    /// The RMS fluid velocity at the oldest and the newest of the last 3 x [`WINDOW`]
     /// coupling steps, and the steps between them (None before two steps).
     pub fn recent_speeds(&self) -> Option<(f64, f64, usize)> {
         let (first, last) = (self.changes.front()?, self.changes.back()?);
@@ -183,19 +188,18 @@ mod tests {
     }
 
     /// A swing with a period of 2 or 4 coupling steps growing 10 % per step (2.1 x per
-    /// window) or 40 % (15 x) is found once its growth has held for a window; decaying or
-    /// steady swings are not, nor one growing 2 % per step (1.17 x per window, below
-    /// [`GROWTH`]), nor one jump in a steady swing, nor a flow accelerating as fast, nor
-    /// round-off.
+    /// window) or 40 % (15 x) is found once two windows in a row have grown for [`HOLD`]
+    /// steps; decaying or steady swings are not, nor one growing 2 % per step (1.17 x per
+    /// window, below [`GROWTH`]), nor a jump or a burst of a few steps in a steady swing, nor
+    /// a flow accelerating as fast, nor round-off.
     #[test]
     fn finds_growing_swings_and_nothing_else() {
         let w = WINDOW as u32;
         for theta in [std::f64::consts::PI, std::f64::consts::FRAC_PI_2] {
             for rho in [1.1, 1.4] {
-                // Step 0 has no change; two windows are in at step 2 W, the growth has held
-                // for W + 1 steps at 3 W.
+                // Step 0 has no change; three windows are in at step 3 W.
                 let (k, o) = first_report(rho, theta, 1.0, 200).expect("growing swing");
-                assert_eq!((k, o.held), (3 * w, WINDOW + 1), "found at {k}");
+                assert_eq!((k, o.held), (3 * w + HOLD as u32 - 1, HOLD), "found at {k}");
                 let per_window = rho.powi(w as i32);
                 assert!(
                     (o.growth / per_window - 1.0).abs() < 0.1,
@@ -207,6 +211,13 @@ mod tests {
             for rho in [0.95, 1.0, 1.02] {
                 assert_eq!(first_report(rho, theta, 1.0, 400), None, "rho {rho}");
             }
+        }
+        // A burst of 5 steps, 20 x the swing, reversing, at step 50 of a steady swing.
+        let mut w = OscillationWatch::default();
+        for k in 0..200 {
+            let s = if k % 2 == 0 { 1.0 } else { -1.0 };
+            let a = 1e-3 * s * if (50..55).contains(&k) { 20.0 } else { 1.0 };
+            assert_eq!(w.observe(&[[0.1 + a, -a, 0.0]]), None, "step {k}");
         }
         // One jump of 20 x the swing, at step 50, in a steady swing.
         let mut w = OscillationWatch::default();

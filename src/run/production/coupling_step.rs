@@ -76,7 +76,7 @@ impl Production {
     /// N = 1, the run stops.
     fn oscillating(&mut self, o: Oscillation, dem: &dyn DemBackend) -> Result<()> {
         let sign = format!(
-            "the fluid velocity's change per coupling step, reversing (mean cosine between successive changes {:.2}), grew more than {GROWTH} x per {WINDOW} coupling steps at {} coupling steps in a row (the last {:.1} x)",
+            "the fluid velocity's change per coupling step, reversing (mean cosine between successive changes {:.2}), grew more than {GROWTH} x per {WINDOW} coupling steps in two windows in a row, at {} coupling steps in a row (the last window {:.1} x)",
             o.mean_cosine, o.held, o.growth
         );
         let period = self.interval as f64 * dem.dt();
