@@ -24,7 +24,9 @@
 //! Thresholds from the mini heavy-oil runs (docs/measurements.md): the oscillation at N = 25
 //! that grew from 0.06 to 6 m/s grew 1.44 x per window; a stable run at N = 10 never held
 //! 1.2 x per window for more than 4 steps, even with one window; the servo test's packing
-//! giving way (tests/produce.rs) raised one window 3.9 x, at changes far below 1 % of U.
+//! giving way (tests/produce.rs) raised one window 3.9 x, which with one window held 9 steps
+//! stopped it, and with two windows in a row does not (with [`FLOOR`] at 1e-4 either). The
+//! floor, 1 % of the RMS velocity, is a choice: a swing smaller than that harms nothing yet.
 use crate::vec3::Vec3;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
@@ -69,7 +71,7 @@ pub struct OscillationWatch {
     changes: VecDeque<Change>,
     /// Coupling steps in a row at which two windows in a row grew.
     held: usize,
-    /// The last step's growth and mean cosine (0 until two windows are in): coupling.csv's
+    /// The last step's growth and mean cosine (0 until three windows are in): coupling.csv's
     /// `swing_growth` and `swing_cosine`.
     pub growth: f64,
     pub cosine: f64,

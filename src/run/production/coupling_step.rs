@@ -55,7 +55,7 @@ pub struct CouplingSample {
     pub p_iterations: usize,
     /// The oscillation watch's growth of the fluid velocity's change over the last 8
     /// coupling steps and the mean cosine between successive changes
-    /// (src/coupling/oscillation.rs; 0 without the watch or before 16 steps).
+    /// (src/coupling/oscillation.rs; 0 without the watch or before 24 steps).
     pub swing_growth: f64,
     pub swing_cosine: f64,
 }
