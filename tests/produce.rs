@@ -102,16 +102,8 @@ fn coupling_rows(out: &std::path::Path) -> Vec<Vec<f64>> {
 }
 
 fn run(text: &str) -> (serde_json::Value, std::path::PathBuf, tempfile::TempDir) {
-    let case = Case::from_toml(text, "test").unwrap();
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("run");
-    let opts = grit::run::RunOptions {
-        out: out.clone(),
-        threads: 1,
-        progress: false,
-        quiet: true,
-    };
-    grit::run::run(&case, "test", &opts).unwrap();
+    let (r, out, dir) = try_run(text);
+    r.unwrap();
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     (s, out, dir)
