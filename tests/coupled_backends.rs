@@ -210,3 +210,52 @@ steps = 10
     assert!((x[1][0] - (before[2][0] + 0.5 * t)).abs() < 1e-15);
     assert_eq!(x[1][1], before[2][1]);
 }
+
+/// `grit validate coupled --from DIR --case CASE`: every backend pair and the control run the
+/// produce stage of coupled.toml from the perforated sample a native run of its first stages
+/// kept. (a) the pairs against native + native over the short window, 1e-6 of scale (an
+/// independent implementation: Debian's LIGGGHTS, OpenFOAM); (b) at the window's end within
+/// 3 x the control's difference. A case that does not go on from the sample is refused.
+#[cfg(feature = "openfoam")]
+#[test]
+fn validate_coupled_from_a_prepared_sample_runs_every_pair() {
+    use grit::validate::coupled as v;
+    let tmp = tempfile::tempdir().unwrap();
+    let case = Case::from_toml(CASE, "coupled.toml").unwrap();
+    let mut prep = case.clone();
+    prep.stages.pop();
+    prep.fluid = None;
+    let opts = grit::run::RunOptions {
+        out: tmp.path().join("prep"),
+        threads: 1,
+        progress: false,
+        quiet: true,
+    };
+    grit::run::run(&prep, "prep.toml", &opts).unwrap();
+    let window = 2e-5;
+    let dir = tmp.path().join("check");
+    let (start, runs) =
+        v::run_from_sample(&case, "coupled.toml", &opts.out, Some(window), &dir).unwrap();
+    assert_eq!(runs.len(), v::PAIRS.len() + 1);
+    for r in &runs {
+        assert_eq!(r.steps, (window / 1e-8_f64).round() as u64, "{}", r.label());
+        assert_eq!(r.short.len() as u64, v::Size::Ci.short(), "{}", r.label());
+    }
+    let (ra, ta) = v::short_report(&runs, &start);
+    assert!(ra.passed(), "{ta}\n{ra}");
+    let stats = v::long_statistics(&runs, v::Yardstick::Control);
+    assert_eq!(stats.len(), 3 * (v::PAIRS.len() - 1));
+    let (rb, tb) = v::long_report(&stats, &runs, v::Yardstick::Control);
+    assert!(rb.passed(), "{tb}\n{rb}");
+
+    let mut other = case.clone();
+    other.case.seed += 1;
+    let e = v::run_from_sample(&other, "other.toml", &opts.out, None, &dir)
+        .err()
+        .expect("a case on another seed is refused")
+        .to_string();
+    assert!(
+        e.contains("cannot go on from the sample") && e.contains("seed"),
+        "{e}"
+    );
+}

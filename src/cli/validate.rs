@@ -51,6 +51,19 @@ pub struct ValidateArgs {
     /// runs/validate-liggghts, runs/validate-coupled).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// coupled: start from the perforated sample a finished native run kept in this run
+    /// directory (its sample.bin; e.g. the full-scale `grit run
+    /// cases/thesis/ch5-perforation.toml`), instead of preparing a reduced one; needs --case.
+    #[arg(long, requires = "case")]
+    pub from: Option<PathBuf>,
+    /// coupled, with --from: the case whose produce stage is the window (it must go on from
+    /// the sample's stages, as for `grit run CASE --from DIR`).
+    #[arg(long, requires = "from")]
+    pub case: Option<PathBuf>,
+    /// coupled, with --from: seconds of the produce window (default: the short window, 10
+    /// coupling steps at N = 10).
+    #[arg(long, requires = "from")]
+    pub window: Option<f64>,
     /// vof: the CI sizes (24 x 24 dam break, 100 steps; 500-cell flood) instead of the full
     /// ones (the tutorial's 46 x 46 to t = 0.2 s; 2560-cell flood).
     #[arg(long)]
@@ -106,20 +119,33 @@ fn vof(reduced: bool) -> Result<bool> {
 
 fn coupled(a: &ValidateArgs) -> Result<()> {
     use grit::validate::coupled as v;
-    let size = match a.sample {
-        Sample::Full => v::Size::Full,
-        Sample::Ci => v::Size::Ci,
-        Sample::None => bail!("grit validate coupled has no sample-less form: --sample ci or full"),
-    };
     let dir = a.out.clone().unwrap_or_else(v::default_dir);
     let t0 = std::time::Instant::now();
-    let (starts, runs) = v::run_all(size, &dir)?;
+    let (starts, runs, yardstick) = match (&a.from, &a.case) {
+        (Some(from), Some(case_path)) => {
+            let origin = case_path.display().to_string();
+            let case = grit::case::Case::load(case_path)?;
+            let (start, runs) = v::run_from_sample(&case, &origin, from, a.window, &dir)?;
+            (vec![start], runs, v::Yardstick::Control)
+        }
+        _ => {
+            let size = match a.sample {
+                Sample::Full => v::Size::Full,
+                Sample::Ci => v::Size::Ci,
+                Sample::None => {
+                    bail!("grit validate coupled has no sample-less form: --sample ci or full")
+                }
+            };
+            let (starts, runs) = v::run_all(size, &dir)?;
+            (starts, runs, v::Yardstick::Seeds)
+        }
+    };
     let (ra, ta) = v::short_report(&runs, &starts[0]);
     println!("{ta}");
     println!("{ra}\n");
     let mut ok = ra.passed();
-    let stats = v::long_statistics(&runs);
-    let (rb, tb) = v::long_report(&stats, &runs);
+    let stats = v::long_statistics(&runs, yardstick);
+    let (rb, tb) = v::long_report(&stats, &runs, yardstick);
     println!("{tb}");
     if !stats.is_empty() {
         println!("{rb}");

@@ -26,6 +26,12 @@
 //!     as in `grit validate liggghts` (b): RMS over rings (or the sample value) of the pairwise
 //!     seed differences s, combined in quadrature with the step of one grain or one contact,
 //!     tolerance 3 s.
+//!
+//! From a prepared sample (`--from DIR --case CASE`): the start is the perforated sample a
+//! finished native run kept (a full-scale thesis sample, `grit run
+//! cases/thesis/ch5-perforation.toml`), CASE's produce stage the window (`--window` seconds,
+//! at least the short window), one seed. (a) as above; (b) at the window's end, with the
+//! control's difference from native + native as the yardstick instead of the seeds' spread.
 use crate::case::{Case, CouplingInterval, DemEngine, FluidEngine, Stage};
 use crate::dem::contact::ContactState;
 use crate::dem::particles::ParticleSet;
@@ -46,6 +52,10 @@ pub const SPREAD_FACTOR: f64 = 3.0;
 /// The control's start moves every particle by this many mean radii (a few units in the
 /// last place of the positions).
 pub const CONTROL_EPS: f64 = 1e-14;
+/// The coupling interval of every run: N = 10 (the thesis's Set II; Set I's 100 in the case
+/// file), so that the short window is over before a difference of round-off has grown past
+/// 1e-6, and samples it ten times.
+pub const INTERVAL: u64 = 10;
 /// Native seeds of the long window; every pair runs from the first.
 pub const SEEDS: [u64; 3] = [1, 2, 3];
 
@@ -71,11 +81,14 @@ impl Size {
     pub fn short(self) -> u64 {
         10
     }
-    /// DEM steps of the produce window.
-    pub fn steps(self, interval: u64) -> u64 {
-        match self {
-            Size::Ci => self.short() * interval,
-            Size::Full => 30_000,
+    /// The produce window at coupling interval `interval`.
+    pub fn window(self, interval: u64) -> Window {
+        Window {
+            short: self.short(),
+            steps: match self {
+                Size::Ci => self.short() * interval,
+                Size::Full => 30_000,
+            },
         }
     }
     fn seeds(self) -> &'static [u64] {
@@ -84,6 +97,13 @@ impl Size {
             Size::Full => &SEEDS,
         }
     }
+}
+
+/// A pair's produce window: the coupling steps of (a) and the DEM steps in all.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Window {
+    pub short: u64,
+    pub steps: u64,
 }
 
 /// One backend pair: the DEM (on `ranks` MPI ranks for LIGGGHTS) and the fluid.
@@ -125,10 +145,7 @@ pub fn sample_case(size: Size, seed: u64) -> Case {
     c.case.seed = seed;
     let l = c.scaled(scale);
     if let Some(f) = &mut c.fluid {
-        // N = 10 (the thesis's Set II; Set I's 100 in the case file): the short window is
-        // over before a difference of round-off has grown past 1e-6, and N = 10 samples it
-        // ten times
-        f.coupling_interval = CouplingInterval::Fixed(10);
+        f.coupling_interval = CouplingInterval::Fixed(INTERVAL);
         // the core cells (and so the meshed outlet) at their size in the smaller sample
         let m = &mut f.mesh;
         m.core_fraction = m.core_fraction.map(|x| x / l);
@@ -357,8 +374,14 @@ impl PairRun {
     }
 }
 
-/// The produce stage of `case` (steps set to `steps`) on `pair` from `start`.
-pub fn run_pair(case: &Case, pair: Pair, start: &Start, size: Size, dir: &Path) -> Result<PairRun> {
+/// The produce stage of `case`, cut to `window`, on `pair` from `start`.
+pub fn run_pair(
+    case: &Case,
+    pair: Pair,
+    start: &Start,
+    window: Window,
+    dir: &Path,
+) -> Result<PairRun> {
     let t0 = Instant::now();
     let mut case = case.clone();
     case.backend.dem = pair.dem;
@@ -373,11 +396,6 @@ pub fn run_pair(case: &Case, pair: Pair, start: &Start, size: Size, dir: &Path) 
         })
         .ok_or_else(|| GritError::invalid("stages", "no produce", "needs a produce stage"))?;
     let fc = case.fluid.clone().expect("a produce stage has [fluid]");
-    let interval = match fc.coupling_interval {
-        CouplingInterval::Fixed(n) => n,
-        CouplingInterval::Adaptive => fc.coupling_interval.initial(),
-    };
-    let steps = size.steps(interval);
     std::fs::create_dir_all(dir)
         .map_err(|e| GritError::io(format!("When creating {}", dir.display()), e))?;
     let mut dem = dem_backend(pair.dem, &case, start, dir)?;
@@ -394,7 +412,7 @@ pub fn run_pair(case: &Case, pair: Pair, start: &Start, size: Size, dir: &Path) 
     let bonds_start = dem.counts()?.n_b.iter().map(|&n| n as usize).sum::<usize>() / 2;
     let (mut prod, _) = Production::new(&case, &fc, &stage, dem.as_mut())?;
     let p_out = fc.outlet_pressure;
-    let short_n = size.short();
+    let (short_n, steps) = (window.short, window.steps);
     let mut short = Vec::new();
     prod.run(dem.as_mut(), steps, |_, ev, prod, dem| {
         if ev.sample.is_some() && (short.len() as u64) < short_n {
@@ -445,24 +463,74 @@ pub fn run_all(size: Size, dir: &Path) -> Result<(Vec<Start>, Vec<PairRun>)> {
     for &seed in size.seeds() {
         let case = sample_case(size, seed);
         let start = prepare(&case, &dir.join(format!("prepare-seed{seed}")))?;
-        let pairs: &[Pair] = if seed == SEEDS[0] {
-            &PAIRS
-        } else {
-            &PAIRS[..1]
-        };
-        for &pair in pairs {
-            let d = dir.join(format!("seed{seed}-{}", pair_name(pair)));
-            runs.push(run_pair(&case, pair, &start, size, &d)?);
-        }
+        let window = size.window(INTERVAL);
         if seed == SEEDS[0] {
-            let d = dir.join(format!("seed{seed}-control"));
-            let mut c = run_pair(&case, PAIRS[0], &start.perturbed(CONTROL_EPS), size, &d)?;
-            c.control = true;
-            runs.push(c);
+            runs.extend(every_pair(&case, &start, window, dir)?);
+        } else {
+            let d = dir.join(format!("seed{seed}-{}", pair_name(PAIRS[0])));
+            runs.push(run_pair(&case, PAIRS[0], &start, window, &d)?);
         }
         starts.push(start);
     }
     Ok((starts, runs))
+}
+
+/// Every pair from `start`, then the control (native + native from the perturbed start).
+fn every_pair(case: &Case, start: &Start, window: Window, dir: &Path) -> Result<Vec<PairRun>> {
+    let seed = start.seed;
+    let mut runs = Vec::new();
+    for &pair in &PAIRS {
+        let d = dir.join(format!("seed{seed}-{}", pair_name(pair)));
+        runs.push(run_pair(case, pair, start, window, &d)?);
+    }
+    let d = dir.join(format!("seed{seed}-control"));
+    let mut c = run_pair(case, PAIRS[0], &start.perturbed(CONTROL_EPS), window, &d)?;
+    c.control = true;
+    runs.push(c);
+    Ok(runs)
+}
+
+/// The check from the perforated sample that a finished native run of another case kept
+/// (`grit validate coupled --from DIR --case CASE`: a full-scale thesis sample): `case` must
+/// go on from that run's stages ([`Case::continues`]) with its produce stage next. Every
+/// pair and the control run the produce stage at N = [`INTERVAL`] for `duration` seconds
+/// (at least the short window). Runs in `dir`.
+pub fn run_from_sample(
+    case: &Case,
+    origin: &str,
+    from: &Path,
+    duration: Option<f64>,
+    dir: &Path,
+) -> Result<(Start, Vec<PairRun>)> {
+    let c = crate::run::checkpoint::load_sample(from)?;
+    let prepared = Case::from_toml(&c.case_toml, &c.origin)?;
+    let refuse = |m: String| GritError::CaseFile {
+        path: origin.to_string(),
+        message: format!("cannot go on from the sample in {}: {m}", from.display()),
+    };
+    case.continues(&prepared).map_err(refuse)?;
+    let stage = &case.stages[prepared.stages.len()];
+    let Stage::Produce(p) = stage else {
+        return Err(refuse(format!(
+            "the stage after the prepared ones is '{}'; grit validate coupled runs a produce stage there",
+            stage.name()
+        )));
+    };
+    let mut case = case.clone();
+    if let Some(f) = &mut case.fluid {
+        f.coupling_interval = CouplingInterval::Fixed(INTERVAL);
+    }
+    let dt = p.dem_dt.unwrap_or(case.time_step()?.dt);
+    let short = Size::Ci.short();
+    let steps = duration.map_or(0, |d| (d / dt).round() as u64);
+    let window = Window {
+        short,
+        steps: steps.max(short * INTERVAL),
+    };
+    let dem = crate::dem::NativeStage::from_state(&c.backend)?.dem;
+    let start = Start::of(case.case.seed, dem)?;
+    let runs = every_pair(&case, &start, window, dir)?;
+    Ok((start, runs))
 }
 
 fn max_diff3(a: &FxHashMap<u64, Vec3>, b: &FxHashMap<u64, Vec3>) -> f64 {
@@ -627,16 +695,48 @@ fn ring_value(kind: &str, r: &RingRow) -> f64 {
     }
 }
 
-/// The checks of (b): every pair from seed A against native + native of seed A, tolerance
-/// 3 x the native seeds' spread (with the step of one grain or one contact).
-pub fn long_statistics(runs: &[PairRun]) -> Vec<Statistic> {
-    let natives: Vec<&PairRun> = SEEDS
-        .iter()
-        .filter_map(|&s| {
-            runs.iter()
-                .find(|x| x.seed == s && x.pair == PAIRS[0] && !x.control)
-        })
-        .collect();
+/// What the differences of (b) are measured against.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Yardstick {
+    /// The spread of native + native from seeds A, B, C (each prepared from its own seed).
+    Seeds,
+    /// The difference of the control (native + native from the start moved by
+    /// [`CONTROL_EPS`]) from native + native: how far the sample itself carries a difference
+    /// of round-off over the window (one prepared sample, `--from`).
+    Control,
+}
+
+impl Yardstick {
+    fn title(self) -> &'static str {
+        match self {
+            Yardstick::Seeds => "grit validate coupled (b): long window, every pair against native+native seed A, tolerance 3 x native seed spread",
+            Yardstick::Control => "grit validate coupled (b): the window, every pair against native+native, tolerance 3 x the control's difference",
+        }
+    }
+    fn columns(self) -> [&'static str; 3] {
+        match self {
+            Yardstick::Seeds => ["native A", "native B", "native C"],
+            Yardstick::Control => ["native", "control", "-"],
+        }
+    }
+}
+
+/// The checks of (b): every pair against native + native of seed A (with the start of
+/// `runs`), tolerance 3 x the yardstick's spread (with the step of one grain or one contact).
+pub fn long_statistics(runs: &[PairRun], yardstick: Yardstick) -> Vec<Statistic> {
+    let natives: Vec<&PairRun> = match yardstick {
+        Yardstick::Seeds => SEEDS
+            .iter()
+            .filter_map(|&s| {
+                runs.iter()
+                    .find(|x| x.seed == s && x.pair == PAIRS[0] && !x.control)
+            })
+            .collect(),
+        Yardstick::Control => [false, true]
+            .iter()
+            .filter_map(|&c| runs.iter().find(|x| x.pair == PAIRS[0] && x.control == c))
+            .collect(),
+    };
     if natives.len() < 2 {
         return Vec::new();
     }
@@ -722,21 +822,16 @@ pub fn long_statistics(runs: &[PairRun]) -> Vec<Statistic> {
 }
 
 /// The table and checks of (b).
-pub fn long_report(stats: &[Statistic], runs: &[PairRun]) -> (Report, String) {
-    let mut r = Report::new(
-        "grit validate coupled (b): long window, every pair against native+native seed A, tolerance 3 x native seed spread",
-    );
+pub fn long_report(
+    stats: &[Statistic],
+    runs: &[PairRun],
+    yardstick: Yardstick,
+) -> (Report, String) {
+    let mut r = Report::new(yardstick.title());
+    let [c0, c1, c2] = yardstick.columns();
     let mut t = format!(
         "{:<18} {:<20} {:>11} {:>11} {:>11} {:>11} {:>10} {:>10} {:>10}\n",
-        "pair",
-        "statistic",
-        "native A",
-        "native B",
-        "native C",
-        "pair",
-        "|pair - A|",
-        "spread",
-        "tolerance"
+        "pair", "statistic", c0, c1, c2, "pair", "|pair - A|", "spread", "tolerance"
     );
     for s in stats {
         let n = |i: usize| s.native.get(i).copied().unwrap_or(f64::NAN);
@@ -745,12 +840,7 @@ pub fn long_report(stats: &[Statistic], runs: &[PairRun]) -> (Report, String) {
             "{:<18} {:<20} {:>11.4e} {:>11.4e} {:>11.4e} {:>11.4e} {:>10.2e} {:>10.2e} {:>10.2e}\n",
             s.pair, s.kind, n(0), n(1), n(2), s.value, s.diff, s.spread, s.tolerance
         );
-        r.check(
-            &format!("{}: {}", s.pair, s.kind),
-            "native+native seed A; tolerance 3 x native seed spread",
-            s.diff,
-            s.tolerance,
-        );
+        r.check(&format!("{}: {}", s.pair, s.kind), c0, s.diff, s.tolerance);
     }
     if stats.is_empty() {
         t.clear();
