@@ -900,3 +900,35 @@ fn oscillation_watch_stops_a_growing_exchange_and_adaptive_halves_n() {
     assert_eq!(a["max_n"], n, "{a}");
     assert_eq!(a["min_n"].as_u64().unwrap(), n / 2, "{a}");
 }
+
+/// `fluid.drag_per_dem_step` (CFDEM's implForceDEM): the DEM evaluates β (U - v_p) at every
+/// step. Where the force held for N = 3000 steps blows up 100-fold within 40 coupling steps
+/// (the test above), it holds: over 60 coupling steps the fluid speed stays within 2 x its
+/// value after two steps. Where the held force holds (N = 1500), the two give the same flow:
+/// within 1 % while it settles (measured 0.22 %, the held force's lag), to 1e-5 once settled
+/// (the last 20 coupling steps; measured 6e-6): the grains' side of the exchange changes its
+/// stability, not its answer.
+#[test]
+fn drag_per_dem_step_holds_where_the_held_force_blows_up() {
+    let n = 3000;
+    let per_step = "drag_per_dem_step = true";
+    let (r, out, _d) = try_run(&case_text("heavy_oil", n, 60 * n, per_step));
+    r.expect("the drag per DEM step holds at N = 3000");
+    let u = u_max(&out);
+    assert_eq!(u.len(), 60, "{u:?}");
+    assert!(u.iter().all(|&v| v < 2.0 * u[2]), "u_max {u:?}");
+    let series = |extra: &str| {
+        let (r, out, _d) = try_run(&case_text("heavy_oil", n / 2, 60 * n / 2, extra));
+        r.expect("N = 1500 holds");
+        u_max(&out)
+    };
+    let (held, each) = (series(""), series(per_step));
+    assert_eq!(held.len(), each.len());
+    for (k, (a, b)) in held.iter().zip(&each).enumerate() {
+        let tol = if k < 40 { 1e-2 } else { 1e-5 };
+        assert!(
+            (a - b).abs() < tol * a,
+            "step {k}: held {held:?}\nper step {each:?}"
+        );
+    }
+}

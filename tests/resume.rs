@@ -166,34 +166,8 @@ fn killed_twice_and_resumed_gives_bit_identical_output() {
 
 #[test]
 fn killed_twice_in_production_and_resumed_gives_bit_identical_output() {
-    let case = case_file("resume-produce.toml");
     let tmp = tempfile::tempdir().unwrap();
-    let (whole, cut) = (tmp.path().join("whole"), tmp.path().join("cut"));
-    let s = |p: &Path| p.to_str().unwrap().to_string();
-    let ok = grit(&["run", &s(&case), "--out", &s(&whole)])
-        .status()
-        .unwrap();
-    assert!(ok.success());
-
-    // Stage 5 is the produce stage (12 000 steps): killed after step 3000 and after 8000.
-    let first = grit(&["run", &s(&case), "--out", &s(&cut)])
-        .spawn()
-        .unwrap();
-    kill_in(first, &cut, 5, 3000);
-    let c = checkpoint::load(&cut).unwrap();
-    assert!(
-        c.stage_state.is_some(),
-        "a produce checkpoint keeps the stage"
-    );
-    let second = grit(&["run", "--resume", &s(&cut)]).spawn().unwrap();
-    kill_in(second, &cut, 5, 8000);
-    let ok = grit(&["run", "--resume", &s(&cut)]).status().unwrap();
-    assert!(ok.success());
-
-    let files = assert_same_outputs(&whole, &cut);
-    for f in ["sand.csv", "coupling.csv", "fluid.pvd", "rings_time.csv"] {
-        assert!(files.iter().any(|g| g == f), "{f} written");
-    }
+    let whole = killed_twice_in_production(&case_file("resume-produce.toml"), tmp.path());
     // The run the comparison is about: the adaptive rule picked N, the viscous force was
     // dropped after its window, the servo moved the wall ...
     let v: serde_json::Value =
@@ -209,6 +183,50 @@ fn killed_twice_in_production_and_resumed_gives_bit_identical_output() {
     // ... and the fluid domain followed it (a resumed run puts its mesh where it was).
     assert_eq!(v["production"]["mesh_follows_wall"], true);
     assert!(v["production"]["compaction_volume"].as_f64().unwrap() > 0.0);
+}
+
+/// The same with `fluid.drag_per_dem_step`: the drag coefficients and fluid velocities the
+/// DEM evaluates the drag with travel in its checkpointed state.
+#[test]
+fn killed_twice_in_production_with_the_drag_per_dem_step_resumes_bit_identically() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(case_file("resume-produce.toml")).unwrap();
+    let text = text.replace("[fluid]\n", "[fluid]\ndrag_per_dem_step = true\n");
+    assert!(text.contains("drag_per_dem_step = true"));
+    let case = tmp.path().join("drag-per-step.toml");
+    std::fs::write(&case, text).unwrap();
+    killed_twice_in_production(&case, tmp.path());
+}
+
+/// Run `case` whole, and again killed with SIGKILL in its produce stage (stage 5) after
+/// step 3000 and after step 8000 and resumed each time; every output the same. Returns the
+/// whole run's folder.
+fn killed_twice_in_production(case: &Path, tmp: &Path) -> PathBuf {
+    let (whole, cut) = (tmp.join("whole"), tmp.join("cut"));
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let ok = grit(&["run", &s(case), "--out", &s(&whole)])
+        .status()
+        .unwrap();
+    assert!(ok.success());
+
+    // Stage 5 is the produce stage (12 000 steps): killed after step 3000 and after 8000.
+    let first = grit(&["run", &s(case), "--out", &s(&cut)]).spawn().unwrap();
+    kill_in(first, &cut, 5, 3000);
+    let c = checkpoint::load(&cut).unwrap();
+    assert!(
+        c.stage_state.is_some(),
+        "a produce checkpoint keeps the stage"
+    );
+    let second = grit(&["run", "--resume", &s(&cut)]).spawn().unwrap();
+    kill_in(second, &cut, 5, 8000);
+    let ok = grit(&["run", "--resume", &s(&cut)]).status().unwrap();
+    assert!(ok.success());
+
+    let files = assert_same_outputs(&whole, &cut);
+    for f in ["sand.csv", "coupling.csv", "fluid.pvd", "rings_time.csv"] {
+        assert!(files.iter().any(|g| g == f), "{f} written");
+    }
+    whole
 }
 
 #[test]

@@ -72,6 +72,12 @@ pub struct Fluid {
     /// adaptive N halves. false: no watch (the overlap watchdog stops such a run later).
     #[serde(default = "yes")]
     pub oscillation_watch: bool,
+    /// The drag on the grains evaluated at every DEM step, F = β (U - v_p), from the
+    /// coupling step's β and fluid velocity at the grain and the grain's velocity of the
+    /// step (CFDEM's implForceDEM), instead of the force of the coupling step held for N
+    /// steps. The fluid side is the same. Native DEM only.
+    #[serde(default)]
+    pub drag_per_dem_step: bool,
     /// "centre" or "divided" (CFDEM voidFractionModel).
     #[serde(default = "default_void_fraction")]
     pub void_fraction: String,

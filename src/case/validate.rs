@@ -467,6 +467,13 @@ fn validate_produce_needs(case: &Case) -> Result<()> {
         }
         let outlet = case.fluid.as_ref().and_then(|f| f.outlet_radius);
         if case.backend.dem == super::DemEngine::Liggghts {
+            if case.fluid.as_ref().is_some_and(|f| f.drag_per_dem_step) {
+                return Err(GritError::invalid(
+                    "fluid.drag_per_dem_step",
+                    true,
+                    "is native-DEM only (liggghts-ext applies the coupling step's force for N steps): set it to false, or use backend.dem = \"native\"",
+                ));
+            }
             // the outlet is the hole of LIGGGHTS's top-wall mesh: the penetrometer's
             let hole = case
                 .penetrometer

@@ -149,8 +149,11 @@ pub struct ExchangeStats {
 #[derive(Clone, Debug)]
 pub struct Exchange {
     pub fields: CouplingFields,
-    /// Drag per particle [N].
+    /// Drag per particle [N], β (U - v_p).
     pub drag: Vec<Vec3>,
+    /// Its coefficient β per particle [N s/m] (3.18; 0 outside the mesh or with the drag
+    /// off).
+    pub beta: Vec<f64>,
     /// Pressure-gradient force per particle [N].
     pub pressure: Vec<Vec3>,
     /// Viscous force per particle [N].
@@ -320,6 +323,7 @@ impl Coupler {
         }
         // Forces.
         let mut drag = vec![ZERO; np];
+        let mut beta = vec![0.0; np];
         let mut pressure = vec![ZERO; np];
         let mut viscous = vec![ZERO; np];
         let mut ksl = vec![0.0; nc];
@@ -338,6 +342,7 @@ impl Coupler {
                 let (rho, mu) = fluid.rho_mu(c0);
                 let b = di_felice::beta(rho, mu, 2.0 * p.r[i], f.eps[c0], norm(ur));
                 drag[i] = scale(ur, b);
+                beta[i] = b;
                 for &(c, w) in &weights[i] {
                     match self.params.drag_treatment {
                         DragTreatment::Implicit => {
@@ -364,6 +369,7 @@ impl Coupler {
         Exchange {
             fields: f,
             drag,
+            beta,
             pressure,
             viscous,
             cell: cells,

@@ -83,6 +83,10 @@ pub trait DemBackend {
     /// External (fluid) force on each particle, in the order of `ids()`, added every step
     /// until replaced, from the next half-step on (the total force takes the difference).
     fn set_external_forces(&mut self, forces: &[Vec3]) -> Result<()>;
+    /// Drag evaluated at every step until replaced, F_i = beta_i (u_i - v_i) with the
+    /// particle's velocity of the step (`fluid.drag_per_dem_step`, CFDEM's implForceDEM), in
+    /// the order of `ids()`; empty slices: none.
+    fn set_grain_drag(&mut self, beta: &[f64], u: &[Vec3]) -> Result<()>;
     /// Remove the particles whose `keep` entry is false (produced sand above the outlet).
     fn remove(&mut self, keep: &[bool]) -> Result<()>;
 

@@ -32,6 +32,9 @@ pub(super) struct Inputs<'a> {
     pub r: &'a [f64],
     pub m: &'a [f64],
     pub f_ext: &'a [Vec3],
+    /// β and U of the drag evaluated at every step (empty: none).
+    pub drag_beta: &'a [f64],
+    pub drag_u: &'a [Vec3],
     pub dt: f64,
 }
 
@@ -119,7 +122,14 @@ fn block_of<const TRACK: bool>(inp: &Inputs, b: Block) {
             .enumerate()
     {
         let i = b.start + k;
-        let (ri, mi, fe, g) = (r[i], inp.m[i], inp.f_ext[i], inp.gravity);
+        let (ri, mi, mut fe, g) = (r[i], inp.m[i], inp.f_ext[i], inp.gravity);
+        if let (Some(&b), Some(u)) = (inp.drag_beta.get(i), inp.drag_u.get(i)) {
+            // The drag with this step's velocity (the half-step one, as the damping's).
+            let v = inp.v[i];
+            for k in 0..3 {
+                fe[k] += b * (u[k] - v[k]);
+            }
+        }
         // Lane 3 of `acc` sums the records' half overlaps and is dropped; lane 3 of `tq`
         // sums zeros.
         let mut acc = [mi * g[0] + fe[0], mi * g[1] + fe[1], mi * g[2] + fe[2], 0.0];

@@ -356,6 +356,8 @@ impl NativeDem {
             r,
             m,
             f_ext,
+            drag_beta,
+            drag_u,
             f,
             torque,
             ..
@@ -376,6 +378,8 @@ impl NativeDem {
             r,
             m,
             f_ext,
+            drag_beta,
+            drag_u,
             dt,
         };
         self.sums.resize(f.len(), gather::Sums::default());
@@ -535,6 +539,27 @@ impl NativeDem {
             }
         }
         p.f_ext.copy_from_slice(forces);
+        Ok(())
+    }
+    /// The drag evaluated at every step from now on, F_i = beta_i (u_i - v_i), in the order
+    /// of the particles; empty slices: none. It enters at the next force evaluation.
+    pub fn set_grain_drag(&mut self, beta: &[f64], u: &[Vec3]) -> Result<()> {
+        let n = self.particles.len();
+        if !(beta.is_empty() && u.is_empty()) && (beta.len() != n || u.len() != n) {
+            return Err(crate::error::GritError::Backend {
+                backend: "native".into(),
+                message: format!(
+                    "drag coefficients for {} and fluid velocities for {} of {n} particles",
+                    beta.len(),
+                    u.len()
+                ),
+            });
+        }
+        let p = &mut self.particles;
+        p.drag_beta.clear();
+        p.drag_beta.extend_from_slice(beta);
+        p.drag_u.clear();
+        p.drag_u.extend_from_slice(u);
         Ok(())
     }
     /// New velocities `(id, velocity)` of particles with prescribed motion, from the next

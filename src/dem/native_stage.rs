@@ -19,7 +19,16 @@ impl NativeStage {
 
     /// The state [`DemBackend::save_state`] wrote.
     pub fn from_state(bytes: &[u8]) -> Result<Self> {
-        let (dem, servo) = decode_state("native DEM", bytes)?;
+        let (mut dem, servo): (NativeDem, _) = decode_state("native DEM", bytes)?;
+        // The drag per DEM step, where the run had one, follows the kernel and its servo.
+        let head = bincode::serialized_size(&(&dem, &servo)).map_err(|e| GritError::Backend {
+            backend: "native".into(),
+            message: format!("the checkpoint's state does not read back: {e}"),
+        })? as usize;
+        if let Some(tail) = bytes.get(head..).filter(|t| !t.is_empty()) {
+            let (beta, u): (Vec<f64>, Vec<Vec3>) = decode_state("native DEM", tail)?;
+            dem.set_grain_drag(&beta, &u)?;
+        }
         Ok(NativeStage { dem, servo })
     }
 }
@@ -29,7 +38,15 @@ impl DemBackend for NativeStage {
         "native"
     }
     fn save_state(&self) -> Option<Result<Vec<u8>>> {
-        Some(encode_state("native DEM", &(&self.dem, &self.servo)))
+        let p = &self.dem.particles;
+        Some(
+            encode_state("native DEM", &(&self.dem, &self.servo)).and_then(|mut bytes| {
+                if !p.drag_beta.is_empty() {
+                    bytes.extend(encode_state("native DEM", &(&p.drag_beta, &p.drag_u))?);
+                }
+                Ok(bytes)
+            }),
+        )
     }
     fn chunk(&self) -> u64 {
         1
@@ -105,6 +122,9 @@ impl DemBackend for NativeStage {
     }
     fn set_external_forces(&mut self, forces: &[Vec3]) -> Result<()> {
         self.dem.set_external_forces(forces)
+    }
+    fn set_grain_drag(&mut self, beta: &[f64], u: &[Vec3]) -> Result<()> {
+        self.dem.set_grain_drag(beta, u)
     }
     fn remove(&mut self, keep: &[bool]) -> Result<()> {
         self.dem.retain(keep);

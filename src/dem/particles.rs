@@ -17,6 +17,14 @@ pub struct ParticleSet {
     pub f_ext: Vec<Vec3>,
     /// Prescribed motion: moves with its velocity, ignores forces.
     pub fixed: Vec<bool>,
+    /// Drag evaluated at every step, F = β (U - v) (`fluid.drag_per_dem_step`): β [N s/m]
+    /// and the fluid velocity U at the particle [m/s] of the last coupling step; empty: none.
+    /// Not in the set's serialisation: the native backend's state carries it after the set
+    /// (src/dem/native_stage.rs), so samples and checkpoints without it read as before.
+    #[serde(skip)]
+    pub drag_beta: Vec<f64>,
+    #[serde(skip)]
+    pub drag_u: Vec<Vec3>,
 }
 
 impl ParticleSet {
@@ -51,6 +59,10 @@ impl ParticleSet {
             .push(density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r);
         self.f_ext.push([0.0; 3]);
         self.fixed.push(fixed);
+        if !self.drag_beta.is_empty() {
+            self.drag_beta.push(0.0);
+            self.drag_u.push([0.0; 3]);
+        }
     }
 
     /// Reorder every array by `order` (new index k holds old index order[k]).
@@ -70,6 +82,10 @@ impl ParticleSet {
         p(&mut self.m, order);
         p(&mut self.f_ext, order);
         p(&mut self.fixed, order);
+        if !self.drag_beta.is_empty() {
+            p(&mut self.drag_beta, order);
+            p(&mut self.drag_u, order);
+        }
     }
 
     /// Remove the particles whose index is flagged.

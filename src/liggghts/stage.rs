@@ -292,6 +292,15 @@ impl DemBackend for LiggghtsStage {
     fn set_external_forces(&mut self, forces: &[Vec3]) -> Result<()> {
         self.dem.set_external_forces(forces)
     }
+    fn set_grain_drag(&mut self, beta: &[f64], _u: &[Vec3]) -> Result<()> {
+        if beta.is_empty() {
+            return Ok(());
+        }
+        Err(GritError::Backend {
+            backend: "liggghts".into(),
+            message: "the drag per DEM step (fluid.drag_per_dem_step) is native-DEM only: liggghts-ext applies the coupling step's force for N steps".into(),
+        })
+    }
     fn remove(&mut self, keep: &[bool]) -> Result<()> {
         // LIGGGHTS tags, in lines of at most 100 (input lines have a length limit)
         let tags: Vec<String> = self

@@ -7,7 +7,7 @@ use crate::coupling::{Exchange, FluidState, Particles};
 use crate::dem::{DemBackend, Vec3};
 use crate::error::{GritError, Result};
 use crate::fluid::StepReport;
-use crate::vec3::norm;
+use crate::vec3::{norm, sub, ZERO};
 use serde::Serialize;
 use std::f64::consts::PI;
 use std::time::{Duration, Instant};
@@ -208,6 +208,16 @@ impl Production {
         let mut pres = ex.pressure.clone();
         let n_above = self.outlet_jet_forces(dem, &ex.cell, &mut forces, &mut drag, &mut pres);
         let n_outside = ex.stats.n_outside.saturating_sub(n_above);
+        if self.drag_per_dem_step {
+            // The DEM evaluates the drag of the grains in the mesh at every step (the jet's
+            // grains, outside it, keep theirs in the held force).
+            let u = self.fluid.u();
+            let u_at: Vec<Vec3> = ex.cell.iter().map(|c| c.map_or(ZERO, |c| u[c])).collect();
+            for (f, d) in forces.iter_mut().zip(&ex.drag) {
+                *f = sub(*f, *d);
+            }
+            dem.set_grain_drag(&ex.beta, &u_at)?;
+        }
         dem.set_external_forces(&forces)?;
         if let Some(a) = &mut self.adaptive {
             // The next period's N, and the fluid steps over it.

@@ -102,6 +102,9 @@ pub struct Production {
     pub viscous_skip: ViscousSkip,
     /// `fluid.oscillation_watch`: the watch for a growing oscillation of the exchange.
     oscillation: Option<OscillationWatch>,
+    /// `fluid.drag_per_dem_step`: the DEM evaluates the drag at every step from the coupling
+    /// step's β and fluid velocity.
+    drag_per_dem_step: bool,
     /// The top wall's height at the start of the stage (the top of the mesh), the outlet
     /// radius of the mesh and the DEM's hole radius.
     opening: Opening,
@@ -331,6 +334,7 @@ impl Production {
                 next_coupling: 0,
                 viscous_skip,
                 oscillation: fc.oscillation_watch.then(OscillationWatch::default),
+                drag_per_dem_step: fc.drag_per_dem_step,
                 opening,
                 servo,
                 loaded_area,
