@@ -345,6 +345,13 @@ fn produce_keys_are_validated_with_key_value_and_rule() {
     assert!(e.contains("stages[0].delete_height = 0.5"), "{e}");
     let e = err(&ok.replace("cell_check = \"warn\"", "cell_check = \"maybe\""));
     assert!(e.contains("fluid.mesh.cell_check = maybe"), "{e}");
+    let per_step = ok.replace("[fluid]\n", "[fluid]\ndrag_per_dem_step = true\n");
+    assert!(Case::from_toml(&per_step, "t").is_ok());
+    let e = err(&format!("{per_step}\n[backend]\ndem = \"liggghts\"\n"));
+    assert!(
+        e.contains("fluid.drag_per_dem_step = true") && e.contains("native-DEM only"),
+        "{e}"
+    );
     // A produce stage without [fluid], and a [fluid] without a produce stage.
     let no_fluid = ok[..ok.find("[fluid]").unwrap()].to_string();
     let e = err(&no_fluid);
