@@ -149,6 +149,7 @@ public:
         GritKinematics k;
         grit_kinematics_intersect(sidata, k);
         if (!sidata.contact_history) return;
+        if (duplicate(sidata, k, sidata.contact_history)) return;
         evaluate(k, sidata.contact_history, sidata.contact_flags, sidata.computeflag && sidata.shearupdate,
                  i_forces, j_forces, sidata.Fn);
     }
@@ -158,6 +159,7 @@ public:
         if ((int)scdata.contact_history[offset] == GRIT_KERNEL_OPEN) return;
         GritKinematics k;
         grit_kinematics_close(lmp, scdata, k);
+        if (duplicate(scdata, k, scdata.contact_history)) return;
         double Fn = 0.0;
         if (evaluate(k, scdata.contact_history, scdata.contact_flags,
                      scdata.computeflag && scdata.shearupdate, i_forces, j_forces, Fn))
@@ -176,6 +178,51 @@ public:
     void endPass(SurfacesIntersectData &, ForceData &, ForceData &) {}
 
 private:
+    // One contact of a grain with a plane of a mesh, as the wall pass of this step saw it.
+    struct MeshContact {
+        long step;
+        const void *mesh;
+        int tri;
+        double en[3];
+        double deltan;
+        double *hist;
+    };
+
+    // LIGGGHTS visits a mesh's triangles in index order and adds a new face contact with a
+    // triangle unless a contact with a coplanar neighbour was already handled earlier in the
+    // same pass (FixContactHistoryMesh::handleContact). A grain that crosses the shared edge
+    // of two coplanar triangles onto the one of lower index therefore keeps both contacts,
+    // with the same normal and overlap, and would feel its contact with the plate twice
+    // (docs/cross-check.md, "At full scale"). The second is the same contact: it gives no
+    // force and takes the history the first has just advanced, so that either carries on
+    // alone when the grain has left the other. Returns whether `hist` is such a second one.
+    inline bool duplicate(const SurfacesCloseData &cd, const GritKinematics &k, double *hist) {
+        if (!cd.is_wall || !cd.mesh || cd.i < 0) return false;
+        const long now = (long)update->ntimestep;
+        if ((int)seen.size() <= cd.i) seen.resize((size_t)(atom->nmax > cd.i ? atom->nmax : cd.i + 1));
+        std::vector<MeshContact> &s = seen[cd.i];
+        if (!s.empty() && s[0].step != now) s.clear();
+        for (size_t m = 0; m < s.size(); ++m)
+            if (s[m].hist == hist || (s[m].mesh == (const void *)cd.mesh && s[m].tri == cd.j)) {
+                // the same contact again: a new pass in this step
+                s.clear();
+                break;
+            }
+        const double tol = 1e-12 * cd.radi;
+        for (size_t m = 0; m < s.size(); ++m) {
+            const MeshContact &c = s[m];
+            if (c.mesh == (const void *)cd.mesh && fabs(c.deltan - k.deltan) <= tol &&
+                fabs(c.en[0] - k.en[0]) <= 1e-12 && fabs(c.en[1] - k.en[1]) <= 1e-12 &&
+                fabs(c.en[2] - k.en[2]) <= 1e-12) {
+                for (int v = 0; v < HISTORY; ++v) hist[offset + v] = c.hist[offset + v];
+                return true;
+            }
+        }
+        MeshContact c = {now, (const void *)cd.mesh, cd.j, {k.en[0], k.en[1], k.en[2]}, k.deltan, hist};
+        s.push_back(c);
+        return false;
+    }
+
     // The kernel's force on the contact, applied to both bodies; whether it is closed.
     inline bool evaluate(const GritKinematics &k, double *hist, int *flags, bool update,
                          ForceData &i_forces, ForceData &j_forces, double &Fn) {
@@ -243,6 +290,10 @@ private:
     int offset;
     int model;
     std::vector<grit_kernel_law *> laws;
+    // The contact history values from `offset` on (registered in the constructor).
+    static const int HISTORY = 6;
+    // Mesh contacts of this step, by local atom index.
+    std::vector<std::vector<MeshContact> > seen;
 };
 
 }  // namespace ContactModels
