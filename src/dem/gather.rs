@@ -101,16 +101,18 @@ unsafe fn block_avx(inp: &Inputs, b: Block, track: bool) {
 
 #[inline(always)]
 fn block_portable(inp: &Inputs, b: Block, track: bool) {
-    if track {
-        block_of::<true>(inp, b)
-    } else {
-        block_of::<false>(inp, b)
+    match (track, inp.drag_beta.is_empty()) {
+        (true, true) => block_of::<true, false>(inp, b),
+        (true, false) => block_of::<true, true>(inp, b),
+        (false, true) => block_of::<false, false>(inp, b),
+        (false, false) => block_of::<false, true>(inp, b),
     }
 }
 
-/// The block's particles; `TRACK`: the sleeping set is on (contact loads and wake-ups).
+/// The block's particles; `TRACK`: the sleeping set is on (contact loads and wake-ups);
+/// `DRAG`: the drag is evaluated at every step (`drag_beta`, `drag_u`).
 #[inline(always)]
-fn block_of<const TRACK: bool>(inp: &Inputs, b: Block) {
+fn block_of<const TRACK: bool, const DRAG: bool>(inp: &Inputs, b: Block) {
     let (pairs, out, r) = (inp.pairs, inp.out, inp.r);
     let moving = inp.sleep.moving();
     let asleep = inp.sleep.asleep();
@@ -123,9 +125,9 @@ fn block_of<const TRACK: bool>(inp: &Inputs, b: Block) {
     {
         let i = b.start + k;
         let (ri, mi, mut fe, g) = (r[i], inp.m[i], inp.f_ext[i], inp.gravity);
-        if let (Some(&b), Some(u)) = (inp.drag_beta.get(i), inp.drag_u.get(i)) {
+        if DRAG {
             // The drag with this step's velocity (the half-step one, as the damping's).
-            let v = inp.v[i];
+            let (b, u, v) = (inp.drag_beta[i], inp.drag_u[i], inp.v[i]);
             for k in 0..3 {
                 fe[k] += b * (u[k] - v[k]);
             }
