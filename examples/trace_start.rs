@@ -30,14 +30,7 @@ fn main() {
     let dir = std::env::temp_dir().join("grit-trace-start");
     let mut runs = Vec::new();
     for e in [DemEngine::Native, DemEngine::Liggghts] {
-        let mut d = v::dem_backend(e, &case, &start, &dir).unwrap();
-        if let Some(dt) = dt {
-            d.set_dt(dt).unwrap();
-        }
-        d.open_outlet(start.hole_radius).unwrap();
-        d.run(1).unwrap();
-        d.cement().unwrap();
-        d.set_pair_states(&start.hertz).unwrap();
+        let (mut d, _) = v::started(e, &case, &start, dt, &dir).unwrap();
         let mut rows = Vec::new();
         for _ in 0..STEPS {
             d.run(1).unwrap();

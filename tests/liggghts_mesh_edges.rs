@@ -7,9 +7,9 @@
 //! docs/cross-check.md, "At full scale", where a 1e5-grain start found it).
 #![cfg(feature = "liggghts")]
 use grit::case::{Case, DemEngine};
+use grit::liggghts::translate::read_stl;
 use grit::validate::coupled::{dem_backend, Start};
 use std::f64::consts::PI;
-use std::path::Path;
 
 const R: f64 = 1.25e-4;
 /// Overlap of each grain with the plate [m], held by an upward external force.
@@ -67,20 +67,6 @@ steps = 1
 
 type P = [f64; 3];
 
-/// The triangles of the top plate's mesh LIGGGHTS reads (its STL, in file order).
-fn triangles(stl: &Path) -> Vec<[P; 3]> {
-    let text = std::fs::read_to_string(stl).unwrap();
-    let v: Vec<P> = text
-        .lines()
-        .filter_map(|l| l.trim().strip_prefix("vertex "))
-        .map(|l| {
-            let c: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
-            [c[0], c[1], c[2]]
-        })
-        .collect();
-    v.chunks(3).map(|t| [t[0], t[1], t[2]]).collect()
-}
-
 /// Start and velocity of a grain that crosses the edge shared by triangles `from` and `to`
 /// (in the plate's plane), D0 away from it on `from`'s side, moving towards `to`; and the
 /// edge's midpoint and in-plane normal towards `to`.
@@ -122,7 +108,8 @@ fn a_grain_crossing_a_mesh_edge_of_the_top_plate_feels_it_once() {
     let mut l = dem_backend(DemEngine::Liggghts, &probe, &start, tmp.path()).unwrap();
     l.open_outlet(hole).unwrap();
     drop(l);
-    let tris = triangles(&tmp.path().join("top_hole.stl"));
+    let stl = std::fs::read_to_string(tmp.path().join("top_hole.stl")).unwrap();
+    let tris = read_stl(&stl);
     // Ring k's quad i is triangles 2m = [a0, b0, b1] and 2m + 1 = [a0, b1, a1], m = 32 k + i
     // (a on the inner circle, b on the outer): ring 1's triangle 2m and ring 2's 2m' + 1
     // share the circle b0-b1. Grain 0 crosses it inwards onto the lower index (where

@@ -773,6 +773,23 @@ fn stl(name: &str, tris: &[[P3; 3]]) -> String {
 }
 
 /// The plate z = 0 over [x0, x1] x [y0, y1], two triangles.
+/// The triangles of an ASCII STL that [`stl`] wrote, in file order (the order LIGGGHTS reads
+/// them in). Lines that are not `vertex x y z` are skipped.
+pub fn read_stl(text: &str) -> Vec<[P3; 3]> {
+    let v: Vec<P3> = text
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("vertex "))
+        .filter_map(|l| {
+            let c: Vec<f64> = l
+                .split_whitespace()
+                .filter_map(|x| x.parse().ok())
+                .collect();
+            (c.len() == 3).then(|| [c[0], c[1], c[2]])
+        })
+        .collect();
+    v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
+}
+
 fn plate_stl(x0: f64, x1: f64, y0: f64, y1: f64) -> String {
     stl(
         "top_plate",
@@ -877,18 +894,6 @@ mod tests {
     use super::*;
     use crate::dem::walls::Penetrometer;
 
-    fn parse_stl(s: &str) -> Vec<[P3; 3]> {
-        let v: Vec<P3> = s
-            .lines()
-            .filter_map(|l| l.trim().strip_prefix("vertex "))
-            .map(|l| {
-                let c: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
-                [c[0], c[1], c[2]]
-            })
-            .collect();
-        v.chunks(3).map(|c| [c[0], c[1], c[2]]).collect()
-    }
-
     /// Every vertex of the penetrometer mesh lies on the native penetrometer's surface, and
     /// face centroids too (the mesh is the same solid, not an approximation).
     #[test]
@@ -900,7 +905,7 @@ mod tests {
             apex_z: 0.0,
             v: 0.0,
         };
-        let tris = parse_stl(&penetrometer_stl(r, tip, len));
+        let tris = read_stl(&penetrometer_stl(r, tip, len));
         assert_eq!(
             tris.len(),
             8 + 8 * 2 * ((len / (2.0 * r * (PI / 8.0).tan())).ceil() as usize) + 8
@@ -926,7 +931,7 @@ mod tests {
 
     #[test]
     fn holed_plate_leaves_the_hole_open_and_covers_the_sample() {
-        let tris = parse_stl(&holed_plate_stl(0.27e-3, 3.0e-3));
+        let tris = read_stl(&holed_plate_stl(0.27e-3, 3.0e-3));
         let rho = |p: &P3| (p[0] * p[0] + p[1] * p[1]).sqrt();
         let min = tris.iter().flatten().map(rho).fold(f64::INFINITY, f64::min);
         let max = tris.iter().flatten().map(rho).fold(0.0, f64::max);

@@ -163,18 +163,14 @@ pub fn run_from_sample(
     opts: &RunOptions,
     from: &Path,
 ) -> Result<RunSummary> {
-    let c = checkpoint::load_sample(from)?;
-    let prepared = Case::from_toml(&c.case_toml, &c.origin)?;
-    let refuse = |m: String| GritError::CaseFile {
-        path: origin.to_string(),
-        message: format!("cannot go on from the sample in {}: {m}", from.display()),
-    };
     if case.backend.dem != DemEngine::Native {
-        return Err(refuse(
-            "a sample is a native DEM state; set backend.dem = \"native\" (LIGGGHTS starts from its own generated sample)".into(),
+        return Err(refuse_sample(
+            origin,
+            from,
+            "a sample is a native DEM state; set backend.dem = \"native\" (LIGGGHTS starts from its own generated sample)",
         ));
     }
-    case.continues(&prepared).map_err(refuse)?;
+    let (c, prepared) = prepared_sample(case, origin, from)?;
     let before = c.summary()?;
     in_pool(opts.threads, case, |threads| {
         let ts = case.time_step()?;
@@ -199,6 +195,28 @@ pub fn run_from_sample(
         );
         d.run_all(case.stages.len()).map(|(s, _)| s)
     })
+}
+
+/// The sample a finished native run kept in `from` and the case that run ran, provided `case`
+/// begins with that case's stages on the same sample ([`Case::continues`]).
+pub fn prepared_sample(
+    case: &Case,
+    origin: &str,
+    from: &Path,
+) -> Result<(checkpoint::Checkpoint, Case)> {
+    let c = checkpoint::load_sample(from)?;
+    let prepared = Case::from_toml(&c.case_toml, &c.origin)?;
+    case.continues(&prepared)
+        .map_err(|m| refuse_sample(origin, from, &m))?;
+    Ok((c, prepared))
+}
+
+/// The error of a case that cannot go on from the sample in `from`.
+pub fn refuse_sample(origin: &str, from: &Path, why: &str) -> GritError {
+    GritError::CaseFile {
+        path: origin.to_string(),
+        message: format!("cannot go on from the sample in {}: {why}", from.display()),
+    }
 }
 
 /// Run the stages of `case` from a native DEM state that earlier stages prepared ([`prepare`];

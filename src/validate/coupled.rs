@@ -312,6 +312,28 @@ fn liggghts_backend(_: &Case, _: &Start, _: &Path) -> Result<Box<dyn DemBackend>
     })
 }
 
+/// The DEM `engine` on `start` as every pair starts its produce window (at the step `dt`
+/// where given): the top wall with the hole the perforation left (grains sit in it), then
+/// contacts afresh: original JKR after one step, bonds after cementation, Hertz where the
+/// prepared sample had broken bonds. Returns it and the number of pairs set Hertz.
+pub fn started(
+    engine: DemEngine,
+    case: &Case,
+    start: &Start,
+    dt: Option<f64>,
+    dir: &Path,
+) -> Result<(Box<dyn DemBackend>, usize)> {
+    let mut dem = dem_backend(engine, case, start, dir)?;
+    if let Some(dt) = dt {
+        dem.set_dt(dt)?;
+    }
+    dem.open_outlet(start.hole_radius)?;
+    dem.run(1)?;
+    dem.cement()?;
+    let hertz_set = dem.set_pair_states(&start.hertz)?;
+    Ok((dem, hertz_set))
+}
+
 /// One coupling step of the short window as a pair saw it.
 #[derive(Clone, Debug, Default)]
 pub struct Snapshot {
@@ -398,17 +420,7 @@ pub fn run_pair(
     let fc = case.fluid.clone().expect("a produce stage has [fluid]");
     std::fs::create_dir_all(dir)
         .map_err(|e| GritError::io(format!("When creating {}", dir.display()), e))?;
-    let mut dem = dem_backend(pair.dem, &case, start, dir)?;
-    if let Some(dt) = stage.dem_dt {
-        dem.set_dt(dt)?;
-    }
-    // the top wall with the hole the perforation left (grains sit in it), then contacts
-    // afresh: original JKR after one step, bonds after cementation, Hertz where the prepared
-    // sample had broken bonds
-    dem.open_outlet(start.hole_radius)?;
-    dem.run(1)?;
-    dem.cement()?;
-    let hertz_set = dem.set_pair_states(&start.hertz)?;
+    let (mut dem, hertz_set) = started(pair.dem, &case, start, stage.dem_dt, dir)?;
     let bonds_start = dem.counts()?.n_b.iter().map(|&n| n as usize).sum::<usize>() / 2;
     let (mut prod, _) = Production::new(&case, &fc, &stage, dem.as_mut())?;
     let p_out = fc.outlet_pressure;
@@ -502,19 +514,18 @@ pub fn run_from_sample(
     duration: Option<f64>,
     dir: &Path,
 ) -> Result<(Start, Vec<PairRun>)> {
-    let c = crate::run::checkpoint::load_sample(from)?;
-    let prepared = Case::from_toml(&c.case_toml, &c.origin)?;
-    let refuse = |m: String| GritError::CaseFile {
-        path: origin.to_string(),
-        message: format!("cannot go on from the sample in {}: {m}", from.display()),
-    };
-    case.continues(&prepared).map_err(refuse)?;
+    use crate::run::driver::{prepared_sample, refuse_sample};
+    let (c, prepared) = prepared_sample(case, origin, from)?;
     let stage = &case.stages[prepared.stages.len()];
     let Stage::Produce(p) = stage else {
-        return Err(refuse(format!(
-            "the stage after the prepared ones is '{}'; grit validate coupled runs a produce stage there",
-            stage.name()
-        )));
+        return Err(refuse_sample(
+            origin,
+            from,
+            &format!(
+                "the stage after the prepared ones is '{}'; grit validate coupled runs a produce stage there",
+                stage.name()
+            ),
+        ));
     };
     let mut case = case.clone();
     if let Some(f) = &mut case.fluid {
