@@ -29,6 +29,12 @@ pub struct Measurement {
     pub share_integrate: f64,
     pub bonds_per_particle: f64,
     pub contacts_per_particle: f64,
+    /// Pairs in the pair list (within r_i + r_j + skin) per particle.
+    pub pairs_per_particle: f64,
+    /// Pair-list rebuilds per 1000 steps.
+    pub rebuilds_per_kilostep: f64,
+    /// Share of the particles near a wall (those that look for wall contacts).
+    pub near_wall_share: f64,
     /// Memory per particle [bytes] of the DEM state (arrays and contact lists).
     pub bytes_per_particle: f64,
     /// Resident memory of the whole process after the run over the particles [bytes].
@@ -60,6 +66,7 @@ pub fn measure(sample: &str, dem: &mut NativeDem, threads: usize, steps: u64) ->
         let d = dem;
         d.compute_forces();
         d.timers = Default::default();
+        let builds0 = d.pairs.builds;
         let c0 = crate::cpu::process_seconds();
         let t0 = Instant::now();
         for _ in 0..steps {
@@ -88,6 +95,9 @@ pub fn measure(sample: &str, dem: &mut NativeDem, threads: usize, steps: u64) ->
             share_integrate: tm.integrate.as_secs_f64() / total,
             bonds_per_particle: per(&c.n_b),
             contacts_per_particle: per(&c.n_c),
+            pairs_per_particle: d.pairs.len() as f64 / n as f64,
+            rebuilds_per_kilostep: (d.pairs.builds - builds0) as f64 * 1000.0 / steps as f64,
+            near_wall_share: d.near_wall_count() as f64 / n as f64,
             bytes_per_particle: d.memory_bytes() as f64 / n as f64,
             rss_bytes_per_particle: rss_bytes().0 as f64 / n as f64,
             liggghts_seconds_per_particle_step: None,
@@ -138,6 +148,28 @@ pub struct Options {
     pub skin_sweep: bool,
     /// Snapshot of the cemented mini sample: read if it exists, else written.
     pub sample: Option<std::path::PathBuf>,
+    /// A run directory: time its own state (checkpoint.bin, else sample.bin) instead of the
+    /// mini and tiled samples.
+    pub from: Option<std::path::PathBuf>,
+}
+
+/// The native DEM state a run directory keeps (its checkpoint, else the sample it ended
+/// with), its case, and a name for the table.
+fn run_state(dir: &std::path::Path) -> anyhow::Result<(Case, NativeDem, String)> {
+    use crate::run::checkpoint;
+    let (c, what) = if checkpoint::path(dir).exists() {
+        (checkpoint::load(dir)?, "checkpoint")
+    } else {
+        (checkpoint::load_sample(dir)?, "sample")
+    };
+    let case = Case::from_toml(&c.case_toml, &c.origin)?;
+    let dem = crate::dem::NativeStage::from_state(&c.backend)?.dem;
+    let stage = case
+        .stages
+        .get(c.cursor.stage)
+        .map_or("end".to_string(), |s| s.name().to_string());
+    let name = format!("{} {what}, {stage}", case.case.name);
+    Ok((case, dem, name))
 }
 
 /// LIGGGHTS's loop time and CPU time (setup included) per particle-step on `dem`'s state on
@@ -230,6 +262,12 @@ pub fn run(o: &Options, json: bool) -> anyhow::Result<()> {
     if with_liggghts && !cfg!(feature = "liggghts") {
         anyhow::bail!(NO_LIGGGHTS);
     }
+    let mut t = Table::default();
+    if let Some(dir) = &o.from {
+        let (case, dem, name) = run_state(dir)?;
+        t.timed(o, &case, &name, &dem, o.steps)?;
+        return t.report(json);
+    }
     let mini = match &o.sample {
         Some(p) if p.exists() => crate::dem::snapshot::load(p)?,
         _ => {
@@ -245,8 +283,6 @@ pub fn run(o: &Options, json: bool) -> anyhow::Result<()> {
         Container::Cylinder { diameter, .. } => diameter,
         _ => anyhow::bail!("the mini case has a cylinder container"),
     };
-    let mut rows = Vec::new();
-    let mut transfer = Vec::new();
     if o.skin_sweep {
         let r_min = mini
             .particles
@@ -258,28 +294,11 @@ pub fn run(o: &Options, json: bool) -> anyhow::Result<()> {
             let mut d = mini.clone();
             d.set_skin(skin * r_min);
             let name = format!("cemented mini, skin {skin} r_min");
-            rows.push(measure(&name, &mut d, 1, o.steps * 5));
+            t.rows.push(measure(&name, &mut d, 1, o.steps * 5));
         }
     }
-    let mut timed = |case: &Case, name: &str, dem: &NativeDem, steps: u64| -> anyhow::Result<()> {
-        for &threads in &o.threads {
-            // LIGGGHTS first, from the state the native kernel starts from.
-            let lig = if with_liggghts {
-                transfer.push(liggghts_transfer(case, name, dem, steps, threads)?);
-                Some(liggghts_time(case, dem, steps, threads)?)
-            } else {
-                None
-            };
-            let mut d = dem.clone();
-            let mut m = measure(name, &mut d, threads, steps);
-            m.liggghts_seconds_per_particle_step = lig.map(|l| l.0);
-            m.liggghts_cpu_seconds_per_particle_step = lig.map(|l| l.1);
-            rows.push(m);
-        }
-        Ok(())
-    };
     if o.mini {
-        timed(&case, "cemented mini sample", &mini, o.steps * 5)?;
+        t.timed(o, &case, "cemented mini sample", &mini, o.steps * 5)?;
     }
     if o.particles > 0 {
         let k = ((o.particles as f64 / mini.particles.len() as f64)
@@ -305,68 +324,111 @@ pub fn run(o: &Options, json: bool) -> anyhow::Result<()> {
                 };
             }
             tiled_case.penetrometer = None;
-            timed(&tiled_case, &name, &big, o.steps)?;
+            t.timed(o, &tiled_case, &name, &big, o.steps)?;
         } else {
             // Advanced in place (no copy): the resident memory is that of one sample.
             let mut big = big;
             for &threads in &o.threads {
-                rows.push(measure(&name, &mut big, threads, o.steps));
+                t.rows.push(measure(&name, &mut big, threads, o.steps));
             }
         }
     }
-    let (_, peak) = rss_bytes();
-    if json {
-        #[derive(Serialize)]
-        struct Report<'a> {
-            measurements: &'a [Measurement],
-            transfer: &'a [TransferRow],
+    t.report(json)
+}
+
+/// The measurements of one `grit bench dem`.
+#[derive(Default)]
+struct Table {
+    rows: Vec<Measurement>,
+    transfer: Vec<TransferRow>,
+}
+
+impl Table {
+    /// `dem` on each of the asked thread counts; LIGGGHTS first, from the same state, where
+    /// asked.
+    fn timed(
+        &mut self,
+        o: &Options,
+        case: &Case,
+        name: &str,
+        dem: &NativeDem,
+        steps: u64,
+    ) -> anyhow::Result<()> {
+        for &threads in &o.threads {
+            let lig = if o.backends.contains(&Backend::Liggghts) {
+                self.transfer
+                    .push(liggghts_transfer(case, name, dem, steps, threads)?);
+                Some(liggghts_time(case, dem, steps, threads)?)
+            } else {
+                None
+            };
+            let mut d = dem.clone();
+            let mut m = measure(name, &mut d, threads, steps);
+            m.liggghts_seconds_per_particle_step = lig.map(|l| l.0);
+            m.liggghts_cpu_seconds_per_particle_step = lig.map(|l| l.1);
+            self.rows.push(m);
         }
-        let report = Report {
-            measurements: &rows,
-            transfer: &transfer,
-        };
-        println!("{}", serde_json::to_string_pretty(&report)?);
-        return Ok(());
+        Ok(())
     }
-    println!(
-        "{:<34} {:>9} {:>3} {:>6} {:>10} {:>10} {:>10} {:>6} {:>7} {:>6} {:>5} {:>5} {:>6} {:>6} {:>10} {:>6} {:>10} {:>6}",
-        "sample", "particles", "thr", "steps", "s/(p*step)", "per core", "CPU s/p-s", "neigh",
-        "contact", "integr", "N_b", "N_c", "B/part", "RSS/p", "LIGGGHTS", "ratio", "LIG CPU", "ratio"
-    );
-    for r in &rows {
-        let vs = |l: Option<f64>, native: f64| match l {
-            Some(l) => (format!("{l:.3e}"), format!("{:.2}", l / native)),
-            None => ("-".into(), "-".into()),
-        };
-        let (lig, ratio) = vs(
-            r.liggghts_seconds_per_particle_step,
-            r.seconds_per_particle_step,
-        );
-        let (lig_cpu, ratio_cpu) = vs(
-            r.liggghts_cpu_seconds_per_particle_step,
-            r.cpu_seconds_per_particle_step,
-        );
+
+    /// The table (or JSON) of the measurements.
+    fn report(&self, json: bool) -> anyhow::Result<()> {
+        let (rows, transfer) = (&self.rows, &self.transfer);
+        let (_, peak) = rss_bytes();
+        if json {
+            #[derive(Serialize)]
+            struct Report<'a> {
+                measurements: &'a [Measurement],
+                transfer: &'a [TransferRow],
+            }
+            let report = Report {
+                measurements: rows,
+                transfer,
+            };
+            println!("{}", serde_json::to_string_pretty(&report)?);
+            return Ok(());
+        }
         println!(
-            "{:<34} {:>9} {:>3} {:>6} {:>10.3e} {:>10.3e} {:>10.3e} {:>5.1}% {:>6.1}% {:>5.1}% {:>5.2} {:>5.2} {:>6.0} {:>6.0} {:>10} {:>6} {:>10} {:>6}",
+        "{:<34} {:>9} {:>3} {:>6} {:>10} {:>10} {:>10} {:>6} {:>7} {:>6} {:>5} {:>5} {:>5} {:>6} {:>5} {:>6} {:>6} {:>10} {:>6} {:>10} {:>6}",
+        "sample", "particles", "thr", "steps", "s/(p*step)", "per core", "CPU s/p-s", "neigh",
+        "contact", "integr", "N_b", "N_c", "pairs", "reb/ks", "wall", "B/part", "RSS/p", "LIGGGHTS", "ratio", "LIG CPU", "ratio"
+    );
+        for r in rows {
+            let vs = |l: Option<f64>, native: f64| match l {
+                Some(l) => (format!("{l:.3e}"), format!("{:.2}", l / native)),
+                None => ("-".into(), "-".into()),
+            };
+            let (lig, ratio) = vs(
+                r.liggghts_seconds_per_particle_step,
+                r.seconds_per_particle_step,
+            );
+            let (lig_cpu, ratio_cpu) = vs(
+                r.liggghts_cpu_seconds_per_particle_step,
+                r.cpu_seconds_per_particle_step,
+            );
+            println!(
+            "{:<34} {:>9} {:>3} {:>6} {:>10.3e} {:>10.3e} {:>10.3e} {:>5.1}% {:>6.1}% {:>5.1}% {:>5.2} {:>5.2} {:>5.2} {:>6.2} {:>4.1}% {:>6.0} {:>6.0} {:>10} {:>6} {:>10} {:>6}",
             r.sample, r.particles, r.threads, r.steps, r.seconds_per_particle_step,
             r.seconds_per_particle_step_per_core, r.cpu_seconds_per_particle_step,
             100.0 * r.share_neighbor, 100.0 * r.share_contacts, 100.0 * r.share_integrate,
-            r.bonds_per_particle, r.contacts_per_particle, r.bytes_per_particle,
+            r.bonds_per_particle, r.contacts_per_particle, r.pairs_per_particle,
+            r.rebuilds_per_kilostep, 100.0 * r.near_wall_share, r.bytes_per_particle,
             r.rss_bytes_per_particle, lig, ratio, lig_cpu, ratio_cpu
         );
-    }
-    if let Some(n) = rows.iter().map(|r| r.particles).max() {
+        }
+        if let Some(n) = rows.iter().map(|r| r.particles).max() {
+            println!(
+                "peak resident memory {:.1} MiB = {:.0} B per particle of the largest sample ({n})",
+                peak as f64 / 1048576.0,
+                peak as f64 / n as f64
+            );
+        }
+        print_transfer(transfer);
         println!(
-            "peak resident memory {:.1} MiB = {:.0} B per particle of the largest sample ({n})",
-            peak as f64 / 1048576.0,
-            peak as f64 / n as f64
-        );
-    }
-    print_transfer(&transfer);
-    println!(
-        "target: 5e-8 s per particle-step per core (CPU s/p-s is load-independent; ratio = \
+            "target: 5e-8 s per particle-step per core (CPU s/p-s is load-independent; ratio = \
          LIGGGHTS loop time / native wall time, same run; CPU ratio = LIGGGHTS CPU time with its \
          setup / native CPU time)"
-    );
-    Ok(())
+        );
+        Ok(())
+    }
 }

@@ -57,6 +57,11 @@ pub struct BenchArgs {
     /// dem: snapshot of the cemented mini sample: read if it exists, written otherwise.
     #[arg(long)]
     pub sample: Option<std::path::PathBuf>,
+    /// dem: a run directory: time the native kernel on its own state (checkpoint.bin, else
+    /// sample.bin; the DEM alone, the fluid's forces held) instead of the mini and tiled
+    /// samples.
+    #[arg(long)]
+    pub from: Option<std::path::PathBuf>,
     /// coupling, tradeoff, skips: physical time of each coupled run [s] (Table 7-3: 2e-4).
     #[arg(long, default_value_t = 2e-4)]
     pub duration: f64,
@@ -99,6 +104,7 @@ pub fn main(a: BenchArgs) -> Result<()> {
                 mini: !a.no_mini,
                 skin_sweep: a.skin_sweep,
                 sample: a.sample,
+                from: a.from,
             };
             grit::bench::dem::run(&o, a.json)
         }

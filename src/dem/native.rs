@@ -276,6 +276,11 @@ impl NativeDem {
     }
 
     /// Bytes held by the particle arrays, contact lists and histories.
+    /// Particles on the near-wall list (those that look for wall contacts).
+    pub fn near_wall_count(&self) -> usize {
+        self.near_walls.near.iter().filter(|&&n| n).count()
+    }
+
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
         let n = self.particles.len();
