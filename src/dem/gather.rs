@@ -8,7 +8,8 @@ use super::contact::{ContactHistory, ContactLaw, ContactState, Kinematics};
 use super::neighbor::PairList;
 use super::pair_force::PairOut;
 use super::sleep::SleepSet;
-use super::walls::{self, Walls, N_SLOTS};
+use super::wall_history::{WallBlock, WallHistories};
+use super::walls::{self, Walls};
 use super::Vec3;
 use crate::vec3::{cross, dot, scale};
 use rayon::prelude::*;
@@ -23,8 +24,6 @@ pub(super) struct Inputs<'a> {
     /// How far apart a wall still counts [m].
     pub reach: f64,
     pub slots: &'a [usize],
-    /// Particles near a wall (only they look for wall contacts).
-    pub near: &'a [bool],
     pub sleep: &'a SleepSet,
     pub x: &'a [Vec3],
     pub v: &'a [Vec3],
@@ -58,21 +57,21 @@ pub(super) fn run(
     inp: &Inputs,
     f: &mut [Vec3],
     torque: &mut [Vec3],
-    wall_hist: &mut [ContactHistory],
+    wall_hist: &mut WallHistories,
     sums: &mut [Sums],
 ) {
     let track = inp.sleep.params.is_some();
     f.par_chunks_mut(BLOCK)
         .zip(torque.par_chunks_mut(BLOCK))
-        .zip(wall_hist.par_chunks_mut(BLOCK * N_SLOTS))
+        .zip(wall_hist.blocks_mut(BLOCK))
         .zip(sums.par_chunks_mut(BLOCK))
         .enumerate()
-        .for_each(|(b, (((f, t), wh), s))| {
+        .for_each(|(b, (((f, t), w), s))| {
             let block = Block {
                 start: b * BLOCK,
                 f,
                 t,
-                wh,
+                w,
                 s,
             };
             #[cfg(target_arch = "x86_64")]
@@ -89,7 +88,8 @@ struct Block<'a> {
     start: usize,
     f: &'a mut [Vec3],
     t: &'a mut [Vec3],
-    wh: &'a mut [ContactHistory],
+    /// The particles' wall histories (src/dem/wall_history.rs).
+    w: WallBlock<'a>,
     s: &'a mut [Sums],
 }
 
@@ -117,10 +117,11 @@ fn block_of<const TRACK: bool, const DRAG: bool>(inp: &Inputs, b: Block) {
     let moving = inp.sleep.moving();
     let asleep = inp.sleep.asleep();
     let v_s2 = inp.sleep.params.map_or(0.0, |s| s.speed * s.speed);
-    for (k, ((fi, ti), (wh, s))) in
+    for (k, (((fi, ti), s), (wall_hist, wc))) in
         b.f.iter_mut()
             .zip(b.t.iter_mut())
-            .zip(b.wh.chunks_mut(N_SLOTS).zip(b.s.iter_mut()))
+            .zip(b.s.iter_mut())
+            .zip(b.w.particles())
             .enumerate()
     {
         let i = b.start + k;
@@ -169,9 +170,9 @@ fn block_of<const TRACK: bool, const DRAG: bool>(inp: &Inputs, b: Block) {
         let mut acc = [acc[0], acc[1], acc[2]];
         let mut tq = [tq[0], tq[1], tq[2]];
         *s = Sums::default();
-        if inp.near[i] {
+        if let Some(wh) = wall_hist {
             for &slot in inp.slots {
-                let Some(c) = wall_contact(inp, i, slot, &mut wh[slot]) else {
+                let Some(c) = wall_contact(inp, i, slot, &mut wh[slot], wc) else {
                     continue;
                 };
                 for k in 0..3 {
@@ -208,19 +209,47 @@ struct WallForce {
 }
 
 /// The force of wall `slot` on particle `i`, if they touch; advances the contact's history
-/// (reset when the wall is out of reach).
+/// (reset when the wall is out of reach) and its bit in `closed` (the history is read only
+/// where the bit says the contact is closed, or the particle touches the wall).
 #[inline(always)]
-fn wall_contact(inp: &Inputs, i: usize, slot: usize, h: &mut ContactHistory) -> Option<WallForce> {
+fn wall_contact(
+    inp: &Inputs,
+    i: usize,
+    slot: usize,
+    h: &mut ContactHistory,
+    closed: &mut u8,
+) -> Option<WallForce> {
     let r = inp.r[i];
+    let bit = 1u8 << slot;
     let Some(gap) = inp.walls.gap(slot, inp.x[i], r, inp.reach) else {
-        if h.state != ContactState::Open {
+        if *closed & bit != 0 {
             *h = ContactHistory::default();
+            *closed &= !bit;
         }
         return None;
     };
-    if h.state == ContactState::Open && gap.delta < 0.0 {
+    if *closed & bit == 0 && gap.delta < 0.0 {
         return None;
     }
+    let c = wall_force(inp, i, &gap, h);
+    if h.state == ContactState::Open {
+        *closed &= !bit;
+    } else {
+        *closed |= bit;
+    }
+    c
+}
+
+/// The force of a wall at `gap` on particle `i` (touching, or in a closed contact);
+/// advances the contact's history.
+#[inline(always)]
+fn wall_force(
+    inp: &Inputs,
+    i: usize,
+    gap: &walls::WallGap,
+    h: &mut ContactHistory,
+) -> Option<WallForce> {
+    let r = inp.r[i];
     let (v, m) = (inp.v[i], inp.m[i]);
     let lever = r - 0.5 * gap.delta;
     let rot = cross(scale(inp.omega[i], lever), gap.n);

@@ -11,6 +11,7 @@ pub mod params;
 pub mod particles;
 pub mod sleep;
 pub mod snapshot;
+mod wall_history;
 pub mod walls;
 
 pub use backend::{ContactCounts, ContactRow, DemBackend, DemSeconds, Vec3};

@@ -8,7 +8,8 @@ use super::neighbor::PairList;
 use super::pair_force::{self, PairOut};
 use super::particles::ParticleSet;
 use super::sleep::{SleepParams, SleepSet};
-use super::walls::{Walls, N_SLOTS};
+use super::wall_history::WallHistories;
+use super::walls::Walls;
 use crate::error::Result;
 use crate::vec3::dot;
 use rayon::prelude::*;
@@ -35,7 +36,7 @@ pub struct NativeDem {
     pub step: u64,
     pub pairs: PairList,
     /// Per particle, N_SLOTS wall contact histories.
-    wall_hist: Vec<ContactHistory>,
+    wall_hist: WallHistories,
     /// Per pair, its last force. An open pair's entry is zero: it is written only when the
     /// pair is in contact or leaves contact, and emptied at every rebuild.
     out: Vec<PairOut>,
@@ -95,7 +96,7 @@ impl NativeDem {
             time: 0.0,
             step: 0,
             pairs: PairList::new(skin),
-            wall_hist: vec![ContactHistory::default(); n * N_SLOTS],
+            wall_hist: WallHistories::new(n),
             out: Vec::new(),
             pair_consts: Vec::new(),
             top_force: 0.0,
@@ -137,17 +138,14 @@ impl NativeDem {
         let mut near = std::mem::take(&mut self.near_walls.near);
         near.resize(n, false);
         near.par_iter_mut()
-            .zip(self.wall_hist.par_chunks_mut(N_SLOTS))
             .enumerate()
             .with_min_len(1024)
-            .for_each(|(i, (near, wh))| {
+            .for_each(|(i, near)| {
                 *near = slots
                     .iter()
                     .any(|&s| walls.gap(s, x[i], r[i], far).is_some());
-                if !*near {
-                    wh.fill(ContactHistory::default());
-                }
             });
+        self.wall_hist.keep(&near);
         self.near_walls = NearWalls {
             near,
             walls: Some(self.walls.clone()),
@@ -180,11 +178,7 @@ impl NativeDem {
 
     /// Follow a re-sort or removal of the particles: wall histories and sleep states.
     fn permute_per_particle(&mut self, order: &[usize]) {
-        let old = std::mem::take(&mut self.wall_hist);
-        self.wall_hist = order
-            .iter()
-            .flat_map(|&i| old[i * N_SLOTS..(i + 1) * N_SLOTS].iter().copied())
-            .collect();
+        self.wall_hist.permute(order);
         self.sleep.permute(order);
     }
 
@@ -206,7 +200,7 @@ impl NativeDem {
         let src = &self.particles;
         let id_max = src.id.iter().copied().max().unwrap_or(0) + 1;
         let mut p = ParticleSet::default();
-        let mut wall_hist = Vec::new();
+        let mut wall_hist = WallHistories::default();
         for ty in 0..ny {
             for tx in 0..nx {
                 let t = (ty * nx + tx) as u64;
@@ -225,7 +219,7 @@ impl NativeDem {
                     p.f_ext.push([0.0; 3]);
                     p.fixed.push(src.fixed[i]);
                 }
-                wall_hist.extend_from_slice(&self.wall_hist);
+                wall_hist.extend(&self.wall_hist);
             }
         }
         let old = self.pairs.harvest(src);
@@ -247,9 +241,7 @@ impl NativeDem {
         };
         walls.penetrometer = None;
         // The side wall changes shape: its contacts start afresh.
-        for h in wall_hist.chunks_mut(N_SLOTS) {
-            h[super::walls::SIDE0..super::walls::PENETROMETER].fill(ContactHistory::default());
-        }
+        wall_hist.open_slots(super::walls::SIDE0..super::walls::PENETROMETER);
         let mut dem = NativeDem::new(
             p,
             self.law,
@@ -288,7 +280,6 @@ impl NativeDem {
             + 3 * size_of::<f64>()
             + size_of::<u16>()
             + size_of::<bool>()
-            + N_SLOTS * size_of::<ContactHistory>()
             + 2 * size_of::<u32>()
             + size_of::<Vec3>()
             + self.sleep.bytes_per_particle();
@@ -296,15 +287,14 @@ impl NativeDem {
             + size_of::<ContactHistory>()
             + size_of::<PairOut>()
             + size_of::<u32>();
-        n * per_particle + self.pairs.len() * per_pair
+        n * per_particle + self.wall_hist.bytes() + self.pairs.len() * per_pair
     }
 
     /// Take the penetrometer out of the run (and forget its contacts).
     pub fn remove_penetrometer(&mut self) {
         self.walls.penetrometer = None;
-        for h in self.wall_hist.chunks_mut(N_SLOTS) {
-            h[super::walls::PENETROMETER] = ContactHistory::default();
-        }
+        let pen = super::walls::PENETROMETER;
+        self.wall_hist.open_slots(pen..pen + 1);
     }
 
     /// Forces and torques on every particle at the current positions and velocities.
@@ -375,7 +365,6 @@ impl NativeDem {
             gravity: self.gravity,
             reach: self.wall_reach,
             slots: &slots,
-            near: &self.near_walls.near,
             sleep: &self.sleep,
             x,
             v,
@@ -595,9 +584,8 @@ impl NativeDem {
     pub fn cement(&mut self) -> Result<()> {
         let model = self.law.normal;
         self.pairs.hist.iter_mut().for_each(|h| model.cement(h));
-        self.wall_hist
-            .iter_mut()
-            .for_each(|h| self.wall_law.normal.cement(h));
+        let wall_model = self.wall_law.normal;
+        self.wall_hist.for_each_mut(|h| wall_model.cement(h));
         self.law.cemented = true;
         self.wall_law.cemented = true;
         Ok(())
