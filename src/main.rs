@@ -45,7 +45,20 @@ fn main() {
         Command::Report(a) => cli::report::main(a),
     };
     if let Err(e) = result {
-        eprintln!("error: {e:#}");
+        eprintln!("error: {}", message(&e));
         std::process::exit(1);
     }
+}
+
+/// The error and its causes, each cause once (an I/O error's text is already in grit's own
+/// message for it).
+fn message(e: &anyhow::Error) -> String {
+    let mut m = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !m.contains(&c) {
+            m = format!("{m}: {c}");
+        }
+    }
+    m
 }

@@ -219,6 +219,26 @@ fn killed_twice_in_production(case: &Path, tmp: &Path) -> PathBuf {
     );
     let second = grit(&["run", "--resume", &s(&cut)]).spawn().unwrap();
     kill_in(second, &cut, 5, 8000);
+    // grit report of the cut-off run says where it stands, with the summary.json of its
+    // finished stages and, without that file (a run since `--from`), its checkpoint's.
+    for hide in [false, true] {
+        let (json, aside) = (cut.join("summary.json"), tmp.join("summary.aside"));
+        if hide {
+            std::fs::rename(&json, &aside).unwrap();
+        }
+        let report = Command::new(env!("CARGO_BIN_EXE_grit"))
+            .args(["report", &s(&cut)])
+            .output()
+            .unwrap();
+        if hide {
+            std::fs::rename(&aside, &json).unwrap();
+        }
+        assert!(report.status.success(), "{report:?}");
+        let md = std::fs::read_to_string(cut.join("report/report.md")).unwrap();
+        assert!(md.contains("stage 6 (produce) at step 8"), "{md}");
+        assert!(cut.join("report/sand.png").is_file());
+    }
+    std::fs::remove_dir_all(cut.join("report")).unwrap();
     let ok = grit(&["run", "--resume", &s(&cut)]).status().unwrap();
     assert!(ok.success());
 

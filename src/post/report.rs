@@ -56,6 +56,33 @@ fn read(path: &Path) -> Result<String> {
     })
 }
 
+/// The run's summary.json (rewritten after every stage), or for a run under way in its first
+/// stage since `--from` the summary its checkpoint holds; with where the run stands when it
+/// has a checkpoint (it is under way, or was cut off).
+fn summary(run: &Path, case: &Case) -> Result<(serde_json::Value, Option<String>)> {
+    let path = run.join("summary.json");
+    let ckpt = crate::run::checkpoint::path(run);
+    let c = match ckpt.exists() {
+        true => Some(crate::run::checkpoint::load(run)?),
+        false => None,
+    };
+    let at = c.as_ref().map(|c| {
+        let stage = case.stages.get(c.cursor.stage).map_or("?", |s| s.name());
+        format!(
+            "stage {} ({stage}) at step {} (its checkpoint, {})",
+            c.cursor.stage + 1,
+            c.cursor.step,
+            ckpt.display()
+        )
+    });
+    let text = match c {
+        Some(c) if !path.exists() => c.summary_json,
+        _ => read(&path)?,
+    };
+    let v = serde_json::from_str(&text).map_err(|e| bad(&path, e))?;
+    Ok((v, at))
+}
+
 /// The rows of a CSV file as (header, rows of fields), each row as long as the header. A
 /// last line without its newline is one a running run is writing: left out.
 fn csv(path: &Path) -> Result<(Vec<String>, Vec<Vec<String>>)> {
@@ -137,8 +164,7 @@ pub fn write(run: &Path, case: &Case) -> Result<Report> {
         .iter()
         .map(|c| c.diameter * 1e3)
         .collect();
-    let summary: serde_json::Value = serde_json::from_str(&read(&run.join("summary.json"))?)
-        .map_err(|e| bad(&run.join("summary.json"), e))?;
+    let (summary, in_progress) = summary(run, case)?;
     let mut md = format!(
         "# Report of {}\n\nCase '{}' ({}), {} particles, status: {}.\n",
         run.display(),
@@ -147,6 +173,12 @@ pub fn write(run: &Path, case: &Case) -> Result<Report> {
         summary["particles"],
         summary["status"].as_str().unwrap_or("?")
     );
+    if let Some(at) = in_progress {
+        let _ = writeln!(
+            md,
+            "\nA run under way or cut off: {at}; the series are those written so far."
+        );
+    }
     let mut files = vec!["report.md".to_string()];
 
     // Rings: porosity and N_b against radius, per profile; a run that went on from another's
