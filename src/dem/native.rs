@@ -623,10 +623,14 @@ impl NativeDem {
         if self.pairs.needs_rebuild(&self.particles.x) {
             self.rebuild();
         }
+        // The wall histories go back with the near-wall list they were kept for (a list
+        // remade by this pass would leave near grains without their histories).
         let (pairs, walls) = (self.pairs.hist.clone(), self.wall_hist.clone());
+        let near = self.near_walls.clone();
         self.compute_forces();
         self.pairs.hist = pairs;
         self.wall_hist = walls;
+        self.near_walls = near;
     }
     /// Bond and unbonded-contact counts per particle.
     pub fn counts(&self) -> ContactCounts {
